@@ -1,0 +1,49 @@
+# The two commands a newcomer types: `make run` and `make test`. Both go through `setup`.
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+PIP := $(VENV)/bin/pip
+TORCH_PIN := torch==2.13.0
+STAMP := $(VENV)/.setup-done
+
+.PHONY: setup run test bench ray-test clean
+
+setup: $(STAMP)
+
+$(STAMP): pyproject.toml examples/embodied-hello/pyproject.toml
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PIP) install -q --upgrade pip
+	@# torch first and pinned: 2.13.0 is the local CPU wheel; an unpinned torch pulls a multi-GB CUDA build.
+	$(PIP) install -q $(TORCH_PIN)
+	$(PIP) install -q -e '.[dev,bench]'
+	$(PIP) install -q -e examples/embodied-hello
+	@$(MAKE) --no-print-directory minizinc
+	@touch $(STAMP)
+
+.PHONY: minizinc
+minizinc:
+	@if command -v minizinc >/dev/null 2>&1; then \
+	  true; \
+	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	  echo "installing the minizinc Debian package"; \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq minizinc >/dev/null; \
+	else \
+	  echo "MiniZinc is missing: run 'sudo apt-get install minizinc' (the CP-SAT planners work without it)"; \
+	fi
+
+run: setup
+	$(VENV)/bin/embodied experiment=demo
+
+test: setup
+	$(PY) -m pytest -q
+
+bench: setup
+	$(PY) bench/world.py
+	$(PY) bench/routing.py
+
+ray-test: setup
+	$(PIP) install -q -e '.[ray]'
+	$(PY) -m pytest -q -m ray tests/test_ray_launcher.py
+
+clean:
+	rm -rf $(VENV) outputs/runs outputs/sweeps

@@ -1,0 +1,77 @@
+"""The one place that turns a config node into an object.
+
+A node names its component by registry name (``plugin: mlp``) and gives its parameters; the
+parameters are checked against the component's dataclass schema (types, unknown and missing keys)
+before anything is constructed. No config string is ever imported or evaluated.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from typing import Any
+
+from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import ConfigKeyError, MissingMandatoryValue, OmegaConfBaseException, ValidationError
+
+from framework.errors import ConfigError
+from framework.registry import Component, Registry, default_registry, suggest
+
+
+def _plain(node: Any) -> dict[str, Any]:
+    if isinstance(node, DictConfig):
+        return OmegaConf.to_container(node, resolve=True)
+    if isinstance(node, Mapping):
+        return dict(node)
+    raise ConfigError(f"expected a mapping with a 'plugin' key, got {type(node).__name__}: {node!r}")
+
+
+def validate_params(component: Component, params: Mapping[str, Any], where: str) -> dict[str, Any]:
+    """Parameters checked against the component's schema, defaults filled in."""
+    label = f"{where} ({component.kind} '{component.name}')"
+    if component.schema is None:
+        if params:
+            raise ConfigError(f"{label} takes no parameters, got: {', '.join(params)}")
+        return {}
+    fields = [f.name for f in dataclasses.fields(component.schema)]
+    for key in params:
+        if key not in fields:
+            raise ConfigError(
+                f"{label}: unknown parameter '{key}'; parameters: {', '.join(fields) or 'none'}.{suggest(key, fields)}"
+            )
+    try:
+        merged = OmegaConf.merge(OmegaConf.structured(component.schema), params)
+        instance = OmegaConf.to_object(merged)
+    except MissingMandatoryValue as error:
+        raise ConfigError(f"{label}: missing required parameter '{error.full_key}'") from None
+    except (ValidationError, ConfigKeyError) as error:
+        raise ConfigError(f"{label}: {error.msg} (key '{error.full_key}')") from None
+    except OmegaConfBaseException as error:
+        raise ConfigError(f"{label}: {error}") from None
+    return {f.name: getattr(instance, f.name) for f in dataclasses.fields(instance)}
+
+
+def resolve(kind: str, node: Any, registry: Registry | None = None, where: str | None = None):
+    """``(component, params)`` for a node, validated, without constructing anything."""
+    registry = registry or default_registry()
+    where = where or kind
+    params = _plain(node)
+    name = params.pop("plugin", None)
+    if name is None:
+        raise ConfigError(f"{where}: no 'plugin' key naming the {kind} (see `embodied plugins --kind {kind}`)")
+    try:
+        component = registry.get(kind, str(name))
+    except ConfigError:
+        raise
+    except Exception as error:
+        raise ConfigError(f"{where}: {error}") from None
+    return component, validate_params(component, params, where)
+
+
+def build(kind: str, node: Any, registry: Registry | None = None, where: str | None = None, **deps: Any) -> Any:
+    """Construct the component a config node names: ``cls(**validated_params, **deps)``."""
+    component, params = resolve(kind, node, registry, where)
+    clash = set(params) & set(deps)
+    if clash:
+        raise ConfigError(f"{where or kind}: {', '.join(sorted(clash))} is set by the experiment, not in config")
+    return component.cls(**params, **deps)

@@ -1,0 +1,151 @@
+"""The experiment runner: one run = build the runner plugin, run it, write its results.
+
+Every run directory gets ``manifest.json`` (versions, git revision, seed, host), ``status.json``
+(RUNNING, then COMPLETED or FAILED with the error), ``metrics.json`` and whatever the runner writes
+through its ``RunContext`` (figures, tables, plans), each file atomically.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import platform
+import subprocess
+import sys
+import time
+import traceback
+from collections.abc import Iterable, Mapping
+from datetime import datetime, timezone
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from omegaconf import DictConfig, OmegaConf
+
+from framework import results
+from framework.build import build as build_component
+from framework.errors import UserError
+from framework.progress import progress
+from framework.registry import Registry
+
+MANIFEST_PACKAGES = (
+    "embodied-agents", "numpy", "numba", "torch", "hydra-core", "omegaconf", "pluggy",
+    "box2d", "filterpy", "ortools", "minizinc",
+)
+
+
+def component_rng(seed: int, name: str) -> np.random.Generator:
+    """An independent generator for one named component, derived from the run's seed.
+
+    The name is hashed stably (not with Python's salted ``hash``) so the same seed and name give the
+    same stream in every process.
+    """
+    key = int.from_bytes(hashlib.sha256(name.encode()).digest()[:8], "little")
+    return np.random.default_rng(np.random.SeedSequence(entropy=seed, spawn_key=(key,)))
+
+
+class RunContext:
+    """What a runner sees: the config, the run directory, seeded generators and atomic writers."""
+
+    def __init__(self, cfg: DictConfig, out_dir: Path, registry: Registry):
+        self.cfg = cfg
+        self.out_dir = Path(out_dir)
+        self.registry = registry
+        self.seed = int(cfg.seed)
+
+    def rng(self, name: str) -> np.random.Generator:
+        """The generator of component ``name`` (e.g. ``"learner"``, ``"sensor.ir"``) for this run's seed."""
+        return component_rng(self.seed, name)
+
+    def build(self, kind: str, node: Any, where: str | None = None, **deps: Any) -> Any:
+        return build_component(kind, node, registry=self.registry, where=where, **deps)
+
+    def progress(self, iterable: Iterable | None = None, total: int | None = None, desc: str | None = None):
+        return progress(iterable, total=total, desc=desc)
+
+    def path(self, relpath: str) -> Path:
+        return self.out_dir / relpath
+
+    def write_json(self, relpath: str, obj: Any) -> Path:
+        return results.atomic_write_json(self.path(relpath), obj)
+
+    def write_text(self, relpath: str, text: str) -> Path:
+        return results.atomic_write_text(self.path(relpath), text)
+
+    def save_figure(self, fig, relpath: str, **kwargs) -> Path:
+        return results.save_figure(fig, self.path(relpath), **kwargs)
+
+    def log(self, message: str) -> None:
+        print(message, file=sys.stderr, flush=True)
+
+
+def _git_revision() -> str | None:
+    try:
+        out = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=Path(__file__).resolve().parent, capture_output=True,
+            text=True, timeout=5,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return None
+    if out.returncode != 0:
+        return None
+    dirty = subprocess.run(
+        ["git", "status", "--porcelain", "--untracked-files=no"], cwd=Path(__file__).resolve().parent,
+        capture_output=True, text=True, timeout=5,
+    ).stdout.strip()
+    return out.stdout.strip() + ("-dirty" if dirty else "")
+
+
+def manifest(cfg: DictConfig) -> dict[str, Any]:
+    versions = {}
+    for name in MANIFEST_PACKAGES:
+        try:
+            versions[name] = version(name)
+        except PackageNotFoundError:
+            versions[name] = None
+    return {
+        "experiment": cfg.get("name"),
+        "seed": int(cfg.seed),
+        "git_revision": _git_revision(),
+        "packages": versions,
+        "python": sys.version.split()[0],
+        "host": {"name": platform.node(), "platform": platform.platform(), "cpus": os.cpu_count()},
+        "started": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "argv": sys.argv[1:],
+    }
+
+
+def write_status(out_dir: Path, status: str, **extra: Any) -> None:
+    results.atomic_write_json(out_dir / "status.json", {"status": status, **extra})
+
+
+def execute(cfg: DictConfig, out_dir: Path, registry: Registry) -> Mapping[str, Any]:
+    """Run one experiment into ``out_dir``; record FAILED with the error before re-raising."""
+    out_dir = Path(out_dir)
+    results.atomic_write_json(out_dir / "manifest.json", manifest(cfg))
+    write_status(out_dir, "RUNNING")
+    started = time.perf_counter()
+    try:
+        if cfg.get("runner") is None:
+            raise UserError("no runner configured: choose an experiment, e.g. `embodied experiment=demo`")
+        ctx = RunContext(cfg, out_dir, registry)
+        runner = ctx.build("runner", cfg.runner, where="runner")
+        metrics = dict(runner.run(ctx) or {})
+    except BaseException as error:
+        write_status(
+            out_dir, "FAILED", error=f"{type(error).__name__}: {error}",
+            user_error=isinstance(error, UserError), traceback=traceback.format_exc(),
+            seconds=round(time.perf_counter() - started, 3),
+        )
+        raise
+    results.atomic_write_json(out_dir / "metrics.json", metrics)
+    write_status(out_dir, "COMPLETED", seconds=round(time.perf_counter() - started, 3))
+    return metrics
+
+
+def resolved(cfg: DictConfig) -> DictConfig:
+    """A resolved copy without Hydra's own node."""
+    container = OmegaConf.to_container(cfg, resolve=True)
+    container.pop("hydra", None)
+    return OmegaConf.create(container)

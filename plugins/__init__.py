@@ -1,0 +1,5 @@
+"""Built-in plugins. Each module below has a ``register_components`` hook, exactly like a third-party
+plugin's; ``framework.registry`` registers them first."""
+
+DEFAULT_PLUGINS = (
+)
