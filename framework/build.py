@@ -18,9 +18,13 @@ from framework.errors import ConfigError
 from framework.registry import Component, Registry, default_registry, suggest
 
 
-def _plain(node: Any) -> dict[str, Any]:
+def _plain(node: Any, where: str) -> dict[str, Any]:
     if isinstance(node, DictConfig):
-        return OmegaConf.to_container(node, resolve=True)
+        try:
+            return OmegaConf.to_container(node, resolve=True, throw_on_missing=True)
+        except OmegaConfBaseException as error:
+            key = getattr(error, "full_key", "") or where
+            raise ConfigError(f"{where}: {key} has no value; set it on the command line ({key.split('.')[-1]}=...)") from None
     if isinstance(node, Mapping):
         return dict(node)
     raise ConfigError(f"expected a mapping with a 'plugin' key, got {type(node).__name__}: {node!r}")
@@ -55,7 +59,7 @@ def resolve(kind: str, node: Any, registry: Registry | None = None, where: str |
     """``(component, params)`` for a node, validated, without constructing anything."""
     registry = registry or default_registry()
     where = where or kind
-    params = _plain(node)
+    params = _plain(node, where)
     name = params.pop("plugin", None)
     if name is None:
         raise ConfigError(f"{where}: no 'plugin' key naming the {kind} (see `embodied plugins --kind {kind}`)")

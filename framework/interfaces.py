@@ -308,8 +308,11 @@ class Agent:
 class Runner(ABC):
     """What an experiment does: builds its parts through the context, runs, and returns metrics.
 
-    ``run`` returns a flat mapping of JSON-serialisable metrics; figures and tables are written through
-    the context so that every file lands atomically in the run directory.
+    ``run`` returns a mapping of JSON-serialisable metrics (the same config and seed must give the same
+    metrics; wall-clock timings belong in a file of their own); figures and tables are written through
+    the context so that every file lands atomically in the run directory. A runner class may define a
+    classmethod ``report_sweep(sweep: framework.sweep.SweepReport)``: it is called when a multirun of it
+    ends, to aggregate the jobs into tables and figures of the sweep folder.
     """
 
     @abstractmethod

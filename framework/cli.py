@@ -1,0 +1,161 @@
+"""The ``embodied`` command: the Hydra app, plus the small non-Hydra subcommands.
+
+    embodied experiment=NAME [key=value ...]        one run into outputs/runs/...
+    embodied -m experiment=NAME seed='range(4)'      a sweep into outputs/sweeps/...
+    embodied --cfg job experiment=NAME              print the composed config, run nothing
+    embodied plugins [--kind KIND] [--plugins-dir DIR]
+    embodied resume outputs/sweeps/DIR              rerun only the failed or missing jobs
+
+Exit codes: 0 success; 1 a run (or a job of a sweep) failed; 2 bad input (unknown plugin, bad value,
+missing file, ...), reported in one line without a traceback unless HYDRA_FULL_ERROR=1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import warnings
+from pathlib import Path
+
+from framework.errors import UserError
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
+SUBCOMMANDS = ("plugins", "resume")
+
+
+def _full_errors() -> bool:
+    return os.environ.get("HYDRA_FULL_ERROR") == "1"
+
+
+def report_error(error: BaseException, out_dir: Path | None = None) -> None:
+    if isinstance(error, UserError):
+        print(f"error: {error}", file=sys.stderr)
+        return
+    where = f"; the traceback is in {out_dir / 'status.json'}" if out_dir else ""
+    print(f"error: {type(error).__name__}: {error}{where} (HYDRA_FULL_ERROR=1 prints it)", file=sys.stderr)
+
+
+# --------------------------------------------------------------------------------------------- Hydra app
+class _Outcome:
+    """What the last job in this process ended with; ``main`` turns it into the exit code."""
+
+    code = EXIT_OK
+
+
+def run_job(cfg) -> None:
+    """Hydra's task function: one run, whose failure is recorded and never escapes into a sweep."""
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
+
+    from framework.config import check_run_config, registry_for
+    from framework.pipeline import execute
+
+    hydra_cfg = HydraConfig.get()
+    out_dir = Path(hydra_cfg.runtime.output_dir)
+    in_sweep = hydra_cfg.mode == RunMode.MULTIRUN
+    try:
+        check_run_config(cfg)
+        registry = registry_for(cfg)
+        execute(cfg, out_dir, registry)
+    except Exception as error:
+        if not (out_dir / "status.json").exists():
+            from framework.pipeline import write_status
+
+            write_status(out_dir, "FAILED", error=f"{type(error).__name__}: {error}", user_error=isinstance(error, UserError))
+        if _full_errors() and not in_sweep:
+            raise
+        prefix = f"job {hydra_cfg.job.num}: " if in_sweep else ""
+        print(prefix, end="", file=sys.stderr)
+        report_error(error, out_dir)
+        _Outcome.code = EXIT_USAGE if isinstance(error, UserError) and not in_sweep else EXIT_FAILED
+        return None
+    return None
+
+
+def _hydra_main(argv: list[str]) -> int:
+    import hydra
+
+    app = hydra.main(version_base="1.3", config_path="../conf", config_name="config")(run_job)
+    sys.argv = [sys.argv[0], *argv]
+    _Outcome.code = EXIT_OK
+    try:
+        app()
+    except SystemExit as exit_:
+        # Hydra exits with 1 on errors of its own (composition, unknown override key, missing config
+        # group option): those are bad input.
+        if exit_.code not in (0, None):
+            return EXIT_USAGE
+    from framework.sweep import SweepSummary
+
+    if SweepSummary.last_failures:
+        print(f"{SweepSummary.last_failures} job(s) failed; see {SweepSummary.last_summary}", file=sys.stderr)
+        return EXIT_FAILED
+    return _Outcome.code
+
+
+# --------------------------------------------------------------------------------------------- subcommands
+def _format_default(value) -> str:
+    import dataclasses
+
+    return "required" if value is dataclasses.MISSING else repr(value)
+
+
+def cmd_plugins(args: argparse.Namespace) -> int:
+    from framework.registry import load_registry
+
+    registry = load_registry(args.plugins_dir or (), strict=args.strict)
+    kinds = registry.kinds()
+    if args.kind and args.kind not in kinds:
+        from framework.registry import suggest
+
+        raise UserError(f"no component kind '{args.kind}'; kinds: {', '.join(kinds)}.{suggest(args.kind, kinds)}")
+    for kind in [args.kind] if args.kind else kinds:
+        print(f"{kind}:")
+        for component in registry.components(kind):
+            print(f"  {component.name}  [{component.distribution}]  {component.description}")
+            for name, type_name, default in component.parameters():
+                print(f"      {name}: {type_name} = {_format_default(default)}")
+    for plugin, distribution, error in registry.failed:
+        print(f"(not loaded: {plugin} from {distribution}: {error})")
+    return EXIT_OK
+
+
+def cmd_resume(args: argparse.Namespace) -> int:
+    from framework.sweep import resume
+
+    return EXIT_OK if resume(Path(args.sweep_dir)) else EXIT_FAILED
+
+
+def _subcommand_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="embodied", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="command", required=True)
+    plugins = sub.add_parser("plugins", help="list every registered component")
+    plugins.add_argument("--kind", help="only this kind (controller, robot, ...)")
+    plugins.add_argument("--plugins-dir", action="append", help="also load plugin modules from this folder")
+    plugins.add_argument("--strict", action="store_true", help="a plugin that fails to load is an error")
+    plugins.set_defaults(func=cmd_plugins)
+    resume_ = sub.add_parser("resume", help="rerun the failed or missing jobs of a sweep into its folder")
+    resume_.add_argument("sweep_dir")
+    resume_.set_defaults(func=cmd_resume)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv and argv[0] in SUBCOMMANDS:
+        args = _subcommand_parser().parse_args(argv)
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("default")
+                return args.func(args)
+        except UserError as error:
+            if _full_errors():
+                raise
+            report_error(error)
+            return EXIT_USAGE
+    return _hydra_main(argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

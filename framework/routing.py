@@ -1,0 +1,341 @@
+"""The data contract of the TaskPlanner role: routing instances, plans, their checks (thesis ch. 3).
+
+A robot starts at ``I``, visits every waste exactly once, never carries more than ``cap`` wastes,
+empties at a collector and ends at a collector. Vertices are numbered as in the distance matrix:
+``0`` is the start, ``1..K`` the wastes ``w0..w{K-1}``, ``K+1..K+L`` the collectors ``c0..c{L-1}``.
+
+An instance file is JSON::
+
+    {"name": str, "arena": [w, h], "start": [x, y], "wastes": [[x, y], ...],
+     "collectors": [[x, y], ...], "cap": int, "distances": [[...], ...]  # optional}
+
+A plan file is JSON: ``{"route": ["w2", "c0", ...], "cost": float, "optimal": bool,
+"solutions": [{"t": s, "cost": c}, ...]}``. ``check_plan`` is the one judge of a plan; every planner's
+output goes through it (``AnytimeRecorder`` does so for each improving plan).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from framework.errors import UserError
+from framework.interfaces import Plan, Solution
+
+#: Relative tolerance of a plan's stated cost against the cost recomputed from the instance.
+COST_RTOL = 1e-9
+
+
+class PlanError(AssertionError):
+    """A plan that violates the problem: always a planner bug, never a result."""
+
+
+@dataclass(frozen=True, eq=False)
+class RoutingInstance:
+    """One waste-collection problem; ``distance`` is float64 ``[1+K+L, 1+K+L]`` over start, wastes, collectors."""
+
+    name: str
+    arena: tuple[float, float]
+    start: tuple[float, float]
+    wastes: tuple[tuple[float, float], ...]
+    collectors: tuple[tuple[float, float], ...]
+    cap: int
+    distance: np.ndarray
+    geodesic: bool = False  # True when ``distance`` came from the file rather than Euclid
+
+    @property
+    def n_wastes(self) -> int:
+        return len(self.wastes)
+
+    @property
+    def n_collectors(self) -> int:
+        return len(self.collectors)
+
+    @property
+    def n_vertices(self) -> int:
+        return 1 + self.n_wastes + self.n_collectors
+
+    def waste_index(self, i: int) -> int:
+        """Matrix index of waste ``w{i}``."""
+        return 1 + i
+
+    def collector_index(self, j: int) -> int:
+        """Matrix index of collector ``c{j}``."""
+        return 1 + self.n_wastes + j
+
+    def vertex_name(self, index: int) -> str:
+        """``"w{i}"`` or ``"c{j}"`` for a matrix index (the start has no name in a route)."""
+        k = self.n_wastes
+        if 1 <= index <= k:
+            return f"w{index - 1}"
+        if k < index < self.n_vertices:
+            return f"c{index - 1 - k}"
+        raise ValueError(f"vertex index {index} is not a waste or a collector of {self.name}")
+
+    def vertex_index(self, name: str) -> int:
+        """Matrix index of ``"w{i}"`` / ``"c{j}"``; ``PlanError`` for anything else."""
+        kind, number = name[:1], name[1:]
+        if kind in ("w", "c") and number.isdigit():
+            i = int(number)
+            if kind == "w" and i < self.n_wastes:
+                return self.waste_index(i)
+            if kind == "c" and i < self.n_collectors:
+                return self.collector_index(i)
+        raise PlanError(f"unknown vertex '{name}' (instance {self.name} has w0..w{self.n_wastes - 1}, "
+                        f"c0..c{self.n_collectors - 1})")
+
+
+# ------------------------------------------------------------------------------------------ reading
+def _point(value: Any, what: str, source: str) -> tuple[float, float]:
+    try:
+        x, y = (float(v) for v in value)
+    except (TypeError, ValueError):
+        raise UserError(f"{source}: {what} must be a pair of numbers [x, y], got {value!r}") from None
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise UserError(f"{source}: {what} has a non-finite coordinate {value!r}")
+    return (x, y)
+
+
+def _points(value: Any, what: str, source: str) -> tuple[tuple[float, float], ...]:
+    if not isinstance(value, Sequence) or isinstance(value, str):
+        raise UserError(f"{source}: '{what}' must be a list of [x, y] points, got {value!r}")
+    return tuple(_point(p, f"{what}[{i}]", source) for i, p in enumerate(value))
+
+
+def euclidean_distances(points: np.ndarray) -> np.ndarray:
+    diff = points[:, None, :] - points[None, :, :]
+    return np.sqrt((diff**2).sum(-1))
+
+
+def instance_from_dict(d: Mapping[str, Any], source: str = "<dict>") -> RoutingInstance:
+    """Validate and build an instance; ``UserError`` naming ``source`` and the key on any problem."""
+    if not isinstance(d, Mapping):
+        raise UserError(f"{source}: an instance must be a JSON object, got {type(d).__name__}")
+    for key in ("start", "wastes", "collectors", "cap"):
+        if key not in d:
+            raise UserError(f"{source}: missing key '{key}' (an instance has name, arena, start, wastes, collectors, cap)")
+    cap = d["cap"]
+    if isinstance(cap, bool) or not isinstance(cap, (int, float)) or int(cap) != cap:
+        raise UserError(f"{source}: 'cap' must be an integer, got {cap!r}")
+    if cap < 1:
+        raise UserError(f"{source}: 'cap' must be at least 1 (the robot carries at least one waste), got {cap}")
+    start = _point(d["start"], "start", source)
+    wastes = _points(d["wastes"], "wastes", source)
+    collectors = _points(d["collectors"], "collectors", source)
+    if not wastes:
+        raise UserError(f"{source}: no wastes: an instance needs at least one waste to collect")
+    if not collectors:
+        raise UserError(f"{source}: no collectors: the robot must empty and end at a collector")
+    arena = d.get("arena")
+    if arena is None:
+        pts = np.array([start, *wastes, *collectors])
+        arena = tuple(float(v) for v in pts.max(0))
+    else:
+        arena = _point(arena, "arena", source)
+    n = 1 + len(wastes) + len(collectors)
+    if d.get("distances") is not None:
+        try:
+            distance = np.array(d["distances"], dtype=np.float64)
+        except (TypeError, ValueError):
+            raise UserError(f"{source}: 'distances' must be a {n}x{n} matrix of numbers") from None
+        if distance.shape != (n, n):
+            raise UserError(
+                f"{source}: 'distances' has shape {'x'.join(map(str, distance.shape))}, expected {n}x{n} "
+                f"(start, {len(wastes)} wastes, {len(collectors)} collectors in that order)"
+            )
+        if not np.isfinite(distance).all():
+            raise UserError(f"{source}: 'distances' has NaN or infinite entries")
+        if (distance < 0).any():
+            i, j = np.argwhere(distance < 0)[0]
+            raise UserError(f"{source}: 'distances' has a negative entry {distance[i, j]} at [{i}][{j}]")
+        geodesic = True
+    else:
+        distance = euclidean_distances(np.array([start, *wastes, *collectors], dtype=np.float64))
+        geodesic = False
+    distance.setflags(write=False)
+    return RoutingInstance(
+        name=str(d.get("name", Path(source).stem)), arena=arena, start=start, wastes=wastes,
+        collectors=collectors, cap=int(cap), distance=distance, geodesic=geodesic,
+    )
+
+
+def load_instance(path: str | Path) -> RoutingInstance:
+    """Read an instance file; ``UserError`` naming the file on any problem."""
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise UserError(f"instance file '{path}' does not exist") from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise UserError(f"instance file '{path}': {error}") from None
+    except json.JSONDecodeError as error:
+        raise UserError(f"instance file '{path}' is not valid JSON: {error}") from None
+    return instance_from_dict(data, source=str(path))
+
+
+def instance_to_dict(instance: RoutingInstance) -> dict[str, Any]:
+    out = {
+        "name": instance.name,
+        "arena": list(instance.arena),
+        "start": list(instance.start),
+        "wastes": [list(p) for p in instance.wastes],
+        "collectors": [list(p) for p in instance.collectors],
+        "cap": instance.cap,
+    }
+    if instance.geodesic:
+        out["distances"] = instance.distance.tolist()
+    return out
+
+
+def generate_instance(n_wastes: int, n_collectors: int, cap: int, seed: int, size: float = 10.0,
+                      name: str | None = None) -> RoutingInstance:
+    """Section 3.3: start and wastes uniform in a ``size`` square, collectors uniform along its boundary."""
+    rng = np.random.default_rng(seed)
+    start = rng.uniform(0, size, 2)
+    wastes = rng.uniform(0, size, (n_wastes, 2))
+    s = rng.uniform(0, 4 * size, n_collectors)  # arc length along the perimeter
+    side, t = np.floor(s / size), s % size
+    collectors = np.stack([
+        np.select([side == 0, side == 1, side == 2], [t, size, size - t], 0.0),
+        np.select([side == 0, side == 1, side == 2], [0.0, t, size], size - t),
+    ], axis=1)
+    return instance_from_dict({
+        "name": name or f"w{n_wastes}_c{n_collectors}_cap{cap}_s{seed}",
+        "arena": [size, size], "start": start.tolist(), "wastes": wastes.tolist(),
+        "collectors": collectors.tolist(), "cap": cap,
+    })
+
+
+# ------------------------------------------------------------------------------------------ plans
+def route_indices(instance: RoutingInstance, route: Sequence[str]) -> list[int]:
+    return [instance.vertex_index(v) for v in route]
+
+
+def route_names(instance: RoutingInstance, indices: Sequence[int]) -> list[str]:
+    return [instance.vertex_name(int(i)) for i in indices]
+
+
+def route_cost(instance: RoutingInstance, route: Sequence[str] | Sequence[int]) -> float:
+    """Length of start -> route[0] -> ... -> route[-1] in float64 (names or matrix indices)."""
+    idx = [0] + (route_indices(instance, route) if route and isinstance(route[0], str) else [int(i) for i in route])
+    d = instance.distance
+    return float(sum(d[a, b] for a, b in zip(idx, idx[1:])))
+
+
+def check_route(instance: RoutingInstance, route: Sequence[str]) -> None:
+    """``PlanError`` unless the route visits each waste once, respects ``cap`` and ends at a collector."""
+    if not route:
+        raise PlanError(f"empty route for {instance.name}: {instance.n_wastes} wastes are not collected")
+    k, seen, load, previous = instance.n_wastes, set(), 0, 0
+    for position, name in enumerate(route):
+        v = instance.vertex_index(name)
+        if v <= k:
+            if v in seen:
+                raise PlanError(f"waste {name} visited twice (position {position}) in {list(route)}")
+            seen.add(v)
+            load += 1
+            if load > instance.cap:
+                raise PlanError(f"capacity {instance.cap} exceeded at {name} (position {position}) in {list(route)}")
+        else:
+            if position == 0:
+                raise PlanError(f"route starts at collector {name}: the robot has nothing to empty (no arc I -> C)")
+            if previous > k:
+                raise PlanError(f"two collectors in a row at position {position} in {list(route)}")
+            load = 0
+        previous = v
+    missing = [instance.vertex_name(v) for v in range(1, k + 1) if v not in seen]
+    if missing:
+        raise PlanError(f"wastes never collected: {', '.join(missing)} in {list(route)}")
+    if previous <= k:
+        raise PlanError(f"route ends at waste {route[-1]}, not at a collector: {list(route)}")
+
+
+def check_plan(instance: RoutingInstance, plan: Plan) -> None:
+    """``PlanError`` on any violation: the route (``check_route``), a cost that is not the route's,
+    or ``solutions`` that do not improve strictly in time order and end at the plan's cost."""
+    check_route(instance, plan.route)
+    cost = route_cost(instance, plan.route)
+    if not math.isclose(plan.cost, cost, rel_tol=COST_RTOL, abs_tol=1e-9):
+        raise PlanError(f"plan states cost {plan.cost!r} but its route costs {cost!r}")
+    for a, b in zip(plan.solutions, plan.solutions[1:]):
+        if not (b.t >= a.t and b.cost < a.cost):
+            raise PlanError(f"solutions are not improving in time order: {a} then {b}")
+    if plan.solutions and not math.isclose(plan.solutions[-1].cost, plan.cost, rel_tol=COST_RTOL, abs_tol=1e-9):
+        raise PlanError(f"last solution costs {plan.solutions[-1].cost}, the plan {plan.cost}")
+
+
+def plan_to_dict(plan: Plan) -> dict[str, Any]:
+    return {
+        "route": list(plan.route), "cost": plan.cost, "optimal": plan.optimal,
+        "solutions": [{"t": s.t, "cost": s.cost} for s in plan.solutions],
+    }
+
+
+def plan_from_dict(d: Mapping[str, Any]) -> Plan:
+    return Plan(route=list(d["route"]), cost=float(d["cost"]), optimal=bool(d.get("optimal", False)),
+                solutions=[Solution(float(s["t"]), float(s["cost"])) for s in d.get("solutions", [])])
+
+
+# ------------------------------------------------------------------------------------------ anytime
+@dataclass
+class AnytimeRecorder:
+    """Keeps the best plan of one ``solve`` call: checks each offered route, timestamps improvements,
+    and calls ``on_solution`` with every improving ``Plan``.
+
+    Times are seconds since the recorder was made (the start of ``solve``).
+    """
+
+    instance: RoutingInstance
+    on_solution: Callable[[Plan], None] | None = None
+    started: float = field(default_factory=time.perf_counter)
+    best_route: list[str] | None = None
+    best_cost: float = math.inf
+    solutions: list[Solution] = field(default_factory=list)
+
+    def elapsed(self) -> float:
+        return time.perf_counter() - self.started
+
+    def remaining(self, time_limit: float) -> float:
+        return max(0.0, time_limit - self.elapsed())
+
+    def offer(self, route: Sequence[str] | Sequence[int]) -> bool:
+        """Check ``route`` (names or matrix indices); record it if strictly better. True if recorded."""
+        if route and not isinstance(route[0], str):
+            route = route_names(self.instance, route)
+        route = list(route)
+        check_route(self.instance, route)
+        cost = route_cost(self.instance, route)
+        # Costs from integer-scaled solvers can tie the incumbent up to rounding: improvements only.
+        if cost >= self.best_cost - 1e-9 * max(1.0, abs(self.best_cost)):
+            return False
+        self.best_route, self.best_cost = route, cost
+        self.solutions.append(Solution(t=self.elapsed(), cost=cost))
+        if self.on_solution is not None:
+            self.on_solution(self.plan(optimal=False))
+        return True
+
+    def plan(self, optimal: bool = False) -> Plan:
+        if self.best_route is None:
+            raise PlanError(f"no plan was found for {self.instance.name}")
+        plan = Plan(route=list(self.best_route), cost=self.best_cost, optimal=optimal, solutions=list(self.solutions))
+        check_plan(self.instance, plan)
+        return plan
+
+
+def integer_distances(instance: RoutingInstance, resolution: float = 1e5) -> tuple[np.ndarray, float]:
+    """Distances rounded to integers for integer solvers: ``(int64 matrix, scale)``, ``d_int ≈ d * scale``.
+
+    The longest arc maps to ``resolution`` units, so a route of ``n`` arcs is costed within
+    ``n / (2 * scale)`` of its true length; a solver's proof of optimality holds in this integer metric
+    (the plan's own cost is always recomputed in float64).
+    """
+    top = float(instance.distance.max())
+    scale = resolution / top if top > 0 else 1.0
+    return np.rint(instance.distance * scale).astype(np.int64), scale

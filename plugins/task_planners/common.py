@@ -1,0 +1,76 @@
+"""What every task planner shares: the greedy search order, the anytime solve skeleton, route arcs.
+
+Routes inside planners are lists of matrix indices (``framework.routing``: 0 start, 1..K wastes,
+K+1..K+L collectors); ``END`` stands for the thesis' dummy destination D in arc lists.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import abstractmethod
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from framework.errors import UserError
+from framework.interfaces import Plan, TaskPlanner
+from framework.routing import AnytimeRecorder, RoutingInstance
+
+END = -1  # the dummy destination D of an arc (c, END): the route ends at collector c
+
+
+def greedy_route(instance: RoutingInstance) -> list[int]:
+    """The thesis' search order (3.2.1): from the start go to the nearest waste; from a waste go to the
+    nearest unvisited waste while the robot has room, else to the nearest collector; from a collector
+    to the nearest waste; after the last waste, to the nearest collector. Ties: the lowest index."""
+    d, k, cap = instance.distance, instance.n_wastes, instance.cap
+    to_waste = np.array(d[:, 1:k + 1])  # writable copy; a visited waste's column becomes inf
+    nearest_collector = k + 1 + np.argmin(d[:, k + 1:], axis=1)
+    route, here, load = [], 0, 0
+    for _ in range(k):
+        if load == cap:
+            here = int(nearest_collector[here])
+            route.append(here)
+            load = 0
+        nxt = int(np.argmin(to_waste[here]))
+        to_waste[:, nxt] = np.inf
+        here = nxt + 1
+        route.append(here)
+        load += 1
+    route.append(int(nearest_collector[here]))
+    return route
+
+
+def route_arcs(route: Sequence[int]) -> list[tuple[int, int]]:
+    """Arcs of a route from the start, closed by ``(last collector, END)``."""
+    path = [0, *route]
+    return list(zip(path, path[1:])) + [(path[-1], END)]
+
+
+def check_time_limit(time_limit: float) -> float:
+    if time_limit is None or not math.isfinite(float(time_limit)) or float(time_limit) < 0:
+        raise UserError(f"time_limit must be a non-negative number of seconds, got {time_limit!r}")
+    return float(time_limit)
+
+
+class AnytimePlanner(TaskPlanner):
+    """The anytime contract in one place: the greedy plan first, then ``improve`` until the limit.
+
+    ``time_limit == 0`` returns the greedy plan marked not optimal. Subclasses implement ``improve``,
+    which offers routes to the recorder and returns True only when it proved the best one optimal.
+    """
+
+    def solve(self, instance: RoutingInstance, time_limit: float,
+              on_solution: Callable[[Plan], None] | None = None) -> Plan:
+        time_limit = check_time_limit(time_limit)
+        recorder = AnytimeRecorder(instance, on_solution)
+        recorder.offer(greedy_route(instance))
+        optimal = False
+        if time_limit > 0:
+            optimal = bool(self.improve(instance, recorder, time_limit))
+        return recorder.plan(optimal=optimal)
+
+    @abstractmethod
+    def improve(self, instance: RoutingInstance, recorder: AnytimeRecorder, time_limit: float) -> bool:
+        """Offer better routes to ``recorder`` within ``recorder.remaining(time_limit)``; True if the
+        recorder's best is proven optimal."""
