@@ -1,0 +1,269 @@
+"""The batched engine's hot loops, compiled with numba.
+
+Layout: every per-robot quantity is a flat float32 array of length ``N = R * B`` indexed
+``i = r * B + b`` (robot ``r`` of episode ``b``), so the batch index is contiguous and the innermost
+loops run over consecutive robots; that is what lets LLVM vectorise them. Static geometry is passed
+as separate coordinate arrays (segments ``ax, ay, ex, ey`` = start and direction; circles ``cx, cy, cr``).
+
+Parallelism: the kernels split the batch into blocks of ``BLOCK`` episodes and ``prange`` over them;
+each block does all of its rays and segments while its robots are hot in cache. With one thread
+(``numba.set_num_threads(1)``) the same code runs serially.
+
+No ``fastmath`` flags that assume finite values (``nnan``/``ninf``): a ray parallel to a segment divides
+by zero and the comparisons must reject the resulting inf/nan.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+BLOCK = 256
+# Reassociation, reciprocal and fused multiply-add are safe here; nnan/ninf are not (see above).
+FAST = {"nsz", "arcp", "contract", "afn", "reassoc"}
+
+
+@njit(cache=True, fastmath=FAST, error_model="numpy", inline="always")
+def _ray_block(px, py, dx, dy, best, n, sax, say, sex, sey, cx, cy, cr):
+    """Nearest hit along n rays (origins p, unit directions d) against segments and circles; in place."""
+    for s in range(sax.shape[0]):
+        ax = sax[s]
+        ay = say[s]
+        ex = sex[s]
+        ey = sey[s]
+        for j in range(n):
+            wx = ax - px[j]
+            wy = ay - py[j]
+            inv = np.float32(1.0) / (dx[j] * ey - dy[j] * ex)
+            t = (wx * ey - wy * ex) * inv
+            u = (wx * dy[j] - wy * dx[j]) * inv
+            hit = (t >= 0.0) & (u >= 0.0) & (u <= 1.0) & (t < best[j])
+            best[j] = t if hit else best[j]
+    for c in range(cx.shape[0]):
+        ccx = cx[c]
+        ccy = cy[c]
+        r2 = cr[c] * cr[c]
+        for j in range(n):
+            fx = px[j] - ccx
+            fy = py[j] - ccy
+            bb = fx * dx[j] + fy * dy[j]
+            cc = fx * fx + fy * fy - r2
+            disc = bb * bb - cc
+            t = -bb - np.sqrt(max(disc, np.float32(0.0)))
+            t = np.float32(0.0) if cc < 0.0 else t
+            hit = (disc >= 0.0) & (t >= 0.0) & (t < best[j])
+            best[j] = t if hit else best[j]
+
+
+@njit(cache=True, fastmath=FAST, error_model="numpy", parallel=False)
+def cast_rays(x, y, th, R, B, ray_cos, ray_sin, ray_ox, ray_oy, max_range,
+              sax, say, sex, sey, cx, cy, cr, robot_radius, out):
+    """Distances along K rays per robot, written to ``out[K, N]`` (float32, capped at max_range).
+
+    ``x, y, th [N]`` robot poses; ``ray_cos, ray_sin [K]`` the rays' directions relative to the heading;
+    ``ray_ox, ray_oy [K]`` their origins in the robot frame. Other robots of the same episode are
+    circles of ``robot_radius``.
+    """
+    K = ray_cos.shape[0]
+    n_blocks = (B + BLOCK - 1) // BLOCK
+    for task in range(R * n_blocks):
+        r = task // n_blocks
+        b0 = (task % n_blocks) * BLOCK
+        n = min(BLOCK, B - b0)
+        i0 = r * B + b0
+        px = np.empty(n, np.float32)
+        py = np.empty(n, np.float32)
+        dx = np.empty(n, np.float32)
+        dy = np.empty(n, np.float32)
+        best = np.empty(n, np.float32)
+        c = np.empty(n, np.float32)
+        s = np.empty(n, np.float32)
+        for j in range(n):
+            c[j] = np.cos(th[i0 + j])
+            s[j] = np.sin(th[i0 + j])
+        for k in range(K):
+            ck = ray_cos[k]
+            sk = ray_sin[k]
+            ox = ray_ox[k]
+            oy = ray_oy[k]
+            for j in range(n):
+                px[j] = x[i0 + j] + ox * c[j] - oy * s[j]
+                py[j] = y[i0 + j] + ox * s[j] + oy * c[j]
+                dx[j] = ck * c[j] - sk * s[j]
+                dy[j] = sk * c[j] + ck * s[j]
+                best[j] = max_range
+            _ray_block(px, py, dx, dy, best, n, sax, say, sex, sey, cx, cy, cr)
+            # the other robots of the same episodes
+            r2 = robot_radius * robot_radius
+            for q in range(R):
+                if q == r:
+                    continue
+                q0 = q * B + b0
+                for j in range(n):
+                    fx = px[j] - x[q0 + j]
+                    fy = py[j] - y[q0 + j]
+                    bb = fx * dx[j] + fy * dy[j]
+                    cc = fx * fx + fy * fy - r2
+                    disc = bb * bb - cc
+                    t = -bb - np.sqrt(max(disc, np.float32(0.0)))
+                    t = np.float32(0.0) if cc < 0.0 else t
+                    hit = (disc >= 0.0) & (t >= 0.0) & (t < best[j])
+                    best[j] = t if hit else best[j]
+            for j in range(n):
+                out[k, i0 + j] = best[j]
+
+
+@njit(cache=True, fastmath=FAST, error_model="numpy", inline="always")
+def _push_out(px, py, radius, sax, say, sex, sey, sinv, cx, cy, cr, slide):
+    """Overlap of one disc with the static geometry: returns (hit, corrected x, corrected y)."""
+    hit = False
+    for s in range(sax.shape[0]):
+        wx = px - sax[s]
+        wy = py - say[s]
+        u = (wx * sex[s] + wy * sey[s]) * sinv[s]
+        u = min(max(u, np.float32(0.0)), np.float32(1.0))
+        qx = wx - u * sex[s]
+        qy = wy - u * sey[s]
+        d2 = qx * qx + qy * qy
+        if d2 < radius * radius:
+            hit = True
+            if slide:
+                d = np.sqrt(d2) + np.float32(1e-9)
+                push = (radius - d) / d
+                px += qx * push
+                py += qy * push
+    for c in range(cx.shape[0]):
+        qx = px - cx[c]
+        qy = py - cy[c]
+        d2 = qx * qx + qy * qy
+        rr = radius + cr[c]
+        if d2 < rr * rr:
+            hit = True
+            if slide:
+                d = np.sqrt(d2) + np.float32(1e-9)
+                push = (rr - d) / d
+                px += qx * push
+                py += qy * push
+    return hit, px, py
+
+
+@njit(cache=True, fastmath=FAST, error_model="numpy", parallel=False)
+def step(x, y, th, vl, vr, odo, R, B, dt, axle, radius, slide,
+         sax, say, sex, sey, sinv, cx, cy, cr, crashed):
+    """Advance every robot ``dt`` seconds; resolve collisions; in place.
+
+    Kinematics are the thesis' dead-reckoning equations (section 2.3): ``ds = (sR + sL)/2``,
+    ``dth = (sR - sL)/L``, the displacement along ``th + dth/2``. ``vl, vr [N]`` are wheel-surface speeds
+    (m/s); ``odo [2, N]`` accumulates each wheel's travel (m, what an encoder counts, slipping or not).
+    A robot overlapping a wall, a cylinder or another robot is ``crashed``; with ``slide`` it is pushed
+    out along the contact normal, otherwise it keeps its previous pose.
+    """
+    n_blocks = (B + BLOCK - 1) // BLOCK
+    for task in range(n_blocks):
+        b0 = task * BLOCK
+        n = min(BLOCK, B - b0)
+        for r in range(R):
+            i0 = r * B + b0
+            for j in range(n):
+                i = i0 + j
+                sl = vl[i] * dt
+                sr = vr[i] * dt
+                odo[0, i] += sl
+                odo[1, i] += sr
+                ds = np.float32(0.5) * (sl + sr)
+                dth = (sr - sl) / axle
+                h = th[i] + np.float32(0.5) * dth
+                nx = x[i] + ds * np.cos(h)
+                ny = y[i] + ds * np.sin(h)
+                hit, nx, ny = _push_out(nx, ny, radius, sax, say, sex, sey, sinv, cx, cy, cr, slide)
+                crashed[i] = hit
+                if slide or not hit:
+                    x[i] = nx
+                    y[i] = ny
+                t = th[i] + dth
+                # keep theta in (-pi, pi]
+                if t > np.pi:
+                    t -= np.float32(2.0 * np.pi)
+                elif t <= -np.pi:
+                    t += np.float32(2.0 * np.pi)
+                th[i] = t
+        # robot-robot contacts within each episode of the block
+        two_r2 = np.float32(4.0) * radius * radius
+        for r in range(R):
+            for q in range(r + 1, R):
+                for j in range(n):
+                    i = r * B + b0 + j
+                    k = q * B + b0 + j
+                    qx = x[i] - x[k]
+                    qy = y[i] - y[k]
+                    d2 = qx * qx + qy * qy
+                    if d2 < two_r2:
+                        crashed[i] = True
+                        crashed[k] = True
+                        d = np.sqrt(d2) + np.float32(1e-9)
+                        push = np.float32(0.5) * (np.float32(2.0) * radius - d) / d
+                        x[i] += qx * push
+                        y[i] += qy * push
+                        x[k] -= qx * push
+                        y[k] -= qy * push
+
+
+@njit(cache=True, fastmath=FAST, error_model="numpy")
+def clearance(px, py, sax, say, sex, sey, sinv, cx, cy, cr):
+    """Distance (m) from each point ``px, py [M]`` to the nearest wall or cylinder surface (float64)."""
+    M = px.shape[0]
+    out = np.empty(M, np.float64)
+    for m in range(M):
+        best = np.inf
+        for s in range(sax.shape[0]):
+            wx = px[m] - sax[s]
+            wy = py[m] - say[s]
+            u = (wx * sex[s] + wy * sey[s]) * sinv[s]
+            u = min(max(u, 0.0), 1.0)
+            qx = wx - u * sex[s]
+            qy = wy - u * sey[s]
+            best = min(best, np.sqrt(qx * qx + qy * qy))
+        for c in range(cx.shape[0]):
+            qx = px[m] - cx[c]
+            qy = py[m] - cy[c]
+            best = min(best, np.sqrt(qx * qx + qy * qy) - cr[c])
+        out[m] = best
+    return out
+
+
+@njit(cache=True, fastmath=FAST, error_model="numpy")
+def blocked(ox, oy, tx, ty, sax, say, sex, sey, cx, cy, cr):
+    """Whether the straight line from each origin ``o [M]`` to its target ``t [M]`` crosses a wall or
+    cylinder (a line-of-sight test for light and landmarks)."""
+    M = ox.shape[0]
+    out = np.zeros(M, np.bool_)
+    for m in range(M):
+        dx = tx[m] - ox[m]
+        dy = ty[m] - oy[m]
+        for s in range(sax.shape[0]):
+            wx = sax[s] - ox[m]
+            wy = say[s] - oy[m]
+            den = dx * sey[s] - dy * sex[s]
+            if den == 0.0:
+                continue
+            t = (wx * sey[s] - wy * sex[s]) / den
+            u = (wx * dy - wy * dx) / den
+            if (t > 1e-6) & (t < 1.0 - 1e-6) & (u >= 0.0) & (u <= 1.0):
+                out[m] = True
+                break
+        if out[m]:
+            continue
+        for c in range(cx.shape[0]):
+            fx = ox[m] - cx[c]
+            fy = oy[m] - cy[c]
+            a = dx * dx + dy * dy
+            bb = fx * dx + fy * dy
+            cc = fx * fx + fy * fy - cr[c] * cr[c]
+            disc = bb * bb - a * cc
+            if disc < 0.0 or a == 0.0:
+                continue
+            t = (-bb - np.sqrt(disc)) / a
+            if (t > 1e-6) & (t < 1.0 - 1e-6):
+                out[m] = True
+                break
+    return out

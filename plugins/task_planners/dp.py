@@ -1,0 +1,104 @@
+"""Exact dynamic program over subsets: the oracle of the tests (small instances only).
+
+State ``(S, j, l)``: the wastes ``S`` are collected, the robot stands at waste ``j`` carrying ``l``
+wastes. From there it goes to an uncollected waste ``k`` directly (``l < cap``, load ``l + 1``) or via
+the collector that minimises ``d(j, c) + d(c, k)`` (load 1); it ends via the collector nearest to the
+last waste. Visiting two collectors in a row never helps (there is no arc between collectors), so
+this enumerates every route. Time ``O(2^K K^2 cap)``, memory ``2^K K cap`` float64.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from framework.errors import UserError
+from framework.routing import AnytimeRecorder, RoutingInstance
+from plugins.task_planners.common import AnytimePlanner
+
+
+@numba.njit(cache=True)
+def _fill(direct, via, start, cap):
+    k = direct.shape[0]
+    f = np.full((1 << k, k, cap), np.inf)
+    for j in range(k):
+        f[1 << j, j, 0] = start[j]
+    for s in range(1, 1 << k):
+        for j in range(k):
+            if not (s >> j) & 1:
+                continue
+            for l in range(cap):
+                v = f[s, j, l]
+                if v == np.inf:
+                    continue
+                for n in range(k):
+                    if (s >> n) & 1:
+                        continue
+                    t = s | (1 << n)
+                    if l + 1 < cap:
+                        c = v + direct[j, n]
+                        if c < f[t, n, l + 1]:
+                            f[t, n, l + 1] = c
+                    c = v + via[j, n]
+                    if c < f[t, n, 0]:
+                        f[t, n, 0] = c
+    return f
+
+
+def dp_route(instance: RoutingInstance, max_states: float = 2e7) -> list[int]:
+    """An optimal route (matrix indices); ``UserError`` when ``2^K K cap`` exceeds ``max_states``."""
+    d, k, cap = instance.distance, instance.n_wastes, instance.cap
+    cap = min(cap, k)  # a load above K never occurs
+    states = (1 << k) * k * cap
+    if states > max_states:
+        raise UserError(f"dp: {k} wastes with cap {cap} need {states:.3g} states (> max_states={max_states:.3g}); "
+                        "use an anytime planner such as cpsat_circuit for instances this large")
+    wastes = np.arange(1, k + 1)
+    collectors = np.arange(k + 1, instance.n_vertices)
+    direct = d[np.ix_(wastes, wastes)]
+    through = d[wastes][:, collectors][:, :, None] + d[collectors][:, wastes][None, :, :]  # [j, c, n]
+    via, via_c = through.min(axis=1), collectors[through.argmin(axis=1)]
+    end, end_c = d[np.ix_(wastes, collectors)].min(axis=1), collectors[d[np.ix_(wastes, collectors)].argmin(axis=1)]
+    f = _fill(np.ascontiguousarray(direct), np.ascontiguousarray(via), np.ascontiguousarray(d[0, wastes]), cap)
+
+    full = (1 << k) - 1
+    totals = f[full] + end[:, None]
+    j, l = np.unravel_index(int(np.argmin(totals)), totals.shape)
+    reversed_route = [int(end_c[j]), int(wastes[j])]
+    s, value = full, f[full, j, l]
+    while s != 1 << j:  # walk back: the predecessor whose value plus the arc equals this value exactly
+        prev = s & ~(1 << j)
+        found = False
+        for i in range(k):
+            if not (prev >> i) & 1:
+                continue
+            if l > 0 and f[prev, i, l - 1] + direct[i, j] == value:
+                s, j, l, value, found = prev, i, l - 1, f[prev, i, l - 1], True
+                reversed_route.append(int(wastes[i]))
+                break
+            if l == 0:
+                lp = int(np.argmax(f[prev, i] + via[i, j] == value)) if (f[prev, i] + via[i, j] == value).any() else -1
+                if lp >= 0:
+                    reversed_route.extend([int(via_c[i, j]), int(wastes[i])])
+                    s, j, l, value, found = prev, i, lp, f[prev, i, lp], True
+                    break
+        assert found, "dp back-tracking lost the optimal route"
+    return reversed_route[::-1]
+
+
+@dataclass
+class DpConfig:
+    max_states: float = 2e7  # 2^K * K * cap; 2e7 states are 160 MB
+
+
+class DpPlanner(AnytimePlanner):
+    """Exact subset DP (numba): optimal for small instances; ignores the time limit once started."""
+
+    def __init__(self, max_states: float = 2e7):
+        self.max_states = max_states
+
+    def improve(self, instance: RoutingInstance, recorder: AnytimeRecorder, time_limit: float) -> bool:
+        recorder.offer(dp_route(instance, self.max_states))
+        return True

@@ -1,0 +1,48 @@
+"""Shared test helpers: running the `embodied` command as a user would, in a subprocess."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+FIXTURE_PLUGINS = ROOT / "tests" / "fixtures" / "plugins"
+FIXTURE_CONF = ROOT / "tests" / "fixtures" / "conf"
+
+
+class CliResult:
+    def __init__(self, completed: subprocess.CompletedProcess):
+        self.returncode = completed.returncode
+        self.stdout = completed.stdout
+        self.stderr = completed.stderr
+
+    def __repr__(self):
+        return f"<exit {self.returncode}>\nstdout:\n{self.stdout}\nstderr:\n{self.stderr}"
+
+
+def run_cli(*args: str, cwd: Path | None = None, env: dict | None = None, timeout: float = 300) -> CliResult:
+    full_env = {**os.environ, "EMBODIED_NO_PROGRESS": "1", **(env or {})}
+    full_env.pop("HYDRA_FULL_ERROR", None) if "HYDRA_FULL_ERROR" not in (env or {}) else None
+    completed = subprocess.run(
+        [sys.executable, "-m", "framework.cli", *args], cwd=cwd or ROOT, env=full_env,
+        capture_output=True, text=True, timeout=timeout,
+    )
+    return CliResult(completed)
+
+
+def read_json(path: Path):
+    return json.loads(Path(path).read_text())
+
+
+@pytest.fixture
+def cli():
+    return run_cli
+
+
+@pytest.fixture
+def toy_args():
+    """Overrides selecting the toy runner from the fixture plugin folder."""
+    return [f"plugins.paths=[{FIXTURE_PLUGINS}]", "+runner.plugin=toy"]
