@@ -35,15 +35,21 @@ run: setup
 	$(VENV)/bin/embodied experiment=demo
 
 test: setup
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -m "not ray"
 
 bench: setup
 	$(PY) bench/world.py
 	$(PY) bench/routing.py
 
+# Ray conflicts with joblib's cloudpickle, so it gets an environment of its own.
+RAY_VENV := .venv-ray
 ray-test: setup
-	$(PIP) install -q -e '.[ray]'
-	$(PY) -m pytest -q -m ray tests/test_ray_launcher.py
+	@test -x $(RAY_VENV)/bin/python || $(PYTHON) -m venv $(RAY_VENV)
+	$(RAY_VENV)/bin/pip install -q --upgrade pip
+	$(RAY_VENV)/bin/pip install -q $(TORCH_PIN)
+	$(RAY_VENV)/bin/pip install -q -e '.[dev,ray]' --config-settings editable_mode=compat
+	$(RAY_VENV)/bin/pip install -q -e examples/embodied-hello
+	$(RAY_VENV)/bin/python -m pytest -q -m ray tests/core/test_ray_launcher.py
 
 clean:
-	rm -rf $(VENV) outputs/runs outputs/sweeps
+	rm -rf $(VENV) $(RAY_VENV) outputs/runs outputs/sweeps

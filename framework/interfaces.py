@@ -75,10 +75,11 @@ class Robot(ABC):
     sensors: Mapping[str, Sensor]
 
     @abstractmethod
-    def wheel_speeds(self, commands: np.ndarray) -> np.ndarray:
+    def wheel_speeds(self, commands: np.ndarray, source: str | None = None) -> np.ndarray:
         """``commands[B, R, 2]`` (left, right) in motor units -> wheel-surface speeds ``[B, R, 2]`` m/s.
 
-        Raises ``ValueError`` on NaN or on commands outside ``[-max_wheel_speed, max_wheel_speed]``.
+        Raises ``ValueError`` (a ``UserError`` too) on NaN or on commands outside
+        ``[-max_wheel_speed, max_wheel_speed]``; ``source`` (e.g. ``"controller 'mlp'"``) names who sent them.
         """
 
     def observe(self, world: World) -> np.ndarray:
@@ -117,6 +118,41 @@ class World(ABC):
         ``angles[K]`` are relative to each robot's heading; ``offsets[K, 2]`` are the rays' origins in
         the robot frame (x forward, y left).
         """
+
+    # The queries below serve the sensors beyond rays (``framework.world.base.ArenaWorld`` implements
+    # them once for every engine). ``arena`` is the static ``framework.world.arena.Arena``.
+    arena: Any
+    robot_radius: float
+
+    @property
+    @abstractmethod
+    def odometer(self) -> np.ndarray:
+        """Cumulative wheel travel ``[B, R, 2]`` (left, right; m) since ``reset``, as the encoders count it
+        (the commanded wheel turns, whether the robot moved or was stopped by a wall)."""
+
+    @abstractmethod
+    def in_zones(self, points: np.ndarray | None = None) -> np.ndarray:
+        """``bool[B, R, Z]``: each robot's centre (or ``points[B, R, 2]``) inside each arena zone."""
+
+    @abstractmethod
+    def on_floor(self, offsets: np.ndarray) -> np.ndarray:
+        """``bool[B, R, K]``: points at ``offsets[K, 2]`` (robot frame, m) inside a zone painted on the floor."""
+
+    @abstractmethod
+    def light_sources(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(positions[B, Q, 3] (x, y, height; m), intensities[Q], carrier[Q])``; carrier is the robot
+        index carrying the bulb, -1 for a fixed light."""
+
+    @abstractmethod
+    def line_of_sight(self, origins: np.ndarray, targets: np.ndarray) -> np.ndarray:
+        """``bool[...]``: no wall or obstacle between each origin and target ``[..., 2]`` (m)."""
+
+    def sensor_points(self, offsets: np.ndarray) -> np.ndarray:
+        """World coordinates ``[B, R, K, 2]`` (m) of points at ``offsets[K, 2]`` in each robot's frame."""
+        poses = np.asarray(self.poses, dtype=np.float64)
+        c, s = np.cos(poses[..., 2:3]), np.sin(poses[..., 2:3])
+        ox, oy = np.asarray(offsets, dtype=np.float64)[:, 0], np.asarray(offsets, dtype=np.float64)[:, 1]
+        return np.stack([poses[..., 0:1] + ox * c - oy * s, poses[..., 1:2] + ox * s + oy * c], axis=-1)
 
 
 # ------------------------------------------------------------------------------------------- behaviour
