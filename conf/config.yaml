@@ -28,6 +28,7 @@ hydra:
     dir: outputs/sweeps/${now:%Y-%m-%d_%H-%M-%S}_${name}
     subdir: ${hydra.job.num}
   job:
+    name: ${name}   # names the run's log file
     chdir: false
   callbacks:
     summary:

@@ -142,3 +142,17 @@ def test_resume_reruns_only_failed_and_missing_jobs(cli, toy_args, tmp_path):
 def test_resume_of_a_folder_that_is_no_sweep(cli, tmp_path):
     result = cli("resume", str(tmp_path))
     assert result.returncode == 2 and "not a sweep folder" in result.stderr, result
+
+
+def test_plugin_failing_at_import_is_a_warning_and_the_run_goes_on(cli, tmp_path):
+    from tests.conftest import FIXTURE_PLUGINS
+
+    broken = tmp_path / "broken"
+    broken.mkdir()
+    (broken / "needs_gpu.py").write_text("import a_package_that_is_not_installed\n")
+    args = [f"plugins.paths=[{FIXTURE_PLUGINS},{broken}]", "+runner.plugin=toy"]
+    result = cli(*args, f"hydra.run.dir={tmp_path / 'r'}")
+    assert result.returncode == 0, result
+    assert "warning: plugin '" in result.stderr and "needs_gpu.py' from local folder failed to load: ModuleNotFoundError" in result.stderr
+    strict = cli(*args, "plugins.strict=true", f"hydra.run.dir={tmp_path / 's'}")
+    assert strict.returncode == 2 and "plugins.strict=true" in strict.stderr and "Traceback" not in strict.stderr, strict

@@ -1,0 +1,104 @@
+"""The batched engine: all episodes and robots stepped by one compiled call per operation.
+
+State is float32 structure-of-arrays ``x, y, th [N]`` with ``N = R * B`` and index ``r * B + b`` (batch
+contiguous). ``step`` is one kernel call (kinematics, walls, cylinders, robot-robot contacts);
+``cast_rays`` is one kernel call (all rays against all walls, cylinders and the other robots).
+See ``framework.world.kernels`` for the loops and bench/world.py for the speed.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from framework.world import kernels
+from framework.world.base import ArenaWorld
+
+
+class BatchedWorld(ArenaWorld):
+    """B episodes of R differential-drive robots as array operations (numba kernels, one thread)."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        n = self.n_envs * self.n_robots
+        self._x = np.zeros(n, np.float32)
+        self._y = np.zeros(n, np.float32)
+        self._th = np.zeros(n, np.float32)
+        self._odo = np.zeros((2, n), np.float32)  # float32 per step, summed into the float64 odometer lazily
+        self._crashed = np.zeros(n, np.bool_)
+        self._vl = np.zeros(n, np.float32)
+        self._vr = np.zeros(n, np.float32)
+        self._rays: dict[tuple, tuple] = {}
+        self._f32 = dict(dt=np.float32(self.dt), axle=np.float32(self.axle), radius=np.float32(self.robot_radius))
+
+    # ---------------------------------------------------------------------------------------- state
+    def _flat(self, a: np.ndarray) -> np.ndarray:
+        """``[B, R]`` -> ``[R * B]`` in the kernel's order."""
+        return np.ascontiguousarray(np.asarray(a).T, dtype=np.float32).reshape(-1)
+
+    def _place(self, poses: np.ndarray) -> None:
+        self._x[:] = self._flat(poses[..., 0])
+        self._y[:] = self._flat(poses[..., 1])
+        self._th[:] = self._flat(np.arctan2(np.sin(poses[..., 2]), np.cos(poses[..., 2])))
+        self._odo[:] = 0.0
+        self._crashed[:] = False
+
+    @property
+    def poses(self) -> np.ndarray:
+        R, B = self.n_robots, self.n_envs
+        return np.stack([self._x.reshape(R, B).T, self._y.reshape(R, B).T, self._th.reshape(R, B).T], axis=-1)
+
+    @property
+    def odometer(self) -> np.ndarray:
+        R, B = self.n_robots, self.n_envs
+        return self._odo.reshape(2, R, B).transpose(2, 1, 0).astype(np.float64)
+
+    @property
+    def crashed(self) -> np.ndarray:
+        """``bool[B, R]`` of the last step."""
+        return self._crashed.reshape(self.n_robots, self.n_envs).T
+
+    # ---------------------------------------------------------------------------------------- dynamics
+    def step(self, wheel_speeds: np.ndarray) -> np.ndarray:
+        ws = np.asarray(wheel_speeds, dtype=np.float32)
+        if self.n_robots == 1:
+            self._vl[:] = ws[:, 0, 0]
+            self._vr[:] = ws[:, 0, 1]
+        else:
+            self._vl[:] = ws[..., 0].T.reshape(-1)
+            self._vr[:] = ws[..., 1].T.reshape(-1)
+        return self.step_flat(self._vl, self._vr)
+
+    def step_flat(self, vl: np.ndarray, vr: np.ndarray) -> np.ndarray:
+        """``step`` for wheel speeds already in the kernel's order (``float32[R * B]`` each, m/s)."""
+        g, f = self.geometry, self._f32
+        kernels.step(self._x, self._y, self._th, vl, vr, self._odo, self.n_robots, self.n_envs,
+                     f["dt"], f["axle"], f["radius"], self.collision == "slide",
+                     g.ax, g.ay, g.ex, g.ey, g.sinv, g.cx, g.cy, g.cr, self._crashed)
+        return self.crashed
+
+    # ---------------------------------------------------------------------------------------- sensing
+    def _ray_setup(self, angles: np.ndarray, offsets: np.ndarray) -> tuple:
+        key = (np.asarray(angles).tobytes(), np.asarray(offsets).tobytes())
+        setup = self._rays.get(key)
+        if setup is None:
+            a = np.asarray(angles, dtype=np.float64).reshape(-1)
+            o = np.asarray(offsets, dtype=np.float64).reshape(-1, 2)
+            f32 = lambda v: np.ascontiguousarray(v, dtype=np.float32)  # noqa: E731
+            out = np.empty((len(a), self.n_robots * self.n_envs), np.float32)
+            setup = (f32(np.cos(a)), f32(np.sin(a)), f32(o[:, 0]), f32(o[:, 1]), out)
+            self._rays[key] = setup
+        return setup
+
+    def cast_rays_flat(self, angles: np.ndarray, offsets: np.ndarray, max_range: float) -> np.ndarray:
+        """``cast_rays`` in the kernel's layout: ``float32[K, R * B]`` (reused buffer; copy to keep)."""
+        rc, rs, ox, oy, out = self._ray_setup(angles, offsets)
+        g = self.geometry
+        kernels.cast_rays(self._x, self._y, self._th, self.n_robots, self.n_envs, rc, rs, ox, oy,
+                          np.float32(max_range), g.ax, g.ay, g.ex, g.ey, g.cx, g.cy, g.cr,
+                          self._f32["radius"], out)
+        return out
+
+    def cast_rays(self, angles: np.ndarray, offsets: np.ndarray, max_range: float) -> np.ndarray:
+        out = self.cast_rays_flat(angles, offsets, max_range)
+        K = out.shape[0]
+        return out.reshape(K, self.n_robots, self.n_envs).transpose(2, 1, 0).copy()
