@@ -15,7 +15,7 @@ $(STAMP): pyproject.toml examples/embodied-hello/pyproject.toml
 	$(PIP) install -q --upgrade pip
 	@# torch first and pinned: 2.13.0 is the local CPU wheel; an unpinned torch pulls a multi-GB CUDA build.
 	$(PIP) install -q $(TORCH_PIN)
-	$(PIP) install -q -e '.[dev,bench]' --config-settings editable_mode=compat
+	$(PIP) install -q -e '.[dev,bench]'
 	$(PIP) install -q -e examples/embodied-hello
 	@$(MAKE) --no-print-directory minizinc
 	@touch $(STAMP)
@@ -47,7 +47,7 @@ ray-test: setup
 	@test -x $(RAY_VENV)/bin/python || $(PYTHON) -m venv $(RAY_VENV)
 	$(RAY_VENV)/bin/pip install -q --upgrade pip
 	$(RAY_VENV)/bin/pip install -q $(TORCH_PIN)
-	$(RAY_VENV)/bin/pip install -q -e '.[dev,ray]' --config-settings editable_mode=compat
+	$(RAY_VENV)/bin/pip install -q -e '.[dev,ray]'
 	$(RAY_VENV)/bin/pip install -q -e examples/embodied-hello
 	$(RAY_VENV)/bin/python -m pytest -q -m ray tests/core/test_ray_launcher.py
 

@@ -66,9 +66,21 @@ def registry_for(cfg: DictConfig) -> Registry:
     return _REGISTRIES[key]
 
 
+def experiment_names() -> list[str]:
+    """The experiments on Hydra's search path (conf/experiment and plugin packages)."""
+    from hydra.core.global_hydra import GlobalHydra
+
+    if not GlobalHydra.instance().is_initialized():
+        return []
+    return sorted(GlobalHydra.instance().config_loader().get_group_options("experiment"))
+
+
 def check_run_config(cfg: DictConfig) -> None:
     """Fail fast, before anything is built: root keys, then every component node's schema."""
     _check_root(cfg)
+    if cfg.get("runner") is None:
+        names = ", ".join(experiment_names()) or "none found"
+        raise ConfigError(f"nothing to run: choose an experiment with `embodied experiment=NAME` (experiments: {names})")
     registry = registry_for(cfg)
     for key, kind in ROLE_KINDS.items():
         node = cfg.get(key)

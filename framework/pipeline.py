@@ -127,8 +127,6 @@ def execute(cfg: DictConfig, out_dir: Path, registry: Registry) -> Mapping[str, 
     write_status(out_dir, "RUNNING")
     started = time.perf_counter()
     try:
-        if cfg.get("runner") is None:
-            raise UserError("no runner configured: choose an experiment, e.g. `embodied experiment=demo`")
         ctx = RunContext(cfg, out_dir, registry)
         runner = ctx.build("runner", cfg.runner, where="runner")
         metrics = dict(runner.run(ctx) or {})

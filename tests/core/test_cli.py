@@ -156,3 +156,9 @@ def test_plugin_failing_at_import_is_a_warning_and_the_run_goes_on(cli, tmp_path
     assert "warning: plugin '" in result.stderr and "needs_gpu.py' from local folder failed to load: ModuleNotFoundError" in result.stderr
     strict = cli(*args, "plugins.strict=true", f"hydra.run.dir={tmp_path / 's'}")
     assert strict.returncode == 2 and "plugins.strict=true" in strict.stderr and "Traceback" not in strict.stderr, strict
+
+
+def test_no_experiment_lists_the_experiments(cli, tmp_path):
+    result = cli(f"hydra.run.dir={tmp_path / 'r'}")
+    assert result.returncode == 2, result
+    assert "nothing to run: choose an experiment" in result.stderr and "Traceback" not in result.stderr
