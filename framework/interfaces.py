@@ -49,6 +49,21 @@ class Sensor(ABC):
         """Current readings, ``float32[B, R, spec.channels]`` within ``[spec.low, spec.high]``."""
 
 
+class Preprocessor(ABC):
+    """A fixed transform between sensors and a controller (or a controller and the motors).
+
+    ``__call__(values[..., n_in]) -> [..., size(n_in)]``; no state, no noise (thesis section 1.4's
+    perception table, sensor pairing, motor quantisation).
+    """
+
+    @abstractmethod
+    def size(self, n_in: int) -> int:
+        """Output width for ``n_in`` input channels (raises ``ConfigError`` if it cannot take them)."""
+
+    @abstractmethod
+    def __call__(self, values: np.ndarray) -> np.ndarray: ...
+
+
 @dataclass(frozen=True)
 class RobotBody:
     """A differential-drive body.
@@ -81,6 +96,11 @@ class Robot(ABC):
         Raises ``ValueError`` (a ``UserError`` too) on NaN or on commands outside
         ``[-max_wheel_speed, max_wheel_speed]``; ``source`` (e.g. ``"controller 'mlp'"``) names who sent them.
         """
+
+    def reset(self, rng: np.random.Generator) -> None:
+        """Start an episode: every sensor gets its own generator spawned from ``rng`` (in sensor order)."""
+        for sensor, child in zip(self.sensors.values(), rng.spawn(len(self.sensors))):
+            sensor.reset(child)
 
     def observe(self, world: World) -> np.ndarray:
         """All sensor readings side by side: ``float32[B, R, sum(channels)]``."""

@@ -2,4 +2,10 @@
 plugin's; ``framework.registry`` registers them first."""
 
 DEFAULT_PLUGINS = (
+    "plugins.robots",
+    "plugins.sensors",
+    "plugins.worlds",
+    "plugins.controllers.braitenberg",
+    "plugins.runners.simulate",
+    "plugins.task_planners",
 )

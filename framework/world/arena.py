@@ -72,6 +72,8 @@ class Arena:
     boxes: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))  # solid rectangles (x, y, w, h)
     note: str = ""
     grid: Any = None  # the OccupancyGrid the walls came from, if any
+    n_explicit_segments: int | None = None  # segments[:n] are drawn walls, the rest come from the grid
+    unknown_blocked: bool = True            # grid cells of unknown occupancy count as walls
 
     @property
     def size(self) -> tuple[float, float]:
@@ -213,7 +215,10 @@ def arena_from_mapping(data: Any, source: str = "arena", base: Path | None = Non
         from framework.world.grid import read_map
 
         grid = read_map(_resolve_map(data["map"], base, source))
-        walls.append(grid.wall_segments(unknown_blocked=str(data.get("unknown", "occupied")) == "occupied"))
+        unknown_mode = str(data.get("unknown", "occupied"))
+        if unknown_mode not in ("occupied", "free"):
+            raise _fail(source, f"unknown must be 'occupied' or 'free', got '{unknown_mode}'")
+        unknown_blocked = unknown_mode == "occupied"
         bounds = grid.bounds
     elif "size" in data:
         w, h = (v * scale for v in _numbers(data["size"], 2, "size", source))
@@ -224,6 +229,9 @@ def arena_from_mapping(data: Any, source: str = "arena", base: Path | None = Non
         raise _fail(source, "an arena needs a 'size' [width, height] or a 'map'")
     if data.get("boundary", grid is None):
         walls.append(rectangle_walls(*bounds))
+    n_explicit = sum(len(w) for w in walls)
+    if grid is not None:  # the map's walls go last, so ray casting can use the grid for them
+        walls.append(grid.wall_segments(unknown_blocked=unknown_blocked))
     segments = np.concatenate(walls, axis=0)
     degenerate = np.hypot(segments[:, 2] - segments[:, 0], segments[:, 3] - segments[:, 1]) <= 0
     if degenerate.any():
@@ -239,7 +247,8 @@ def arena_from_mapping(data: Any, source: str = "arena", base: Path | None = Non
         name=str(data.get("name", Path(source).stem)), source=source, bounds=tuple(float(b) for b in bounds),
         segments=segments, circles=circles, zones=_zones(data, source, scale), landmarks=landmarks,
         landmark_colours=colours, lights=_lights(data, source, scale), start_poses=starts,
-        boxes=boxes, note=str(data.get("note", "")), grid=grid,
+        boxes=boxes, note=str(data.get("note", "")), grid=grid, n_explicit_segments=n_explicit,
+        unknown_blocked=grid is None or unknown_blocked,
     )
     x0, y0, x1, y1 = arena.bounds
     outside = (starts[:, 0] < x0) | (starts[:, 0] > x1) | (starts[:, 1] < y0) | (starts[:, 1] > y1)

@@ -44,7 +44,7 @@ class ArenaWorld(World):
         light_intensity: float = 1.0,
         where: str = "world",
     ):
-        self.arena = arena if isinstance(arena, Arena) else load_arena(arena, where=f"{where}.arena")
+        self.arena = arena if isinstance(arena, Arena) else load_arena(arena, where=f"{where}: arena")
         self.where = where
         if n_envs < 1 or n_robots < 1:
             raise UserError(f"{where}: n_envs and n_robots must be at least 1, got {n_envs}, {n_robots}")

@@ -94,8 +94,8 @@ class BatchedWorld(ArenaWorld):
         rc, rs, ox, oy, out = self._ray_setup(angles, offsets)
         g = self.geometry
         kernels.cast_rays(self._x, self._y, self._th, self.n_robots, self.n_envs, rc, rs, ox, oy,
-                          np.float32(max_range), g.ax, g.ay, g.ex, g.ey, g.cx, g.cy, g.cr,
-                          self._f32["radius"], out)
+                          np.float32(max_range), *g.ray_walls, g.cx, g.cy, g.cr, self._f32["radius"], out,
+                          g.grid, *g.grid_origin, g.grid_res, g.use_grid)
         return out
 
     def cast_rays(self, angles: np.ndarray, offsets: np.ndarray, max_range: float) -> np.ndarray:

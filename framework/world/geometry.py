@@ -20,6 +20,19 @@ class StaticGeometry:
         self.sinv = f32(1.0 / np.maximum((seg[:, 2] - seg[:, 0]) ** 2 + (seg[:, 3] - seg[:, 1]) ** 2, 1e-18))
         circ = np.asarray(arena.circles, dtype=np.float64).reshape(-1, 3)
         self.cx, self.cy, self.cr = f32(circ[:, 0]), f32(circ[:, 1]), f32(circ[:, 2])
+        # Rays: a map's walls are traversed on its grid; only the drawn walls are tested as segments.
+        grid = arena.grid
+        n = len(seg) if grid is None or arena.n_explicit_segments is None else arena.n_explicit_segments
+        self.ray_walls = (self.ax[:n].copy(), self.ay[:n].copy(), self.ex[:n].copy(), self.ey[:n].copy())
+        if grid is not None:
+            self.grid = np.ascontiguousarray(grid.blocked(arena.unknown_blocked), dtype=np.uint8)
+            self.grid_origin = (np.float32(grid.origin[0]), np.float32(grid.origin[1]))
+            self.grid_res = np.float32(grid.resolution)
+        else:
+            self.grid = np.zeros((1, 1), np.uint8)
+            self.grid_origin = (np.float32(0), np.float32(0))
+            self.grid_res = np.float32(1)
+        self.use_grid = grid is not None
 
     def walls(self):
         return self.ax, self.ay, self.ex, self.ey
@@ -66,6 +79,6 @@ class StaticGeometry:
             h, w = grid.shape
             valid = (row >= 0) & (row < h) & (col >= 0) & (col < w)
             free = np.zeros(pts.shape[:-1], dtype=bool)
-            free[valid] = ~grid.blocked(unknown_blocked=True)[row[valid], col[valid]]
+            free[valid] = ~grid.blocked(self.arena.unknown_blocked)[row[valid], col[valid]]
             out |= ~free
         return out

@@ -55,14 +55,51 @@ def _ray_block(px, py, dx, dy, best, n, sax, say, sex, sey, cx, cy, cr):
             best[j] = t if hit else best[j]
 
 
+@njit(cache=True, fastmath=FAST, error_model="numpy", inline="always")
+def _grid_ray(px, py, dx, dy, max_range, blocked, gx0, gy0, res):
+    """Distance along one ray to the first blocked cell of an occupancy grid (Amanatides-Woo traversal);
+    outside the grid counts as blocked. ``blocked[H, W]`` uint8 with row 0 at ``gy0``."""
+    H, W = blocked.shape
+    fx = (px - gx0) / res
+    fy = (py - gy0) / res
+    col = int(np.floor(fx))
+    row = int(np.floor(fy))
+    if row < 0 or row >= H or col < 0 or col >= W or blocked[row, col]:
+        return np.float32(0.0)
+    step_c = 1 if dx > 0 else -1
+    step_r = 1 if dy > 0 else -1
+    big = np.float32(3.0e38)
+    adx = abs(dx)
+    ady = abs(dy)
+    t_dc = res / adx if adx > 0 else big
+    t_dr = res / ady if ady > 0 else big
+    t_c = ((col + 1 - fx) if dx > 0 else (fx - col)) * t_dc if adx > 0 else big
+    t_r = ((row + 1 - fy) if dy > 0 else (fy - row)) * t_dr if ady > 0 else big
+    t = np.float32(0.0)
+    while t < max_range:
+        if t_c < t_r:
+            col += step_c
+            t = t_c
+            t_c += t_dc
+        else:
+            row += step_r
+            t = t_r
+            t_r += t_dr
+        if row < 0 or row >= H or col < 0 or col >= W or blocked[row, col]:
+            return min(t, max_range)
+    return max_range
+
+
 @njit(cache=True, fastmath=FAST, error_model="numpy", parallel=False)
 def cast_rays(x, y, th, R, B, ray_cos, ray_sin, ray_ox, ray_oy, max_range,
-              sax, say, sex, sey, cx, cy, cr, robot_radius, out):
+              sax, say, sex, sey, cx, cy, cr, robot_radius, out,
+              grid, gx0, gy0, res, use_grid):
     """Distances along K rays per robot, written to ``out[K, N]`` (float32, capped at max_range).
 
     ``x, y, th [N]`` robot poses; ``ray_cos, ray_sin [K]`` the rays' directions relative to the heading;
     ``ray_ox, ray_oy [K]`` their origins in the robot frame. Other robots of the same episode are
-    circles of ``robot_radius``.
+    circles of ``robot_radius``. With ``use_grid`` the rays also stop at the blocked cells of ``grid``
+    (a map's walls, traversed cell by cell instead of testing tens of thousands of segments).
     """
     K = ray_cos.shape[0]
     n_blocks = (B + BLOCK - 1) // BLOCK
@@ -93,6 +130,9 @@ def cast_rays(x, y, th, R, B, ray_cos, ray_sin, ray_ox, ray_oy, max_range,
                 dy[j] = sk * c[j] + ck * s[j]
                 best[j] = max_range
             _ray_block(px, py, dx, dy, best, n, sax, say, sex, sey, cx, cy, cr)
+            if use_grid:
+                for j in range(n):
+                    best[j] = min(best[j], _grid_ray(px[j], py[j], dx[j], dy[j], best[j], grid, gx0, gy0, res))
             # the other robots of the same episodes
             r2 = robot_radius * robot_radius
             for q in range(R):

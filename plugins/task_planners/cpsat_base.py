@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from ortools.sat.python import cp_model
 
 from framework.routing import AnytimeRecorder, RoutingInstance, integer_distances
-from plugins.task_planners.common import AnytimePlanner
+from plugins.task_planners.common import END, AnytimePlanner, route_arcs
 
 Arc = tuple[int, int]
 ValueFn = Callable[[cp_model.IntVar], int]
@@ -28,6 +28,42 @@ class CpSatConfig:
     seed: int = 0                 # CP-SAT random seed
     resolution: float = 100000.0  # the longest arc in integer units (framework.routing.integer_distances)
     log: bool = False             # CP-SAT's search log on stdout
+
+
+@dataclass(frozen=True)
+class Neighbourhood:
+    """An LNS move (3.2.3): ``route`` without the ``length`` consecutive arcs from arc ``cut`` on.
+
+    Arcs are those of ``common.route_arcs`` (start first, ``(last collector, END)`` last); every
+    other arc stays. ``prefix`` ends at the vertex before the gap, ``suffix`` starts after it.
+    """
+
+    route: tuple[int, ...]
+    cut: int
+    length: int
+
+    @property
+    def path(self) -> list[int]:
+        return [0, *self.route, END]
+
+    @property
+    def kept_arcs(self) -> list[Arc]:
+        arcs = route_arcs(self.route)
+        return arcs[:self.cut] + arcs[self.cut + self.length:]
+
+    @property
+    def removed_arcs(self) -> list[Arc]:
+        return route_arcs(self.route)[self.cut:self.cut + self.length]
+
+    @property
+    def prefix(self) -> list[int]:
+        """The path from the start to the vertex before the gap (the start included)."""
+        return self.path[:self.cut + 1]
+
+    @property
+    def suffix(self) -> list[int]:
+        """The path from the vertex after the gap to END (END included)."""
+        return self.path[self.cut + self.length:]
 
 
 class BuiltModel:
@@ -46,6 +82,21 @@ class BuiltModel:
     def hint(self, route: Sequence[int]) -> None:
         """Add ``route`` as a complete solution hint."""
 
+    @abstractmethod
+    def arc_used(self, a: int, b: int) -> list[list]:
+        """Conjunctions of literals, any of which true means the route uses arc ``(a, b)``."""
+
+    def forbid_together(self, arcs: Sequence[Arc]) -> None:
+        """The route may not use all of ``arcs`` (the LNS asks a repair to differ from the removed path)."""
+        flags = []
+        for a, b in arcs:
+            flag = self.model.NewBoolVar(f"uses{a}_{b}")
+            for conjunction in self.arc_used(a, b):
+                self.model.AddBoolOr([lit.Not() for lit in conjunction] + [flag])
+            flags.append(flag)
+        if flags:
+            self.model.AddBoolOr([flag.Not() for flag in flags])
+
     def cuts(self, value: ValueFn) -> int:
         """Add constraints excluding this (non-route) assignment; the number added. Flow model only."""
         return 0
@@ -56,7 +107,6 @@ class _Callback(cp_model.CpSolverSolutionCallback):
         super().__init__()
         self.built, self.on_route = built, on_route
         self.error: BaseException | None = None
-        self.rejected: list[dict] = []  # assignments that are no route, kept for the flow model's cuts
 
     def on_solution_callback(self) -> None:
         try:
@@ -76,12 +126,12 @@ class CpSatPlanner(AnytimePlanner):
         self.num_workers, self.seed, self.resolution, self.log = num_workers, seed, resolution, log
 
     @abstractmethod
-    def build(self, instance: RoutingInstance, fixed_arcs: Sequence[Arc] = ()) -> BuiltModel:
-        """The model, where every arc in ``fixed_arcs`` (route arcs, see ``common.route_arcs``) is kept."""
+    def build(self, instance: RoutingInstance, move: Neighbourhood | None = None) -> BuiltModel:
+        """The model of the instance, or of the completions of ``move`` (its kept arcs fixed)."""
 
     def improve(self, instance: RoutingInstance, recorder: AnytimeRecorder, time_limit: float) -> bool:
         best = [int(v) for v in map(instance.vertex_index, recorder.best_route)]
-        return self.search(instance, lambda: recorder.remaining(time_limit), best, (), recorder.offer)
+        return self.search(instance, lambda: recorder.remaining(time_limit), best, recorder.offer)
 
     def solver(self, time_limit: float) -> cp_model.CpSolver:
         solver = cp_model.CpSolver()
@@ -92,16 +142,30 @@ class CpSatPlanner(AnytimePlanner):
         return solver
 
     def search(self, instance: RoutingInstance, remaining: Callable[[], float], hint: Sequence[int] | None,
-               fixed_arcs: Sequence[Arc], on_route: Callable[[list[int]], object]) -> bool:
+               on_route: Callable[[list[int]], object], move: Neighbourhood | None = None,
+               differ: bool = False) -> bool:
         """Solve (re-solving after cuts where the model needs them) while ``remaining() > 0``; every
-        route found goes to ``on_route``. True when the last solve proved its route optimal."""
-        built = self.build(instance, fixed_arcs)
+        route found goes to ``on_route``. With ``move``, only its completions; with ``differ`` too,
+        not the removed path itself (then ``hint`` should be None). True when the last solve proved
+        its route optimal (within ``move``). False also when there is no such route."""
+        built = self.build(instance, move)
+        if move is not None and differ:
+            built.forbid_together(move.removed_arcs)
+        latest = [list(hint) if hint is not None else None]
+
+        def found(route: list[int]) -> None:
+            latest[0] = route
+            on_route(route)
+
         while remaining() > 1e-3:
+            hint = latest[0]
             built.model.ClearHints()
             if hint is not None:
                 built.hint(hint)
-            callback = _Callback(built, on_route)
+            callback = _Callback(built, found)
             solver = self.solver(remaining())
+            if move is not None:  # an LNS repair: most of the route is fixed, presolve probing costs more than it saves
+                solver.parameters.cp_model_probing_level = 0
             status = solver.Solve(built.model, callback)
             if callback.error is not None:
                 raise callback.error
@@ -111,8 +175,7 @@ class CpSatPlanner(AnytimePlanner):
                 return False
             route = built.decode(solver.Value)
             if route is not None:
-                on_route(route)
-                hint = route
+                found(route)
                 return status == cp_model.OPTIMAL
             if built.cuts(solver.Value) == 0:
                 raise AssertionError("the model returned an assignment that is no route and adds no cut")

@@ -17,7 +17,7 @@ import numpy as np
 
 from framework.routing import RoutingInstance
 from plugins.task_planners.common import END
-from plugins.task_planners.cpsat_base import Arc, BuiltModel, CpSatConfig, CpSatPlanner, ValueFn
+from plugins.task_planners.cpsat_base import Arc, BuiltModel, CpSatConfig, CpSatPlanner, Neighbourhood, ValueFn
 
 
 class CircuitModel(BuiltModel):
@@ -74,6 +74,19 @@ class CircuitModel(BuiltModel):
             else:  # collector -> waste: b follows a reload
                 m.AddExactlyOne([self.via[u, b] for u in range(1, k + 1) if u != b])
 
+    def arc_used(self, a: int, b: int) -> list[list]:
+        k, W = self.k, range(1, self.k + 1)
+        if a == 0:
+            return [[self.first[b]]]
+        if 1 <= a <= k and 1 <= b <= k:
+            return [[self.arc[a, b], self.via[a, b].Not()]]
+        if b == END:
+            return [[self.last[w]] for w in W if self.end_c[w - 1] == a]
+        if a <= k:
+            out = [[self.last[a]]] if self.end_c[a - 1] == b else []
+            return out + [[self.via[a, v]] for v in W if v != a and self.via_c[a - 1, v - 1] == b]
+        return [[self.via[u, b]] for u in W if u != b and self.via_c[u - 1, b - 1] == a]
+
     def decode(self, value: ValueFn) -> list[int]:
         k = self.k
         here = next(w for w in range(1, k + 1) if value(self.first[w]))
@@ -109,8 +122,8 @@ class CircuitModel(BuiltModel):
 class CircuitPlanner(CpSatPlanner):
     """CP-SAT circuit over the wastes with best-collector reload arcs; exact, anytime (fastest exact)."""
 
-    def build(self, instance: RoutingInstance, fixed_arcs: Sequence[Arc] = ()) -> CircuitModel:
-        return CircuitModel(instance, self.resolution, fixed_arcs)
+    def build(self, instance: RoutingInstance, move: Neighbourhood | None = None) -> CircuitModel:
+        return CircuitModel(instance, self.resolution, move.kept_arcs if move else ())
 
 
 CircuitConfig = CpSatConfig

@@ -1,0 +1,164 @@
+"""World engine speed: robot-steps per second with 8 IR rays in the E-puck training maze (100 x 60 cm).
+
+One robot-step = one time step of one robot (kinematics and collisions) plus casting its 8 IR rays,
+i.e. what a learning run spends per robot and step. Measured for B = 1, 100, 1000, 10000 episodes of
+one robot, batched and box2d side by side in this process, each for about ``SECONDS`` seconds:
+
+- ``batched``: ``step_flat`` + ``cast_rays_flat``, the engine's own layout (one call each per step);
+- ``batched (API)``: ``step`` + ``cast_rays`` through the ``World`` interface ([B, R, ...] arrays);
+- ``box2d``: one Box2D world per episode, Box2D ray casts.
+
+Also: memory of the batched engine at B = 10000 and the first-call time with an empty numba cache
+(measured in a child process). Run alone with ``.venv/bin/python bench/world.py``; a few minutes at most.
+"""
+
+from __future__ import annotations
+
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+import tracemalloc
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import numpy as np  # noqa: E402
+from omegaconf import OmegaConf  # noqa: E402
+
+from framework.world.arena import load_arena  # noqa: E402
+from framework.world.batched import BatchedWorld  # noqa: E402
+from framework.world.box2d import Box2DWorld  # noqa: E402
+from framework.interfaces import RobotBody  # noqa: E402
+from plugins.robots import hardware as hw  # noqa: E402
+
+SECONDS = 1.5
+BATCHES = (1, 100, 1000, 10000)
+ARENA = ROOT / "conf" / "world" / "epuck_training_maze.yaml"
+ANGLES = np.deg2rad(np.array(hw.EPUCK_IR.directions_deg))
+OFFSETS = hw.EPUCK_IR.offsets
+BODY = RobotBody(radius=hw.EPUCK_RADIUS, axle=hw.EPUCK_AXLE, wheel_radius=hw.EPUCK_WHEEL_RADIUS,
+                 max_wheel_speed=hw.EPUCK_MAX_STEPS, metres_per_unit=hw.EPUCK_METRES_PER_STEP, motor_units="steps/s")
+
+
+def arena():
+    return load_arena(OmegaConf.to_container(OmegaConf.load(ARENA))["arena"], where=str(ARENA))
+
+
+def make(cls, B):
+    world = cls(arena(), BODY, n_envs=B, n_robots=1, collision="slide", start="random", clearance=0.02)
+    world.reset(np.random.default_rng(0))
+    return world
+
+
+def timed(step, B, min_steps=3):
+    """Robot-steps/s of ``step()`` repeated for about SECONDS."""
+    step()  # warm-up (compiled kernels load here)
+    n, started = 0, time.perf_counter()
+    while n < min_steps or time.perf_counter() - started < SECONDS:
+        step()
+        n += 1
+    return n * B / (time.perf_counter() - started)
+
+
+def bench_batched(B):
+    world = make(BatchedWorld, B)
+    rng = np.random.default_rng(1)
+    vl = rng.uniform(0.05, 0.12, B * 1).astype(np.float32)
+    vr = rng.uniform(0.05, 0.12, B * 1).astype(np.float32)
+
+    def flat():
+        world.step_flat(vl, vr)
+        world.cast_rays_flat(ANGLES, OFFSETS, 0.08)
+
+    speeds = np.stack([vl, vr], axis=-1).reshape(B, 1, 2)
+
+    def api():
+        world.step(speeds)
+        world.cast_rays(ANGLES, OFFSETS, 0.08)
+
+    return timed(flat, B), timed(api, B)
+
+
+def bench_box2d(B):
+    started = time.perf_counter()
+    world = make(Box2DWorld, B)
+    build = time.perf_counter() - started
+    speeds = np.random.default_rng(1).uniform(0.05, 0.12, (B, 1, 2))
+
+    def step():
+        world.step(speeds)
+        world.cast_rays(ANGLES, OFFSETS, 0.08)
+
+    return timed(step, B, min_steps=2), build
+
+
+def batched_memory(B=10000):
+    """Bytes the batched engine allocates for B episodes (state, buffers) and one step with 8 rays."""
+    tracemalloc.start()
+    world = make(BatchedWorld, B)
+    world.step(np.full((B, 1, 2), 0.1))
+    world.cast_rays(ANGLES, OFFSETS, 0.08)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    del world
+    return peak
+
+
+COLD = """
+import time, numpy as np, sys
+sys.path.insert(0, {root!r})
+t = time.perf_counter()
+from bench.world import make, ANGLES, OFFSETS
+from framework.world.batched import BatchedWorld
+w = make(BatchedWorld, 1)
+w.step(np.full((1, 1, 2), 0.1)); w.cast_rays(ANGLES, OFFSETS, 0.08)
+print(time.perf_counter() - t)
+"""
+
+
+def first_call_seconds(cache_dir: str | None) -> float:
+    env = dict(os.environ)
+    if cache_dir is not None:
+        env["NUMBA_CACHE_DIR"] = cache_dir
+    out = subprocess.run([sys.executable, "-c", COLD.format(root=str(ROOT))], env=env, capture_output=True,
+                         text=True, timeout=300, cwd=ROOT)
+    return float(out.stdout.strip().splitlines()[-1]) if out.returncode == 0 else float("nan")
+
+
+def main() -> None:
+    os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+    print(f"World engines: E-puck training maze 100 x 60 cm ({len(arena().segments)} wall segments), "
+          f"8 IR rays, one robot per episode, {os.cpu_count()} CPUs, one thread; ~{SECONDS} s per cell\n")
+    rows = []
+    for B in BATCHES:
+        flat, api = bench_batched(B)
+        rows.append([B, flat, api])
+    rss_after_batched = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    mem = batched_memory()
+    for row in rows:
+        b2, build = bench_box2d(row[0])
+        row += [b2, build]
+    print(f"{'B':>6} | {'batched':>14} | {'batched (API)':>14} | {'box2d':>10} | {'ratio':>7} | box2d build s")
+    print("-" * 80)
+    for B, flat, api, b2, build in rows:
+        print(f"{B:>6} | {flat:>14,.0f} | {api:>14,.0f} | {b2:>10,.0f} | {flat / b2:>7,.0f} | {build:.2f}")
+    print("(robot-steps per second)\n")
+    with tempfile.TemporaryDirectory() as empty:
+        cold = first_call_seconds(empty)
+    warm = first_call_seconds(None)
+    print(f"batched memory at B=10000: {mem / 2**20:.1f} MiB allocated by the engine "
+          f"(process peak RSS after the batched runs {rss_after_batched:.0f} MiB)")
+    print(f"first call (import + build + first step and rays): {cold:.1f} s with an empty numba cache, "
+          f"{warm:.1f} s with the cache")
+    at = {B: (flat, b2) for B, flat, _, b2, _ in rows}
+    flat, b2 = at[1000]
+    print(f"batched robot-steps/s at B=1000: {flat:,.0f}")
+    print(f"batched/box2d speed ratio at B=1000: {flat / b2:,.0f}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,2 @@
+# The thesis' search order alone: nearest waste while there is room, else nearest collector.
+plugin: greedy

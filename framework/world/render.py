@@ -1,0 +1,103 @@
+"""Pictures of arenas and episodes: a PNG of the arena with trajectories (like the thesis' Fig. 1.9 and
+1.14) and an animated GIF of an episode."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.collections import LineCollection  # noqa: E402
+from matplotlib.patches import Circle, Rectangle  # noqa: E402
+
+from framework.world.arena import Arena  # noqa: E402
+
+ROBOT_COLOURS = ("tab:blue", "tab:orange", "tab:purple", "tab:brown", "tab:pink", "tab:olive")
+
+
+def draw_arena(ax, arena: Arena, zone_centres: np.ndarray | None = None) -> None:
+    """Walls, cylinders, zones (dashed; floor zones filled), landmarks and lights on ``ax`` (metres)."""
+    x0, y0, x1, y1 = arena.bounds
+    if arena.grid is not None:
+        g = arena.grid
+        shade = np.where(g.values < 0, 0.8, np.where(g.values >= 50, 0.0, 1.0))
+        ax.imshow(shade, origin="lower", cmap="gray", vmin=0, vmax=1, interpolation="nearest",
+                  extent=(g.bounds[0], g.bounds[2], g.bounds[1], g.bounds[3]))
+    segs = arena.segments if arena.grid is None else arena.segments[:0]
+    ax.add_collection(LineCollection(segs.reshape(-1, 2, 2), colors="black", linewidths=2.0))
+    for x, y, w, h in arena.boxes:
+        ax.add_patch(Rectangle((x, y), w, h, color="0.4"))
+    for x, y, r in arena.circles:
+        ax.add_patch(Circle((x, y), r, color="0.3"))
+    for z, zone in enumerate(arena.zones):
+        style = dict(fill=zone.floor, alpha=0.25 if zone.floor else 0.9, color="tab:green",
+                     linestyle="-" if zone.floor else "--", linewidth=1.2)
+        if zone.rect is not None:
+            zx0, zy0, zx1, zy1 = zone.rect
+            ax.add_patch(Rectangle((zx0, zy0), zx1 - zx0, zy1 - zy0, **style))
+        else:
+            c = zone.center if zone_centres is None else zone_centres[z]
+            ax.add_patch(Circle(tuple(c), zone.radius, **style))
+    for (x, y, s), colour in zip(arena.landmarks, arena.landmark_colours):
+        ax.add_patch(Rectangle((x - s / 2, y - s / 2), s, s, color=colour))
+    for x, y, _, _ in arena.lights:
+        ax.plot(x, y, marker="*", color="gold", markersize=14, markeredgecolor="black")
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+
+
+def trajectory_figure(arena: Arena, trajectory: np.ndarray, radius: float, zone_centres=None,
+                      crashes: np.ndarray | None = None, title: str | None = None):
+    """The arena with each robot's path. ``trajectory [T, R, 3]`` poses of one episode; ``crashes [T, R]``."""
+    w, h = arena.size
+    fig, ax = plt.subplots(figsize=(7, max(2.5, 7 * h / w)) if w >= h else (max(3, 7 * w / h) + 1, 7))
+    draw_arena(ax, arena, zone_centres)
+    for r in range(trajectory.shape[1]):
+        colour = ROBOT_COLOURS[r % len(ROBOT_COLOURS)]
+        ax.plot(trajectory[:, r, 0], trajectory[:, r, 1], color=colour, linewidth=1.0)
+        ax.add_patch(Circle(tuple(trajectory[0, r, :2]), radius, fill=False, color=colour, linewidth=1.0))
+        end = trajectory[-1, r]
+        ax.add_patch(Circle(tuple(end[:2]), radius, color=colour, alpha=0.6))
+        ax.plot([end[0], end[0] + radius * np.cos(end[2])], [end[1], end[1] + radius * np.sin(end[2])],
+                color="black", linewidth=1.0)
+        if crashes is not None and crashes[:, r].any():
+            hit = trajectory[crashes[:, r], r]
+            ax.plot(hit[:, 0], hit[:, 1], "x", color="red", markersize=4)
+    if title:
+        ax.set_title(title)
+    fig.tight_layout()
+    return fig
+
+
+def episode_gif(arena: Arena, trajectory: np.ndarray, radius: float, path: str | Path, every: int = 4,
+                fps: int = 15, zone_centres=None) -> Path:
+    """An animated GIF of one episode (``trajectory [T, R, 3]``), one frame per ``every`` steps."""
+    from PIL import Image
+
+    fig = trajectory_figure(arena, trajectory[:1], radius, zone_centres)
+    ax = fig.axes[0]
+    lines = [ax.plot([], [], color=ROBOT_COLOURS[r % len(ROBOT_COLOURS)], linewidth=1.0)[0]
+             for r in range(trajectory.shape[1])]
+    bodies = [Circle((0, 0), radius, color=ROBOT_COLOURS[r % len(ROBOT_COLOURS)]) for r in range(trajectory.shape[1])]
+    for body in bodies:
+        ax.add_patch(body)
+    frames = []
+    for t in range(0, len(trajectory), max(1, every)):
+        for r, (line, body) in enumerate(zip(lines, bodies)):
+            line.set_data(trajectory[: t + 1, r, 0], trajectory[: t + 1, r, 1])
+            body.center = tuple(trajectory[t, r, :2])
+        fig.canvas.draw()
+        frames.append(Image.fromarray(np.asarray(fig.canvas.buffer_rgba())[..., :3]).quantize(colors=64))
+    plt.close(fig)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    frames[0].save(tmp, format="GIF", save_all=True, append_images=frames[1:], duration=int(1000 / fps), loop=0)
+    tmp.replace(path)
+    return path

@@ -1,0 +1,86 @@
+"""A Braitenberg vehicle: wheel speeds as a linear function of the proximity sensors (thesis 1.4's
+"well known optimal and simple solution" of obstacle avoidance).
+
+``command = clip(bias + W @ min(obs / input_scale, 1), -1, 1)`` per row; outputs are fractions of the
+motors' maximum (the runner multiplies by the robot's ``max_wheel_speed``). The parameter vector of a
+row is ``[W_left (n_inputs), W_right (n_inputs), bias_left, bias_right]``, so a learner can also tune it.
+
+Default weights (ours) for the E-puck's ps0..ps7 (right-front .. left-front): a sensor on one side slows
+the wheel on the other side and speeds up its own, so the robot turns away; the two front sensors also
+turn it right, so a wall straight ahead is never a tie.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Optional
+
+import numpy as np
+
+from framework.errors import ConfigError
+from framework.hookspecs import hookimpl
+from framework.interfaces import Controller
+
+# index:               ps0   ps1   ps2   ps3  ps4  ps5   ps6   ps7
+EPUCK_LEFT = [-0.2, -0.9, -0.5, 0.0, 0.0, 0.5, 0.9, 1.3]
+EPUCK_RIGHT = [0.2, 0.9, 0.5, 0.0, 0.0, -0.5, -0.9, -1.3]
+
+
+@dataclass
+class BraitenbergConfig:
+    weights_left: list[float] = field(default_factory=lambda: list(EPUCK_LEFT))
+    weights_right: list[float] = field(default_factory=lambda: list(EPUCK_RIGHT))
+    bias: list[float] = field(default_factory=lambda: [0.5, 0.5])
+    input_scale: float = 300.0   # raw value that counts as fully active (E-puck: ~2.5 cm from a wall)
+    channels: Optional[list[int]] = None  # which inputs the weights refer to (None: the first len(weights))
+
+
+class Braitenberg(Controller):
+    """Braitenberg vehicle: linear sensor-to-wheel weights, outputs in [-1, 1] of the maximum speed."""
+
+    def __init__(self, weights_left=EPUCK_LEFT, weights_right=EPUCK_RIGHT, bias=(0.5, 0.5),
+                 input_scale: float = 300.0, channels=None, n_inputs: int | None = None, n_outputs: int = 2):
+        wl, wr = np.asarray(weights_left, np.float64), np.asarray(weights_right, np.float64)
+        if wl.shape != wr.shape or wl.ndim != 1:
+            raise ConfigError("controller 'braitenberg': weights_left and weights_right need the same length")
+        if n_outputs != 2:
+            raise ConfigError(f"controller 'braitenberg' drives two wheels; the task asks for {n_outputs} outputs")
+        self.channels = list(range(len(wl))) if channels is None else list(channels)
+        if len(self.channels) != len(wl):
+            raise ConfigError("controller 'braitenberg': channels and weights differ in length")
+        self.n_inputs = int(n_inputs) if n_inputs is not None else max(self.channels) + 1
+        if max(self.channels) >= self.n_inputs:
+            raise ConfigError(f"controller 'braitenberg': {len(wl)} weights but only {self.n_inputs} inputs; "
+                              "set channels or weights to match the sensors")
+        self.n_outputs = 2
+        self.input_scale = float(input_scale)
+        self._default = np.concatenate([wl, wr, np.asarray(bias, np.float64)])
+        self.load(self._default[None, :])
+
+    @property
+    def n_params(self) -> int:
+        return self._default.size
+
+    def default_params(self) -> np.ndarray:
+        return self._default.copy()
+
+    def load(self, params: np.ndarray) -> None:
+        params = np.asarray(params, dtype=np.float64)
+        if params.ndim != 2 or params.shape[1] != self.n_params:
+            raise ConfigError(f"controller 'braitenberg': params must be [B, {self.n_params}], got {params.shape}")
+        k = len(self.channels)
+        self.w = np.stack([params[:, :k], params[:, k:2 * k]], axis=1)  # [B, 2, k]
+        self.b = params[:, 2 * k:]                                      # [B, 2]
+
+    def reset(self, mask: np.ndarray | None = None) -> None:
+        """Stateless: nothing to clear."""
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        x = np.minimum(np.asarray(obs, dtype=np.float64)[:, self.channels] / self.input_scale, 1.0)
+        out = self.b + np.einsum("bok,bk->bo", self.w, x) if len(self.w) > 1 else self.b + x @ self.w[0].T
+        return np.clip(out, -1.0, 1.0)
+
+
+@hookimpl
+def register_components(register):
+    register("controller", "braitenberg", Braitenberg, BraitenbergConfig)

@@ -1,0 +1,74 @@
+"""Passive light sensors: the IR sensors in passive mode, measuring light from bulbs and lamps.
+
+Model (ours): each light source adds ``intensity * max(0, cos(phi)) * (1 - d / range)^2`` where ``d`` is
+the 3-D distance from the sensor to the bulb, ``phi`` the angle between the sensor's direction and the
+bulb (in the ground plane), and nothing beyond ``range`` (thesis section 1.5: about 20 cm) or behind
+a wall. A robot does not see its own bulb. The sum is clipped to [0, 1] with Gaussian noise ``noise``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from framework.interfaces import Sensor, SensorSpec
+from plugins.robots import hardware as hw
+from plugins.sensors.base import NoisySensor, pose_arrays, preset
+
+LAYOUTS = {"khepera": hw.KHEPERA_IR, "epuck": hw.EPUCK_IR}
+
+
+@dataclass
+class PassiveLightConfig:
+    preset: str = ""
+    positions: Optional[list[list[float]]] = None
+    angles_deg: Optional[list[float]] = None
+    range: float = hw.KHEPERA_LIGHT_RANGE
+    sensor_height: float = 0.0
+    noise: float = 0.01
+
+
+class PassiveLight(NoisySensor, Sensor):
+    """Ambient light per IR sensor in passive mode, 0 (dark) .. 1 (a bulb at contact), occluded by walls."""
+
+    def __init__(self, preset: str = "", positions=None, angles_deg=None, range: float = hw.KHEPERA_LIGHT_RANGE,
+                 sensor_height: float = 0.0, noise: float = 0.01):
+        if positions is None:
+            layout = _layout(preset)
+            self.offsets, self.angles = layout.offsets, layout.angles
+        else:
+            self.offsets, self.angles = pose_arrays(positions, angles_deg, "light")
+        self.range, self.height, self.noise = float(range), float(sensor_height), float(noise)
+        self.spec = SensorSpec("light", len(self.angles), 0.0, 1.0, "relative irradiance")
+
+    def read(self, world) -> np.ndarray:
+        B, R, K = world.n_envs, world.n_robots, len(self.angles)
+        positions, intensity, carrier = world.light_sources()  # [B, Q, 3], [Q], [Q]
+        if len(intensity) == 0:
+            out = np.zeros((B, R, K))
+        else:
+            pts = world.sensor_points(self.offsets)  # [B, R, K, 2]
+            rel = positions[:, None, None, :, :2] - pts[:, :, :, None, :]  # [B, R, K, Q, 2]
+            dz = positions[:, None, None, :, 2] - self.height
+            dist = np.sqrt((rel ** 2).sum(-1) + dz ** 2)
+            heading = world.poses[..., 2][:, :, None] + self.angles  # [B, R, K]
+            cos_phi = (rel[..., 0] * np.cos(heading)[..., None] + rel[..., 1] * np.sin(heading)[..., None]) / \
+                np.maximum(np.hypot(rel[..., 0], rel[..., 1]), 1e-9)
+            gain = intensity * np.maximum(cos_phi, 0.0) * np.clip(1.0 - dist / self.range, 0.0, 1.0) ** 2
+            own = carrier[None, None, None, :] == np.arange(R)[None, :, None, None]
+            gain = np.where(own, 0.0, gain)
+            lit = gain > 0
+            if lit.any():
+                idx = np.nonzero(lit)
+                seen = world.line_of_sight(pts[idx[0], idx[1], idx[2]], positions[idx[0], idx[3], :2])
+                gain[idx] *= seen
+            out = gain.sum(-1)
+        if self.noise > 0:
+            out = out + self.noise * self._rng().standard_normal(out.shape)
+        return np.clip(out, 0.0, 1.0).astype(np.float32)
+
+
+def _layout(name):
+    return preset(LAYOUTS, name, "light")

@@ -1,0 +1,67 @@
+"""Wheel odometry: encoder increments with a systematic and a random error, and dead reckoning.
+
+The encoders count what the wheels turned (``world.odometer``). The robot's software assumes nominal
+wheel diameters; if the real ones differ (``diameter_mismatch`` = relative difference, right bigger
+than left for positive values), each measured increment is off by a fixed factor: the systematic drift
+of thesis Fig. 2.2. On top, every increment gets Gaussian noise with variance ``random_error^2 * |ds|``
+(m), the random error that grows with the distance. ``axle_error`` is the relative error of the
+assumed axle length.
+
+``read`` returns the motion since the previous read in the robot frame of the previous pose:
+``(d_forward m, d_left m, d_theta rad)`` (what ``Localizer.predict`` takes), and ``estimate``
+``[B, R, 3]`` holds the dead-reckoned pose (thesis eq. 2.1), started at the true pose of the first read.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from framework.interfaces import Sensor, SensorSpec
+from plugins.sensors.base import NoisySensor
+
+
+@dataclass
+class OdometryConfig:
+    preset: str = ""
+    diameter_mismatch: float = 0.0   # relative; e.g. 0.01 = right wheel 1 % bigger than left
+    random_error: float = 0.0        # sqrt(m): sigma of an increment ds is random_error * sqrt(|ds|)
+    axle_error: float = 0.0          # relative error of the axle length used for dead reckoning
+
+
+class Odometry(NoisySensor, Sensor):
+    """Wheel encoders: motion increments (forward, left, turn) since the last read and a dead-reckoned pose."""
+
+    def __init__(self, preset: str = "", diameter_mismatch: float = 0.0, random_error: float = 0.0,
+                 axle_error: float = 0.0, axle: float | None = None):
+        self.scale = np.array([1.0 - diameter_mismatch / 2, 1.0 + diameter_mismatch / 2])
+        self.random_error, self.axle_error = float(random_error), float(axle_error)
+        self.axle = axle
+        self.spec = SensorSpec("odometry", 3, -np.inf, np.inf, "m, m, rad")
+        self._last = None
+        self.estimate = None
+
+    def reset(self, rng: np.random.Generator) -> None:
+        super().reset(rng)
+        self._last = None
+        self.estimate = None
+
+    def read(self, world) -> np.ndarray:
+        travel = world.odometer
+        if self._last is None or self._last.shape != travel.shape or (travel < self._last - 1e-12).all():
+            self._last = travel.copy()
+            self.estimate = np.asarray(world.poses, dtype=np.float64).copy()
+        ds_wheels = (travel - self._last) * self.scale
+        self._last = travel.copy()
+        if self.random_error > 0:
+            ds_wheels = ds_wheels + self.random_error * np.sqrt(np.abs(ds_wheels)) * \
+                self._rng().standard_normal(ds_wheels.shape)
+        axle = (self.axle if self.axle is not None else world.axle) * (1.0 + self.axle_error)
+        ds = 0.5 * (ds_wheels[..., 0] + ds_wheels[..., 1])
+        dth = (ds_wheels[..., 1] - ds_wheels[..., 0]) / axle
+        th = self.estimate[..., 2]
+        self.estimate[..., 0] += ds * np.cos(th + dth / 2)
+        self.estimate[..., 1] += ds * np.sin(th + dth / 2)
+        self.estimate[..., 2] = (th + dth + np.pi) % (2 * np.pi) - np.pi
+        return np.stack([ds * np.cos(dth / 2), ds * np.sin(dth / 2), dth], axis=-1).astype(np.float32)

@@ -1,0 +1,120 @@
+"""Preprocessing between sensors and controllers, as in thesis section 1.4.
+
+- ``perception``: raw IR values -> the perceptions of Table 1.1 (NOWHERE .. CRASHED, as 0..6);
+- ``pairing``: sensors grouped (two left, two front, two right) and reduced by max or mean;
+- ``motor_quantise``: wheel commands rounded to the nearest allowed value ([-500, -100, 200, 300, 500]).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from framework.errors import ConfigError
+from framework.interfaces import Preprocessor
+
+# Table 1.1: 0-50 NOWHERE, 51-300 FEEL, 301-500 VERYFAR, 501-1000 FAR, 1001-2000 NEAR,
+# 2001-3000 VERYNEAR, 3001-4095 CRASHED.
+PERCEPTIONS = ("NOWHERE", "FEEL", "VERYFAR", "FAR", "NEAR", "VERYNEAR", "CRASHED")
+TABLE_1_1_UPPER = (50, 300, 500, 1000, 2000, 3000)
+
+
+@dataclass
+class PerceptionConfig:
+    upper: list[float] = field(default_factory=lambda: list(TABLE_1_1_UPPER))  # upper bounds of all but the last
+
+
+class Perception(Preprocessor):
+    """Raw IR values -> perception index (Table 1.1): value <= upper[i] (and > upper[i-1]) gives i."""
+
+    names = PERCEPTIONS
+
+    def __init__(self, upper=TABLE_1_1_UPPER):
+        self.upper = np.asarray(upper, dtype=np.float64)
+        if np.any(np.diff(self.upper) <= 0):
+            raise ConfigError(f"preprocessor 'perception': upper bounds must increase, got {list(upper)}")
+
+    def size(self, n_in: int) -> int:
+        return n_in
+
+    def __call__(self, values: np.ndarray) -> np.ndarray:
+        # integer readings: 50 is NOWHERE, 51 is FEEL; so compare with the upper bound, right-closed
+        return np.searchsorted(self.upper, np.asarray(values), side="left").astype(np.float32)
+
+
+@dataclass
+class PairingConfig:
+    # E-puck ps0..ps7 (directions -17, -46, -90, -152, 151, 90, 46, 17 deg): left = ps5+ps6,
+    # front = ps7+ps0, right = ps1+ps2; the back sensors ps3, ps4 are not used (thesis 1.4).
+    groups: list[list[int]] = field(default_factory=lambda: [[5, 6], [7, 0], [1, 2]])
+    reduce: str = "max"   # max or mean
+
+
+class Pairing(Preprocessor):
+    """Groups of sensors reduced to one value each (max or mean), in the order of ``groups``."""
+
+    def __init__(self, groups=((5, 6), (7, 0), (1, 2)), reduce: str = "max"):
+        if reduce not in ("max", "mean"):
+            raise ConfigError(f"preprocessor 'pairing': reduce must be max or mean, got '{reduce}'")
+        self.groups = [list(g) for g in groups]
+        if not self.groups or any(not g for g in self.groups):
+            raise ConfigError("preprocessor 'pairing': groups must be non-empty lists of sensor indices")
+        self.reduce = reduce
+
+    def size(self, n_in: int) -> int:
+        top = max(max(g) for g in self.groups)
+        if top >= n_in or min(min(g) for g in self.groups) < 0:
+            raise ConfigError(f"preprocessor 'pairing': group index {top} out of range for {n_in} inputs")
+        return len(self.groups)
+
+    def __call__(self, values: np.ndarray) -> np.ndarray:
+        values = np.asarray(values)
+        f = np.max if self.reduce == "max" else np.mean
+        return np.stack([f(values[..., g], axis=-1) for g in self.groups], axis=-1).astype(np.float32)
+
+
+@dataclass
+class MotorQuantiseConfig:
+    levels: list[float] = field(default_factory=lambda: [-500.0, -100.0, 200.0, 300.0, 500.0])  # thesis 1.4
+
+
+class MotorQuantise(Preprocessor):
+    """Wheel commands (motor units) -> the nearest allowed level (thesis 1.4: -500, -100, 200, 300, 500)."""
+
+    def __init__(self, levels=(-500.0, -100.0, 200.0, 300.0, 500.0)):
+        self.levels = np.sort(np.asarray(levels, dtype=np.float64))
+        if len(self.levels) == 0:
+            raise ConfigError("preprocessor 'motor_quantise': needs at least one level")
+
+    def size(self, n_in: int) -> int:
+        return n_in
+
+    def __call__(self, values: np.ndarray) -> np.ndarray:
+        v = np.asarray(values, dtype=np.float64)
+        idx = np.clip(np.searchsorted(self.levels, v), 1, len(self.levels) - 1) if len(self.levels) > 1 else None
+        if idx is None:
+            return np.full(v.shape, self.levels[0])
+        lo, hi = self.levels[idx - 1], self.levels[idx]
+        return np.where(np.abs(v - lo) <= np.abs(hi - v), lo, hi)
+
+
+@dataclass
+class ProximityConfig:
+    range: float = 1.0   # m; a range of 0 gives 1, ``range`` or more gives 0
+
+
+class Proximity(Preprocessor):
+    """Ranges (m, e.g. laser beams) -> closeness ``max(0, 1 - d / range)`` in [0, 1], so that range
+    finders can drive controllers made for proximity sensors."""
+
+    def __init__(self, range: float = 1.0):
+        if not range > 0:
+            raise ConfigError(f"preprocessor 'proximity': range must be positive, got {range}")
+        self.range = float(range)
+
+    def size(self, n_in: int) -> int:
+        return n_in
+
+    def __call__(self, values: np.ndarray) -> np.ndarray:
+        return np.clip(1.0 - np.asarray(values, dtype=np.float64) / self.range, 0.0, 1.0).astype(np.float32)

@@ -1,0 +1,161 @@
+"""The thesis' two models in MiniZinc (``flow.mzn``, ``automaton.mzn`` beside this file), solved by Gecode.
+
+Branch and bound as in the thesis: the greedy plan first, then ``obj < ub`` with ``ub`` its cost,
+every intermediate solution of the solver recorded. The flow model's sub-tour cuts are data: after
+a solve whose solutions had isolated loops, the loops become cuts and the model is solved again
+below the best route so far. An UNSATISFIABLE answer below the incumbent proves it optimal.
+Each MiniZinc call costs about 0.1 s of compilation; these planners are for comparison, not speed.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import shutil
+import warnings
+from abc import abstractmethod
+from dataclasses import dataclass
+from datetime import timedelta
+from pathlib import Path
+
+import numpy as np
+
+from framework.errors import UserError
+from framework.routing import AnytimeRecorder, RoutingInstance, integer_distances, route_cost
+from plugins.task_planners.common import AnytimePlanner, END
+from plugins.task_planners.cpsat_automaton import capa_table, link_table, min_path_length
+from plugins.task_planners.cpsat_flow import flow_loops, flow_route
+
+HERE = Path(__file__).resolve().parent
+MISSING = ("MiniZinc is not installed (no `minizinc` executable on PATH): run `sudo apt-get install minizinc` "
+           "(Gecode comes with it); the CP-SAT planners (cpsat_flow, cpsat_automaton, cpsat_circuit) work without it")
+
+
+def gecode():
+    """The Gecode solver of the MiniZinc installation, or ``UserError`` saying how to install it."""
+    if shutil.which("minizinc") is None:
+        raise UserError(MISSING)
+    import minizinc
+
+    try:
+        return minizinc.Solver.lookup("gecode")
+    except (LookupError, minizinc.error.MiniZincError) as error:
+        raise UserError(f"MiniZinc has no Gecode solver ({error}): run `sudo apt-get install minizinc`") from None
+
+
+@dataclass
+class MiniZincConfig:
+    resolution: float = 100000.0  # the longest arc in integer units
+
+
+class MiniZincPlanner(AnytimePlanner):
+    """A MiniZinc model solved by Gecode, anytime from the greedy plan."""
+
+    model_file: str
+
+    def __init__(self, resolution: float = 100000.0):
+        self.resolution = resolution
+
+    @abstractmethod
+    def data(self, instance: RoutingInstance, cost: np.ndarray) -> dict:
+        """The model's data besides ``ub``."""
+
+    @abstractmethod
+    def decode(self, instance: RoutingInstance, solution) -> list[int] | None:
+        """A route from one solution, or None (a flow solution with loops; its cuts are kept)."""
+
+    def extra_rounds(self) -> bool:
+        """True when rejected solutions added cuts, so another solve may find a route."""
+        return False
+
+    def improve(self, instance: RoutingInstance, recorder: AnytimeRecorder, time_limit: float) -> bool:
+        import minizinc
+
+        solver = gecode()
+        cost, _ = integer_distances(instance, self.resolution)
+        model = minizinc.Model(HERE / self.model_file)
+        self.reset()
+        while recorder.remaining(time_limit) > 0.05:
+            best = [instance.vertex_index(v) for v in recorder.best_route]
+            ub = int(sum(cost[a, b] for a, b in zip([0, *best], best)))
+            mzn = minizinc.Instance(solver, model)
+            for key, value in {**self.data(instance, cost), "ub": ub}.items():
+                mzn[key] = value
+            status = asyncio.run(self._run(instance, mzn, recorder, recorder.remaining(time_limit)))
+            if status == minizinc.Status.UNSATISFIABLE:
+                return True  # no route below the incumbent (cuts only remove non-routes)
+            if status == minizinc.Status.OPTIMAL_SOLUTION and not self.extra_rounds():
+                return True
+            if not self.extra_rounds():
+                return False
+        return False
+
+    async def _run(self, instance, mzn, recorder, seconds):
+        status = None
+        # Gecode's bundled globals trigger "overrides a global constraint" warnings: harmless.
+        warnings.filterwarnings("ignore", message=".*overrides a global constraint.*")
+        async for result in mzn.solutions(time_limit=timedelta(seconds=seconds), intermediate_solutions=True):
+            status = result.status
+            if result.solution is not None:
+                route = self.decode(instance, result.solution)
+                if route is not None:
+                    recorder.offer(route)
+        return status
+
+    def reset(self) -> None:
+        pass
+
+
+class MiniZincFlowPlanner(MiniZincPlanner):
+    """The network-flow model (eq. 3.1-3.12) in MiniZinc/Gecode, sub-tour cuts added lazily."""
+
+    model_file = "flow.mzn"
+
+    def reset(self) -> None:
+        self.cuts: list[set[int]] = []
+        self.new_cuts = False
+
+    def data(self, instance, cost):
+        self.new_cuts = False
+        n = instance.n_vertices
+        return {"K": instance.n_wastes, "L": instance.n_collectors, "cap": instance.cap,
+                "d": [[int(cost[a, b]) for b in range(n)] for a in range(n)],
+                "n_cuts": len(self.cuts), "cuts": [set(c) for c in self.cuts]}
+
+    def decode(self, instance, sol):
+        k, L = instance.n_wastes, instance.n_collectors
+        used = [(0, w + 1) for w in range(k) if sol.s[w]]
+        used += [(u + 1, v + 1) for u in range(k) for v in range(k) if u < v and sol.e[u][v]]
+        used += [(w + 1, k + 1 + c) for w in range(k) for c in range(L) if sol.o[w][c]]
+        used += [(k + 1 + c, w + 1) for c in range(L) for w in range(k) if sol.i[c][w]]
+        used += [(k + 1 + c, END) for c in range(L) if sol.z[c]]
+        loops = flow_loops(used)
+        if loops:
+            for loop in loops:
+                if loop not in self.cuts:
+                    self.cuts.append(loop)
+                    self.new_cuts = True
+            return None
+        return flow_route(k, used)
+
+    def extra_rounds(self) -> bool:
+        return self.new_cuts
+
+
+class MiniZincAutomatonPlanner(MiniZincPlanner):
+    """The automaton model (eq. 3.13-3.22) in MiniZinc/Gecode: global_cardinality, table, regular."""
+
+    model_file = "automaton.mzn"
+
+    def data(self, instance, cost):
+        k, L, cap = instance.n_wastes, instance.n_collectors, instance.cap
+        return {"K": k, "L": L, "cap": cap, "min_length": min_path_length(k, cap),
+                "d_start": [int(cost[0, w]) for w in range(1, k + 1)], "top": int(cost.max()),
+                "link": [list(t) for t in link_table(cost, k, L)],
+                "capa": [list(t) for t in capa_table(k, L, cap)]}
+
+    def decode(self, instance, sol):
+        return [int(v) for v in sol.node if v != 0] if 0 not in sol.node else \
+            [int(v) for v in sol.node[:list(sol.node).index(0)]]
+
+
+__all__ = ["MiniZincFlowPlanner", "MiniZincAutomatonPlanner", "MiniZincConfig", "gecode", "route_cost"]

@@ -1,0 +1,48 @@
+"""The routing experiments end to end, through the `embodied` command as a user runs them."""
+
+import json
+
+from framework.routing import check_plan, load_instance, plan_from_dict
+from tests.conftest import ROOT, read_json, run_cli
+
+FIG = ROOT / "conf" / "instances" / "fig3_1.json"
+
+
+def test_route_writes_a_valid_plan_with_the_default_exact_planner(tmp_path):
+    result = run_cli("experiment=route", f"instance={FIG}", f"hydra.run.dir={tmp_path}")
+    assert result.returncode == 0, result
+    plan = plan_from_dict(read_json(tmp_path / "plan.json"))
+    check_plan(load_instance(FIG), plan)
+    assert plan.optimal and read_json(tmp_path / "metrics.json")["planner"] == "hybrid"
+
+
+def test_route_with_a_named_planner_and_zero_time_gives_greedy(tmp_path):
+    result = run_cli("experiment=route", f"instance={FIG}", "task_planner=cpsat_flow", "time_limit=0",
+                     f"hydra.run.dir={tmp_path}")
+    assert result.returncode == 0, result
+    plan = read_json(tmp_path / "plan.json")
+    assert plan["optimal"] is False and len(plan["solutions"]) == 1
+
+
+def test_a_bad_instance_is_one_line_and_exit_2(tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({**json.loads(FIG.read_text()), "cap": 0}))
+    result = run_cli("experiment=route", f"instance={bad}", f"hydra.run.dir={tmp_path / 'run'}")
+    assert result.returncode == 2, result
+    assert "'cap' must be at least 1" in result.stderr and "Traceback" not in result.stderr
+
+
+def test_sweep_over_instances_and_scaling_report(tmp_path):
+    other = ROOT / "conf" / "instances" / "w7_c3.json"
+    result = run_cli("-m", "experiment=route", f"instance={FIG},{other}", "task_planner=greedy",
+                     f"hydra.sweep.dir={tmp_path / 'route'}")
+    assert result.returncode == 0, result
+    assert (tmp_path / "route" / "0" / "plan.json").exists() and (tmp_path / "route" / "1" / "plan.json").exists()
+
+    result = run_cli("-m", "experiment=routing_scaling", "runner.n_wastes=2,3", "runner.n_collectors=1,2",
+                     "runner.instances=2", "runner.time_limit=5", f"hydra.sweep.dir={tmp_path / 'scaling'}")
+    assert result.returncode == 0, result
+    table = (tmp_path / "scaling" / "table.md").read_text()
+    assert "cpsat_flow" in table and "cpsat_automaton" in table and "Difference" in table
+    for name in ("runtime_cpsat_flow.png", "runtime_cpsat_automaton.png", "runtime_difference.png"):
+        assert (tmp_path / "scaling" / name).exists()

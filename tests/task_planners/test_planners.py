@@ -1,0 +1,177 @@
+"""Every planner against the DP oracle, the anytime contract, greedy's order, the LNS and MiniZinc."""
+
+import math
+
+import pytest
+
+from framework.build import build
+from framework.errors import UserError
+from framework.routing import generate_instance, instance_from_dict, route_cost
+from framework.testing import check_task_planner
+from plugins.task_planners import minizinc_models
+from plugins.task_planners.common import greedy_route
+from plugins.task_planners.dp import DpPlanner, dp_route
+from tests.task_planners.conftest import MEDIUM, SMALL, geodesic_instance, make, needs_minizinc
+
+# Integer solvers round each arc to 1/scale with the longest arc = 1e5 units: a route of n <= 25 arcs
+# is off by at most 25 * 0.5e-5 of the longest arc, so their optimum may differ from the DP's float64
+# optimum by that much; 1e-4 relative is a safe bound for these instances.
+RTOL = 1e-4
+
+FAST_EXACT = ["cpsat_flow", "cpsat_circuit", "hybrid"]
+SLOW_EXACT = ["cpsat_automaton"]
+MINIZINC = ["minizinc_flow", "minizinc_automaton"]
+
+
+def planner(name, **params):
+    return build("task_planner", {"plugin": name, **params})
+
+
+def oracle(instance):
+    return route_cost(instance, dp_route(instance))
+
+
+@pytest.mark.parametrize("spec", SMALL + MEDIUM, ids=str)
+@pytest.mark.parametrize("name", FAST_EXACT)
+def test_fast_exact_planners_match_the_dp(name, spec):
+    instance = make(spec)
+    plan = check_task_planner(planner(name), instance, time_limit=30, deterministic=True)
+    assert plan.optimal
+    assert math.isclose(plan.cost, oracle(instance), rel_tol=RTOL)
+
+
+@pytest.mark.parametrize("spec", SMALL, ids=str)
+@pytest.mark.parametrize("name", SLOW_EXACT)
+def test_automaton_model_matches_the_dp(name, spec):
+    instance = make(spec)
+    plan = check_task_planner(planner(name), instance, time_limit=30)
+    assert plan.optimal and math.isclose(plan.cost, oracle(instance), rel_tol=RTOL)
+
+
+def test_automaton_thesis_search_alone_matches_the_dp():
+    instance = make(SMALL[4])
+    plan = planner("cpsat_automaton", fixed_search=True).solve(instance, 30)
+    assert plan.optimal and math.isclose(plan.cost, oracle(instance), rel_tol=RTOL)
+
+
+@needs_minizinc
+@pytest.mark.parametrize("spec", SMALL[:5], ids=str)
+@pytest.mark.parametrize("name", MINIZINC)
+def test_minizinc_models_match_the_dp(name, spec):
+    instance = make(spec)
+    plan = check_task_planner(planner(name), instance, time_limit=30)
+    assert plan.optimal and math.isclose(plan.cost, oracle(instance), rel_tol=RTOL)
+
+
+@pytest.mark.parametrize("name", ["dp", "cpsat_flow", "cpsat_automaton", "cpsat_circuit", "hybrid"])
+def test_a_distance_matrix_is_used_instead_of_euclid(name):
+    instance = geodesic_instance()
+    assert instance.geodesic
+    plan = planner(name).solve(instance, 30)
+    assert plan.optimal and math.isclose(plan.cost, oracle(instance), rel_tol=RTOL)
+
+
+def test_dp_matches_brute_force_on_tiny_instances():
+    import itertools
+
+    for seed in range(4):
+        inst = generate_instance(4, 2, 2, seed=seed)
+        k, cols = inst.n_wastes, range(inst.n_wastes + 1, inst.n_vertices)
+        best = math.inf
+        for order in itertools.permutations(range(1, k + 1)):
+            # after each waste but the last: go on, or reload at any collector; the last: any collector
+            for gaps in itertools.product([None, *cols], repeat=k - 1):
+                for last in cols:
+                    route, load, ok = [], 0, True
+                    for w, gap in zip(order, [*gaps, last]):
+                        route.append(w)
+                        load += 1
+                        ok &= load <= inst.cap
+                        if gap is not None:
+                            route.append(gap)
+                            load = 0
+                    if ok:
+                        best = min(best, route_cost(inst, route))
+        assert math.isclose(oracle(inst), best, rel_tol=1e-12)
+
+
+def test_greedy_follows_the_thesis_search_order():
+    # On a line: start 0, wastes at 1, 2, 5, 6, collector at 3 and at 10; cap 2.
+    inst = instance_from_dict({"start": [0, 0], "wastes": [[5, 0], [1, 0], [6, 0], [2, 0]],
+                               "collectors": [[10, 0], [3, 0]], "cap": 2})
+    plan = check_task_planner(planner("greedy"), inst, deterministic=True)
+    # nearest waste w1 (1), then w3 (2); full: nearest collector c1 (3); nearest waste w0 (5), w2 (6);
+    # full: nearest collector c1 (3, nearer than 10).
+    assert plan.route == ["w1", "w3", "c1", "w0", "w2", "c1"]
+    assert not plan.optimal and len(plan.solutions) == 1
+
+
+def test_greedy_is_fast_for_100_wastes():
+    import time
+
+    inst = generate_instance(100, 5, 10, seed=0)
+    greedy_route(inst)
+    started = time.perf_counter()
+    for _ in range(20):
+        greedy_route(inst)
+    # Target: first plan <= 1 ms; on a loaded shared machine allow 5x before calling it a regression.
+    assert (time.perf_counter() - started) / 20 < 5e-3
+
+
+@pytest.mark.parametrize("name", ["greedy", "dp", "cpsat_flow", "cpsat_automaton", "cpsat_circuit", "hybrid", "lns"])
+def test_time_limit_zero_returns_the_greedy_plan(name):
+    inst = make(SMALL[4])
+    plan = planner(name).solve(inst, 0)
+    assert not plan.optimal and plan.route == [inst.vertex_name(v) for v in greedy_route(inst)]
+    with pytest.raises(UserError, match="non-negative"):
+        planner(name).solve(inst, -1)
+
+
+@pytest.mark.parametrize("inner", ["cpsat_flow", "cpsat_automaton", "cpsat_circuit"])
+def test_lns_improves_on_greedy_on_20_wastes(inner):
+    inst = generate_instance(20, 3, 7, seed=3)
+    greedy = route_cost(inst, greedy_route(inst))
+    lns = planner("lns", inner={"plugin": inner}, slice_s=0.3)
+    plan = check_task_planner(lns, inst, time_limit=4)
+    assert plan.cost < greedy * 0.99 and not plan.optimal and lns.moves > 3
+
+
+@pytest.mark.parametrize("inner", ["cpsat_flow", "cpsat_automaton", "cpsat_circuit"])
+def test_lns_whose_path_is_the_whole_route_is_the_exact_model(inner):
+    # With the gap covering every arc, a repair is the full problem: it must reach the DP optimum.
+    inst = make(SMALL[4])
+    lns = planner("lns", inner={"plugin": inner}, path_length=100, slice_s=30, diversify=False)
+    plan = lns.solve(inst, 30)
+    assert plan.optimal and math.isclose(plan.cost, oracle(inst), rel_tol=RTOL)
+
+
+def test_lns_needs_a_cp_sat_model():
+    with pytest.raises(UserError, match="repairs with a CP-SAT model"):
+        planner("lns", inner={"plugin": "greedy"})
+
+
+def test_dp_refuses_instances_too_large_for_memory():
+    with pytest.raises(UserError, match="states"):
+        DpPlanner(max_states=1e5).solve(generate_instance(14, 3, 3, seed=0), 5)
+
+
+def test_hybrid_is_anytime_beyond_the_dp():
+    inst = generate_instance(25, 3, 7, seed=1)
+    plan = check_task_planner(planner("hybrid"), inst, time_limit=2)
+    assert plan.cost <= route_cost(inst, greedy_route(inst))
+
+
+def test_minizinc_missing_is_a_clear_error_and_cp_sat_still_runs(monkeypatch):
+    monkeypatch.setattr(minizinc_models.shutil, "which", lambda name: None)
+    inst = make(SMALL[2])
+    with pytest.raises(UserError, match="apt-get install minizinc"):
+        planner("minizinc_flow").solve(inst, 5)
+    assert planner("cpsat_flow").solve(inst, 5).optimal
+
+
+def test_flow_model_thesis_convergence_on_7_plus_3():
+    # Thesis 3.3.1: on a 7 + 3 instance the flow model was within 5 % of the optimum within 6 s
+    # (Choco, 2.5 GHz Xeon). CP-SAT proves it far sooner; 6 s and 5 % are the thesis' own numbers.
+    inst = generate_instance(7, 3, 3, seed=7)
+    plan = planner("cpsat_flow").solve(inst, 6)
+    assert plan.cost <= 1.05 * oracle(inst)

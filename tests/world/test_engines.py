@@ -1,0 +1,138 @@
+"""Both engines: conformance, kinematics, collisions, and the cross-check (same commands -> same
+trajectories in free space; same poses -> same IR readings)."""
+
+import numpy as np
+import pytest
+
+from framework.testing import check_world
+from framework.world.arena import load_arena
+from plugins.sensors.ir import IRProximity
+from tests.world.conftest import EPUCK_BODY, SMALL, make_world, poses, world_node
+
+ENGINES = ["batched", "box2d"]
+OPEN = {"size": [4.0, 4.0], "start_poses": [[2.0, 2.0, 0.0]]}  # free space: 4 x 4 m
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_engine_conforms(engine):
+    check_world(lambda: make_world(engine, n_envs=3, n_robots=2, start="random"))
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_straight_line_and_turn_in_place(engine):
+    world = make_world(engine, OPEN, n_envs=2)
+    world.reset(np.random.default_rng(0), poses=poses((1.0, 1.0, 0.0), (2.0, 2.0, np.pi / 2)))
+    v = 0.1
+    ws = np.array([[[v, v]], [[-v, v]]])
+    for _ in range(100):
+        world.step(ws)
+    p = world.poses
+    assert np.allclose(p[0, 0], [1.0 + v * world.dt * 100, 1.0, 0.0], atol=1e-5)
+    assert np.allclose(p[1, 0, :2], [2.0, 2.0], atol=1e-5)
+    turned = np.pi / 2 + 2 * v / EPUCK_BODY.axle * world.dt * 100
+    assert np.isclose(np.angle(np.exp(1j * (p[1, 0, 2] - turned))), 0.0, atol=1e-4)
+    assert np.allclose(world.odometer[0, 0], [v * world.dt * 100] * 2, rtol=1e-5)
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+@pytest.mark.parametrize("mode", ["stop", "slide"])
+def test_driving_into_a_wall_crashes(engine, mode):
+    world = make_world(engine, SMALL, n_envs=1, collision=mode)
+    # facing the inner wall at x = 0.6 at 45 degrees
+    world.reset(np.random.default_rng(0), poses=poses((0.45, 0.3, np.pi / 4)))
+    crashed_any = False
+    for _ in range(150):
+        crashed_any |= bool(world.step(np.full((1, 1, 2), 0.1)).any())
+    p = world.poses[0, 0]
+    assert crashed_any
+    assert p[0] <= 0.6 - EPUCK_BODY.radius + 2e-3, "the robot went through the wall"
+    if mode == "slide":
+        assert p[1] > 0.5, "sliding along the wall should carry the robot up"
+    else:
+        assert p[1] < 0.5, "a stopped robot stays where it hit"
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_robots_collide_with_each_other(engine):
+    world = make_world(engine, OPEN, n_envs=1, n_robots=2)
+    world.reset(np.random.default_rng(0), poses=np.array([[[1.5, 2.0, 0.0], [1.7, 2.0, np.pi]]]))
+    hits = np.zeros(2, dtype=bool)
+    for _ in range(60):
+        hits |= world.step(np.full((1, 2, 2), 0.1))[0]
+    p = world.poses[0]
+    assert hits.all()
+    assert np.linalg.norm(p[0, :2] - p[1, :2]) >= 2 * EPUCK_BODY.radius - 2e-3
+
+
+def test_rays_see_walls_cylinders_and_other_robots():
+    world = make_world("batched", SMALL, n_envs=1, n_robots=2)
+    world.reset(np.random.default_rng(0), poses=np.array([[[0.3, 0.8, 0.0], [0.3, 0.5, 0.0]]]))
+    d = world.cast_rays(np.array([np.pi, -np.pi / 2, np.pi / 2]), np.zeros((3, 2)), 2.0)[0]
+    assert np.allclose(d[0], [0.3, 0.3 - EPUCK_BODY.radius, 0.2], atol=1e-5)  # wall, robot 1, top wall
+    world.reset(np.random.default_rng(0), poses=np.array([[[0.8, 0.5, np.pi / 2], [0.3, 0.3, 0.0]]]))
+    assert np.isclose(world.cast_rays(np.zeros(1), np.zeros((1, 2)), 2.0)[0, 0, 0], 0.3 - 0.05, atol=1e-5)
+
+
+def test_batched_layout_runs_large_batches_cheaply():
+    world = make_world("batched", world_node("epuck_training_maze")["arena"], n_envs=10000, start="choice")
+    world.reset(np.random.default_rng(0))
+    ir = IRProximity("epuck", noise_scale=0.0, rays_per_sensor=1)
+    values = ir.read(world)
+    assert values.shape == (10000, 1, 8) and values.dtype == np.float32
+    assert world._x.dtype == np.float32 and world._x.flags["C_CONTIGUOUS"]
+
+
+# ------------------------------------------------------------------------------------------- cross-check
+def cross_check_trajectories(steps=200, n_envs=8, seed=0):
+    """Max position (m) and heading (rad) difference of the two engines under the same random commands
+    in free space (4 x 4 m, no wall within reach)."""
+    rng = np.random.default_rng(seed)
+    start = np.concatenate([rng.uniform(1.8, 2.2, (n_envs, 1, 2)), rng.uniform(-np.pi, np.pi, (n_envs, 1, 1))], -1)
+    commands = rng.uniform(-0.12, 0.12, (steps, n_envs, 1, 2))
+    out = []
+    for engine in ENGINES:
+        world = make_world(engine, OPEN, n_envs=n_envs)
+        world.reset(np.random.default_rng(0), poses=start)
+        traj = []
+        for c in commands:
+            world.step(c)
+            traj.append(world.poses)
+        out.append(np.array(traj))
+    a, b = out
+    dpos = np.linalg.norm(a[..., :2] - b[..., :2], axis=-1).max()
+    dth = np.abs(np.angle(np.exp(1j * (a[..., 2] - b[..., 2])))).max()
+    return float(dpos), float(dth)
+
+
+def cross_check_ir(n=300, seed=0):
+    """Max IR difference (raw units, noiseless) and max ray difference (m) of the two engines at the
+    same random poses in the E-puck training maze."""
+    arena = load_arena(world_node("epuck_training_maze")["arena"])
+    picker = make_world("batched", arena, n_envs=n, start="random", clearance=0.001)
+    picker.reset(np.random.default_rng(seed))
+    p = picker.poses
+    ir = IRProximity("epuck", noise_scale=0.0)
+    values, rays = [], []
+    for engine in ENGINES:
+        world = make_world(engine, arena, n_envs=n)
+        world.reset(np.random.default_rng(0), poses=p)
+        values.append(ir.read(world))
+        rays.append(world.cast_rays(ir.ray_angles, ir.ray_offsets, 0.5))
+    return float(np.abs(values[0] - values[1]).max()), float(np.abs(rays[0] - rays[1]).max()), \
+        int((values[0] > 0).sum())
+
+
+def test_engines_agree_in_free_space():
+    dpos, dth = cross_check_trajectories()
+    assert dpos < 1e-4 and dth < 1e-4, (dpos, dth)
+
+
+def test_engines_agree_on_ir_at_the_same_poses():
+    dvalue, dray, active = cross_check_ir()
+    assert active > 100, "the poses should put many sensors near walls"
+    assert dray < 1e-4 and dvalue < 1.0, (dvalue, dray)
+
+
+if __name__ == "__main__":  # prints the numbers quoted in the notes
+    print("trajectories (max position m, max heading rad):", cross_check_trajectories())
+    print("IR (max value difference, max ray difference m, active readings):", cross_check_ir())
