@@ -155,9 +155,7 @@ def main(argv: list[str] | None = None) -> int:
     if argv and argv[0] in SUBCOMMANDS:
         args = _subcommand_parser().parse_args(argv)
         try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("default")
-                return args.func(args)
+            return args.func(args)
         except UserError as error:
             if _full_errors():
                 raise
