@@ -6,7 +6,7 @@ PIP := $(VENV)/bin/pip
 TORCH_PIN := torch==2.13.0
 STAMP := $(VENV)/.setup-done
 
-.PHONY: setup run test bench ray-test clean
+.PHONY: setup run test bench ray-setup ray-test clean
 
 setup: $(STAMP)
 
@@ -43,12 +43,17 @@ bench: setup
 
 # Ray conflicts with joblib's cloudpickle, so it gets an environment of its own.
 RAY_VENV := .venv-ray
-ray-test: setup
+RAY_STAMP := $(RAY_VENV)/.setup-done
+ray-setup: $(RAY_STAMP)
+$(RAY_STAMP): pyproject.toml examples/embodied-hello/pyproject.toml
 	@test -x $(RAY_VENV)/bin/python || $(PYTHON) -m venv $(RAY_VENV)
 	$(RAY_VENV)/bin/pip install -q --upgrade pip
 	$(RAY_VENV)/bin/pip install -q $(TORCH_PIN)
 	$(RAY_VENV)/bin/pip install -q -e '.[dev,ray]'
 	$(RAY_VENV)/bin/pip install -q -e examples/embodied-hello
+	@touch $(RAY_STAMP)
+
+ray-test: ray-setup
 	$(RAY_VENV)/bin/python -m pytest -q -m ray tests/core/test_ray_launcher.py
 
 clean:
