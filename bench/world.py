@@ -8,7 +8,7 @@ one robot, batched and box2d side by side in this process, each for about ``SECO
 - ``batched (API)``: ``step`` + ``cast_rays`` through the ``World`` interface ([B, R, ...] arrays);
 - ``box2d``: one Box2D world per episode, Box2D ray casts.
 
-Also: memory of the batched engine at B = 10000 and the first-call time with an empty numba cache
+Also: a whole control loop at B = 1000 (sensor model, controller, step), memory of the batched engine at B = 10000 and the first-call time with an empty numba cache
 (measured in a child process). Run alone with ``.venv/bin/python bench/world.py``; a few minutes at most.
 """
 
@@ -108,6 +108,26 @@ def batched_memory(B=10000):
     return peak
 
 
+def bench_full_loop(B=1000):
+    """A whole control step as a learning run does it: the E-puck IR sensor (8 sensors x 3 rays, lookup
+    table, noise), a Braitenberg controller, motor conversion and the engine step."""
+    from plugins.controllers.braitenberg import Braitenberg
+    from plugins.robots import EPuck
+    from plugins.sensors.ir import IRProximity
+
+    world = make(BatchedWorld, B)
+    robot = EPuck(hw.EPUCK_RADIUS, hw.EPUCK_AXLE, hw.EPUCK_WHEEL_RADIUS, hw.EPUCK_MAX_STEPS,
+                  hw.EPUCK_METRES_PER_STEP, "steps/s", sensors={})
+    ir, controller = IRProximity("epuck"), Braitenberg(n_inputs=8)
+    ir.reset(np.random.default_rng(0))
+
+    def step():
+        commands = controller.act(ir.read(world)[:, 0]) * hw.EPUCK_MAX_STEPS
+        world.step(robot.wheel_speeds(commands[:, None, :]))
+
+    return timed(step, B)
+
+
 COLD = """
 import time, numpy as np, sys
 sys.path.insert(0, {root!r})
@@ -147,6 +167,8 @@ def main() -> None:
     for B, flat, api, b2, build in rows:
         print(f"{B:>6} | {flat:>14,.0f} | {api:>14,.0f} | {b2:>10,.0f} | {flat / b2:>7,.0f} | {build:.2f}")
     print("(robot-steps per second)\n")
+    print(f"full control loop at B=1000 (IR sensor 8 x 3 rays + noise, Braitenberg, step): "
+          f"{bench_full_loop():,.0f} robot-steps/s")
     with tempfile.TemporaryDirectory() as empty:
         cold = first_call_seconds(empty)
     warm = first_call_seconds(None)

@@ -75,14 +75,19 @@ def experiment_names() -> list[str]:
     return sorted(GlobalHydra.instance().config_loader().get_group_options("experiment"))
 
 
-def check_run_config(cfg: DictConfig) -> None:
-    """Fail fast, before anything is built: root keys, then every component node's schema."""
-    _check_root(cfg)
-    if cfg.get("runner") is None:
-        names = ", ".join(experiment_names()) or "none found"
-        raise ConfigError(f"nothing to run: choose an experiment with `embodied experiment=NAME` (experiments: {names})")
+def check_components(cfg: DictConfig) -> None:
+    """Every component node of the config against its plugin's schema."""
     registry = registry_for(cfg)
     for key, kind in ROLE_KINDS.items():
         node = cfg.get(key)
         if node is not None:
             resolve(kind, node, registry, where=key)
+
+
+def check_run_config(cfg: DictConfig) -> None:
+    """Fail fast, before anything is built: root keys, a runner, then every component node."""
+    _check_root(cfg)
+    if cfg.get("runner") is None:
+        names = ", ".join(experiment_names()) or "none found"
+        raise ConfigError(f"nothing to run: choose an experiment with `embodied experiment=NAME` (experiments: {names})")
+    check_components(cfg)

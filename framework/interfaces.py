@@ -78,6 +78,7 @@ class RobotBody:
     max_wheel_speed: float
     metres_per_unit: float
     motor_units: str
+    mass: float = 0.1  # kg (the physics engine's bodies)
 
 
 class Robot(ABC):
@@ -132,11 +133,12 @@ class World(ABC):
         """Advance ``dt`` seconds with wheel speeds ``[B, R, 2]`` m/s; return ``crashed: bool[B, R]``."""
 
     @abstractmethod
-    def cast_rays(self, angles: np.ndarray, offsets: np.ndarray, max_range: float) -> np.ndarray:
+    def cast_rays(self, angles: np.ndarray, offsets: np.ndarray, max_range: float, group: int = 1) -> np.ndarray:
         """Distances ``float32[B, R, K]`` (m, capped at ``max_range``) along K rays per robot.
 
         ``angles[K]`` are relative to each robot's heading; ``offsets[K, 2]`` are the rays' origins in
-        the robot frame (x forward, y left).
+        the robot frame (x forward, y left). With ``group`` > 1 the result is ``[B, R, K // group]``: the
+        nearest hit of each run of ``group`` consecutive rays (the cone of one sensor).
         """
 
     # The queries below serve the sensors beyond rays (``framework.world.base.ArenaWorld`` implements

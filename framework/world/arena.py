@@ -7,6 +7,7 @@ An arena file (or the ``arena:`` mapping of a ``conf/world`` option) looks like:
     walls: [[x1, y1, x2, y2], ...]        # wall segments
     boxes: [[x, y, w, h], ...]            # solid rectangles, added as four walls each
     circles: [[x, y, r], ...]             # cylinders (static)
+    movables: [[x, y, r, mass_kg], ...]   # discs the robots can push (box2d engine only)
     zones:                                # areas the experiment asks about (reward zones, home areas)
       - {name: z1, center: [x, y], radius: r}        # a disc, or
       - {name: z2, rect: [x0, y0, x1, y1]}           # an axis-aligned rectangle
@@ -34,7 +35,7 @@ import yaml
 from framework.errors import UserError
 
 COLOURS = ("red", "green", "blue")
-_KEYS = {"name", "note", "units", "size", "boundary", "walls", "boxes", "circles", "zones", "landmarks",
+_KEYS = {"name", "note", "units", "size", "boundary", "walls", "boxes", "circles", "movables", "zones", "landmarks",
          "lights", "start_poses", "map", "unknown"}
 _UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
 MAPS_DIR = Path(__file__).resolve().parents[2] / "plugins" / "worlds" / "maps"
@@ -70,6 +71,7 @@ class Arena:
     lights: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
     start_poses: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     boxes: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))  # solid rectangles (x, y, w, h)
+    movables: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))  # pushable discs (x, y, r, kg)
     note: str = ""
     grid: Any = None  # the OccupancyGrid the walls came from, if any
     n_explicit_segments: int | None = None  # segments[:n] are drawn walls, the rest come from the grid
@@ -237,6 +239,10 @@ def arena_from_mapping(data: Any, source: str = "arena", base: Path | None = Non
     if degenerate.any():
         raise _fail(source, f"wall {int(np.argmax(degenerate))} has zero length")
     circles = _rows(data, "circles", 3, source, scale)
+    movables = _rows(data, "movables", 4, source, 1.0)
+    movables[:, :3] *= scale
+    if (movables[:, 2:] <= 0).any():
+        raise _fail(source, "movables need a positive radius and mass")
     if (circles[:, 2] <= 0).any():
         raise _fail(source, "circles need a positive radius")
     starts = _rows(data, "start_poses", 3, source, 1.0, allow_null_last=True)
@@ -247,7 +253,7 @@ def arena_from_mapping(data: Any, source: str = "arena", base: Path | None = Non
         name=str(data.get("name", Path(source).stem)), source=source, bounds=tuple(float(b) for b in bounds),
         segments=segments, circles=circles, zones=_zones(data, source, scale), landmarks=landmarks,
         landmark_colours=colours, lights=_lights(data, source, scale), start_poses=starts,
-        boxes=boxes, note=str(data.get("note", "")), grid=grid, n_explicit_segments=n_explicit,
+        boxes=boxes, movables=movables, note=str(data.get("note", "")), grid=grid, n_explicit_segments=n_explicit,
         unknown_blocked=grid is None or unknown_blocked,
     )
     x0, y0, x1, y1 = arena.bounds

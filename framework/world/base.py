@@ -121,8 +121,8 @@ class ArenaWorld(World):
             todo = todo[~ok]
             if len(todo) == 0:
                 return out
-        raise UserError(f"{self.arena.source}: no free space for a robot of radius {self.robot_radius} m "
-                        f"(with clearance {self.clearance} m) after 200 tries")
+        raise UserError(f"{self.arena.source}: found no free place {margin:.3f} m clear of the walls (a robot of "
+                        f"radius {self.robot_radius} m plus clearance, or a random zone) in 200 tries")
 
     def draw_start_poses(self, rng: np.random.Generator) -> np.ndarray:
         """Start poses ``[B, R, 3]`` by the ``start`` rule (see the class docstring)."""

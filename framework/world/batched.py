@@ -19,6 +19,11 @@ class BatchedWorld(ArenaWorld):
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
+        if len(self.arena.movables):
+            from framework.errors import UserError
+
+            raise UserError(f"{self.arena.source}: movable objects need world.engine=box2d (the batched engine "
+                            "has static geometry only)")
         n = self.n_envs * self.n_robots
         self._x = np.zeros(n, np.float32)
         self._y = np.zeros(n, np.float32)
@@ -77,28 +82,32 @@ class BatchedWorld(ArenaWorld):
         return self.crashed
 
     # ---------------------------------------------------------------------------------------- sensing
-    def _ray_setup(self, angles: np.ndarray, offsets: np.ndarray) -> tuple:
-        key = (np.asarray(angles).tobytes(), np.asarray(offsets).tobytes())
+    def _ray_setup(self, angles: np.ndarray, offsets: np.ndarray, group: int) -> tuple:
+        key = (np.asarray(angles).tobytes(), np.asarray(offsets).tobytes(), group)
         setup = self._rays.get(key)
         if setup is None:
             a = np.asarray(angles, dtype=np.float64).reshape(-1)
             o = np.asarray(offsets, dtype=np.float64).reshape(-1, 2)
+            if group < 1 or len(a) % group:
+                raise ValueError(f"cast_rays: {len(a)} rays do not split into groups of {group}")
             f32 = lambda v: np.ascontiguousarray(v, dtype=np.float32)  # noqa: E731
-            out = np.empty((len(a), self.n_robots * self.n_envs), np.float32)
+            out = np.empty((len(a) // group, self.n_robots * self.n_envs), np.float32)
             setup = (f32(np.cos(a)), f32(np.sin(a)), f32(o[:, 0]), f32(o[:, 1]), out)
+            if len(self._rays) > 64:  # callers with ever-changing rays: do not grow without bound
+                self._rays.clear()
             self._rays[key] = setup
         return setup
 
-    def cast_rays_flat(self, angles: np.ndarray, offsets: np.ndarray, max_range: float) -> np.ndarray:
-        """``cast_rays`` in the kernel's layout: ``float32[K, R * B]`` (reused buffer; copy to keep)."""
-        rc, rs, ox, oy, out = self._ray_setup(angles, offsets)
+    def cast_rays_flat(self, angles: np.ndarray, offsets: np.ndarray, max_range: float, group: int = 1) -> np.ndarray:
+        """``cast_rays`` in the kernel's layout: ``float32[K // group, R * B]`` (a reused buffer: copy to keep)."""
+        rc, rs, ox, oy, out = self._ray_setup(angles, offsets, int(group))
         g = self.geometry
         kernels.cast_rays(self._x, self._y, self._th, self.n_robots, self.n_envs, rc, rs, ox, oy,
                           np.float32(max_range), *g.ray_walls, g.cx, g.cy, g.cr, self._f32["radius"], out,
-                          g.grid, *g.grid_origin, g.grid_res, g.use_grid)
+                          g.grid, *g.grid_origin, g.grid_res, g.use_grid, int(group))
         return out
 
-    def cast_rays(self, angles: np.ndarray, offsets: np.ndarray, max_range: float) -> np.ndarray:
-        out = self.cast_rays_flat(angles, offsets, max_range)
+    def cast_rays(self, angles: np.ndarray, offsets: np.ndarray, max_range: float, group: int = 1) -> np.ndarray:
+        out = self.cast_rays_flat(angles, offsets, max_range, group)
         K = out.shape[0]
         return out.reshape(K, self.n_robots, self.n_envs).transpose(2, 1, 0).copy()

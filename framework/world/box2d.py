@@ -5,6 +5,9 @@ batched engine's kinematics), lets Box2D resolve contacts (robots slide along wa
 other), and reports a robot as crashed while it touches a wall, a cylinder or another robot. With
 ``collision: stop`` a crashed robot is put back where it was. Rays are Box2D ray casts.
 
+The arena's ``movables`` are dynamic discs that robots push (touching one is not a crash); floor
+friction is modelled as linear and angular damping (``floor_damping``, 1/s).
+
 Box2D is tuned for bodies of 0.1-10 units, so lengths are multiplied by ``scale`` (default 10: one
 unit = 10 cm) inside Box2D; every value going in or out is in metres.
 """
@@ -12,6 +15,7 @@ unit = 10 cm) inside Box2D; every value going in or out is in metres.
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 
@@ -19,7 +23,9 @@ from framework.errors import UserError
 from framework.world.base import ArenaWorld
 
 try:
-    import Box2D
+    with warnings.catch_warnings():  # its SWIG bindings warn on import under Python 3.11+; nothing to act on
+        warnings.simplefilter("ignore", DeprecationWarning)
+        import Box2D
 except ImportError:  # pragma: no cover - box2d is a dependency; the message says how to get it
     Box2D = None
 
@@ -42,14 +48,15 @@ class _Closest(Box2D.b2RayCastCallback if Box2D else object):
 class Box2DWorld(ArenaWorld):
     """One Box2D world per episode; slow (Python per body and per ray) but physically faithful."""
 
-    def __init__(self, *args, scale: float = 10.0, robot_mass: float = 0.15, **kwargs):
+    def __init__(self, *args, scale: float = 10.0, floor_damping: float = 5.0, **kwargs):
         if Box2D is None:
             raise UserError("world.engine=box2d needs the box2d package: pip install box2d")
         super().__init__(*args, **kwargs)
         self.scale = float(scale)
         s = self.scale
         area = math.pi * (self.robot_radius * s) ** 2
-        self._worlds, self._bodies = [], []
+        robot_mass = float(self.body.mass)
+        self._worlds, self._bodies, self._movables = [], [], []
         for _ in range(self.n_envs):
             world = Box2D.b2World(gravity=(0, 0), doSleep=False)
             static = world.CreateStaticBody()
@@ -57,6 +64,13 @@ class Box2DWorld(ArenaWorld):
                 static.CreateEdgeFixture(vertices=[(x1 * s, y1 * s), (x2 * s, y2 * s)], friction=0.0)
             for x, y, r in self.arena.circles:
                 static.CreateCircleFixture(radius=r * s, pos=(x * s, y * s), friction=0.0)
+            movables = []
+            for x, y, r, mass in self.arena.movables:
+                obj = world.CreateDynamicBody(position=(x * s, y * s), linearDamping=floor_damping,
+                                              angularDamping=floor_damping, userData="movable")
+                obj.CreateCircleFixture(radius=r * s, density=mass / (math.pi * (r * s) ** 2), friction=0.3)
+                movables.append(obj)
+            self._movables.append(movables)
             bodies = []
             for _ in range(self.n_robots):
                 body = world.CreateDynamicBody(position=(0, 0), fixedRotation=False, bullet=True)
@@ -67,8 +81,20 @@ class Box2DWorld(ArenaWorld):
         self._crashed = np.zeros((self.n_envs, self.n_robots), dtype=bool)
         self._callback = _Closest()
 
+    @property
+    def movable_positions(self) -> np.ndarray:
+        """Positions ``[B, M, 2]`` (m) of the pushable discs."""
+        s = self.scale
+        return np.array([[(o.position[0] / s, o.position[1] / s) for o in objs] for objs in self._movables],
+                        dtype=np.float64).reshape(self.n_envs, len(self.arena.movables), 2)
+
     def _place(self, poses: np.ndarray) -> None:
         s = self.scale
+        for objs in self._movables:
+            for obj, (x, y, _, _) in zip(objs, self.arena.movables):
+                obj.transform = ((x * s, y * s), 0.0)
+                obj.linearVelocity = (0, 0)
+                obj.angularVelocity = 0.0
         for b, bodies in enumerate(self._bodies):
             for r, body in enumerate(bodies):
                 x, y, th = poses[b, r]
@@ -105,7 +131,8 @@ class Box2DWorld(ArenaWorld):
                 body.angularVelocity = float(omega[b, r])
             world.Step(dt, 10, 8)
             for r, body in enumerate(bodies):
-                self._crashed[b, r] = any(edge.contact.touching for edge in body.contacts)
+                self._crashed[b, r] = any(edge.contact.touching and edge.other.userData != "movable"
+                                          for edge in body.contacts)
         if before is not None and self._crashed.any():
             for b, r in np.argwhere(self._crashed):
                 body = self._bodies[b][r]
@@ -114,7 +141,7 @@ class Box2DWorld(ArenaWorld):
                 body.linearVelocity = (0, 0)
         return self.crashed
 
-    def cast_rays(self, angles: np.ndarray, offsets: np.ndarray, max_range: float) -> np.ndarray:
+    def cast_rays(self, angles: np.ndarray, offsets: np.ndarray, max_range: float, group: int = 1) -> np.ndarray:
         angles = np.asarray(angles, dtype=np.float64).reshape(-1)
         offsets = np.asarray(offsets, dtype=np.float64).reshape(-1, 2)
         s = self.scale
@@ -132,4 +159,8 @@ class Box2DWorld(ArenaWorld):
                     cb.fraction = 1.0
                     world.RayCast(cb, (px * s, py * s), ((px + dx * max_range) * s, (py + dy * max_range) * s))
                     out[b, r, k] = cb.fraction * max_range
+        if group > 1:
+            if len(angles) % group:
+                raise ValueError(f"cast_rays: {len(angles)} rays do not split into groups of {group}")
+            out = out.reshape(self.n_envs, self.n_robots, -1, group).min(axis=-1)
         return out

@@ -5,9 +5,12 @@ Layout: every per-robot quantity is a flat float32 array of length ``N = R * B``
 loops run over consecutive robots; that is what lets LLVM vectorise them. Static geometry is passed
 as separate coordinate arrays (segments ``ax, ay, ex, ey`` = start and direction; circles ``cx, cy, cr``).
 
-Parallelism: the kernels split the batch into blocks of ``BLOCK`` episodes and ``prange`` over them;
-each block does all of its rays and segments while its robots are hot in cache. With one thread
-(``numba.set_num_threads(1)``) the same code runs serially.
+The kernels split the batch into blocks of ``BLOCK`` episodes; each block does all of its rays and
+segments while its robots are hot in cache. One thread: measured on the 2-core machine, the serial
+kernels reach ~10M robot-steps/s at B = 1000 (bench/world.py), far above the target, and a
+``parallel=True`` version costs ~3x at B = 1 (thread launch per call), so there is no ``prange``.
+``error_model="numpy"`` matters: Python's error model checks every division for zero, which stops
+LLVM from vectorising the inner loops (3M instead of 18M robots x 8 rays per second, measured).
 
 No ``fastmath`` flags that assume finite values (``nnan``/``ninf``): a ray parallel to a segment divides
 by zero and the comparisons must reject the resulting inf/nan.
@@ -90,11 +93,12 @@ def _grid_ray(px, py, dx, dy, max_range, blocked, gx0, gy0, res):
     return max_range
 
 
-@njit(cache=True, fastmath=FAST, error_model="numpy", parallel=False)
+@njit(cache=True, fastmath=FAST, error_model="numpy")
 def cast_rays(x, y, th, R, B, ray_cos, ray_sin, ray_ox, ray_oy, max_range,
               sax, say, sex, sey, cx, cy, cr, robot_radius, out,
-              grid, gx0, gy0, res, use_grid):
-    """Distances along K rays per robot, written to ``out[K, N]`` (float32, capped at max_range).
+              grid, gx0, gy0, res, use_grid, group):
+    """Distances along K rays per robot, written to ``out[K // group, N]`` (float32, capped at max_range):
+    with ``group`` > 1, the nearest hit of each run of ``group`` consecutive rays (a sensor's cone).
 
     ``x, y, th [N]`` robot poses; ``ray_cos, ray_sin [K]`` the rays' directions relative to the heading;
     ``ray_ox, ray_oy [K]`` their origins in the robot frame. Other robots of the same episode are
@@ -149,8 +153,13 @@ def cast_rays(x, y, th, R, B, ray_cos, ray_sin, ray_ox, ray_oy, max_range,
                     t = np.float32(0.0) if cc < 0.0 else t
                     hit = (disc >= 0.0) & (t >= 0.0) & (t < best[j])
                     best[j] = t if hit else best[j]
-            for j in range(n):
-                out[k, i0 + j] = best[j]
+            g = k // group
+            if k % group == 0:
+                for j in range(n):
+                    out[g, i0 + j] = best[j]
+            else:
+                for j in range(n):
+                    out[g, i0 + j] = min(out[g, i0 + j], best[j])
 
 
 @njit(cache=True, fastmath=FAST, error_model="numpy", inline="always")
@@ -187,7 +196,7 @@ def _push_out(px, py, radius, sax, say, sex, sey, sinv, cx, cy, cr, slide):
     return hit, px, py
 
 
-@njit(cache=True, fastmath=FAST, error_model="numpy", parallel=False)
+@njit(cache=True, fastmath=FAST, error_model="numpy")
 def step(x, y, th, vl, vr, odo, R, B, dt, axle, radius, slide,
          sax, say, sex, sey, sinv, cx, cy, cr, crashed):
     """Advance every robot ``dt`` seconds; resolve collisions; in place.
@@ -196,7 +205,9 @@ def step(x, y, th, vl, vr, odo, R, B, dt, axle, radius, slide,
     ``dth = (sR - sL)/L``, the displacement along ``th + dth/2``. ``vl, vr [N]`` are wheel-surface speeds
     (m/s); ``odo [2, N]`` accumulates each wheel's travel (m, what an encoder counts, slipping or not).
     A robot overlapping a wall, a cylinder or another robot is ``crashed``; with ``slide`` it is pushed
-    out along the contact normal, otherwise it keeps its previous pose.
+    out of walls and cylinders along the contact normal, otherwise it keeps its previous position (its
+    rotation still applies). Two robots that overlap are pushed apart by half the overlap each, in
+    both modes.
     """
     n_blocks = (B + BLOCK - 1) // BLOCK
     for task in range(n_blocks):

@@ -32,6 +32,8 @@ def draw_arena(ax, arena: Arena, zone_centres: np.ndarray | None = None) -> None
         ax.add_patch(Rectangle((x, y), w, h, color="0.4"))
     for x, y, r in arena.circles:
         ax.add_patch(Circle((x, y), r, color="0.3"))
+    for x, y, r, _ in arena.movables:  # where they start
+        ax.add_patch(Circle((x, y), r, color="tab:red", alpha=0.5))
     for z, zone in enumerate(arena.zones):
         style = dict(fill=zone.floor, alpha=0.25 if zone.floor else 0.9, color="tab:green",
                      linestyle="-" if zone.floor else "--", linewidth=1.2)
@@ -52,12 +54,19 @@ def draw_arena(ax, arena: Arena, zone_centres: np.ndarray | None = None) -> None
     ax.set_ylabel("y (m)")
 
 
-def trajectory_figure(arena: Arena, trajectory: np.ndarray, radius: float, zone_centres=None,
-                      crashes: np.ndarray | None = None, title: str | None = None):
-    """The arena with each robot's path. ``trajectory [T, R, 3]`` poses of one episode; ``crashes [T, R]``."""
+def _figure(arena: Arena, zone_centres=None):
     w, h = arena.size
     fig, ax = plt.subplots(figsize=(7, max(2.5, 7 * h / w)) if w >= h else (max(3, 7 * w / h) + 1, 7))
     draw_arena(ax, arena, zone_centres)
+    return fig, ax
+
+
+def trajectory_figure(arena: Arena, trajectory: np.ndarray, radius: float, zone_centres=None,
+                      crashes: np.ndarray | None = None, title: str | None = None, bulbs=()):
+    """The arena with each robot's path: start as an outline, end filled with its heading, crashes as red
+    crosses, a star on the robots carrying a light bulb (``bulbs``). ``trajectory [T, R, 3]`` poses of one
+    episode; ``crashes [T, R]``."""
+    fig, ax = _figure(arena, zone_centres)
     for r in range(trajectory.shape[1]):
         colour = ROBOT_COLOURS[r % len(ROBOT_COLOURS)]
         ax.plot(trajectory[:, r, 0], trajectory[:, r, 1], color=colour, linewidth=1.0)
@@ -69,6 +78,8 @@ def trajectory_figure(arena: Arena, trajectory: np.ndarray, radius: float, zone_
         if crashes is not None and crashes[:, r].any():
             hit = trajectory[crashes[:, r], r]
             ax.plot(hit[:, 0], hit[:, 1], "x", color="red", markersize=4)
+        if r in bulbs:
+            ax.plot(end[0], end[1], marker="*", color="gold", markersize=12, markeredgecolor="black")
     if title:
         ax.set_title(title)
     fig.tight_layout()
@@ -76,28 +87,35 @@ def trajectory_figure(arena: Arena, trajectory: np.ndarray, radius: float, zone_
 
 
 def episode_gif(arena: Arena, trajectory: np.ndarray, radius: float, path: str | Path, every: int = 4,
-                fps: int = 15, zone_centres=None) -> Path:
-    """An animated GIF of one episode (``trajectory [T, R, 3]``), one frame per ``every`` steps."""
+                fps: int = 15, zone_centres=None, bulbs=()) -> Path:
+    """An animated GIF of one episode (``trajectory [T, R, 3]``), one frame per ``every`` steps; written
+    atomically."""
     from PIL import Image
 
-    fig = trajectory_figure(arena, trajectory[:1], radius, zone_centres)
-    ax = fig.axes[0]
-    lines = [ax.plot([], [], color=ROBOT_COLOURS[r % len(ROBOT_COLOURS)], linewidth=1.0)[0]
-             for r in range(trajectory.shape[1])]
-    bodies = [Circle((0, 0), radius, color=ROBOT_COLOURS[r % len(ROBOT_COLOURS)]) for r in range(trajectory.shape[1])]
-    for body in bodies:
-        ax.add_patch(body)
+    fig, ax = _figure(arena, zone_centres)
+    R = trajectory.shape[1]
+    colours = [ROBOT_COLOURS[r % len(ROBOT_COLOURS)] for r in range(R)]
+    for r in range(R):
+        ax.add_patch(Circle(tuple(trajectory[0, r, :2]), radius, fill=False, color=colours[r], linewidth=1.0))
+    lines = [ax.plot([], [], color=colours[r], linewidth=1.0)[0] for r in range(R)]
+    heads = [ax.plot([], [], color="black", linewidth=1.0)[0] for r in range(R)]
+    stars = {r: ax.plot([], [], marker="*", color="gold", markersize=12, markeredgecolor="black")[0] for r in bulbs}
+    bodies = [ax.add_patch(Circle((0, 0), radius, color=colours[r], alpha=0.8)) for r in range(R)]
     frames = []
-    for t in range(0, len(trajectory), max(1, every)):
-        for r, (line, body) in enumerate(zip(lines, bodies)):
-            line.set_data(trajectory[: t + 1, r, 0], trajectory[: t + 1, r, 1])
-            body.center = tuple(trajectory[t, r, :2])
+    for t in list(range(0, len(trajectory), max(1, every))) + [len(trajectory) - 1]:
+        for r in range(R):
+            x, y, th = trajectory[t, r]
+            lines[r].set_data(trajectory[: t + 1, r, 0], trajectory[: t + 1, r, 1])
+            heads[r].set_data([x, x + radius * np.cos(th)], [y, y + radius * np.sin(th)])
+            bodies[r].center = (x, y)
+            if r in stars:
+                stars[r].set_data([x], [y])
         fig.canvas.draw()
         frames.append(Image.fromarray(np.asarray(fig.canvas.buffer_rgba())[..., :3]).quantize(colors=64))
     plt.close(fig)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
+    tmp = path.with_name(f".{path.name}.tmp")
     frames[0].save(tmp, format="GIF", save_all=True, append_images=frames[1:], duration=int(1000 / fps), loop=0)
     tmp.replace(path)
     return path

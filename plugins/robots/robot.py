@@ -36,8 +36,7 @@ class DifferentialRobot(Robot):
             raise UserError(f"robot '{self.model}': radius, axle, max_wheel_speed and metres_per_unit must be positive")
         self.body = RobotBody(radius=float(radius), axle=float(axle), wheel_radius=float(wheel_radius),
                               max_wheel_speed=float(max_wheel_speed), metres_per_unit=float(metres_per_unit),
-                              motor_units=motor_units)
-        self.mass = float(mass)
+                              motor_units=motor_units, mass=float(mass))
         self.motor_noise = float(motor_noise)
         self.mounted_lights = [int(i) for i in (light_bulb or [])]
         if build is None:

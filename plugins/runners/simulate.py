@@ -117,20 +117,22 @@ class Simulate(Runner):
             "episodes_with_crash": int((crash_steps.sum(axis=1) > 0).sum()),
             "zones": world.zone_names,
             "zone_visits_mean": float(visited.any(axis=1).sum(axis=-1).mean()) if world.zone_names else 0.0,
-            "robot_steps_per_s": float(B * R * p.steps / max(seconds, 1e-9)),
             "final_pose": np.round(world.poses[e], 4).tolist(),
         }
+        # Wall-clock speed varies from run to run, so it stays out of the (deterministic) metrics.
+        ctx.write_json("timings.json", {"seconds": seconds, "robot_steps_per_s": B * R * p.steps / max(seconds, 1e-9)})
         if p.figure:
             from framework.world.render import trajectory_figure
 
             title = f"{world.arena.name}: {ctx.cfg.controller.get('plugin')} ({metrics['engine']}, {p.steps} steps)"
-            fig = trajectory_figure(world.arena, trajectory, robot.body.radius, world.zone_centres[e], crash_trace, title)
+            fig = trajectory_figure(world.arena, trajectory, robot.body.radius, world.zone_centres[e], crash_trace, title,
+                                    bulbs=robot.mounted_lights)
             ctx.save_figure(fig, "figures/trajectory.png")
         if p.gif:
             from framework.world.render import episode_gif
 
             episode_gif(world.arena, trajectory, robot.body.radius, ctx.path("figures/episode.gif"),
-                        every=p.gif_every, zone_centres=world.zone_centres[e])
+                        every=p.gif_every, zone_centres=world.zone_centres[e], bulbs=robot.mounted_lights)
         return {k: v for k, v in metrics.items() if v is not None}
 
 

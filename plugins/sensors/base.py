@@ -22,6 +22,8 @@ def preset(table: Mapping[str, Any], name: str, sensor: str) -> Any:
 
 def pose_arrays(positions: Any, angles_deg: Any, sensor: str) -> tuple[np.ndarray, np.ndarray]:
     """``(offsets [K, 2] m, angles [K] rad)`` from config lists, checked for matching lengths."""
+    if angles_deg is None:
+        raise ConfigError(f"sensor '{sensor}': positions given without angles_deg (one direction per position)")
     offsets = np.asarray(positions, dtype=np.float64).reshape(-1, 2)
     angles = np.deg2rad(np.asarray(angles_deg, dtype=np.float64).reshape(-1))
     if len(offsets) != len(angles):

@@ -63,9 +63,7 @@ class IRProximity(NoisySensor, Sensor):
         return np.where(distance >= self.max_range, 0.0, v)
 
     def read(self, world) -> np.ndarray:
-        d = world.cast_rays(self.ray_angles, self.ray_offsets, self.max_range)
-        if self.n_rays > 1:
-            d = d.reshape(d.shape[:-1] + (len(self.angles), self.n_rays)).min(axis=-1)
+        d = world.cast_rays(self.ray_angles, self.ray_offsets, self.max_range, group=self.n_rays)
         value = self.response(d)
         if self.noise_scale > 0:
             sigma = np.interp(d, self.distances, self.sigmas) * self.noise_scale * value

@@ -8,6 +8,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Optional
 
 import numpy as np
 
@@ -49,20 +50,29 @@ class PairingConfig:
     # front = ps7+ps0, right = ps1+ps2; the back sensors ps3, ps4 are not used (thesis 1.4).
     groups: list[list[int]] = field(default_factory=lambda: [[5, 6], [7, 0], [1, 2]])
     reduce: str = "max"   # max or mean
+    sectors: Optional[int] = None  # instead of groups: this many equal runs of consecutive inputs (laser sectors)
 
 
 class Pairing(Preprocessor):
-    """Groups of sensors reduced to one value each (max or mean), in the order of ``groups``."""
+    """Groups of sensors reduced to one value each (max or mean), in the order of ``groups``; or, with
+    ``sectors``, the inputs split into that many equal runs (e.g. a laser scan into sectors)."""
 
-    def __init__(self, groups=((5, 6), (7, 0), (1, 2)), reduce: str = "max"):
+    def __init__(self, groups=((5, 6), (7, 0), (1, 2)), reduce: str = "max", sectors: int | None = None):
         if reduce not in ("max", "mean"):
             raise ConfigError(f"preprocessor 'pairing': reduce must be max or mean, got '{reduce}'")
+        if sectors is not None and sectors < 1:
+            raise ConfigError(f"preprocessor 'pairing': sectors must be at least 1, got {sectors}")
+        self.sectors = sectors
         self.groups = [list(g) for g in groups]
-        if not self.groups or any(not g for g in self.groups):
+        if sectors is None and (not self.groups or any(not g for g in self.groups)):
             raise ConfigError("preprocessor 'pairing': groups must be non-empty lists of sensor indices")
         self.reduce = reduce
 
     def size(self, n_in: int) -> int:
+        if self.sectors is not None:
+            if self.sectors > n_in:
+                raise ConfigError(f"preprocessor 'pairing': {self.sectors} sectors of only {n_in} inputs")
+            self.groups = [list(map(int, g)) for g in np.array_split(np.arange(n_in), self.sectors)]
         top = max(max(g) for g in self.groups)
         if top >= n_in or min(min(g) for g in self.groups) < 0:
             raise ConfigError(f"preprocessor 'pairing': group index {top} out of range for {n_in} inputs")

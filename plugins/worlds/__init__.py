@@ -7,8 +7,8 @@ experiment. The engines themselves are in ``framework.world``; the ROS maps are 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Any, Optional
+from dataclasses import dataclass
+from typing import Any
 
 from framework.errors import ConfigError
 from framework.hookspecs import hookimpl

@@ -6,14 +6,12 @@ import pytest
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
-from framework.config import ROLE_KINDS, check_run_config
+from framework.config import ROLE_KINDS, check_components, check_run_config
 from tests.conftest import ROOT
 
 CONF = ROOT / "conf"
 # Values an experiment leaves for the user to give (`???`), filled here as a user would.
-USER_VALUES = {
-    "instance": str(next(iter(sorted(ROOT.glob("**/instances/*.json"))), "instance.json")),
-}
+USER_VALUES = {"instance": str(CONF / "instances" / "fig3_1.json")}
 
 
 def options(group: str) -> list[str]:
@@ -23,10 +21,11 @@ def options(group: str) -> list[str]:
 def composed(overrides: list[str]):
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
         cfg = compose(config_name="config", overrides=overrides)
-    missing = [key for key in OmegaConf.missing_keys(cfg) if key in USER_VALUES]
+    missing = [key for key in OmegaConf.missing_keys(cfg) if key.split(".")[-1] in USER_VALUES]
     if missing:
+        given = [f"{key}={USER_VALUES[key.split('.')[-1]]}" for key in missing]
         with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
-            cfg = compose(config_name="config", overrides=[*overrides, *(f"{k}={USER_VALUES[k]}" for k in missing)])
+            cfg = compose(config_name="config", overrides=[*overrides, *given])
     return cfg
 
 
@@ -43,4 +42,5 @@ def test_experiment_composes_and_validates(experiment):
 )
 def test_group_option_names_a_registered_component_with_valid_parameters(group, option):
     cfg = composed([f"{group}={option}"])
-    check_run_config(cfg)
+    assert cfg[group].plugin, f"conf/{group}/{option}.yaml names no plugin"
+    check_components(cfg)

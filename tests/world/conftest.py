@@ -1,6 +1,5 @@
 """Fixtures of the world tests: the registry, robot bodies, small arenas, config loading."""
 
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -11,10 +10,6 @@ from framework.registry import load_registry
 from plugins.robots import hardware as hw
 from framework.interfaces import RobotBody
 
-# Box2D's SWIG bindings warn on import under Python 3.11+; nothing to act on: import it quietly here.
-with warnings.catch_warnings():
-    warnings.simplefilter("ignore", DeprecationWarning)
-    import Box2D  # noqa: F401
 
 ROOT = Path(__file__).resolve().parents[2]
 CONF = ROOT / "conf"

@@ -4,6 +4,7 @@ trajectories in free space; same poses -> same IR readings)."""
 import numpy as np
 import pytest
 
+from framework.errors import UserError
 from framework.testing import check_world
 from framework.world.arena import load_arena
 from plugins.sensors.ir import IRProximity
@@ -136,3 +137,48 @@ def test_engines_agree_on_ir_at_the_same_poses():
 if __name__ == "__main__":  # prints the numbers quoted in the notes
     print("trajectories (max position m, max heading rad):", cross_check_trajectories())
     print("IR (max value difference, max ray difference m, active readings):", cross_check_ir())
+
+
+def test_box2d_robot_pushes_another():
+    """Real contacts: a driving robot pushes a standing one ahead of it."""
+    world = make_world("box2d", OPEN, n_envs=1, n_robots=2, collision="slide")
+    world.reset(np.random.default_rng(0), poses=np.array([[[1.5, 2.0, 0.0], [1.62, 2.0, 0.0]]]))
+    speeds = np.array([[[0.1, 0.1], [0.0, 0.0]]])
+    for _ in range(100):
+        world.step(speeds)
+    p = world.poses[0]
+    assert p[1, 0] > 1.62 + 0.1 and abs(p[1, 1] - 2.0) < 0.02  # pushed 13 cm in 3.2 s
+    assert np.linalg.norm(p[0, :2] - p[1, :2]) >= 2 * EPUCK_BODY.radius - 2e-3
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_grouped_rays_are_the_nearest_of_each_group(engine):
+    world = make_world(engine, SMALL, n_envs=5, start="random")
+    world.reset(np.random.default_rng(2))
+    angles = np.linspace(-np.pi, np.pi, 12, endpoint=False)
+    offsets = np.zeros((12, 2))
+    single = world.cast_rays(angles, offsets, 0.5)
+    grouped = world.cast_rays(angles, offsets, 0.5, group=3)
+    assert grouped.shape == (5, 1, 4)
+    assert np.allclose(grouped, single.reshape(5, 1, 4, 3).min(axis=-1))
+    with pytest.raises(ValueError, match="groups of 5"):
+        world.cast_rays(angles, offsets, 0.5, group=5)
+
+
+def test_box2d_robot_pushes_a_movable_object():
+    arena = {"size": [4.0, 4.0], "movables": [[1.65, 2.0, 0.03, 0.05]]}
+    world = make_world("box2d", arena, n_envs=2)
+    world.reset(np.random.default_rng(0), poses=poses((1.5, 2.0, 0.0), (1.5, 3.0, 0.0)))
+    crashed = False
+    for _ in range(100):
+        crashed |= bool(world.step(np.full((2, 1, 2), 0.1)).any())
+    moved = world.movable_positions[:, 0]
+    assert moved[0, 0] > 1.65 + 0.15 and np.isclose(moved[1, 0], 1.65), moved  # pushed by episode 0 only
+    assert not crashed, "pushing an object is not a crash"
+    with pytest.raises(UserError, match="movable objects need world.engine=box2d"):
+        make_world("batched", arena)
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_engine_conforms_on_a_ros_map(engine):
+    check_world(lambda: make_world(engine, {"map": "lse_arena.yaml"}, n_envs=2, start="random", clearance=0.05))

@@ -183,3 +183,11 @@ def test_pairing_and_quantisation():
     assert q(np.array([-1000, -350, -250, 0, 60, 260, 420, 1000])).tolist() == \
         [-500, -500, -100, -100, 200, 300, 500, 500]
     assert Proximity(2.0)(np.array([0.0, 1.0, 3.0])).tolist() == [1.0, 0.5, 0.0]
+
+
+def test_pairing_sectors_split_a_scan():
+    pair = Pairing(sectors=4)
+    assert pair.size(180) == 4
+    scan = np.zeros((2, 180))
+    scan[:, 100] = 0.7
+    assert np.allclose(pair(scan), [[0.0, 0.0, 0.7, 0.0]] * 2)
