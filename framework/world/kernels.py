@@ -27,6 +27,19 @@ FAST = {"nsz", "arcp", "contract", "afn", "reassoc"}
 
 
 @njit(cache=True, fastmath=FAST, error_model="numpy", inline="always")
+def _circle_entry(fx, fy, dx, dy, r2, best):
+    """``best`` lowered to where a ray (origin at ``(fx, fy)`` from a circle's centre, unit direction
+    ``(dx, dy)``) enters the circle of squared radius ``r2``; 0 when the origin is inside."""
+    bb = fx * dx + fy * dy
+    cc = fx * fx + fy * fy - r2
+    disc = bb * bb - cc
+    t = -bb - np.sqrt(max(disc, np.float32(0.0)))
+    t = np.float32(0.0) if cc < 0.0 else t
+    hit = (disc >= 0.0) & (t >= 0.0) & (t < best)
+    return t if hit else best
+
+
+@njit(cache=True, fastmath=FAST, error_model="numpy", inline="always")
 def _ray_block(px, py, dx, dy, best, n, sax, say, sex, sey, cx, cy, cr):
     """Nearest hit along n rays (origins p, unit directions d) against segments and circles; in place."""
     for s in range(sax.shape[0]):
@@ -47,15 +60,7 @@ def _ray_block(px, py, dx, dy, best, n, sax, say, sex, sey, cx, cy, cr):
         ccy = cy[c]
         r2 = cr[c] * cr[c]
         for j in range(n):
-            fx = px[j] - ccx
-            fy = py[j] - ccy
-            bb = fx * dx[j] + fy * dy[j]
-            cc = fx * fx + fy * fy - r2
-            disc = bb * bb - cc
-            t = -bb - np.sqrt(max(disc, np.float32(0.0)))
-            t = np.float32(0.0) if cc < 0.0 else t
-            hit = (disc >= 0.0) & (t >= 0.0) & (t < best[j])
-            best[j] = t if hit else best[j]
+            best[j] = _circle_entry(px[j] - ccx, py[j] - ccy, dx[j], dy[j], r2, best[j])
 
 
 @njit(cache=True, fastmath=FAST, error_model="numpy", inline="always")
@@ -144,15 +149,7 @@ def cast_rays(x, y, th, R, B, ray_cos, ray_sin, ray_ox, ray_oy, max_range,
                     continue
                 q0 = q * B + b0
                 for j in range(n):
-                    fx = px[j] - x[q0 + j]
-                    fy = py[j] - y[q0 + j]
-                    bb = fx * dx[j] + fy * dy[j]
-                    cc = fx * fx + fy * fy - r2
-                    disc = bb * bb - cc
-                    t = -bb - np.sqrt(max(disc, np.float32(0.0)))
-                    t = np.float32(0.0) if cc < 0.0 else t
-                    hit = (disc >= 0.0) & (t >= 0.0) & (t < best[j])
-                    best[j] = t if hit else best[j]
+                    best[j] = _circle_entry(px[j] - x[q0 + j], py[j] - y[q0 + j], dx[j], dy[j], r2, best[j])
             g = k // group
             if k % group == 0:
                 for j in range(n):
