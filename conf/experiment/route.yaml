@@ -9,4 +9,4 @@ defaults:
 name: route
 instance: ???
 time_limit: 10
-runner: {instance: "${instance}", time_limit: "${time_limit}"}
+runner: {instance: "${oc.select:instance,''}", time_limit: "${time_limit}"}

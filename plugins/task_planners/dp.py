@@ -20,19 +20,31 @@ from plugins.task_planners.common import AnytimePlanner
 
 
 @numba.njit(cache=True)
-def _fill(direct, via, start, cap):
+def _fill(direct, via, start, min_in, min_end, cap, bound):
+    """``f[S, j, l-1]``; states whose cost plus a lower bound on the rest reaches ``bound`` are not
+    expanded (the bound is each uncollected waste's cheapest way in, plus the cheapest end), nor is
+    a state dominated by the same ``(S, j)`` with a smaller load."""
     k = direct.shape[0]
     f = np.full((1 << k, k, cap), np.inf)
+    total_in = 0.0
+    for j in range(k):
+        total_in += min_in[j]
     for j in range(k):
         f[1 << j, j, 0] = start[j]
     for s in range(1, 1 << k):
+        rest = total_in
+        for n in range(k):
+            if (s >> n) & 1:
+                rest -= min_in[n]
         for j in range(k):
             if not (s >> j) & 1:
                 continue
+            best_lower = np.inf
             for l in range(cap):
                 v = f[s, j, l]
-                if v == np.inf:
+                if v >= best_lower or v + rest + min_end >= bound:
                     continue
+                best_lower = v
                 for n in range(k):
                     if (s >> n) & 1:
                         continue
@@ -47,8 +59,12 @@ def _fill(direct, via, start, cap):
     return f
 
 
-def dp_route(instance: RoutingInstance, max_states: float = 2e7) -> list[int]:
-    """An optimal route (matrix indices); ``UserError`` when ``2^K K cap`` exceeds ``max_states``."""
+def dp_route(instance: RoutingInstance, max_states: float = 2e7, bound: float = np.inf) -> list[int] | None:
+    """An optimal route (matrix indices); ``UserError`` when ``2^K K cap`` exceeds ``max_states``.
+
+    With a finite ``bound`` (the cost of a known route, slightly inflated), states that cannot lead
+    below it are pruned: the result is an optimal route if one costs less than ``bound``, else None.
+    """
     d, k, cap = instance.distance, instance.n_wastes, instance.cap
     cap = min(cap, k)  # a load above K never occurs
     states = (1 << k) * k * cap
@@ -61,11 +77,17 @@ def dp_route(instance: RoutingInstance, max_states: float = 2e7) -> list[int]:
     through = d[wastes][:, collectors][:, :, None] + d[collectors][:, wastes][None, :, :]  # [j, c, n]
     via, via_c = through.min(axis=1), collectors[through.argmin(axis=1)]
     end, end_c = d[np.ix_(wastes, collectors)].min(axis=1), collectors[d[np.ix_(wastes, collectors)].argmin(axis=1)]
-    f = _fill(np.ascontiguousarray(direct), np.ascontiguousarray(via), np.ascontiguousarray(d[0, wastes]), cap)
+    start = np.ascontiguousarray(d[0, wastes])
+    min_in = np.minimum(np.minimum(np.where(np.eye(k, dtype=bool), np.inf, direct).min(0),
+                                   np.where(np.eye(k, dtype=bool), np.inf, via).min(0)), start)
+    f = _fill(np.ascontiguousarray(direct), np.ascontiguousarray(via), start, min_in, float(end.min()), cap,
+              float(bound))
 
     full = (1 << k) - 1
     totals = f[full] + end[:, None]
     j, l = np.unravel_index(int(np.argmin(totals)), totals.shape)
+    if not totals[j, l] < bound:
+        return None
     reversed_route = [int(end_c[j]), int(wastes[j])]
     s, value = full, f[full, j, l]
     while s != 1 << j:  # walk back: the predecessor whose value plus the arc equals this value exactly

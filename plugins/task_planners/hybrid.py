@@ -1,7 +1,14 @@
-"""The fastest exact planner: the subset DP where it fits in memory and time, else the CP-SAT circuit.
+"""The fastest exact planner: the subset DP where it fits, else local search then the CP-SAT circuit.
 
-The DP proves small instances in milliseconds (14 wastes, cap 3: about 25 ms); beyond its memory
-(``2^K K cap`` states) the circuit model takes over, anytime from the greedy plan.
+* DP (``dp.py``) when its ``2^K K cap`` states fit in ``max_states`` and it should finish within
+  half the limit: 14 wastes with cap 3 take about 25 ms, proven optimal.
+* Otherwise the iterated local search (``local_search.py``) runs for ``ls_share`` of the limit from
+  the greedy plan. Then, where ``2^K K cap <= proof_max_states`` and it should fit the time left,
+  the DP runs again bounded by that route's cost (states that cannot beat it are pruned): it either
+  proves the route optimal or returns a better, optimal one (20 wastes, cap 7: 3-6 s, 1.2 GB).
+  Else the CP-SAT circuit model (``cpsat_circuit.py``) gets the rest with the best route as its
+  hint, to improve it further or prove it optimal. Above ``ls_only_above`` wastes CP-SAT neither
+  proves nor improves much in seconds, so the local search keeps the whole limit.
 """
 
 from __future__ import annotations
@@ -12,33 +19,60 @@ from framework.routing import AnytimeRecorder, RoutingInstance
 from plugins.task_planners.common import AnytimePlanner
 from plugins.task_planners.cpsat_circuit import CircuitPlanner
 from plugins.task_planners.dp import dp_route
+from plugins.task_planners.local_search import iterated_local_search
 
 #: Seconds per DP transition (state x next waste), measured with the numba kernel; used only to choose.
 DP_SECONDS_PER_TRANSITION = 3e-9
+#: The same for the bounded DP, whose pruning skips about half the work on 20 + 3 instances.
+BOUNDED_DP_SECONDS_PER_TRANSITION = 1.5e-9
 
 
 @dataclass
 class HybridConfig:
     max_states: float = 2e7      # the DP's memory bound (2e7 float64 states = 160 MB)
+    proof_max_states: float = 2e8  # the bounded DP's memory bound (2e8 states = 1.6 GB); 0: never
+    ls_share: float = 0.2        # share of the limit for the local search before CP-SAT
+    ls_only_above: int = 30      # more wastes than this: local search only
     num_workers: int = 1         # CP-SAT workers of the circuit model
     seed: int = 0
     resolution: float = 100000.0
 
 
 class HybridPlanner(AnytimePlanner):
-    """Subset DP when it fits (and finishes within half the limit), else the CP-SAT circuit model."""
+    """Subset DP when it fits, else iterated local search then the CP-SAT circuit model (anytime)."""
 
-    def __init__(self, max_states: float = 2e7, num_workers: int = 1, seed: int = 0, resolution: float = 100000.0):
-        self.max_states = max_states
+    def __init__(self, max_states: float = 2e7, proof_max_states: float = 2e8, ls_share: float = 0.2,
+                 ls_only_above: int = 30, num_workers: int = 1, seed: int = 0, resolution: float = 100000.0):
+        self.max_states, self.ls_share, self.ls_only_above, self.seed = max_states, ls_share, ls_only_above, seed
+        self.proof_max_states = proof_max_states
         self.circuit = CircuitPlanner(num_workers=num_workers, seed=seed, resolution=resolution)
 
+    @staticmethod
+    def states(instance: RoutingInstance) -> int:
+        k = instance.n_wastes
+        return (1 << k) * k * min(instance.cap, k)
+
     def use_dp(self, instance: RoutingInstance, time_limit: float) -> bool:
-        k, cap = instance.n_wastes, min(instance.cap, instance.n_wastes)
-        states = (1 << k) * k * cap
-        return states <= self.max_states and states * k * DP_SECONDS_PER_TRANSITION <= 0.5 * time_limit
+        states = self.states(instance)
+        return states <= self.max_states and states * instance.n_wastes * DP_SECONDS_PER_TRANSITION <= 0.5 * time_limit
+
+    def use_bounded_dp(self, instance: RoutingInstance, seconds: float) -> bool:
+        states = self.states(instance)
+        return states <= self.proof_max_states and states * instance.n_wastes * BOUNDED_DP_SECONDS_PER_TRANSITION <= seconds
 
     def improve(self, instance: RoutingInstance, recorder: AnytimeRecorder, time_limit: float) -> bool:
         if self.use_dp(instance, time_limit):
             recorder.offer(dp_route(instance, self.max_states))
+            return True
+        share = 1.0 if instance.n_wastes > self.ls_only_above else self.ls_share
+        deadline = recorder.started + share * time_limit
+        best = [instance.vertex_index(v) for v in recorder.best_route]
+        iterated_local_search(instance, best, deadline, recorder.offer, seed=self.seed)
+        if share >= 1.0:
+            return False
+        if self.use_bounded_dp(instance, recorder.remaining(time_limit)):
+            better = dp_route(instance, self.proof_max_states, bound=recorder.best_cost * (1 + 1e-9))
+            if better is not None:
+                recorder.offer(better)
             return True
         return self.circuit.improve(instance, recorder, time_limit)

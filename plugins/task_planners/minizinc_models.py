@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from framework.errors import UserError
-from framework.routing import AnytimeRecorder, RoutingInstance, integer_distances, route_cost
+from framework.routing import AnytimeRecorder, RoutingInstance, integer_distances
 from plugins.task_planners.common import AnytimePlanner, END
 from plugins.task_planners.cpsat_automaton import capa_table, link_table, min_path_length
 from plugins.task_planners.cpsat_flow import flow_loops, flow_route
@@ -158,4 +158,3 @@ class MiniZincAutomatonPlanner(MiniZincPlanner):
             [int(v) for v in sol.node[:list(sol.node).index(0)]]
 
 
-__all__ = ["MiniZincFlowPlanner", "MiniZincAutomatonPlanner", "MiniZincConfig", "gecode", "route_cost"]

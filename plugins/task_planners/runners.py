@@ -69,7 +69,7 @@ def _dp_cost(instance: RoutingInstance, max_wastes: int) -> float | None:
 # ------------------------------------------------------------------------------------------- route
 @dataclass
 class RouteConfig:
-    instance: str = "???"   # an instance JSON file
+    instance: str = ""      # an instance JSON file (the experiment's `instance=PATH`)
     time_limit: float = 10.0
 
 
@@ -80,6 +80,8 @@ class RouteRunner(Runner):
         self.instance, self.time_limit = instance, time_limit
 
     def run(self, ctx) -> dict[str, Any]:
+        if not self.instance:
+            raise ConfigError("no instance file: give one, e.g. `embodied experiment=route instance=conf/instances/w7_c3.json`")
         instance = load_instance(Path(self.instance).expanduser())
         plan, timing = solve_timed(build_planner(ctx), instance, self.time_limit)
         ctx.write_json("plan.json", plan_to_dict(plan))
@@ -287,13 +289,12 @@ class ScalingRunner(Runner):
 
     def run(self, ctx) -> dict[str, Any]:
         planner = build_planner(ctx)
-        records, costs = [], []
+        records = []
         for i in ctx.progress(range(self.count), total=self.count, desc=f"{self.n_wastes}+{self.n_collectors}"):
             seed = ctx.seed * 1_000_000 + self.n_wastes * 10_000 + self.n_collectors * 100 + i
             instance = generate_instance(self.n_wastes, self.n_collectors, self.cap, seed=seed)
-            plan, timing = solve_timed(planner, instance, self.time_limit)
+            _, timing = solve_timed(planner, instance, self.time_limit)
             records.append({"instance": instance.name, **{k: v for k, v in timing.items() if k != "solutions"}})
-            costs.append(plan.cost)
         ctx.write_json("timings.json", {"instances": records, "time_limit": self.time_limit})
         return {"planner": planner_name(ctx), "n_wastes": self.n_wastes, "n_collectors": self.n_collectors,
                 "cap": self.cap, "instances": self.count}

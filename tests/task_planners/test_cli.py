@@ -32,6 +32,11 @@ def test_a_bad_instance_is_one_line_and_exit_2(tmp_path):
     assert "'cap' must be at least 1" in result.stderr and "Traceback" not in result.stderr
 
 
+def test_route_without_an_instance_says_how_to_give_one(tmp_path):
+    result = run_cli("experiment=route", f"hydra.run.dir={tmp_path}")
+    assert result.returncode == 2 and "instance=" in result.stderr, result
+
+
 def test_sweep_over_instances_and_scaling_report(tmp_path):
     other = ROOT / "conf" / "instances" / "w7_c3.json"
     result = run_cli("-m", "experiment=route", f"instance={FIG},{other}", "task_planner=greedy",
@@ -46,3 +51,23 @@ def test_sweep_over_instances_and_scaling_report(tmp_path):
     assert "cpsat_flow" in table and "cpsat_automaton" in table and "Difference" in table
     for name in ("runtime_cpsat_flow.png", "runtime_cpsat_automaton.png", "runtime_difference.png"):
         assert (tmp_path / "scaling" / name).exists()
+
+
+def test_convergence_lns_and_large_sweeps_write_their_figures(tmp_path):
+    small = ["runner.n_wastes=8", "runner.n_collectors=2", "runner.cap=3", "runner.time_limit=1"]
+    result = run_cli("-m", "experiment=routing_convergence", "task_planner=greedy,cpsat_flow", *small,
+                     f"hydra.sweep.dir={tmp_path / 'conv'}")
+    assert result.returncode == 0, result
+    assert "cpsat_flow" in (tmp_path / "conv" / "table.md").read_text()
+    assert (tmp_path / "conv" / "convergence.png").exists()
+
+    lns = ["task_planner=cpsat_flow,lns", "runner.instance_seed=0,1"]
+    result = run_cli("-m", "experiment=routing_lns", *lns, *small, f"hydra.sweep.dir={tmp_path / 'lns'}")
+    assert result.returncode == 0, result
+    assert "lns(cpsat_flow)" in (tmp_path / "lns" / "table.md").read_text()
+    assert (tmp_path / "lns" / "lns_gap.png").exists()
+
+    result = run_cli("-m", "experiment=routing_large", "task_planner=greedy,hybrid", "runner.instance_seed=0",
+                     *small, f"hydra.sweep.dir={tmp_path / 'large'}")
+    assert result.returncode == 0, result
+    assert "hybrid" in (tmp_path / "large" / "table.md").read_text()

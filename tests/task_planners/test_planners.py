@@ -155,6 +155,40 @@ def test_dp_refuses_instances_too_large_for_memory():
         DpPlanner(max_states=1e5).solve(generate_instance(14, 3, 3, seed=0), 5)
 
 
+def test_hybrid_local_search_then_bounded_dp_proof_matches_the_dp():
+    # max_states=0 forces the large-instance path: local search, then the DP bounded by its cost.
+    for spec in MEDIUM:
+        inst = make(spec)
+        plan = check_task_planner(planner("hybrid", max_states=0, ls_share=0.05), inst, time_limit=20)
+        assert plan.optimal and math.isclose(plan.cost, oracle(inst), rel_tol=1e-12)
+    inst = make(MEDIUM[0])  # and the circuit model when the bounded DP is off
+    plan = planner("hybrid", max_states=0, proof_max_states=0, ls_share=0.05).solve(inst, 30)
+    assert plan.optimal and math.isclose(plan.cost, oracle(inst), rel_tol=RTOL)
+
+
+def test_bounded_dp_prunes_only_what_cannot_beat_the_bound():
+    inst = make(MEDIUM[1])
+    best = oracle(inst)
+    assert dp_route(inst, bound=best * (1 - 1e-9)) is None
+    assert math.isclose(route_cost(inst, dp_route(inst, bound=best * (1 + 1e-9))), best, rel_tol=1e-12)
+
+
+def test_split_is_exact_for_its_order():
+    import numpy as np
+
+    from plugins.task_planners.local_search import reload_tables, split_cost, split_route
+
+    for seed in range(5):
+        inst = generate_instance(9, 3, 3, seed=seed)
+        tables = reload_tables(inst)
+        order = np.random.default_rng(seed).permutation(9)
+        route = split_route(order, tables, 3)
+        start, direct, via, _, end, _ = tables
+        cost = split_cost(order, start, direct, via, end, 3, np.empty(4), np.empty(4))
+        assert math.isclose(route_cost(inst, route), cost, rel_tol=1e-12)
+        assert [v - 1 for v in route if v <= 9] == list(order)
+
+
 def test_hybrid_is_anytime_beyond_the_dp():
     inst = generate_instance(25, 3, 7, seed=1)
     plan = check_task_planner(planner("hybrid"), inst, time_limit=2)
