@@ -58,16 +58,19 @@ def test_convergence_lns_and_large_sweeps_write_their_figures(tmp_path):
     result = run_cli("-m", "experiment=routing_convergence", "task_planner=greedy,cpsat_flow", *small,
                      f"hydra.sweep.dir={tmp_path / 'conv'}")
     assert result.returncode == 0, result
+    assert (tmp_path / "conv" / "table.md").exists(), result
     assert "cpsat_flow" in (tmp_path / "conv" / "table.md").read_text()
     assert (tmp_path / "conv" / "convergence.png").exists()
 
     lns = ["task_planner=cpsat_flow,lns", "runner.instance_seed=0,1"]
     result = run_cli("-m", "experiment=routing_lns", *lns, *small, f"hydra.sweep.dir={tmp_path / 'lns'}")
     assert result.returncode == 0, result
+    assert (tmp_path / "lns" / "table.md").exists(), result
     assert "lns(cpsat_flow)" in (tmp_path / "lns" / "table.md").read_text()
     assert (tmp_path / "lns" / "lns_gap.png").exists()
 
     result = run_cli("-m", "experiment=routing_large", "task_planner=greedy,hybrid", "runner.instance_seed=0",
                      *small, f"hydra.sweep.dir={tmp_path / 'large'}")
     assert result.returncode == 0, result
+    assert (tmp_path / "large" / "table.md").exists(), result
     assert "hybrid" in (tmp_path / "large" / "table.md").read_text()
