@@ -149,6 +149,27 @@ def _markdown(header: list[str], rows: list[list[Any]]) -> str:
                       *("| " + " | ".join(cell(v) for v in r) + " |" for r in rows)]) + "\n"
 
 
+# What the thesis reports for each figure (section 3.3; its figures carry no printed numbers, so its
+# findings are quoted), set beside what this sweep measured.
+THESIS = {
+    "3.4": "Fig. 3.4 (network flow, Choco): runtime grows exponentially with the number of wastes and is "
+           "not significantly affected by the number of collectors.",
+    "3.5": "Fig. 3.5 (7 + 3): even the greedy heuristic does well; the difference from the optimum was "
+           "less than 5 % within the first 6 seconds.",
+    "3.6": "Fig. 3.6 (50 instances of 20 + 3, cap 7; remove 5 consecutive edges, 1 s repair): CP beat LS "
+           "in the first seconds, LS performed better in the long run.",
+    "3.8": "Fig. 3.8: the automaton model (SICStus) is visibly better for few collectors; the network-flow "
+           "model is better when the number of collectors grows.",
+    "large": "Section 3.3.3 (40 + 3): LS was not able to improve the automaton model's solution within "
+             "2 minutes.",
+}
+
+
+def _beside_thesis(keys: list[str], ours: list[str]) -> str:
+    lines = ["\n## Beside the thesis\n", *(f"- Thesis: {THESIS[k]}" for k in keys), *(f"- Here: {o}" for o in ours)]
+    return "\n".join(lines) + "\n"
+
+
 class ConvergenceRunner(GeneratedRunner):
     """Cost over time of each planner on one instance (Fig. 3.5)."""
 
@@ -177,8 +198,14 @@ class ConvergenceRunner(GeneratedRunner):
         ax.set_title(f"Convergence on {jobs[0]['instance']}")
         ax.legend(fontsize=8)
         sweep.save_figure(fig, "convergence.png")
+        at6 = [(r[0], r[6]) for r in rows if r[6] != "-"]
+        ours = [f"gap to the optimum at 6 s: " + ", ".join(f"{p} {g:.1f} %" for p, g in at6)] if at6 else []
+        greedy_gap = (jobs[0]["greedy_cost"] / optimum - 1) * 100 if optimum else None
+        if greedy_gap is not None:
+            ours.append(f"the greedy plan alone is {greedy_gap:.1f} % above the optimum")
         sweep.write_text("table.md", f"# Convergence (Fig. 3.5) on {jobs[0]['instance']}, optimum {optimum}\n\n" + _markdown(
-            ["planner", "greedy", "final cost", "proven", "proof s", "best found at s", "gap % at 6 s"], rows))
+            ["planner", "greedy", "final cost", "proven", "proof s", "best found at s", "gap % at 6 s"], rows)
+            + _beside_thesis(["3.5"], ours))
 
 
 class LnsRunner(GeneratedRunner):
@@ -219,9 +246,12 @@ class LnsRunner(GeneratedRunner):
         ax.set_title("Pure CP versus LNS (positive: LNS better)")
         ax.legend(fontsize=8)
         sweep.save_figure(fig, "lns_gap.png")
+        ours = [f"{r[0]} vs {r[1]} at {r[3]} s: {'LNS' if r[4] > 0 else 'CP'} ahead by {abs(r[4]):.1f} % on average"
+                for r in rows]
         sweep.write_text("table.md", "# Pure CP versus LNS (Fig. 3.6)\n\nMean relative gap (CP - LNS)/LNS in %; "
                          "positive means the LNS plan is shorter.\n\n" + _markdown(
-                             ["CP", "LNS", "instances", "t (s)", "mean gap %", "LNS better", "CP better"], rows))
+                             ["CP", "LNS", "instances", "t (s)", "mean gap %", "LNS better", "CP better"], rows)
+                         + _beside_thesis(["3.6"], ours))
 
 
 class LargeRunner(GeneratedRunner):
@@ -261,10 +291,11 @@ class LargeRunner(GeneratedRunner):
             ax.set_ylabel("median gap to best known (%)")
             ax.legend(fontsize=8)
         sweep.save_figure(fig, "large.png")
+        ours = [f"{r[0]}: {r[1]} ends {r[6]:.1f} % above the best known (median of {r[2]})" for r in rows]
         sweep.write_text("table.md", "# Large instances: automaton model with and without LNS\n\nGap to the best cost "
                          "any planner of this sweep found on the instance, median over instances.\n\n" + _markdown(
                              ["size", "planner", "instances", "first plan ms", "gap % 1 s", "gap % 10 s", "gap % end"],
-                             rows))
+                             rows) + _beside_thesis(["large"], ours))
 
 
 # ------------------------------------------------------------------------------------------- scaling
@@ -371,6 +402,12 @@ class ScalingRunner(Runner):
                     for y, n in enumerate(ls)]
             lines += [f"\n## Difference {flow} - {automaton} (s; positive: automaton faster)\n",
                       _markdown(["collectors \\ wastes", *ks], body)]
+            faster = np.nanmean(diff, axis=1)  # by number of collectors
+            lines.append(_beside_thesis(["3.4", "3.8"], [
+                f"mean over wastes of {flow} - {automaton} by collectors: "
+                + ", ".join(f"{n}: {v:+.3g} s" for n, v in zip(ls, faster)),
+                f"the automaton model is faster in {int((diff > 0).sum())} of {int(np.isfinite(diff).sum())} cells",
+            ]))
         sweep.write_text("table.md", "\n".join(lines))
 
 
