@@ -160,6 +160,15 @@ def cast_rays(x, y, th, R, B, ray_cos, ray_sin, ray_ox, ray_oy, max_range,
 
 
 @njit(cache=True, fastmath=FAST, error_model="numpy", inline="always")
+def _slide_off(px, py, qx, qy, d2, clearance):
+    """The disc centre moved along ``(qx, qy)`` (from the nearest obstacle point, squared length
+    ``d2``) until it is ``clearance`` away."""
+    d = np.sqrt(d2) + np.float32(1e-9)
+    push = (clearance - d) / d
+    return px + qx * push, py + qy * push
+
+
+@njit(cache=True, fastmath=FAST, error_model="numpy", inline="always")
 def _push_out(px, py, radius, sax, say, sex, sey, sinv, cx, cy, cr, slide):
     """Overlap of one disc with the static geometry: returns (hit, corrected x, corrected y)."""
     hit = False
@@ -174,10 +183,7 @@ def _push_out(px, py, radius, sax, say, sex, sey, sinv, cx, cy, cr, slide):
         if d2 < radius * radius:
             hit = True
             if slide:
-                d = np.sqrt(d2) + np.float32(1e-9)
-                push = (radius - d) / d
-                px += qx * push
-                py += qy * push
+                px, py = _slide_off(px, py, qx, qy, d2, radius)
     for c in range(cx.shape[0]):
         qx = px - cx[c]
         qy = py - cy[c]
@@ -186,10 +192,7 @@ def _push_out(px, py, radius, sax, say, sex, sey, sinv, cx, cy, cr, slide):
         if d2 < rr * rr:
             hit = True
             if slide:
-                d = np.sqrt(d2) + np.float32(1e-9)
-                push = (rr - d) / d
-                px += qx * push
-                py += qy * push
+                px, py = _slide_off(px, py, qx, qy, d2, rr)
     return hit, px, py
 
 
