@@ -48,21 +48,14 @@ def run_job(cfg) -> None:
     from hydra.core.hydra_config import HydraConfig
     from hydra.types import RunMode
 
-    from framework.config import check_run_config, registry_for
     from framework.pipeline import execute
 
     hydra_cfg = HydraConfig.get()
     out_dir = Path(hydra_cfg.runtime.output_dir)
     in_sweep = hydra_cfg.mode == RunMode.MULTIRUN
     try:
-        check_run_config(cfg)
-        registry = registry_for(cfg)
-        execute(cfg, out_dir, registry)
+        execute(cfg, out_dir)
     except Exception as error:
-        if not (out_dir / "status.json").exists():
-            from framework.pipeline import write_status
-
-            write_status(out_dir, "FAILED", error=f"{type(error).__name__}: {error}", user_error=isinstance(error, UserError))
         if _full_errors() and not in_sweep:
             raise
         prefix = f"job {hydra_cfg.job.num}: " if in_sweep else ""

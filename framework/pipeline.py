@@ -21,10 +21,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
 from framework import results
 from framework.build import build as build_component
+from framework.config import check_run_config, registry_for
 from framework.errors import UserError
 from framework.progress import progress
 from framework.registry import Registry
@@ -106,7 +107,7 @@ def manifest(cfg: DictConfig) -> dict[str, Any]:
             versions[name] = None
     return {
         "experiment": cfg.get("name"),
-        "seed": int(cfg.seed),
+        "seed": cfg.get("seed"),
         "git_revision": _git_revision(),
         "packages": versions,
         "python": sys.version.split()[0],
@@ -120,14 +121,15 @@ def write_status(out_dir: Path, status: str, **extra: Any) -> None:
     results.atomic_write_json(out_dir / "status.json", {"status": status, **extra})
 
 
-def execute(cfg: DictConfig, out_dir: Path, registry: Registry) -> Mapping[str, Any]:
-    """Run one experiment into ``out_dir``; record FAILED with the error before re-raising."""
+def execute(cfg: DictConfig, out_dir: Path) -> Mapping[str, Any]:
+    """Check the config, run its experiment into ``out_dir``; record FAILED with the error before re-raising."""
     out_dir = Path(out_dir)
     results.atomic_write_json(out_dir / "manifest.json", manifest(cfg))
     write_status(out_dir, "RUNNING")
     started = time.perf_counter()
     try:
-        ctx = RunContext(cfg, out_dir, registry)
+        check_run_config(cfg)
+        ctx = RunContext(cfg, out_dir, registry_for(cfg))
         runner = ctx.build("runner", cfg.runner, where="runner")
         metrics = dict(runner.run(ctx) or {})
     except BaseException as error:
@@ -141,9 +143,3 @@ def execute(cfg: DictConfig, out_dir: Path, registry: Registry) -> Mapping[str, 
     write_status(out_dir, "COMPLETED", seconds=round(time.perf_counter() - started, 3))
     return metrics
 
-
-def resolved(cfg: DictConfig) -> DictConfig:
-    """A resolved copy without Hydra's own node."""
-    container = OmegaConf.to_container(cfg, resolve=True)
-    container.pop("hydra", None)
-    return OmegaConf.create(container)

@@ -208,13 +208,9 @@ _DEFAULT: Registry | None = None
 
 
 def default_registry() -> Registry:
-    """The registry of this process, loaded once (tests and the CLI may install another)."""
+    """The registry of built-in and installed plugins, loaded once per process."""
     global _DEFAULT
     if _DEFAULT is None:
         _DEFAULT = load_registry()
     return _DEFAULT
 
-
-def set_default_registry(registry: Registry | None) -> None:
-    global _DEFAULT
-    _DEFAULT = registry
