@@ -50,7 +50,7 @@ def ortools_routing(instance: RoutingInstance, time_limit: float):
     (demand -cap, slack up to cap, so the load resets), the end via the nearest collector."""
     from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
-    d, scale = integer_distances(instance)
+    d, _ = integer_distances(instance)
     k, cap = instance.n_wastes, instance.cap
     end_cost, end_c = _end_collectors(instance, d)
     copies = [c for c in range(k + 1, instance.n_vertices) for _ in range(-(-k // cap))]

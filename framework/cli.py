@@ -54,7 +54,7 @@ def run_job(cfg) -> None:
     out_dir = Path(hydra_cfg.runtime.output_dir)
     in_sweep = hydra_cfg.mode == RunMode.MULTIRUN
     try:
-        execute(cfg, out_dir)
+        metrics = execute(cfg, out_dir)
     except Exception as error:
         if _full_errors() and not in_sweep:
             raise
@@ -63,6 +63,10 @@ def run_job(cfg) -> None:
         report_error(error, out_dir)
         _Outcome.code = EXIT_USAGE if isinstance(error, UserError) and not in_sweep else EXIT_FAILED
         return None
+    if not in_sweep:
+        shown = ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
+                          for k, v in metrics.items() if isinstance(v, (int, float, str)))
+        print(f"completed: {out_dir}\n  {shown}", file=sys.stderr)
     return None
 
 

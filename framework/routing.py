@@ -122,7 +122,7 @@ def instance_from_dict(d: Mapping[str, Any], source: str = "<dict>") -> RoutingI
         if key not in d:
             raise UserError(f"{source}: missing key '{key}' (an instance has name, arena, start, wastes, collectors, cap)")
     cap = d["cap"]
-    if isinstance(cap, bool) or not isinstance(cap, (int, float)) or int(cap) != cap:
+    if isinstance(cap, bool) or not isinstance(cap, (int, float)) or not math.isfinite(cap) or int(cap) != cap:
         raise UserError(f"{source}: 'cap' must be an integer, got {cap!r}")
     if cap < 1:
         raise UserError(f"{source}: 'cap' must be at least 1 (the robot carries at least one waste), got {cap}")
@@ -197,6 +197,8 @@ def instance_to_dict(instance: RoutingInstance) -> dict[str, Any]:
 def generate_instance(n_wastes: int, n_collectors: int, cap: int, seed: int, size: float = 10.0,
                       name: str | None = None) -> RoutingInstance:
     """Section 3.3: start and wastes uniform in a ``size`` square, collectors uniform along its boundary."""
+    if n_wastes < 0 or n_collectors < 0:
+        raise UserError(f"cannot generate {n_wastes} wastes and {n_collectors} collectors: counts cannot be negative")
     rng = np.random.default_rng(seed)
     start = rng.uniform(0, size, 2)
     wastes = rng.uniform(0, size, (n_wastes, 2))

@@ -10,9 +10,9 @@ An arena file (or the ``arena:`` mapping of a ``conf/world`` option) looks like:
     movables: [[x, y, r, mass_kg], ...]   # discs the robots can push (box2d engine only)
     zones:                                # areas the experiment asks about (reward zones, home areas)
       - {name: z1, center: [x, y], radius: r}        # a disc, or
-      - {name: z2, rect: [x0, y0, x1, y1]}           # an axis-aligned rectangle
-        floor: true                                  # painted on the floor: the ground sensor sees it
-        random: true                                 # centre drawn anew in every episode (discs only)
+      - {name: z2, rect: [x0, y0, x1, y1]}           # an axis-aligned rectangle; either may add
+                                                     #   floor: true (painted: the ground sensor sees it)
+      - {name: z3, radius: r, random: true}          # centre drawn anew in every episode (discs only)
     landmarks: [{position: [x, y], size: 5, colour: red}, ...]
     lights: [{position: [x, y], intensity: 1.0, height: 3}, ...]
     start_poses: [[x, y, theta_deg or null], ...]    # null: a random heading
@@ -159,9 +159,16 @@ def _zones(data: Mapping, source: str, scale: float) -> list[Zone]:
     return zones
 
 
+def _items(data: Mapping, key: str, source: str) -> list:
+    items = data.get(key) or []
+    if not isinstance(items, (list, tuple)):
+        raise _fail(source, f"'{key}' must be a list, got {type(items).__name__}")
+    return list(items)
+
+
 def _landmarks(data: Mapping, source: str, scale: float) -> tuple[np.ndarray, list[str]]:
     rows, colours = [], []
-    for i, lm in enumerate(data.get("landmarks") or []):
+    for i, lm in enumerate(_items(data, "landmarks", source)):
         if not isinstance(lm, Mapping) or "position" not in lm:
             raise _fail(source, f"landmarks[{i}] must be a mapping with position, size, colour")
         x, y = _numbers(lm["position"], 2, f"landmarks[{i}].position", source)
@@ -176,7 +183,7 @@ def _landmarks(data: Mapping, source: str, scale: float) -> tuple[np.ndarray, li
 
 def _lights(data: Mapping, source: str, scale: float) -> np.ndarray:
     rows = []
-    for i, lt in enumerate(data.get("lights") or []):
+    for i, lt in enumerate(_items(data, "lights", source)):
         if not isinstance(lt, Mapping) or "position" not in lt:
             raise _fail(source, f"lights[{i}] must be a mapping with position (and intensity, height)")
         x, y = _numbers(lt["position"], 2, f"lights[{i}].position", source)
@@ -275,6 +282,8 @@ def load_arena(spec: Any, where: str = "arena") -> Arena:
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as error:
         raise UserError(f"{path}: not valid YAML: {str(error).splitlines()[0]}") from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise UserError(f"{path}: cannot read the arena file as YAML text ({error})") from None
     if isinstance(data, Mapping) and "image" in data:
         return arena_from_mapping({"map": str(path), "name": path.stem}, source=str(path))
     return arena_from_mapping(data, source=str(path), base=path.parent)

@@ -28,7 +28,7 @@ class BatchedWorld(ArenaWorld):
         self._x = np.zeros(n, np.float32)
         self._y = np.zeros(n, np.float32)
         self._th = np.zeros(n, np.float32)
-        self._odo = np.zeros((2, n), np.float32)  # float32 per step, summed into the float64 odometer lazily
+        self._odo = np.zeros((2, n), np.float32)  # wheel travel, accumulated in float32; ``odometer`` casts it
         self._crashed = np.zeros(n, np.bool_)
         self._vl = np.zeros(n, np.float32)
         self._vr = np.zeros(n, np.float32)

@@ -144,6 +144,8 @@ class Box2DWorld(ArenaWorld):
     def cast_rays(self, angles: np.ndarray, offsets: np.ndarray, max_range: float, group: int = 1) -> np.ndarray:
         angles = np.asarray(angles, dtype=np.float64).reshape(-1)
         offsets = np.asarray(offsets, dtype=np.float64).reshape(-1, 2)
+        if group < 1 or len(angles) % group:
+            raise ValueError(f"cast_rays: {len(angles)} rays do not split into groups of {group}")
         s = self.scale
         poses = self.poses
         out = np.full((self.n_envs, self.n_robots, len(angles)), max_range, dtype=np.float32)
@@ -160,7 +162,5 @@ class Box2DWorld(ArenaWorld):
                     world.RayCast(cb, (px * s, py * s), ((px + dx * max_range) * s, (py + dy * max_range) * s))
                     out[b, r, k] = cb.fraction * max_range
         if group > 1:
-            if len(angles) % group:
-                raise ValueError(f"cast_rays: {len(angles)} rays do not split into groups of {group}")
             out = out.reshape(self.n_envs, self.n_robots, -1, group).min(axis=-1)
         return out

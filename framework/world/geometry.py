@@ -34,12 +34,6 @@ class StaticGeometry:
             self.grid_res = np.float32(1)
         self.use_grid = grid is not None
 
-    def walls(self):
-        return self.ax, self.ay, self.ex, self.ey
-
-    def circles(self):
-        return self.cx, self.cy, self.cr
-
     def clearance(self, points: np.ndarray) -> np.ndarray:
         """Distance (m) from each point ``[..., 2]`` to the nearest wall or cylinder surface, shape ``[...]``.
 

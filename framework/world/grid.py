@@ -95,6 +95,8 @@ def _load_yaml(path: Path) -> dict:
         data = yaml.safe_load(path.read_text())
     except OSError as error:
         raise UserError(f"{path}: cannot read map: {error.strerror}") from None
+    except UnicodeDecodeError as error:
+        raise UserError(f"{path}: a map_server YAML must be text ({error})") from None
     except yaml.YAMLError as error:
         raise UserError(f"{path}: not valid YAML: {str(error).splitlines()[0]}") from None
     if not isinstance(data, dict):

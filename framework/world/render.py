@@ -26,7 +26,8 @@ def draw_arena(ax, arena: Arena, zone_centres: np.ndarray | None = None) -> None
         shade = np.where(g.values < 0, 0.8, np.where(g.values >= 50, 0.0, 1.0))
         ax.imshow(shade, origin="lower", cmap="gray", vmin=0, vmax=1, interpolation="nearest",
                   extent=(g.bounds[0], g.bounds[2], g.bounds[1], g.bounds[3]))
-    segs = arena.segments if arena.grid is None else arena.segments[:0]
+    # with a map, its own walls are the image; the drawn walls (segments[:n_explicit_segments]) still show
+    segs = arena.segments if arena.grid is None else arena.segments[: arena.n_explicit_segments or 0]
     ax.add_collection(LineCollection(segs.reshape(-1, 2, 2), colors="black", linewidths=2.0))
     for x, y, w, h in arena.boxes:
         ax.add_patch(Rectangle((x, y), w, h, color="0.4"))
@@ -102,7 +103,10 @@ def episode_gif(arena: Arena, trajectory: np.ndarray, radius: float, path: str |
     stars = {r: ax.plot([], [], marker="*", color="gold", markersize=12, markeredgecolor="black")[0] for r in bulbs}
     bodies = [ax.add_patch(Circle((0, 0), radius, color=colours[r], alpha=0.8)) for r in range(R)]
     frames = []
-    for t in list(range(0, len(trajectory), max(1, every))) + [len(trajectory) - 1]:
+    steps = list(range(0, len(trajectory), max(1, every)))
+    if steps[-1] != len(trajectory) - 1:  # always end on the last pose, once
+        steps.append(len(trajectory) - 1)
+    for t in steps:
         for r in range(R):
             x, y, th = trajectory[t, r]
             lines[r].set_data(trajectory[: t + 1, r, 0], trajectory[: t + 1, r, 1])

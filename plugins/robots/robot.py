@@ -66,7 +66,7 @@ class DifferentialRobot(Robot):
         return np.concatenate([self.sensors[n].read(world) for n in names], axis=-1)
 
     def channels(self, names=None) -> int:
-        return sum(self.sensors[n].spec.channels for n in (names or self.sensors))
+        return sum(self.sensors[n].spec.channels for n in (self.sensors if names is None else names))
 
     def wheel_speeds(self, commands: np.ndarray, source: str | None = None) -> np.ndarray:
         commands = np.asarray(commands, dtype=np.float64)

@@ -4,7 +4,8 @@ Builds ``robot``, ``world`` and ``controller`` from the experiment's config; the
 chosen sensors (``inputs``) through the ``preprocess`` chain and its outputs (fractions of the maximum
 wheel speed, in [-1, 1]) are turned into motor units and passed through ``postprocess`` (e.g. motor
 quantisation). Writes ``figures/trajectory.png`` (episode ``episode``) and, with ``gif: true``,
-``figures/episode.gif``; returns distance travelled, crashes, zone visits and speed.
+``figures/episode.gif``; returns distance travelled, crashes and zone visits (the wall-clock speed goes
+to ``timings.json``).
 """
 
 from __future__ import annotations
@@ -54,6 +55,9 @@ class Simulate(Runner):
         missing = [n for n in inputs if n not in robot.sensors]
         if missing:
             raise ConfigError(f"runner.inputs: the robot has no sensor {missing}; it has {list(robot.sensors)}")
+        if not inputs:
+            raise ConfigError("runner.inputs: the controller sees no sensor; name at least one of the robot's "
+                              f"sensors {list(robot.sensors)} (or give the robot sensors: robot.sensors)")
         pre = [ctx.build("preprocessor", n, where=f"runner.preprocess[{i}]") for i, n in enumerate(p.preprocess)]
         post = [ctx.build("preprocessor", n, where=f"runner.postprocess[{i}]") for i, n in enumerate(p.postprocess)]
         n_inputs = robot.channels(inputs)

@@ -14,6 +14,7 @@ from typing import Optional
 
 import numpy as np
 
+from framework.errors import ConfigError
 from framework.interfaces import Sensor, SensorSpec
 from plugins.robots import hardware as hw
 from plugins.sensors.base import NoisySensor, pose_arrays, preset
@@ -39,12 +40,16 @@ class IRProximity(NoisySensor, Sensor):
 
     def __init__(self, preset: str = "", positions=None, angles_deg=None, table=None, noise_scale: float = 1.0,
                  channels=None, rays_per_sensor: int = 3, spread_deg: float = 20.0):
-        layout, response = _preset(preset, positions, angles_deg, table)
+        layout, response = _preset(preset, positions, table)
         offsets, angles = (layout.offsets, layout.angles) if positions is None else pose_arrays(
             positions, angles_deg, "ir_proximity")
-        rows = np.asarray(response.rows if table is None else table, dtype=np.float64).reshape(-1, 3)
+        rows = _table(response.rows if table is None else table)
         if channels is not None:
-            offsets, angles = offsets[list(channels)], angles[list(channels)]
+            channels = [int(c) for c in channels]
+            bad = [c for c in channels if not 0 <= c < len(angles)]
+            if bad:
+                raise ConfigError(f"sensor 'ir_proximity': channels {bad} outside 0..{len(angles) - 1}")
+            offsets, angles = offsets[channels], angles[channels]
         self.offsets, self.angles = offsets, angles
         n = max(int(rays_per_sensor), 1)
         fan = np.deg2rad(np.linspace(-spread_deg, spread_deg, n)) if n > 1 else np.zeros(1)
@@ -71,7 +76,20 @@ class IRProximity(NoisySensor, Sensor):
         return np.clip(value, 0.0, self.max_value).astype(np.float32)
 
 
-def _preset(name, positions, angles_deg, table):
+def _table(table) -> np.ndarray:
+    """The lookup table as ``float[N, 3]``, checked: rows of (distance, value, sigma), distances increasing."""
+    try:
+        rows = np.asarray(table, dtype=np.float64)
+    except (TypeError, ValueError):
+        rows = None
+    if rows is None or rows.ndim != 2 or rows.shape[1] != 3 or len(rows) < 1 or not np.isfinite(rows).all() \
+            or (np.diff(rows[:, 0]) <= 0).any():
+        raise ConfigError(f"sensor 'ir_proximity': table must be rows of [distance m, value, relative sigma] "
+                          f"with increasing distances, got {table!r}")
+    return rows
+
+
+def _preset(name, positions, table):
     if positions is not None and table is not None:
         return None, None
     return preset(LAYOUTS, name, "ir_proximity")

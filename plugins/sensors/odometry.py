@@ -49,7 +49,9 @@ class Odometry(NoisySensor, Sensor):
 
     def read(self, world) -> np.ndarray:
         travel = world.odometer
-        if self._last is None or self._last.shape != travel.shape or (travel < self._last - 1e-12).all():
+        # (re)start: first read, a new world, or a world reset since the last read (its odometer is back
+        # to exactly zero). Not "every count went down": that is also a robot driving backwards.
+        if self._last is None or self._last.shape != travel.shape or (not travel.any() and self._last.any()):
             self._last = travel.copy()
             self.estimate = np.asarray(world.poses, dtype=np.float64).copy()
         ds_wheels = (travel - self._last) * self.scale

@@ -73,9 +73,9 @@ class Pairing(Preprocessor):
             if self.sectors > n_in:
                 raise ConfigError(f"preprocessor 'pairing': {self.sectors} sectors of only {n_in} inputs")
             self.groups = [list(map(int, g)) for g in np.array_split(np.arange(n_in), self.sectors)]
-        top = max(max(g) for g in self.groups)
-        if top >= n_in or min(min(g) for g in self.groups) < 0:
-            raise ConfigError(f"preprocessor 'pairing': group index {top} out of range for {n_in} inputs")
+        bad = [i for g in self.groups for i in g if not 0 <= i < n_in]
+        if bad:
+            raise ConfigError(f"preprocessor 'pairing': group index {bad[0]} out of range for {n_in} inputs")
         return len(self.groups)
 
     def __call__(self, values: np.ndarray) -> np.ndarray:

@@ -48,9 +48,21 @@ def route_arcs(route: Sequence[int]) -> list[tuple[int, int]]:
 
 
 def check_time_limit(time_limit: float) -> float:
-    if time_limit is None or not math.isfinite(float(time_limit)) or float(time_limit) < 0:
+    try:
+        seconds = float(time_limit)
+    except (TypeError, ValueError):
+        seconds = math.nan
+    if isinstance(time_limit, bool) or not math.isfinite(seconds) or seconds < 0:
         raise UserError(f"time_limit must be a non-negative number of seconds, got {time_limit!r}")
-    return float(time_limit)
+    return seconds
+
+
+def require_symmetric_wastes(cost: np.ndarray, k: int, planner: str) -> None:
+    """``UserError`` unless waste-to-waste costs are symmetric: the flow models' waste edges are undirected."""
+    sub = cost[1:k + 1, 1:k + 1]
+    if not np.array_equal(sub, sub.T):
+        raise UserError(f"{planner}: the network-flow model has undirected edges between wastes and needs "
+                        "symmetric waste-to-waste distances; use cpsat_circuit, cpsat_automaton or dp instead")
 
 
 class AnytimePlanner(TaskPlanner):

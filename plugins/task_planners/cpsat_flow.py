@@ -15,7 +15,7 @@ from collections import defaultdict
 from collections.abc import Sequence
 
 from framework.routing import RoutingInstance
-from plugins.task_planners.common import END
+from plugins.task_planners.common import END, require_symmetric_wastes
 from plugins.task_planners.cpsat_base import Arc, BuiltModel, CpSatConfig, CpSatPlanner, Neighbourhood, ValueFn
 
 
@@ -85,9 +85,9 @@ class FlowModel(BuiltModel):
     def __init__(self, instance: RoutingInstance, resolution: float, fixed_arcs: Sequence[Arc]):
         super().__init__(instance, resolution)
         m, c, k, cap = self.model, self.cost, instance.n_wastes, instance.cap
+        require_symmetric_wastes(c, k, "cpsat_flow")
         self.k = k
         W, C = range(1, k + 1), range(k + 1, instance.n_vertices)
-        self.W, self.C = W, C
         self.start = {w: m.NewBoolVar(f"I_{w}") for w in W}
         self.edge = {(u, v): m.NewBoolVar(f"e{u}_{v}") for u in W for v in W if u < v}
         self.out = {(w, j): m.NewBoolVar(f"o{w}_{j}") for w in W for j in C}

@@ -17,6 +17,7 @@ import numpy as np
 from framework.errors import UserError
 from framework.routing import AnytimeRecorder, RoutingInstance
 from plugins.task_planners.common import AnytimePlanner
+from plugins.task_planners.local_search import reload_tables
 
 
 @numba.njit(cache=True)
@@ -65,23 +66,17 @@ def dp_route(instance: RoutingInstance, max_states: float = 2e7, bound: float = 
     With a finite ``bound`` (the cost of a known route, slightly inflated), states that cannot lead
     below it are pruned: the result is an optimal route if one costs less than ``bound``, else None.
     """
-    d, k, cap = instance.distance, instance.n_wastes, instance.cap
+    k, cap = instance.n_wastes, instance.cap
     cap = min(cap, k)  # a load above K never occurs
     states = (1 << k) * k * cap
     if states > max_states:
         raise UserError(f"dp: {k} wastes with cap {cap} need {states:.3g} states (> max_states={max_states:.3g}); "
                         "use an anytime planner such as cpsat_circuit for instances this large")
     wastes = np.arange(1, k + 1)
-    collectors = np.arange(k + 1, instance.n_vertices)
-    direct = d[np.ix_(wastes, wastes)]
-    through = d[wastes][:, collectors][:, :, None] + d[collectors][:, wastes][None, :, :]  # [j, c, n]
-    via, via_c = through.min(axis=1), collectors[through.argmin(axis=1)]
-    end, end_c = d[np.ix_(wastes, collectors)].min(axis=1), collectors[d[np.ix_(wastes, collectors)].argmin(axis=1)]
-    start = np.ascontiguousarray(d[0, wastes])
+    start, direct, via, via_c, end, end_c = reload_tables(instance)
     min_in = np.minimum(np.minimum(np.where(np.eye(k, dtype=bool), np.inf, direct).min(0),
                                    np.where(np.eye(k, dtype=bool), np.inf, via).min(0)), start)
-    f = _fill(np.ascontiguousarray(direct), np.ascontiguousarray(via), start, min_in, float(end.min()), cap,
-              float(bound))
+    f = _fill(direct, via, start, min_in, float(end.min()), cap, float(bound))
 
     full = (1 << k) - 1
     totals = f[full] + end[:, None]

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from framework.errors import ConfigError
 from framework.routing import AnytimeRecorder, RoutingInstance
 from plugins.task_planners.common import AnytimePlanner
 from plugins.task_planners.cpsat_circuit import CircuitPlanner
@@ -43,6 +44,8 @@ class HybridPlanner(AnytimePlanner):
 
     def __init__(self, max_states: float = 2e7, proof_max_states: float = 2e8, ls_share: float = 0.2,
                  ls_only_above: int = 30, num_workers: int = 1, seed: int = 0, resolution: float = 100000.0):
+        if not 0 <= ls_share <= 1:
+            raise ConfigError(f"hybrid: ls_share is a share of the time limit, 0..1, got {ls_share}")
         self.max_states, self.ls_share, self.ls_only_above, self.seed = max_states, ls_share, ls_only_above, seed
         self.proof_max_states = proof_max_states
         self.circuit = CircuitPlanner(num_workers=num_workers, seed=seed, resolution=resolution)

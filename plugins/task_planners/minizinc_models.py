@@ -21,7 +21,7 @@ import numpy as np
 
 from framework.errors import UserError
 from framework.routing import AnytimeRecorder, RoutingInstance, integer_distances
-from plugins.task_planners.common import AnytimePlanner, END
+from plugins.task_planners.common import END, AnytimePlanner, require_symmetric_wastes
 from plugins.task_planners.cpsat_automaton import capa_table, link_table, min_path_length
 from plugins.task_planners.cpsat_flow import flow_loops, flow_route
 
@@ -115,6 +115,7 @@ class MiniZincFlowPlanner(MiniZincPlanner):
         self.new_cuts = False
 
     def data(self, instance, cost):
+        require_symmetric_wastes(cost, instance.n_wastes, "minizinc_flow")
         self.new_cuts = False
         n = instance.n_vertices
         return {"K": instance.n_wastes, "L": instance.n_collectors, "cap": instance.cap,
@@ -154,7 +155,7 @@ class MiniZincAutomatonPlanner(MiniZincPlanner):
                 "capa": [list(t) for t in capa_table(k, L, cap)]}
 
     def decode(self, instance, sol):
-        return [int(v) for v in sol.node if v != 0] if 0 not in sol.node else \
-            [int(v) for v in sol.node[:list(sol.node).index(0)]]
+        nodes = [int(v) for v in sol.node]
+        return nodes[:nodes.index(0)] if 0 in nodes else nodes  # the route ends where the dummies begin
 
 

@@ -22,9 +22,9 @@ class WorldConfig:
     engine: str = "batched"      # batched or box2d; the node's plugin follows it
     name: str = ""               # the arena's name, used in messages (conf/world/<name>.yaml)
     dt: float = 0.032            # s; thesis 1.4: "One simulation step took 32 ms"
-    collision: str = "stop"      # stop: a crashed robot keeps its pose; slide: pushed out along the wall
+    collision: str = "stop"      # stop: a crashed robot keeps its position (it still turns); slide: pushed out
     start: str = "listed"        # listed, choice or random (framework.world.base.ArenaWorld)
-    clearance: float = 0.01      # m from walls for random start poses and random zones
+    clearance: float = 0.01      # m from walls and other robots for random start poses
     scale: float = 10.0          # box2d only: Box2D units per metre
     light_height: float = 0.03   # m, a robot's bulb (thesis 1.5: 3 cm)
     light_intensity: float = 1.0

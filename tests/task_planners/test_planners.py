@@ -125,6 +125,8 @@ def test_time_limit_zero_returns_the_greedy_plan(name):
     assert not plan.optimal and plan.route == [inst.vertex_name(v) for v in greedy_route(inst)]
     with pytest.raises(UserError, match="non-negative"):
         planner(name).solve(inst, -1)
+    with pytest.raises(UserError, match="non-negative"):
+        planner(name).solve(inst, "soon")
 
 
 @pytest.mark.parametrize("inner", ["cpsat_flow", "cpsat_automaton", "cpsat_circuit"])
@@ -209,3 +211,17 @@ def test_flow_model_thesis_convergence_on_7_plus_3():
     inst = generate_instance(7, 3, 3, seed=7)
     plan = planner("cpsat_flow").solve(inst, 6)
     assert plan.cost <= 1.05 * oracle(inst)
+
+
+def test_flow_model_refuses_asymmetric_waste_distances():
+    # Its waste edges are undirected: with d(u, v) != d(v, u) a proof of optimality would be false.
+    base = make(SMALL[2])
+    d = base.distance.copy()
+    d[1, 2] *= 2.0
+    spec = {"start": list(base.start), "wastes": [list(p) for p in base.wastes],
+            "collectors": [list(p) for p in base.collectors], "cap": base.cap, "distances": d.tolist()}
+    inst = instance_from_dict(spec)
+    with pytest.raises(UserError, match="symmetric"):
+        planner("cpsat_flow").solve(inst, 5)
+    plan = planner("cpsat_circuit").solve(inst, 30)
+    assert plan.optimal and math.isclose(plan.cost, oracle(inst), rel_tol=RTOL)

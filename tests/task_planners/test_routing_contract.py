@@ -39,6 +39,8 @@ def test_round_trip_through_a_file(tmp_path):
 @pytest.mark.parametrize("change, message", [
     ({"cap": 0}, "'cap' must be at least 1"),
     ({"cap": 1.5}, "'cap' must be an integer"),
+    ({"cap": float("inf")}, "'cap' must be an integer"),
+    ({"cap": float("nan")}, "'cap' must be an integer"),
     ({"wastes": []}, "no wastes"),
     ({"collectors": []}, "no collectors"),
     ({"start": [float("nan"), 0]}, "non-finite coordinate"),
@@ -112,3 +114,8 @@ def test_recorder_keeps_improvements_only_and_rejects_bad_routes():
     assert [p.cost for p in seen] == [s.cost for s in rec.solutions] and len(seen) == 2
     with pytest.raises(PlanError):
         rec.offer(["w0", "w1", "w2", "c0"])
+
+
+def test_generator_refuses_negative_counts():
+    with pytest.raises(UserError, match="cannot be negative"):
+        generate_instance(-1, 2, 3, seed=0)

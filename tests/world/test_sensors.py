@@ -52,15 +52,13 @@ def test_noise_is_seeded(name, world):
     assert np.array_equal(a.read(world), b.read(world))
     c = SENSORS[name]()
     c.reset(np.random.default_rng(6))
-    if name == "odometry":
+    if name == "odometry":  # both read from the same odometer state: only the noise tells them apart
         c.read(world)
         world.step(np.full((4, 2, 2), 0.05))
-        a.read(world)
     assert not np.array_equal(a.read(world), c.read(world))
 
 
 def test_epuck_ir_follows_the_lookup_table():
-    w = make_world("batched", OPEN, n_envs=1)
     ir = IRProximity("epuck", noise_scale=0.0, rays_per_sensor=1)
     table = np.array(hw.EPUCK_IR_TABLE.rows)
     for d, expected in [(0.01, 1465.73), (0.02, 383.84), (0.07, 67.19), (0.09, 0.0)]:
