@@ -94,6 +94,8 @@ class RoutingInstance:
 
 # ------------------------------------------------------------------------------------------ reading
 def _point(value: Any, what: str, source: str) -> tuple[float, float]:
+    if isinstance(value, (str, bytes)):  # "12" would otherwise unpack into the point (1, 2)
+        raise UserError(f"{source}: {what} must be a pair of numbers [x, y], got {value!r}")
     try:
         x, y = (float(v) for v in value)
     except (TypeError, ValueError):

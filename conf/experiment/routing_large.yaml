@@ -1,6 +1,7 @@
 # @package _global_
-# Thesis 3.3.3: the automaton model with and without LNS on 40 + 3 (cap 7), and on 100 + 5 (cap 10)
-# to show the scale, besides the fastest exact planner; `embodied -m experiment=routing_large`.
+# Thesis 3.3.3: the automaton model with and without LNS on 40 + 3 (cap 7), besides the fastest exact
+# planner; `embodied -m experiment=routing_large`. To show the scale, run it again on 100 + 5 (cap 10):
+# add `runner.n_wastes=100 runner.n_collectors=5 runner.cap=10`.
 defaults:
   - override /task_planner: cpsat_automaton
   - override /runner: routing_large

@@ -12,7 +12,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from framework.errors import UserError
+from framework.errors import ConfigError, UserError
 from framework.interfaces import Plan, TaskPlanner
 from framework.routing import AnytimeRecorder, RoutingInstance
 
@@ -55,6 +55,15 @@ def check_time_limit(time_limit: float) -> float:
     if isinstance(time_limit, bool) or not math.isfinite(seconds) or seconds < 0:
         raise UserError(f"time_limit must be a non-negative number of seconds, got {time_limit!r}")
     return seconds
+
+
+
+def check_resolution(resolution: float) -> float:
+    """``ConfigError`` unless the integer solvers' resolution (the longest arc in units) is at least 1:
+    at 0 every arc would cost 0 and any route would be "proven" optimal."""
+    if isinstance(resolution, bool) or not isinstance(resolution, (int, float)) or not 1 <= resolution < 1e12:
+        raise ConfigError(f"resolution must be a number of integer units in [1, 1e12), got {resolution!r}")
+    return float(resolution)
 
 
 def require_symmetric_wastes(cost: np.ndarray, k: int, planner: str) -> None:

@@ -24,7 +24,7 @@ from ortools.sat.python import cp_model
 
 from framework.routing import RoutingInstance
 from plugins.task_planners.common import END
-from plugins.task_planners.cpsat_base import BuiltModel, CpSatPlanner, Neighbourhood, ValueFn
+from plugins.task_planners.cpsat_base import BuiltModel, CpSatConfig, CpSatPlanner, Neighbourhood, ValueFn
 
 
 def link_table(cost, k: int, n_collectors: int) -> list[tuple[int, int, int]]:
@@ -226,11 +226,7 @@ class WindowModel(BuiltModel):
 
 
 @dataclass
-class AutomatonConfig:
-    num_workers: int = 1
-    seed: int = 0
-    resolution: float = 100000.0
-    log: bool = False
+class AutomatonConfig(CpSatConfig):
     fixed_search: bool = False  # follow only the thesis' min-dom search (no CP-SAT portfolio)
 
 

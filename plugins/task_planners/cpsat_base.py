@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from ortools.sat.python import cp_model
 
 from framework.routing import AnytimeRecorder, RoutingInstance, integer_distances
-from plugins.task_planners.common import END, AnytimePlanner, route_arcs
+from plugins.task_planners.common import END, AnytimePlanner, check_resolution, route_arcs
 
 Arc = tuple[int, int]
 ValueFn = Callable[[cp_model.IntVar], int]
@@ -123,7 +123,8 @@ class CpSatPlanner(AnytimePlanner):
     """A CP-SAT model searched anytime from the greedy plan (``improve``) or inside the LNS (``search``)."""
 
     def __init__(self, num_workers: int = 1, seed: int = 0, resolution: float = 100000.0, log: bool = False):
-        self.num_workers, self.seed, self.resolution, self.log = num_workers, seed, resolution, log
+        self.num_workers, self.seed, self.log = num_workers, seed, log
+        self.resolution = check_resolution(resolution)
 
     @abstractmethod
     def build(self, instance: RoutingInstance, move: Neighbourhood | None = None) -> BuiltModel:

@@ -21,7 +21,7 @@ import numpy as np
 
 from framework.errors import UserError
 from framework.routing import AnytimeRecorder, RoutingInstance, integer_distances
-from plugins.task_planners.common import END, AnytimePlanner, require_symmetric_wastes
+from plugins.task_planners.common import END, AnytimePlanner, check_resolution, require_symmetric_wastes
 from plugins.task_planners.cpsat_automaton import capa_table, link_table, min_path_length
 from plugins.task_planners.cpsat_flow import flow_loops, flow_route
 
@@ -53,7 +53,7 @@ class MiniZincPlanner(AnytimePlanner):
     model_file: str
 
     def __init__(self, resolution: float = 100000.0):
-        self.resolution = resolution
+        self.resolution = check_resolution(resolution)
 
     @abstractmethod
     def data(self, instance: RoutingInstance, cost: np.ndarray) -> dict:

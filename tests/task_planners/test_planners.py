@@ -225,3 +225,10 @@ def test_flow_model_refuses_asymmetric_waste_distances():
         planner("cpsat_flow").solve(inst, 5)
     plan = planner("cpsat_circuit").solve(inst, 30)
     assert plan.optimal and math.isclose(plan.cost, oracle(inst), rel_tol=RTOL)
+
+
+@pytest.mark.parametrize("name", ["cpsat_circuit", "hybrid", "minizinc_flow"])
+def test_integer_solvers_refuse_a_resolution_below_one(name):
+    # At resolution 0 every arc costs 0 and any route would be "proven" optimal.
+    with pytest.raises(UserError, match="resolution"):
+        planner(name, resolution=0)
