@@ -6,7 +6,7 @@ import pytest
 
 from framework.build import build
 from framework.errors import UserError
-from framework.routing import generate_instance, instance_from_dict, route_cost
+from framework.routing import generate_instance, instance_from_dict, instance_to_dict, route_cost
 from framework.testing import check_task_planner
 from plugins.task_planners import minizinc_models
 from plugins.task_planners.common import greedy_route
@@ -69,6 +69,10 @@ def test_a_distance_matrix_is_used_instead_of_euclid(name):
     assert instance.geodesic
     plan = planner(name).solve(instance, 30)
     assert plan.optimal and math.isclose(plan.cost, oracle(instance), rel_tol=RTOL)
+    # The same points without the matrix have another optimum, so a planner (or loader) that fell
+    # back to Euclidean distances could not pass the line above.
+    euclidean = instance_from_dict({k: v for k, v in instance_to_dict(instance).items() if k != "distances"})
+    assert not math.isclose(oracle(euclidean), oracle(instance), rel_tol=1e-3)
 
 
 def test_dp_matches_brute_force_on_tiny_instances():
@@ -194,7 +198,9 @@ def test_split_is_exact_for_its_order():
 def test_hybrid_is_anytime_beyond_the_dp():
     inst = generate_instance(25, 3, 7, seed=1)
     plan = check_task_planner(planner("hybrid"), inst, time_limit=2)
-    assert plan.cost <= route_cost(inst, greedy_route(inst))
+    # Greedy is 15-20 % above the best known on instances of this size (bench/routing.py); 2 s of
+    # local search must win back at least 5 % of it even on a loaded machine.
+    assert plan.cost < 0.95 * route_cost(inst, greedy_route(inst))
 
 
 def test_minizinc_missing_is_a_clear_error_and_cp_sat_still_runs(monkeypatch):
