@@ -81,6 +81,8 @@ class RoutingInstance:
 
     def vertex_index(self, name: str) -> int:
         """Matrix index of ``"w{i}"`` / ``"c{j}"``; ``PlanError`` for anything else."""
+        if not isinstance(name, str):
+            raise PlanError(f"route vertex {name!r} is not a name like 'w0' or 'c1'")
         kind, number = name[:1], name[1:]
         if kind in ("w", "c") and number.isdigit():
             i = int(number)
@@ -324,6 +326,10 @@ class AnytimeRecorder:
         if self.on_solution is not None:
             self.on_solution(self.plan(optimal=False))
         return True
+
+    def best_indices(self) -> list[int]:
+        """The incumbent route as distance-matrix indices (what the solvers work with)."""
+        return [self.instance.vertex_index(v) for v in self.best_route or ()]
 
     def plan(self, optimal: bool = False) -> Plan:
         if self.best_route is None:

@@ -131,7 +131,7 @@ class CpSatPlanner(AnytimePlanner):
         """The model of the instance, or of the completions of ``move`` (its kept arcs fixed)."""
 
     def improve(self, instance: RoutingInstance, recorder: AnytimeRecorder, time_limit: float) -> bool:
-        best = [int(v) for v in map(instance.vertex_index, recorder.best_route)]
+        best = recorder.best_indices()
         return self.search(instance, lambda: recorder.remaining(time_limit), best, recorder.offer)
 
     def solver(self, time_limit: float) -> cp_model.CpSolver:

@@ -69,7 +69,7 @@ class HybridPlanner(AnytimePlanner):
             return True
         share = 1.0 if instance.n_wastes > self.ls_only_above else self.ls_share
         deadline = recorder.started + share * time_limit
-        best = [instance.vertex_index(v) for v in recorder.best_route]
+        best = recorder.best_indices()
         iterated_local_search(instance, best, deadline, recorder.offer, seed=self.seed)
         if share >= 1.0:
             return False

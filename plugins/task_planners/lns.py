@@ -54,7 +54,7 @@ class LnsPlanner(AnytimePlanner):
 
     def improve(self, instance: RoutingInstance, recorder: AnytimeRecorder, time_limit: float) -> bool:
         rng = np.random.default_rng(self.seed)
-        current = [instance.vertex_index(v) for v in recorder.best_route]
+        current = recorder.best_indices()
         current_cost = route_cost(instance, current)
         temperature = self.temperature * current_cost
         self.moves = 0

@@ -75,7 +75,7 @@ class MiniZincPlanner(AnytimePlanner):
         model = minizinc.Model(HERE / self.model_file)
         self.reset()
         while recorder.remaining(time_limit) > 0.05:
-            best = [instance.vertex_index(v) for v in recorder.best_route]
+            best = recorder.best_indices()
             ub = int(sum(cost[a, b] for a, b in zip([0, *best], best)))
             mzn = minizinc.Instance(solver, model)
             for key, value in {**self.data(instance, cost), "ub": ub}.items():

@@ -199,7 +199,7 @@ class ConvergenceRunner(GeneratedRunner):
         ax.legend(fontsize=8)
         sweep.save_figure(fig, "convergence.png")
         at6 = [(r[0], r[6]) for r in rows if r[6] != "-"]
-        ours = [f"gap to the optimum at 6 s: " + ", ".join(f"{p} {g:.1f} %" for p, g in at6)] if at6 else []
+        ours = ["gap to the optimum at 6 s: " + ", ".join(f"{p} {g:.1f} %" for p, g in at6)] if at6 else []
         greedy_gap = (jobs[0]["greedy_cost"] / optimum - 1) * 100 if optimum else None
         if greedy_gap is not None:
             ours.append(f"the greedy plan alone is {greedy_gap:.1f} % above the optimum")
@@ -231,6 +231,8 @@ class LnsRunner(GeneratedRunner):
         for cp in cps:
             for ls in lns:
                 pairs = [(v[cp], v[ls]) for v in by.values() if cp in v and ls in v]
+                if not pairs:  # no instance finished under both planners
+                    continue
                 gaps = np.array([[(_cost_at(a["solutions"], t) - _cost_at(b["solutions"], t)) / _cost_at(b["solutions"], t)
                                   * 100 for t in grid] for a, b in pairs])
                 ax.plot(grid, gaps.mean(0), label=f"{cp} vs {ls} (n={len(pairs)})")
