@@ -46,12 +46,12 @@ def component_rng(seed: int, name: str) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence(entropy=seed, spawn_key=(key,)))
 
 
-class RunContext:
+class RunContext(results.ResultFolder):
     """What a runner sees: the config, the run directory, seeded generators and atomic writers."""
 
     def __init__(self, cfg: DictConfig, out_dir: Path, registry: Registry):
         self.cfg = cfg
-        self.out_dir = Path(out_dir)
+        self.dir = self.out_dir = Path(out_dir)
         self.registry = registry
         self.seed = int(cfg.seed)
 
@@ -64,18 +64,6 @@ class RunContext:
 
     def progress(self, iterable: Iterable | None = None, total: int | None = None, desc: str | None = None):
         return progress(iterable, total=total, desc=desc)
-
-    def path(self, relpath: str) -> Path:
-        return self.out_dir / relpath
-
-    def write_json(self, relpath: str, obj: Any) -> Path:
-        return results.atomic_write_json(self.path(relpath), obj)
-
-    def write_text(self, relpath: str, text: str) -> Path:
-        return results.atomic_write_text(self.path(relpath), text)
-
-    def save_figure(self, fig, relpath: str, **kwargs) -> Path:
-        return results.save_figure(fig, self.path(relpath), **kwargs)
 
     def log(self, message: str) -> None:
         print(message, file=sys.stderr, flush=True)

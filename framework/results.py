@@ -70,3 +70,21 @@ def read_json(path: str | os.PathLike, default: Any = None) -> Any:
     if not path.exists():
         return default
     return json.loads(path.read_text())
+
+
+class ResultFolder:
+    """Atomic writers relative to one folder (``self.dir``): a run's or a sweep's."""
+
+    dir: Path
+
+    def path(self, relpath: str) -> Path:
+        return Path(self.dir) / relpath
+
+    def write_json(self, relpath: str, obj: Any) -> Path:
+        return atomic_write_json(self.path(relpath), obj)
+
+    def write_text(self, relpath: str, text: str) -> Path:
+        return atomic_write_text(self.path(relpath), text)
+
+    def save_figure(self, fig, relpath: str, **kwargs) -> Path:
+        return save_figure(fig, self.path(relpath), **kwargs)

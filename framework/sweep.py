@@ -114,7 +114,7 @@ def _cell(value: Any) -> str:
 
 
 @dataclass
-class SweepReport:
+class SweepReport(results.ResultFolder):
     """What a runner's optional classmethod ``report_sweep(sweep)`` receives.
 
     ``rows`` are those of ``summary.csv`` (job, overrides, status, error, metrics, dir); ``config`` is
@@ -124,15 +124,6 @@ class SweepReport:
     dir: Path
     rows: list[dict[str, Any]]
     config: DictConfig
-
-    def write_json(self, relpath: str, obj: Any) -> Path:
-        return results.atomic_write_json(self.dir / relpath, obj)
-
-    def write_text(self, relpath: str, text: str) -> Path:
-        return results.atomic_write_text(self.dir / relpath, text)
-
-    def save_figure(self, fig, relpath: str, **kwargs) -> Path:
-        return results.save_figure(fig, self.dir / relpath, **kwargs)
 
 
 def _runner_report(sweep_dir: Path, rows: list[dict[str, Any]]) -> None:

@@ -1,12 +1,13 @@
 """Shared test helpers: running the `embodied` command as a user would, in a subprocess."""
 
-import json
 import os
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+
+from framework.results import read_json  # noqa: F401  (re-exported for the tests)
 
 ROOT = Path(__file__).resolve().parents[1]
 FIXTURE_PLUGINS = ROOT / "tests" / "fixtures" / "plugins"
@@ -31,10 +32,6 @@ def run_cli(*args: str, cwd: Path | None = None, env: dict | None = None, timeou
         capture_output=True, text=True, timeout=timeout,
     )
     return CliResult(completed)
-
-
-def read_json(path: Path):
-    return json.loads(Path(path).read_text())
 
 
 @pytest.fixture
