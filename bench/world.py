@@ -10,10 +10,13 @@ one robot, batched and box2d side by side in this process, each for about ``SECO
 
 Also: a whole control loop at B = 1000 (sensor model, controller, step), memory of the batched engine at B = 10000 and the first-call time with an empty numba cache
 (measured in a child process). Run alone with ``.venv/bin/python bench/world.py``; a few minutes at most.
+``--quick`` measures B = 1, 1000 and 10000 for ~0.3 s each (box2d at B = 1 only) and skips the child processes:
+about half a minute, for a check after touching the kernels (expect ~10M robot-steps/s at B = 1000).
 """
 
 from __future__ import annotations
 
+import argparse
 import os
 import resource
 import subprocess
@@ -30,8 +33,8 @@ import numpy as np  # noqa: E402
 from omegaconf import OmegaConf  # noqa: E402
 
 from framework.world.arena import load_arena  # noqa: E402
-from framework.world.batched import BatchedWorld  # noqa: E402
-from framework.world.box2d import Box2DWorld  # noqa: E402
+from plugins.worlds.batched import BatchedWorld  # noqa: E402
+from plugins.worlds.box2d import Box2DWorld  # noqa: E402
 from framework.interfaces import RobotBody  # noqa: E402
 from plugins.robots import hardware as hw  # noqa: E402
 
@@ -49,7 +52,12 @@ def arena():
 
 
 def make(cls, B):
-    world = cls(arena(), BODY, n_envs=B, n_robots=1, collision="slide", start="random", clearance=0.02)
+    from plugins.worlds import WorldConfig
+
+    params = dict(dt=WorldConfig.dt, light_height=WorldConfig.light_height, light_intensity=WorldConfig.light_intensity)
+    if cls is Box2DWorld:
+        params["scale"] = WorldConfig.scale
+    world = cls(arena(), BODY, n_envs=B, n_robots=1, collision="slide", start="random", clearance=0.02, **params)
     world.reset(np.random.default_rng(0))
     return world
 
@@ -133,7 +141,7 @@ import time, numpy as np, sys
 sys.path.insert(0, {root!r})
 t = time.perf_counter()
 from bench.world import make, ANGLES, OFFSETS
-from framework.world.batched import BatchedWorld
+from plugins.worlds.batched import BatchedWorld
 w = make(BatchedWorld, 1)
 w.step(np.full((1, 1, 2), 0.1)); w.cast_rays(ANGLES, OFFSETS, 0.08)
 print(time.perf_counter() - t)
@@ -149,37 +157,50 @@ def first_call_seconds(cache_dir: str | None) -> float:
     return float(out.stdout.strip().splitlines()[-1]) if out.returncode == 0 else float("nan")
 
 
-def main() -> None:
+def main(argv=None) -> None:
+    global SECONDS
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="B = 1, 1000, 10000 for ~0.3 s each; box2d at B = 1 "
+                                                             "only; no child processes (about half a minute)")
+    parser.add_argument("--seconds", type=float, default=None, help=f"seconds per cell (default {SECONDS})")
+    args = parser.parse_args(argv)
+    SECONDS = args.seconds or (0.3 if args.quick else SECONDS)
+    batches = (1, 1000, 10000) if args.quick else BATCHES
     os.environ.setdefault("NUMBA_NUM_THREADS", "1")
     print(f"World engines: E-puck training maze 100 x 60 cm ({len(arena().segments)} wall segments), "
           f"8 IR rays, one robot per episode, {os.cpu_count()} CPUs, one thread; ~{SECONDS} s per cell\n")
     rows = []
-    for B in BATCHES:
+    for B in batches:
         flat, api = bench_batched(B)
         rows.append([B, flat, api])
     rss_after_batched = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     mem = batched_memory()
     for row in rows:
-        b2, build = bench_box2d(row[0])
+        b2, build = bench_box2d(row[0]) if not args.quick or row[0] == 1 else (float("nan"), float("nan"))
         row += [b2, build]
     print(f"{'B':>6} | {'batched':>14} | {'batched (API)':>14} | {'box2d':>10} | {'ratio':>7} | box2d build s")
     print("-" * 80)
     for B, flat, api, b2, build in rows:
         print(f"{B:>6} | {flat:>14,.0f} | {api:>14,.0f} | {b2:>10,.0f} | {flat / b2:>7,.0f} | {build:.2f}")
     print("(robot-steps per second)\n")
-    print(f"full control loop at B=1000 (IR sensor 8 x 3 rays + noise, Braitenberg, step): "
-          f"{bench_full_loop():,.0f} robot-steps/s")
-    with tempfile.TemporaryDirectory() as empty:
-        cold = first_call_seconds(empty)
-    warm = first_call_seconds(None)
+    try:
+        loop = f"{bench_full_loop():,.0f} robot-steps/s"
+    except Exception as error:  # the sensor and controller plugins' API may change under this bench
+        loop = f"not measured ({type(error).__name__}: {error})"
+    print(f"full control loop at B=1000 (IR sensor 8 x 3 rays + noise, Braitenberg, step): {loop}")
     print(f"batched memory at B=10000: {mem / 2**20:.1f} MiB allocated by the engine "
           f"(process peak RSS after the batched runs {rss_after_batched:.0f} MiB)")
-    print(f"first call (import + build + first step and rays): {cold:.1f} s with an empty numba cache, "
-          f"{warm:.1f} s with the cache")
+    if not args.quick:
+        with tempfile.TemporaryDirectory() as empty:
+            cold = first_call_seconds(empty)
+        warm = first_call_seconds(None)
+        print(f"first call (import + build + first step and rays): {cold:.1f} s with an empty numba cache, "
+              f"{warm:.1f} s with the cache")
     at = {B: (flat, b2) for B, flat, _, b2, _ in rows}
     flat, b2 = at[1000]
     print(f"batched robot-steps/s at B=1000: {flat:,.0f}")
-    print(f"batched/box2d speed ratio at B=1000: {flat / b2:,.0f}")
+    if not args.quick:
+        print(f"batched/box2d speed ratio at B=1000: {flat / b2:,.0f}")
 
 
 if __name__ == "__main__":

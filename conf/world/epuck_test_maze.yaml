@@ -1,11 +1,10 @@
 # E-puck test maze, 110 x 100 cm (thesis section 1.4, Fig. 1.5 right): "a more complex (previously
 # unseen) environment". The walls are drawn to resemble the figure, not measured from it.
+defaults:
+  - base_batched
+  - _self_
 plugin: ${.engine}
-engine: batched
 name: epuck_test_maze
-dt: 0.032
-collision: stop
-start: listed
 arena:
   units: cm
   size: [110, 100]

@@ -1,13 +1,14 @@
 # E-puck training maze, 100 x 60 cm (thesis section 1.4, Fig. 1.5 left), with three hidden reward
 # zones the robot cannot sense, and two start poses at opposite ends of the maze.
 # The thesis does not give the walls: these are drawn to resemble the figure (a corridor maze with
-# three inner walls), not measured from it.
+# three inner walls), not measured from it. The rest is the schema's defaults (plugins/worlds WorldConfig):
+# engine batched (world.engine=box2d switches it), dt 32 ms (thesis 1.4: one step took 32 ms),
+# collision stop, start listed (trial j starts at start pose j: the two ends).
+defaults:
+  - base_batched
+  - _self_
 plugin: ${.engine}
-engine: batched        # batched | box2d
 name: epuck_training_maze
-dt: 0.032              # s (thesis 1.4: one step took 32 ms)
-collision: stop
-start: listed          # trial j starts at start pose j (the two ends)
 arena:
   units: cm
   size: [100, 60]

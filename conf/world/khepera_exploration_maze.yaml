@@ -1,12 +1,11 @@
 # Khepera exploration maze, 60 x 30 cm (thesis section 1.4.4, Fig. 1.9 left): the robot is rewarded
 # for reaching a zone placed at random in every trial (it cannot sense it), from four start poses.
 # The inner walls are drawn to resemble the figure, not measured from it.
+defaults:
+  - base_batched
+  - _self_
 plugin: ${.engine}
-engine: batched
 name: khepera_exploration_maze
-dt: 0.032
-collision: stop
-start: listed
 arena:
   units: cm
   size: [60, 30]

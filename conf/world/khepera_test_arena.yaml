@@ -1,11 +1,10 @@
 # Khepera test arena, 100 x 100 cm (thesis section 1.4.4, Fig. 1.9 right), where an evolved agent
 # followed the wall on its left. The obstacles are drawn to resemble the figure, not measured.
+defaults:
+  - base_batched
+  - _self_
 plugin: ${.engine}
-engine: batched
 name: khepera_test_arena
-dt: 0.032
-collision: stop
-start: listed
 arena:
   units: cm
   size: [100, 100]

@@ -1,11 +1,11 @@
 # Localization arena, 100 x 75 cm (thesis section 2.5, Fig. 2.5): red, green and blue 5 x 5 cm
 # landmarks that the E-puck camera detects by colour and bearing. The landmark positions and the inner
 # obstacle are drawn to resemble the figure, not measured from it.
+defaults:
+  - base_batched
+  - _self_
 plugin: ${.engine}
-engine: batched
 name: localization_arena
-dt: 0.032
-collision: stop
 start: random
 clearance: 0.02
 arena:

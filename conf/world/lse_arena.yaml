@@ -1,10 +1,10 @@
 # A small laboratory arena (4 x 3 m), a real ROS map_server occupancy grid
 # (plugins/worlds/maps/README.md, BSD licence). Start poses are drawn in its free space.
+defaults:
+  - base_batched
+  - _self_
 plugin: ${.engine}
-engine: batched
 name: lse_arena
-dt: 0.032
-collision: stop
 start: random
 clearance: 0.05
 arena:

@@ -2,11 +2,11 @@
 # walls from a small cylinder and stay near it; the reward zone is a larger disc around the
 # cylinder (Fig. 1.15 right). Cylinder radius and position are our choices (the thesis gives neither);
 # the reward zone radius (8 cm) is our estimate from the figure.
+defaults:
+  - base_batched
+  - _self_
 plugin: ${.engine}
-engine: batched
 name: wall_cylinder_arena
-dt: 0.032
-collision: stop
 start: choice          # five trials from different start poses
 arena:
   units: cm

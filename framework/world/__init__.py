@@ -1,13 +1,15 @@
-"""The world: arenas, occupancy grids, the two engines and pictures.
+"""The world's core: arenas, occupancy grids, static geometry and what every engine shares.
 
 - ``arena``: the arena model and its YAML loader/validator (walls, boxes, cylinders, zones, landmarks,
-  lights, start poses, or a ROS map);
-- ``grid``: occupancy grids in the ROS map_server format (read and write) and grid <-> arena;
-- ``geometry``: an arena's static geometry packed for the kernels (clearance, line of sight);
-- ``base``: what both engines share (start poses, zones, light sources, odometers);
-- ``batched`` (+ ``kernels``): B episodes of R robots stepped by compiled array kernels;
-- ``box2d``: one Box2D world per episode;
-- ``render``: arena + trajectory PNGs and episode GIFs.
+  lights, start poses, or a ROS map), and where a ``map:`` is looked for;
+- ``grid``: occupancy grids in the ROS map_server format (read and write, every number and the image
+  header checked) and grid <-> arena;
+- ``geometry``: an arena's static geometry packed as arrays, with the static queries (clearance, line of
+  sight, inside a solid) in plain numpy;
+- ``base``: ``ArenaWorld``, the part of the ``World`` contract every engine shares (start poses, zones,
+  light sources, odometers); an engine adds ``poses``, ``_place``, ``step`` and ``cast_rays``.
 
-The engines are registered as ``world`` plugins ``batched`` and ``box2d`` by ``plugins.worlds``.
+Nothing here imports ``plugins``. The engines (``batched`` with its numba kernels, ``box2d``), their
+compiled geometry queries, the shipped ROS maps and the pictures are the ``world`` plugin in
+``plugins/worlds``.
 """

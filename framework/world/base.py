@@ -1,11 +1,19 @@
-"""What both engines share: the arena, start poses, zones, light sources, line of sight, odometers.
+"""What every engine shares: the arena, start poses, zones, light sources, line of sight, odometers.
 
 An engine subclasses ``ArenaWorld`` and provides only the moving parts: ``poses``, ``_place(poses)``,
-``step`` and ``cast_rays``. Everything here is vectorised over episodes and robots.
+``step`` and ``cast_rays``. Two class attributes adapt the rest: ``geometry_class`` (the implementation
+of the static queries, ``framework.world.geometry.StaticGeometry`` or a faster subclass) and
+``maps_dirs`` (the folders searched last for an arena's ``map:``, see ``framework.world.arena``).
+Everything here is vectorised over episodes and robots.
+
+The world's parameters (``dt``, ``collision``, ``start``, ``clearance``, ``light_height``,
+``light_intensity``) have no defaults here: the world plugin's dataclass schema is the one place they live.
 """
 
 from __future__ import annotations
 
+import math
+import os
 from collections.abc import Sequence
 
 import numpy as np
@@ -29,27 +37,37 @@ class ArenaWorld(World):
     ``light_intensity`` at ``light_height`` m (the Khepera team leader, thesis section 1.5).
     """
 
+    geometry_class: type[StaticGeometry] = StaticGeometry
+    maps_dirs: Sequence[str | os.PathLike] = ()
+
     def __init__(
         self,
         arena: Arena | str | dict,
         body: RobotBody,
+        *,
         n_envs: int = 1,
         n_robots: int = 1,
-        dt: float = 0.032,
-        collision: str = "stop",
-        start: str = "listed",
-        clearance: float = 0.01,
+        dt: float,
+        collision: str,
+        start: str,
+        clearance: float,
+        light_height: float,
+        light_intensity: float,
         mounted_lights: Sequence[int] = (),
-        light_height: float = 0.03,
-        light_intensity: float = 1.0,
         where: str = "world",
     ):
-        self.arena = arena if isinstance(arena, Arena) else load_arena(arena, where=f"{where}: arena")
+        self.arena = arena if isinstance(arena, Arena) else \
+            load_arena(arena, where=f"{where}: arena", maps_dirs=self.maps_dirs)
         self.where = where
         if n_envs < 1 or n_robots < 1:
             raise UserError(f"{where}: n_envs and n_robots must be at least 1, got {n_envs}, {n_robots}")
-        if not dt > 0:
-            raise UserError(f"{where}: dt must be positive, got {dt}")
+        for key, value, low, high in (("dt", dt, 0.0, 3600.0), ("clearance", clearance, 0.0, 1e3),
+                                      ("light_height", light_height, -1e3, 1e3),
+                                      ("light_intensity", light_intensity, 0.0, 1e6)):
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
+                    or not low <= value <= high or (key == "dt" and value == 0):
+                raise UserError(f"{where}: {key} must be a finite number in {'(' if key == 'dt' else '['}{low:g}, "
+                                f"{high:g}], got {value!r}")
         if collision not in COLLISION_MODES:
             raise UserError(f"{where}: collision must be one of {', '.join(COLLISION_MODES)}, got '{collision}'")
         if start not in START_MODES:
@@ -70,7 +88,7 @@ class ArenaWorld(World):
             raise UserError(f"{where}: mounted_lights {bad} name robots outside 0..{self.n_robots - 1}")
         self.mounted_lights = np.array([int(i) for i in mounted_lights], dtype=np.int64)
         self.light_height, self.light_intensity = float(light_height), float(light_intensity)
-        self.geometry = StaticGeometry(self.arena)
+        self.geometry = self.geometry_class(self.arena)
         self._check_listed_starts()
         self.zone_names = [z.name for z in self.arena.zones]
         self._zone_centres = np.zeros((self.n_envs, len(self.arena.zones), 2))

@@ -2,18 +2,28 @@
 
 A ``conf/world`` option selects the engine with ``engine:`` and its node's ``plugin`` follows it
 (``plugin: ${.engine}``), so ``world.engine=box2d`` on the command line switches the engine of any
-experiment. The engines themselves are in ``framework.world``; the ROS maps are in ``maps/`` here.
+experiment. The engines are ``batched.py`` (numba kernels in ``kernels.py``) and ``box2d.py``; they
+share ``framework.world.base.ArenaWorld``. Pictures are ``render.py``.
+
+``MAPS_DIR`` (``maps/`` here, the ROS maps shipped with the project) is the folder both engines search
+last for an arena's ``map:`` (``ArenaWorld.maps_dirs``); an arena file's own folder and the current
+directory come first (``framework.world.arena``).
+
+Loading this plugin imports neither numba nor Box2D nor matplotlib: an engine's module is imported
+when a world of it is first built.
 """
 
 from __future__ import annotations
 
+import importlib
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from framework.errors import ConfigError
 from framework.hookspecs import hookimpl
-from framework.world.batched import BatchedWorld
-from framework.world.box2d import Box2DWorld
+
+MAPS_DIR = Path(__file__).resolve().parent / "maps"
 
 
 @dataclass
@@ -30,9 +40,27 @@ class WorldConfig:
     light_intensity: float = 1.0
 
 
-def _make(engine_cls, own: str):
-    def make(engine: str = own, arena: Any = None, name: str = "", scale: float = 10.0, body=None,
-             n_envs: int = 1, n_robots: int = 1, mounted_lights=(), **kwargs):
+# (module, class, first line of its docstring): imported only when a world of that engine is built
+ENGINES = {
+    "batched": ("plugins.worlds.batched", "BatchedWorld",
+                "B episodes of R differential-drive robots as array operations (numba kernels, one thread)."),
+    "box2d": ("plugins.worlds.box2d", "Box2DWorld",
+              "One Box2D world per episode; slow (Python per body and per ray) but physically faithful."),
+}
+
+
+def engine_class(engine: str) -> type:
+    """The engine's ``ArenaWorld`` subclass, importing its module."""
+    module, cls, _ = ENGINES[engine]
+    return getattr(importlib.import_module(module), cls)
+
+
+def _make(own: str):
+    module, cls_name, doc = ENGINES[own]
+
+    def make(*, engine: str, arena: Any, name: str, dt: float, collision: str, start: str, clearance: float,
+             scale: float, light_height: float, light_intensity: float,
+             body=None, n_envs: int = 1, n_robots: int = 1, mounted_lights=()):
         if engine != own:
             raise ConfigError(f"world: engine '{engine}' but the node's plugin is '{own}'; set both or use "
                               "plugin: ${.engine}")
@@ -41,21 +69,24 @@ def _make(engine_cls, own: str):
         if body is None:
             raise ConfigError("world: needs the robot's body (build it with body=robot.body)")
         where = f"conf/world/{name}.yaml" if name else "world"
-        extra = {"scale": scale} if engine_cls is Box2DWorld else {}
-        return engine_cls(arena, body, n_envs=n_envs, n_robots=n_robots, mounted_lights=mounted_lights,
-                          where=where, **kwargs, **extra)
+        extra = {"scale": scale} if own == "box2d" else {}
+        return engine_class(own)(arena, body, n_envs=n_envs, n_robots=n_robots, dt=dt, collision=collision,
+                                 start=start, clearance=clearance, light_height=light_height,
+                                 light_intensity=light_intensity, mounted_lights=mounted_lights, where=where,
+                                 **extra)
 
-    make.__doc__ = (engine_cls.__doc__ or "").strip().splitlines()[0]
-    make.__module__ = engine_cls.__module__
-    make.__name__ = make.__qualname__ = engine_cls.__name__
+    make.__doc__ = doc
+    make.__module__ = module
+    make.__name__ = make.__qualname__ = cls_name
     return make
 
 
-batched = _make(BatchedWorld, "batched")
-box2d = _make(Box2DWorld, "box2d")
+# Not named ``batched``/``box2d``: importing the submodules of those names sets them on this package.
+make_batched = _make("batched")
+make_box2d = _make("box2d")
 
 
 @hookimpl
 def register_components(register):
-    register("world", "batched", batched, WorldConfig)
-    register("world", "box2d", box2d, WorldConfig)
+    register("world", "batched", make_batched, WorldConfig)
+    register("world", "box2d", make_box2d, WorldConfig)

@@ -1,5 +1,6 @@
 """Fixtures of the world tests: the registry, robot bodies, small arenas, config loading."""
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -42,8 +43,19 @@ def body():
     return EPUCK_BODY
 
 
+def schema_defaults() -> dict:
+    """The world schema's defaults (``plugins.worlds.WorldConfig``): the one place they live."""
+    from plugins.worlds import WorldConfig
+
+    return dataclasses.asdict(WorldConfig())
+
+
 def world_node(name: str) -> dict:
-    return OmegaConf.to_container(OmegaConf.load(CONF / "world" / f"{name}.yaml"), resolve=True)
+    """A ``conf/world`` option as ``build`` gets it: the schema's defaults, then what the YAML states
+    (its ``defaults:`` list, ``[base_<plugin>, _self_]``, names that schema)."""
+    raw = OmegaConf.load(CONF / "world" / f"{name}.yaml")
+    raw.pop("defaults", None)
+    return OmegaConf.to_container(OmegaConf.merge(OmegaConf.create(schema_defaults()), raw), resolve=True)
 
 
 def world_names() -> list[str]:
@@ -51,11 +63,13 @@ def world_names() -> list[str]:
 
 
 def make_world(engine: str, arena=SMALL, body=EPUCK_BODY, n_envs=2, n_robots=1, **kw):
-    from framework.world.batched import BatchedWorld
-    from framework.world.box2d import Box2DWorld
+    """An engine's world built directly, its parameters the schema's defaults unless ``kw`` sets them."""
+    from plugins.worlds import engine_class
 
-    cls = BatchedWorld if engine == "batched" else Box2DWorld
-    return cls(arena, body, n_envs=n_envs, n_robots=n_robots, **kw)
+    params = {k: v for k, v in schema_defaults().items() if k not in ("arena", "engine", "name")}
+    if engine != "box2d":
+        params.pop("scale")
+    return engine_class(engine)(arena, body, n_envs=n_envs, n_robots=n_robots, **{**params, **kw})
 
 
 def poses(*rows, n_envs=None):

@@ -12,18 +12,20 @@ from framework.world.grid import OccupancyGrid, read_map, write_map, rasterize
 from tests.world.conftest import CONF, EPUCK_BODY, SMALL, make_world, world_names, world_node
 
 MAPS = CONF.parent / "plugins" / "worlds" / "maps"
+SEEDS = [0, 1, 2, 3]
 
 
 @pytest.mark.parametrize("name", world_names())
 def test_every_arena_config_builds_a_world_and_starts(name, registry):
     node = world_node(name)
     world = build("world", node, registry=registry, body=EPUCK_BODY, n_envs=3, n_robots=1)
-    world.reset(np.random.default_rng(0))
-    assert world.poses.shape == (3, 1, 3)
-    gap = world.geometry.clearance(world.poses[..., :2]) - EPUCK_BODY.radius
-    assert (gap >= 0).all(), "start poses must be clear of walls"
-    d = world.cast_rays(np.linspace(-np.pi, np.pi, 8, endpoint=False), np.zeros((8, 2)), 5.0)
-    assert d.shape == (3, 1, 8) and (d > 0).all() and (d <= 5.0).all()
+    for seed in SEEDS:
+        world.reset(np.random.default_rng(seed))
+        assert world.poses.shape == (3, 1, 3)
+        gap = world.geometry.clearance(world.poses[..., :2]) - EPUCK_BODY.radius
+        assert (gap >= 0).all(), "start poses must be clear of walls"
+        d = world.cast_rays(np.linspace(-np.pi, np.pi, 8, endpoint=False), np.zeros((8, 2)), 5.0)
+        assert d.shape == (3, 1, 8) and (d > 0).all() and (d <= 5.0).all()
 
 
 def test_thesis_arena_sizes():
@@ -40,15 +42,20 @@ def test_thesis_arena_sizes():
 
 def test_random_zones_move_between_episodes():
     world = make_world("batched", world_node("collective_arena")["arena"], n_envs=50, n_robots=3, start="random")
-    world.reset(np.random.default_rng(1))
-    centres = world.zone_centres[:, 0]
-    assert len(np.unique(centres.round(4), axis=0)) == 50
     r = world.arena.zones[0].radius
-    assert (world.geometry.clearance(centres) >= r - 1e-9).all()
-    # robots in one episode do not overlap
-    p = world.poses[..., :2]
-    d = np.linalg.norm(p[:, :, None] - p[:, None, :], axis=-1) + np.eye(3) * 9
-    assert (d >= 2 * EPUCK_BODY.radius).all()
+    previous = None
+    for seed in SEEDS:
+        world.reset(np.random.default_rng(seed))
+        centres = world.zone_centres[:, 0].copy()
+        assert len(np.unique(centres.round(4), axis=0)) == 50
+        assert (world.geometry.clearance(centres) >= r - 1e-9).all()
+        if previous is not None:
+            assert not np.allclose(previous, centres)
+        previous = centres
+        # robots in one episode do not overlap
+        p = world.poses[..., :2]
+        d = np.linalg.norm(p[:, :, None] - p[:, None, :], axis=-1) + np.eye(3) * 9
+        assert (d >= 2 * EPUCK_BODY.radius).all()
 
 
 @pytest.mark.parametrize("name, shape", [("willow-full-0.05.yaml", (945, 1165)), ("lse_arena.yaml", (60, 80))])
@@ -57,14 +64,15 @@ def test_ros_maps_load_and_are_worlds(name, shape):
     assert grid.shape == shape and grid.resolution == 0.05
     assert {0, 100} <= set(np.unique(grid.values).tolist())
     world = make_world("batched", {"map": name}, n_envs=4, start="random", clearance=0.05)
-    world.reset(np.random.default_rng(0))
-    before = world.poses
     speeds = np.full((4, 1, 2), 0.1)
-    for _ in range(20):
-        world.step(speeds)
-    assert np.linalg.norm(world.poses[..., :2] - before[..., :2], axis=-1).max() > 0.01
-    free = ~world.geometry.inside_solid(world.poses[..., :2])
-    assert free.all()
+    for seed in SEEDS:
+        world.reset(np.random.default_rng(seed))
+        before = world.poses
+        for _ in range(20):
+            world.step(speeds)
+        assert np.linalg.norm(world.poses[..., :2] - before[..., :2], axis=-1).max() > 0.01
+        free = ~world.geometry.inside_solid(world.poses[..., :2])
+        assert free.all()
 
 
 def test_map_rays_on_the_grid_match_rays_on_the_segments():
@@ -72,19 +80,20 @@ def test_map_rays_on_the_grid_match_rays_on_the_segments():
     from framework.world.arena import Arena
 
     world = make_world("batched", {"map": "lse_arena.yaml"}, n_envs=64, start="random")
-    world.reset(np.random.default_rng(3))
-    angles = np.linspace(-np.pi, np.pi, 36, endpoint=False)
-    on_grid = world.cast_rays(angles, np.zeros((36, 2)), 10.0)
     a = world.arena
-    as_segments = Arena(a.name, a.source, a.bounds, a.segments, boxes=a.boxes)
-    seg_world = make_world("batched", as_segments, n_envs=64)
-    seg_world.reset(np.random.default_rng(0), poses=world.poses)
-    assert np.allclose(on_grid, seg_world.cast_rays(angles, np.zeros((36, 2)), 10.0), atol=1e-4)
+    seg_world = make_world("batched", Arena(a.name, a.source, a.bounds, a.segments, boxes=a.boxes), n_envs=64)
+    angles = np.linspace(-np.pi, np.pi, 36, endpoint=False)
+    for seed in SEEDS:
+        world.reset(np.random.default_rng(seed))
+        on_grid = world.cast_rays(angles, np.zeros((36, 2)), 10.0)
+        seg_world.reset(np.random.default_rng(0), poses=world.poses)
+        assert np.allclose(on_grid, seg_world.cast_rays(angles, np.zeros((36, 2)), 10.0), atol=1e-4)
 
 
 @pytest.mark.parametrize("negate", [0, 1])
-def test_map_write_read_roundtrip_and_conventions(tmp_path, negate):
-    rng = np.random.default_rng(0)
+@pytest.mark.parametrize("seed", SEEDS[:3])
+def test_map_write_read_roundtrip_and_conventions(tmp_path, negate, seed):
+    rng = np.random.default_rng(seed)
     values = rng.choice(np.array([-1, 0, 100], dtype=np.int8), size=(13, 17))
     grid = OccupancyGrid(values, 0.1, (1.0, -2.0, 0.0))
     path = write_map(grid, tmp_path / "m.yaml")

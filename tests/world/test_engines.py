@@ -7,16 +7,31 @@ import pytest
 from framework.errors import UserError
 from framework.testing import check_world
 from framework.world.arena import load_arena
-from plugins.sensors.ir import IRProximity
+from plugins.robots import hardware as hw
 from tests.world.conftest import EPUCK_BODY, SMALL, make_world, poses, world_node
 
 ENGINES = ["batched", "box2d"]
 OPEN = {"size": [4.0, 4.0], "start_poses": [[2.0, 2.0, 0.0]]}  # free space: 4 x 4 m
+SEEDS = [0, 1, 2]
+
+# The E-puck's 8 IR sensors as the engines see them: a cone of 3 rays (+-20 degrees) each, and the
+# distance -> value table (kept here so the engine tests do not depend on the sensor plugins' API).
+IR_ANGLES = (np.deg2rad(np.array(hw.EPUCK_IR.directions_deg))[:, None] + np.deg2rad([-20.0, 0.0, 20.0])).reshape(-1)
+IR_OFFSETS = np.repeat(hw.EPUCK_IR.offsets, 3, axis=0)
+IR_TABLE = np.array(hw.EPUCK_IR_TABLE.rows)
+IR_RANGE = float(IR_TABLE[-1, 0])
+
+
+def ir_values(world) -> np.ndarray:
+    """Noiseless E-puck IR readings ``[B, R, 8]`` from the world's grouped rays."""
+    d = world.cast_rays(IR_ANGLES, IR_OFFSETS, IR_RANGE, group=3)
+    return np.where(d >= IR_RANGE, 0.0, np.interp(d, IR_TABLE[:, 0], IR_TABLE[:, 1], right=0.0))
 
 
 @pytest.mark.parametrize("engine", ENGINES)
-def test_engine_conforms(engine):
-    check_world(lambda: make_world(engine, n_envs=3, n_robots=2, start="random"))
+@pytest.mark.parametrize("seed", SEEDS)
+def test_engine_conforms(engine, seed):
+    check_world(lambda: make_world(engine, n_envs=3, n_robots=2, start="random"), seed=seed)
 
 
 @pytest.mark.parametrize("engine", ENGINES)
@@ -74,13 +89,30 @@ def test_rays_see_walls_cylinders_and_other_robots():
     assert np.isclose(world.cast_rays(np.zeros(1), np.zeros((1, 2)), 2.0)[0, 0, 0], 0.3 - 0.05, atol=1e-5)
 
 
-def test_batched_layout_runs_large_batches_cheaply():
-    world = make_world("batched", world_node("epuck_training_maze")["arena"], n_envs=10000, start="choice")
-    world.reset(np.random.default_rng(0))
-    ir = IRProximity("epuck", noise_scale=0.0, rays_per_sensor=1)
-    values = ir.read(world)
-    assert values.shape == (10000, 1, 8) and values.dtype == np.float32
-    assert world._x.dtype == np.float32 and world._x.flags["C_CONTIGUOUS"]
+@pytest.mark.parametrize("n_robots, collision", [(1, "stop"), (3, "slide")])
+def test_a_large_batch_gives_each_episode_what_it_gets_alone(n_robots, collision):
+    """B = 2000 episodes stepped together (the kernels' blocks of 256 episodes, the last one partial) give
+    each episode the same poses, crashes, odometry and rays as the same episode in a world of its own.
+    (Speed at large B is measured by bench/world.py, not here.)"""
+    arena = load_arena(world_node("epuck_training_maze")["arena"])
+    B, T = 2000, 40
+    big = make_world("batched", arena, n_envs=B, n_robots=n_robots, start="random", collision=collision)
+    big.reset(np.random.default_rng(5))
+    start = big.poses
+    commands = np.random.default_rng(6).uniform(-0.05, 0.15, (T, B, n_robots, 2))
+    crashes = np.array([big.step(c) for c in commands])  # [T, B, R]
+    rays = big.cast_rays(IR_ANGLES, IR_OFFSETS, IR_RANGE, group=3)
+    assert rays.shape == (B, n_robots, 8) and rays.dtype == np.float32
+    assert 0.05 < crashes.any(axis=(0, 2)).mean() < 0.95, "the commands should crash some episodes, not all"
+    picks = sorted({0, 1, 255, 256, 1791, 1792, 1999, *np.random.default_rng(7).choice(B, 12, replace=False)})
+    for b in picks:
+        solo = make_world("batched", arena, n_envs=1, n_robots=n_robots, collision=collision)
+        solo.reset(np.random.default_rng(0), poses=start[b:b + 1])
+        solo_crashes = np.array([solo.step(c[b:b + 1])[0] for c in commands])
+        assert np.array_equal(solo_crashes, crashes[:, b]), f"episode {b}: crashes differ"
+        assert np.allclose(solo.poses[0], big.poses[b], atol=1e-6), f"episode {b}: poses differ"
+        assert np.allclose(solo.odometer[0], big.odometer[b], atol=1e-6)
+        assert np.allclose(solo.cast_rays(IR_ANGLES, IR_OFFSETS, IR_RANGE, group=3)[0], rays[b], atol=1e-6)
 
 
 # ------------------------------------------------------------------------------------------- cross-check
@@ -112,24 +144,25 @@ def cross_check_ir(n=300, seed=0):
     picker = make_world("batched", arena, n_envs=n, start="random", clearance=0.001)
     picker.reset(np.random.default_rng(seed))
     p = picker.poses
-    ir = IRProximity("epuck", noise_scale=0.0)
     values, rays = [], []
     for engine in ENGINES:
         world = make_world(engine, arena, n_envs=n)
         world.reset(np.random.default_rng(0), poses=p)
-        values.append(ir.read(world))
-        rays.append(world.cast_rays(ir.ray_angles, ir.ray_offsets, 0.5))
+        values.append(ir_values(world))
+        rays.append(world.cast_rays(IR_ANGLES, IR_OFFSETS, 0.5))
     return float(np.abs(values[0] - values[1]).max()), float(np.abs(rays[0] - rays[1]).max()), \
         int((values[0] > 0).sum())
 
 
-def test_engines_agree_in_free_space():
-    dpos, dth = cross_check_trajectories()
+@pytest.mark.parametrize("seed", SEEDS)
+def test_engines_agree_in_free_space(seed):
+    dpos, dth = cross_check_trajectories(seed=seed)
     assert dpos < 1e-4 and dth < 1e-4, (dpos, dth)
 
 
-def test_engines_agree_on_ir_at_the_same_poses():
-    dvalue, dray, active = cross_check_ir()
+@pytest.mark.parametrize("seed", SEEDS)
+def test_engines_agree_on_ir_at_the_same_poses(seed):
+    dvalue, dray, active = cross_check_ir(seed=seed)
     assert active > 100, "the poses should put many sensors near walls"
     assert dray < 1e-4 and dvalue < 1.0, (dvalue, dray)
 
@@ -152,9 +185,10 @@ def test_box2d_robot_pushes_another():
 
 
 @pytest.mark.parametrize("engine", ENGINES)
-def test_grouped_rays_are_the_nearest_of_each_group(engine):
+@pytest.mark.parametrize("seed", SEEDS)
+def test_grouped_rays_are_the_nearest_of_each_group(engine, seed):
     world = make_world(engine, SMALL, n_envs=5, start="random")
-    world.reset(np.random.default_rng(2))
+    world.reset(np.random.default_rng(seed))
     angles = np.linspace(-np.pi, np.pi, 12, endpoint=False)
     offsets = np.zeros((12, 2))
     single = world.cast_rays(angles, offsets, 0.5)
@@ -180,5 +214,7 @@ def test_box2d_robot_pushes_a_movable_object():
 
 
 @pytest.mark.parametrize("engine", ENGINES)
-def test_engine_conforms_on_a_ros_map(engine):
-    check_world(lambda: make_world(engine, {"map": "lse_arena.yaml"}, n_envs=2, start="random", clearance=0.05))
+@pytest.mark.parametrize("seed", SEEDS)
+def test_engine_conforms_on_a_ros_map(engine, seed):
+    check_world(lambda: make_world(engine, {"map": "lse_arena.yaml"}, n_envs=2, start="random", clearance=0.05),
+                seed=seed)

@@ -1,25 +1,26 @@
 """Pictures of arenas and episodes: a PNG of the arena with trajectories (like the thesis' Fig. 1.9 and
-1.14) and an animated GIF of an episode."""
+1.14) and an animated GIF of an episode.
+
+Figures are ``matplotlib.figure.Figure`` objects drawn on an Agg canvas, without pyplot: nothing here
+chooses or changes matplotlib's backend, and matplotlib is imported only when a picture is drawn.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.collections import LineCollection  # noqa: E402
-from matplotlib.patches import Circle, Rectangle  # noqa: E402
-
-from framework.world.arena import Arena  # noqa: E402
+from framework.world.arena import Arena
 
 ROBOT_COLOURS = ("tab:blue", "tab:orange", "tab:purple", "tab:brown", "tab:pink", "tab:olive")
 
 
 def draw_arena(ax, arena: Arena, zone_centres: np.ndarray | None = None) -> None:
     """Walls, cylinders, zones (dashed; floor zones filled), landmarks and lights on ``ax`` (metres)."""
+    from matplotlib.collections import LineCollection
+    from matplotlib.patches import Circle, Rectangle
+
     x0, y0, x1, y1 = arena.bounds
     if arena.grid is not None:
         g = arena.grid
@@ -56,8 +57,14 @@ def draw_arena(ax, arena: Arena, zone_centres: np.ndarray | None = None) -> None
 
 
 def _figure(arena: Arena, zone_centres=None):
+    """A new figure (with its own Agg canvas, outside pyplot) showing the arena, and its axes."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
     w, h = arena.size
-    fig, ax = plt.subplots(figsize=(7, max(2.5, 7 * h / w)) if w >= h else (max(3, 7 * w / h) + 1, 7))
+    fig = Figure(figsize=(7, max(2.5, 7 * h / w)) if w >= h else (max(3, 7 * w / h) + 1, 7))
+    FigureCanvasAgg(fig)
+    ax = fig.subplots()
     draw_arena(ax, arena, zone_centres)
     return fig, ax
 
@@ -66,7 +73,9 @@ def trajectory_figure(arena: Arena, trajectory: np.ndarray, radius: float, zone_
                       crashes: np.ndarray | None = None, title: str | None = None, bulbs=()):
     """The arena with each robot's path: start as an outline, end filled with its heading, crashes as red
     crosses, a star on the robots carrying a light bulb (``bulbs``). ``trajectory [T, R, 3]`` poses of one
-    episode; ``crashes [T, R]``."""
+    episode; ``crashes [T, R]``. Returns a ``matplotlib.figure.Figure`` (save it with ``savefig``)."""
+    from matplotlib.patches import Circle
+
     fig, ax = _figure(arena, zone_centres)
     for r in range(trajectory.shape[1]):
         colour = ROBOT_COLOURS[r % len(ROBOT_COLOURS)]
@@ -91,6 +100,7 @@ def episode_gif(arena: Arena, trajectory: np.ndarray, radius: float, path: str |
                 fps: int = 15, zone_centres=None, bulbs=()) -> Path:
     """An animated GIF of one episode (``trajectory [T, R, 3]``), one frame per ``every`` steps; written
     atomically."""
+    from matplotlib.patches import Circle
     from PIL import Image
 
     fig, ax = _figure(arena, zone_centres)
@@ -116,7 +126,6 @@ def episode_gif(arena: Arena, trajectory: np.ndarray, radius: float, path: str |
                 stars[r].set_data([x], [y])
         fig.canvas.draw()
         frames.append(Image.fromarray(np.asarray(fig.canvas.buffer_rgba())[..., :3]).quantize(colors=64))
-    plt.close(fig)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp")

@@ -3,25 +3,28 @@
 State is float32 structure-of-arrays ``x, y, th [N]`` with ``N = R * B`` and index ``r * B + b`` (batch
 contiguous). ``step`` is one kernel call (kinematics, walls, cylinders, robot-robot contacts);
 ``cast_rays`` is one kernel call (all rays against all walls, cylinders and the other robots).
-See ``framework.world.kernels`` for the loops and bench/world.py for the speed.
+See ``plugins.worlds.kernels`` for the loops and bench/world.py for the speed.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from framework.world import kernels
+from framework.errors import UserError
 from framework.world.base import ArenaWorld
+from plugins.worlds import MAPS_DIR, kernels
+from plugins.worlds.geometry import CompiledGeometry
 
 
 class BatchedWorld(ArenaWorld):
     """B episodes of R differential-drive robots as array operations (numba kernels, one thread)."""
 
+    geometry_class = CompiledGeometry
+    maps_dirs = (MAPS_DIR,)
+
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
         if len(self.arena.movables):
-            from framework.errors import UserError
-
             raise UserError(f"{self.arena.source}: movable objects need world.engine=box2d (the batched engine "
                             "has static geometry only)")
         n = self.n_envs * self.n_robots

@@ -10,6 +10,8 @@ friction is modelled as linear and angular damping (``floor_damping``, 1/s).
 
 Box2D is tuned for bodies of 0.1-10 units, so lengths are multiplied by ``scale`` (default 10: one
 unit = 10 cm) inside Box2D; every value going in or out is in metres.
+
+Box2D itself is imported when the first ``Box2DWorld`` is built, not with this module.
 """
 
 from __future__ import annotations
@@ -21,37 +23,53 @@ import numpy as np
 
 from framework.errors import UserError
 from framework.world.base import ArenaWorld
+from plugins.worlds import MAPS_DIR
+from plugins.worlds.geometry import CompiledGeometry
 
-try:
-    with warnings.catch_warnings():  # its SWIG bindings warn on import under Python 3.11+; nothing to act on
-        warnings.simplefilter("ignore", DeprecationWarning)
-        import Box2D
-except ImportError:  # pragma: no cover - box2d is a dependency; the message says how to get it
-    Box2D = None
+_BOX2D: tuple | None = None  # (the Box2D module, the ray-cast callback class), once imported
 
 
-class _Closest(Box2D.b2RayCastCallback if Box2D else object):
-    """Ray-cast callback keeping the nearest hit, ignoring the casting robot's own body."""
+def _box2d() -> tuple:
+    """``(Box2D, _Closest)``, importing Box2D on first use."""
+    global _BOX2D
+    if _BOX2D is None:
+        try:
+            with warnings.catch_warnings():  # its SWIG bindings warn on import under Python 3.11+; nothing to act on
+                warnings.simplefilter("ignore", DeprecationWarning)
+                import Box2D
+        except ImportError:  # pragma: no cover - box2d is a dependency; the message says how to get it
+            raise UserError("world.engine=box2d needs the box2d package: pip install box2d") from None
 
-    def __init__(self):
-        super().__init__()
-        self.fraction = 1.0
-        self.ignore = None
+        class _Closest(Box2D.b2RayCastCallback):
+            """Ray-cast callback keeping the nearest hit, ignoring the casting robot's own body."""
 
-    def ReportFixture(self, fixture, point, normal, fraction):  # noqa: N802 (Box2D's name)
-        if fixture.body is self.ignore:
-            return -1.0
-        self.fraction = fraction
-        return fraction
+            def __init__(self):
+                super().__init__()
+                self.fraction = 1.0
+                self.ignore = None
+
+            def ReportFixture(self, fixture, point, normal, fraction):  # noqa: N802 (Box2D's name)
+                if fixture.body is self.ignore:
+                    return -1.0
+                self.fraction = fraction
+                return fraction
+
+        _BOX2D = (Box2D, _Closest)
+    return _BOX2D
 
 
 class Box2DWorld(ArenaWorld):
     """One Box2D world per episode; slow (Python per body and per ray) but physically faithful."""
 
-    def __init__(self, *args, scale: float = 10.0, floor_damping: float = 5.0, **kwargs):
-        if Box2D is None:
-            raise UserError("world.engine=box2d needs the box2d package: pip install box2d")
+    geometry_class = CompiledGeometry
+    maps_dirs = (MAPS_DIR,)
+
+    def __init__(self, *args, scale: float, floor_damping: float = 5.0, **kwargs):
+        Box2D, closest = _box2d()
         super().__init__(*args, **kwargs)
+        if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not 1e-3 <= scale <= 1e6:
+            raise UserError(f"{self.where}: scale (Box2D units per metre) must be a number in [0.001, 1e6], "
+                            f"got {scale!r}")
         self.scale = float(scale)
         s = self.scale
         area = math.pi * (self.robot_radius * s) ** 2
@@ -79,7 +97,7 @@ class Box2DWorld(ArenaWorld):
             self._worlds.append(world)
             self._bodies.append(bodies)
         self._crashed = np.zeros((self.n_envs, self.n_robots), dtype=bool)
-        self._callback = _Closest()
+        self._callback = closest()
 
     @property
     def movable_positions(self) -> np.ndarray:
