@@ -22,7 +22,11 @@ import numpy as np
 # --------------------------------------------------------------------------------------- bodies and senses
 @dataclass(frozen=True)
 class SensorSpec:
-    """What a sensor reports: ``channels`` values per robot, each within ``[low, high]`` in ``units``."""
+    """What a sensor reports: ``channels`` values per robot, each within ``[low, high]`` in ``units``.
+
+    Readings are ``float32[B, R, channels]`` and finite; ``simulate`` checks the first step's readings
+    of every sensor against its spec and names the sensor when they do not fit.
+    """
 
     name: str
     channels: int
@@ -31,14 +35,87 @@ class SensorSpec:
     units: str
 
 
+@dataclass(frozen=True, eq=False)
+class Mount:
+    """Where one kind of sensor sits on a robot, and the robot-specific numbers of that kind.
+
+    ``positions[K, 2]`` (m, robot frame: x forward, y left) and ``directions[K]`` (rad, counter-clockwise
+    from the heading) of its K units; ``properties`` holds what else is specific to this robot's
+    hardware of that kind (the IR response table, the camera's field of view and resolution, ...);
+    ``source`` says where the numbers come from.
+    """
+
+    positions: np.ndarray
+    directions: np.ndarray
+    properties: Mapping[str, Any] = field(default_factory=dict)
+    source: str = ""
+
+    def __post_init__(self):
+        import types
+
+        positions = np.array(self.positions, dtype=np.float64).reshape(-1, 2)
+        directions = np.array(self.directions, dtype=np.float64).reshape(-1)
+        if len(positions) != len(directions):
+            raise ValueError(f"a mount needs one direction per position, got {len(positions)} and {len(directions)}")
+        positions.flags.writeable = directions.flags.writeable = False
+        object.__setattr__(self, "positions", positions)
+        object.__setattr__(self, "directions", directions)
+        object.__setattr__(self, "properties", types.MappingProxyType(dict(self.properties)))
+
+
+@dataclass(frozen=True, eq=False)
+class RobotHardware:
+    """A robot's hardware description, handed to every sensor it carries (``Sensor.mount``).
+
+    ``name`` is the robot model (``"epuck"``), ``body`` its body, and ``mounts`` maps a sensor kind the
+    robot physically has (``"ir"``, ``"light"``, ``"camera"``, ``"ground"``, ``"laser"``; any name a
+    sensor asks for) to its ``Mount``. A sensor takes what it needs from here, so any sensor can be put
+    on any robot: one whose mount is missing either gets its positions from its own parameters or says
+    how to give them (``require``).
+    """
+
+    name: str
+    body: RobotBody
+    mounts: Mapping[str, Mount] = field(default_factory=dict)
+
+    def __post_init__(self):
+        import types
+
+        object.__setattr__(self, "mounts", types.MappingProxyType(dict(self.mounts)))
+
+    def require(self, kind: str, sensor: str, explicit: str) -> Mount:
+        """The mount ``kind``, or a one-line ``ConfigError`` naming the robot, the sensor and ``explicit``
+        (the sensor's parameters that give the positions instead, e.g. ``"positions=[[x, y], ...]"``)."""
+        from framework.errors import ConfigError
+
+        if kind not in self.mounts:
+            has = ", ".join(sorted(self.mounts)) or "none"
+            article = "an" if kind[:1].lower() in "aeiou" else "a"
+            raise ConfigError(f"sensor '{sensor}' needs {article} '{kind}' mount, which robot '{self.name}' does "
+                              f"not have (its mounts: {has}); give the sensor {explicit}")
+        return self.mounts[kind]
+
+
 class Sensor(ABC):
     """A response model on top of the world's batched geometric queries.
 
-    ``read(world)`` returns ``float32[B, R, spec.channels]``. Noise comes only from the generator given
-    to ``reset``, so a seeded episode reads the same values every time.
+    Its robot calls ``mount(hardware)`` once, before anything else: the sensor takes its positions and
+    robot-specific numbers from the ``RobotHardware`` (or from its own parameters, which win), and
+    ``spec`` is known from then on. ``read(world)`` returns ``float32[B, R, spec.channels]``. Noise comes
+    only from the generator given to ``reset``, so a seeded episode reads the same values every time;
+    drawing noise before ``reset`` raises.
     """
 
     spec: SensorSpec
+
+    def mount(self, hardware: RobotHardware) -> None:
+        """Take this robot's hardware description and set ``spec``.
+
+        The default keeps ``hardware`` and expects ``spec`` to be set already (a sensor that needs no
+        mount, such as a compass). A sensor that needs a mount the robot lacks raises the
+        ``ConfigError`` of ``hardware.require``.
+        """
+        self.hardware = hardware
 
     @abstractmethod
     def reset(self, rng: np.random.Generator) -> None:
@@ -81,31 +158,74 @@ class RobotBody:
     mass: float = 0.1  # kg (the physics engine's bodies)
 
 
+def check_readings(values: Any, spec: SensorSpec, n_envs: int, n_robots: int, who: str) -> np.ndarray:
+    """``values`` if they fit ``spec`` (shape ``[n_envs, n_robots, channels]``, float32, finite, within
+    ``[low, high]``); otherwise a ``ComponentError`` naming ``who`` (e.g. ``"sensor 'ir_proximity'
+    (robot.sensors.ir)"``) and what is wrong."""
+    from framework.errors import ComponentError
+
+    shape = (n_envs, n_robots, spec.channels)
+    if not isinstance(values, np.ndarray):
+        raise ComponentError(f"{who}: read returned {type(values).__name__}, not a numpy array {list(shape)}")
+    if values.shape != shape:
+        raise ComponentError(f"{who}: read returned shape {list(values.shape)}, its spec says {list(shape)} "
+                             f"([B, R, channels={spec.channels}])")
+    if values.dtype != np.float32:
+        raise ComponentError(f"{who}: read returned {values.dtype}, the contract is float32")
+    if not np.isfinite(values).all():
+        raise ComponentError(f"{who}: read returned NaN or infinite values")
+    if (values < spec.low).any() or (values > spec.high).any():
+        raise ComponentError(f"{who}: readings in [{values.min():g}, {values.max():g}] are outside its spec's "
+                             f"[{spec.low:g}, {spec.high:g}] {spec.units}")
+    return values
+
+
 class Robot(ABC):
     """A body with mounted sensors; turns motor commands into wheel speeds.
 
-    ``sensors`` maps a name to a ``Sensor``; ``observe`` concatenates their readings in that order.
+    ``hardware`` is the robot's hardware description (its body and mounts), which it hands to every
+    sensor it carries (``Sensor.mount``) when it is built. ``sensors`` maps a name to a mounted
+    ``Sensor``; ``observe`` concatenates their readings in that order, so a controller's input size
+    follows from the mounted sensors' specs (``channels``).
     """
 
     body: RobotBody
+    hardware: RobotHardware
     sensors: Mapping[str, Sensor]
 
     @abstractmethod
     def wheel_speeds(self, commands: np.ndarray, source: str | None = None) -> np.ndarray:
         """``commands[B, R, 2]`` (left, right) in motor units -> wheel-surface speeds ``[B, R, 2]`` m/s.
 
-        Raises ``ValueError`` (a ``UserError`` too) on NaN or on commands outside
-        ``[-max_wheel_speed, max_wheel_speed]``; ``source`` (e.g. ``"controller 'mlp'"``) names who sent them.
+        Raises ``ValueError`` (a ``framework.errors.ComponentError`` too: whoever sent them broke its
+        contract) on NaN, on a wrong shape, or on commands outside ``[-max_wheel_speed,
+        max_wheel_speed]``; ``source`` (e.g. ``"controller 'mlp'"``) names who sent them.
         """
 
     def reset(self, rng: np.random.Generator) -> None:
-        """Start an episode: every sensor gets its own generator spawned from ``rng`` (in sensor order)."""
-        for sensor, child in zip(self.sensors.values(), rng.spawn(len(self.sensors))):
-            sensor.reset(child)
+        """Start an episode: sensor ``name`` gets ``framework.seeding.child(rng, "sensors.<name>")``, so
+        adding or removing one sensor changes no other's noise."""
+        from framework.seeding import child
 
-    def observe(self, world: World) -> np.ndarray:
-        """All sensor readings side by side: ``float32[B, R, sum(channels)]``."""
-        return np.concatenate([s.read(world) for s in self.sensors.values()], axis=-1)
+        for name, sensor in self.sensors.items():
+            sensor.reset(child(rng, f"sensors.{name}"))
+
+    def channels(self, names: Sequence[str] | None = None) -> int:
+        """Width of ``observe(world, names)``: the sum of the sensors' ``spec.channels``."""
+        return sum(self.sensors[n].spec.channels for n in (self.sensors if names is None else names))
+
+    def observe(self, world: World, names: Sequence[str] | None = None, check: bool = False) -> np.ndarray:
+        """The named sensors' readings (all, for None) side by side: ``float32[B, R, channels(names)]``.
+
+        With ``check``, each sensor's readings are checked against its spec first (``check_readings``).
+        """
+        names = list(self.sensors) if names is None else list(names)
+        values = [self.sensors[n].read(world) for n in names]
+        if check:
+            values = [check_readings(v, self.sensors[n].spec, world.n_envs, world.n_robots,
+                                     f"sensor '{self.sensors[n].spec.name}' (robot.sensors.{n})")
+                      for n, v in zip(names, values)]
+        return np.concatenate(values, axis=-1)
 
 
 class World(ABC):
@@ -184,6 +304,16 @@ class Controller(ABC):
     ``load(params[B, n_params])`` installs them; ``act(obs[B, n_inputs]) -> commands[B, n_outputs]``
     runs row b with policy b. Stateful controllers (Elman) keep their state per row; ``reset(mask)``
     clears it for the rows where ``mask`` is true (all rows when ``mask`` is None).
+
+    Policies and episodes: a policy belongs to one episode and is shared by all of that episode's
+    robots, unless the experiment configures one policy per robot (``simulate``'s ``policy:
+    per_robot``). A runner with ``E`` episodes of ``R`` robots therefore loads one row per robot, in
+    episode-major order (row ``e * R + r``): the episode's parameter vector repeated ``R`` times, or
+    ``E * R`` distinct vectors per robot; each robot keeps its own state row either way.
+    ``initial_params()`` is one policy's parameter vector as the controller is configured (a
+    Braitenberg vehicle's weights); a runner loads it into every row unless parameters are given
+    (``simulate``'s ``params=<file>``, a learner's result). The default, zeros, suits controllers whose
+    parameters are offsets from their configured behaviour.
     """
 
     n_inputs: int
@@ -197,6 +327,10 @@ class Controller(ABC):
     @abstractmethod
     def load(self, params: np.ndarray) -> None:
         """Install ``params[B, n_params]``; also resets every row's state."""
+
+    def initial_params(self) -> np.ndarray:
+        """``float[n_params]``: one policy's parameters as configured (default: zeros)."""
+        return np.zeros(self.n_params)
 
     @abstractmethod
     def reset(self, mask: np.ndarray | None = None) -> None:
@@ -322,9 +456,33 @@ class Plan:
 class TaskPlanner(ABC):
     """Anytime planner for the waste-collection routing task (thesis chapter 3).
 
-    ``solve`` returns the best plan found within ``time_limit`` seconds and calls ``on_solution`` with
-    every improving plan as it is found. A ``time_limit`` of zero returns the greedy plan.
+    ``solve`` returns the best plan found within ``time_limit`` seconds (everything counted, model
+    building included) and calls ``on_solution`` with every improving plan as it is found. A
+    ``time_limit`` of zero returns the greedy plan. A planner that draws random numbers takes an
+    ``rng`` constructor parameter (``build`` passes the generator of its config path).
+
+    A planner says what it is, so that runners and reports never guess it from a registry name:
+
+    - ``label``: its short name in tables and figures (``"cpsat_flow"``, ``"lns(cpsat_flow)"``;
+      empty: the class name);
+    - ``family``: ``"heuristic"``, ``"dp"``, ``"cp"`` (a constraint model searched by a solver),
+      ``"lns"``, ``"hybrid"``, or a new word for a new kind;
+    - ``formulation``: the model it searches (``"flow"``, ``"automaton"``, ``"circuit"``), or None;
+    - ``backend``: the solver underneath (``"cp-sat"``, ``"gecode"``), or None;
+    - ``exact``: True when it can prove a plan optimal.
+
+    ``describe()`` returns these as a JSON-serialisable mapping (a composite adds its parts there).
     """
+
+    label: str = ""
+    family: str = "other"
+    formulation: str | None = None
+    backend: str | None = None
+    exact: bool = False
+
+    def describe(self) -> dict[str, Any]:
+        return {"label": self.label or type(self).__name__, "family": self.family,
+                "formulation": self.formulation, "backend": self.backend, "exact": bool(self.exact)}
 
     @abstractmethod
     def solve(

@@ -3,7 +3,8 @@
 
 ``command = clip(bias + W @ min(obs / input_scale, 1), -1, 1)`` per row; outputs are fractions of the
 motors' maximum (the runner multiplies by the robot's ``max_wheel_speed``). The parameter vector of a
-row is ``[W_left (n_inputs), W_right (n_inputs), bias_left, bias_right]``, so a learner can also tune it.
+row is ``[W_left (k), W_right (k), bias_left, bias_right]`` for the ``k`` weighted channels, so a learner can
+also tune it; ``initial_params()`` is the configured one.
 
 Default weights (ours) for the E-puck's ps0..ps7 (right-front .. left-front): a sensor on one side slows
 the wheel on the other side and speeds up its own, so the robot turns away; the two front sensors also
@@ -38,31 +39,35 @@ class BraitenbergConfig:
 class Braitenberg(Controller):
     """Braitenberg vehicle: linear sensor-to-wheel weights, outputs in [-1, 1] of the maximum speed."""
 
-    def __init__(self, weights_left=EPUCK_LEFT, weights_right=EPUCK_RIGHT, bias=(0.5, 0.5),
-                 input_scale: float = 300.0, channels=None, n_inputs: int | None = None, n_outputs: int = 2):
+    def __init__(self, *, weights_left, weights_right, bias, input_scale: float, channels,
+                 n_inputs: int | None = None, n_outputs: int = 2):
+        # n_inputs, n_outputs: not parameters but the task's sizes, given by the runner (None: max(channels) + 1)
         wl, wr = np.asarray(weights_left, np.float64), np.asarray(weights_right, np.float64)
-        if wl.shape != wr.shape or wl.ndim != 1:
-            raise ConfigError("controller 'braitenberg': weights_left and weights_right need the same length")
+        if wl.shape != wr.shape or wl.ndim != 1 or len(wl) == 0:
+            raise ConfigError("controller 'braitenberg': weights_left and weights_right need the same, non-zero length")
+        if np.asarray(bias).shape != (2,):
+            raise ConfigError(f"controller 'braitenberg': bias is (left, right), got {list(bias)}")
         if n_outputs != 2:
             raise ConfigError(f"controller 'braitenberg' drives two wheels; the task asks for {n_outputs} outputs")
-        self.channels = list(range(len(wl))) if channels is None else list(channels)
+        self.channels = list(range(len(wl))) if channels is None else [int(c) for c in channels]
         if len(self.channels) != len(wl):
             raise ConfigError("controller 'braitenberg': channels and weights differ in length")
         self.n_inputs = int(n_inputs) if n_inputs is not None else max(self.channels) + 1
-        if max(self.channels) >= self.n_inputs:
+        if max(self.channels) >= self.n_inputs or min(self.channels) < 0:
             raise ConfigError(f"controller 'braitenberg': {len(wl)} weights but only {self.n_inputs} inputs; "
                               "set channels or weights to match the sensors")
         self.n_outputs = 2
         self.input_scale = float(input_scale)
-        self._default = np.concatenate([wl, wr, np.asarray(bias, np.float64)])
-        self.load(self._default[None, :])
+        self._initial = np.concatenate([wl, wr, np.asarray(bias, np.float64)])
+        self.load(self._initial[None, :])
 
     @property
     def n_params(self) -> int:
-        return self._default.size
+        return self._initial.size
 
-    def default_params(self) -> np.ndarray:
-        return self._default.copy()
+    def initial_params(self) -> np.ndarray:
+        """The configured ``[weights_left, weights_right, bias]``."""
+        return self._initial.copy()
 
     def load(self, params: np.ndarray) -> None:
         params = np.asarray(params, dtype=np.float64)

@@ -1,15 +1,19 @@
 """Robot plugins: the E-puck, the Khepera and the Pioneer-2 with their real dimensions.
 
-Numbers and their sources are in ``plugins.robots.hardware``; each robot's default sensors are in its
-``conf/robot/<name>.yaml``.
+Numbers and their sources are in ``plugins.robots.hardware``, the mounts (where each kind of sensor
+sits, with its robot-specific numbers) included; each robot's default sensors are in its schema.
+Any registered sensor can be added by config alone (``+robot.sensors.compass={plugin: compass}``).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import dataclasses
+from dataclasses import dataclass
 from typing import Any, Optional
 
+from framework.build import component_field
 from framework.hookspecs import hookimpl
+from framework.interfaces import RobotHardware
 from plugins.robots import hardware as hw
 from plugins.robots.robot import DifferentialRobot
 
@@ -18,21 +22,25 @@ class EPuck(DifferentialRobot):
     """E-puck: 70 mm, 53 mm axle, wheels in steps/s (+-1000, 1000 per turn), 8 IR, camera, ground."""
 
     model = "epuck"
-    supported = ("ir_proximity", "light", "camera", "ground", "odometry")
+    mounts = hw.EPUCK_MOUNTS
 
 
 class Khepera(DifferentialRobot):
     """Khepera: 70 mm, 8 IR (active and passive light), ground sensor, optional light bulb on a robot."""
 
     model = "khepera"
-    supported = ("ir_proximity", "light", "ground", "odometry")
+    mounts = hw.KHEPERA_MOUNTS
 
 
 class Pioneer2(DifferentialRobot):
     """Pioneer-2: 0.44 m body, wheel encoders, SICK LMS laser (180 deg, 80 m)."""
 
     model = "pioneer2"
-    supported = ("laser", "odometry")
+    mounts = hw.PIONEER_MOUNTS
+
+
+def _sensors(*names: tuple[str, str]):
+    return component_field("sensor", default_factory=lambda: {name: {"plugin": plugin} for name, plugin in names})
 
 
 @dataclass
@@ -44,8 +52,10 @@ class EPuckConfig:
     metres_per_unit: float = hw.EPUCK_METRES_PER_STEP
     motor_units: str = "steps/s"
     mass: float = hw.EPUCK_MASS
-    motor_noise: float = 0.0
-    sensors: dict[str, Any] = field(default_factory=lambda: {"ir": {"plugin": "ir_proximity"}})
+    motor_noise: float = 0.0  # Enki models +-5 % uniform motor noise; set 0.05 for it
+    # 8 IR (0..4095, ~8 cm), the camera as a landmark detector, wheel encoders; the ground sensors are
+    # optional: robot.sensors.ground={plugin:ground}
+    sensors: dict[str, Any] = _sensors(("ir", "ir_proximity"), ("camera", "camera"), ("odometry", "odometry"))
     light_bulb: Optional[list[int]] = None
 
 
@@ -59,7 +69,9 @@ class KheperaConfig:
     motor_units: str = "pulses/10ms"
     mass: float = hw.KHEPERA_MASS
     motor_noise: float = 0.0
-    sensors: dict[str, Any] = field(default_factory=lambda: {"ir": {"plugin": "ir_proximity"}})
+    # active IR (0..1023, linear to 0 at 5 cm), the same sensors in passive mode (light from bulbs,
+    # ~20 cm), the ground sensor (1 inside a floor zone, the home area)
+    sensors: dict[str, Any] = _sensors(("ir", "ir_proximity"), ("light", "light"), ("ground", "ground"))
     light_bulb: Optional[list[int]] = None  # robot indices (in each episode) carrying the bulb (thesis 1.5: [0])
 
 
@@ -73,8 +85,20 @@ class Pioneer2Config:
     motor_units: str = "mm/s"
     mass: float = hw.PIONEER_MASS
     motor_noise: float = 0.0
-    sensors: dict[str, Any] = field(default_factory=lambda: {"laser": {"plugin": "laser"}})
+    sensors: dict[str, Any] = _sensors(("laser", "laser"), ("odometry", "odometry"))  # SICK LMS, encoders
     light_bulb: Optional[list[int]] = None
+
+
+ROBOTS = {"epuck": (EPuck, EPuckConfig), "khepera": (Khepera, KheperaConfig), "pioneer2": (Pioneer2, Pioneer2Config)}
+
+
+def default_hardware(model: str) -> RobotHardware:
+    """The hardware description of a built-in robot with its schema's default body (tests, benchmarks):
+    ``sensor.mount(default_hardware("epuck"))`` puts a sensor built by hand on an E-puck."""
+    cls, schema = ROBOTS[model]
+    defaults = schema()
+    params = {f.name: getattr(defaults, f.name) for f in dataclasses.fields(defaults)}
+    return cls(**{**params, "sensors": {}}).hardware
 
 
 @hookimpl

@@ -6,6 +6,10 @@ Sources (see ``../shared/reference/robots.md`` in the project notes, which cites
   E-puckGroundSensors.proto, Khepera1/2.proto, Pioneer2.proto, SickLms291.proto);
 - Enki, KiKS: enki-community/enki robot models, puffnfresh/kiks-scilab Khepera_II.sci.
 Only numbers are taken; the models that use them are this project's own.
+
+Each robot's hardware description is data: ``EPUCK_MOUNTS``, ``KHEPERA_MOUNTS`` and ``PIONEER_MOUNTS``
+map a sensor kind the robot physically has to a ``framework.interfaces.Mount`` (positions, directions,
+kind-specific properties). The robot hands them, with its body, to whatever sensor it carries.
 """
 
 from __future__ import annotations
@@ -14,6 +18,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from framework.interfaces import Mount
 
 
 @dataclass(frozen=True)
@@ -79,6 +85,9 @@ EPUCK_CAMERA_OFFSET = (0.030, 0.0)
 # Ground sensors, Webots E-puckGroundSensors.proto: three IR sensors pointing down, 1 cm apart laterally,
 # at the front of the body (we put them at x = 3 cm).
 EPUCK_GROUND_OFFSETS = ((0.030, 0.010), (0.030, 0.0), (0.030, -0.010))
+# The E-puck's IR sensors also measure ambient light (passive mode). Their range for a bulb is our
+# assumption: the Khepera's 20 cm (thesis section 1.5), nothing is measured for the E-puck.
+EPUCK_LIGHT_RANGE = 0.20
 
 # ---------------------------------------------------------------------------------------------- Khepera
 KHEPERA_RADIUS = 0.035        # thesis: "a diameter of 70 mm" (section 1.3); KiKS: 70 mm for the Khepera II
@@ -128,3 +137,38 @@ LASER_FOV_DEG = 180.0
 LASER_BEAMS = 180
 LASER_MAX_RANGE = 80.0
 LASER_NOISE = 0.01
+
+# ----------------------------------------------------------------------------- hardware descriptions
+# What each robot hands to the sensors it carries (``Sensor.mount``): kind -> Mount. A kind missing
+# here means the robot has no such hardware; a sensor of that kind then needs its positions explicitly.
+_DOWN = "pointing down at the floor (direction unused)"
+
+EPUCK_MOUNTS = {
+    "ir": Mount(EPUCK_IR.positions, EPUCK_IR.angles, {"table": EPUCK_IR_TABLE},
+                source="Webots E-puck.proto ps0..ps7, E-puckDistanceSensor.proto lookupTable"),
+    "light": Mount(EPUCK_IR.positions, EPUCK_IR.angles, {"range": EPUCK_LIGHT_RANGE},
+                   source="the IR sensors in passive mode; range: our assumption (the Khepera's)"),
+    "camera": Mount((EPUCK_CAMERA_OFFSET,), (0.0,),
+                    {"half_fov": EPUCK_CAMERA_HALF_FOV, "width_px": EPUCK_CAMERA_WIDTH_PX,
+                     "height_px": EPUCK_CAMERA_HEIGHT_PX},
+                    source="thesis Attachment 1 (52 x 39 px, alpha = 0.47 rad); Webots E-puck.proto translation"),
+    "ground": Mount(EPUCK_GROUND_OFFSETS, (0.0,) * len(EPUCK_GROUND_OFFSETS), {},
+                    source=f"Webots E-puckGroundSensors.proto; {_DOWN}"),
+}
+
+KHEPERA_MOUNTS = {
+    "ir": Mount(KHEPERA_IR.positions, KHEPERA_IR.angles, {"table": KHEPERA_IR_TABLE},
+                source="Webots Khepera1/2.proto directions and lookupTable; back pair offsets ours"),
+    "light": Mount(KHEPERA_IR.positions, KHEPERA_IR.angles, {"range": KHEPERA_LIGHT_RANGE},
+                   source="thesis section 1.5: the IR sensors in passive mode, ~20 cm"),
+    "ground": Mount(KHEPERA_GROUND_OFFSETS, (0.0,) * len(KHEPERA_GROUND_OFFSETS), {},
+                    source=f"thesis section 1.5: one ground sensor; {_DOWN}"),
+}
+
+# The laser at the centre of the body, looking forward (our assumption; the real one sits on top).
+PIONEER_LASER_OFFSET = (0.0, 0.0)
+PIONEER_MOUNTS = {
+    "laser": Mount((PIONEER_LASER_OFFSET,), (0.0,),
+                   {"beams": LASER_BEAMS, "fov_deg": LASER_FOV_DEG, "max_range": LASER_MAX_RANGE},
+                   source="Webots SickLms291.proto (180 deg, 180 beams, 80 m); position ours"),
+}

@@ -1,79 +1,83 @@
-"""Differential-drive robots: a body, mounted sensors built from config nodes, motor conversion."""
+"""Differential-drive robots: a body, a hardware description handed to the mounted sensors, motor
+conversion."""
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
-from typing import Any
+from collections.abc import Mapping
 
 import numpy as np
 
-from framework.errors import UserError
-from framework.interfaces import Robot, RobotBody
-from framework.registry import suggest
+from framework.errors import ComponentError, ConfigError, UserError
+from framework.interfaces import Mount, Robot, RobotBody, RobotHardware, Sensor, SensorSpec
+from framework.seeding import child
 
 
-class WheelCommandError(UserError, ValueError):
-    """A wheel command that is NaN or outside the motors' range."""
+class WheelCommandError(ComponentError, ValueError):
+    """A wheel command that is NaN, wrong-shaped or outside the motors' range: whoever sent it (a
+    controller) broke its contract."""
 
 
 class DifferentialRobot(Robot):
-    """A robot model (``model``) with ``sensors`` built by name from config nodes.
+    """A robot model (``model``) whose hardware is data: ``mounts`` (sensor kind -> ``Mount``, from
+    ``plugins.robots.hardware``) plus the configured body make its ``hardware``, which every sensor it
+    carries gets through ``Sensor.mount``. Any sensor can be carried: one that needs a mount this robot
+    lacks says so (and how to give its positions explicitly) when the robot is built.
 
-    ``sensors`` maps a name to a node ``{plugin: <sensor>, ...}`` (a null node is left out); the robot
-    fills in ``preset: <model>`` so each sensor takes this robot's layout. A sensor the model does not
-    carry is an error. ``motor_noise`` is Enki's uniform multiplicative motor noise (+-fraction); it
-    needs ``reset(rng)``.
+    ``sensors`` maps a name to a built ``Sensor`` (a None entry is left out). ``motor_noise`` is Enki's
+    uniform multiplicative motor noise (+-fraction); it draws from the generator ``child(rng, "motor")``
+    of ``reset(rng)`` and raises if used before it.
     """
 
     model = "robot"
-    supported: tuple[str, ...] = ()
+    mounts: Mapping[str, Mount] = {}
 
-    def __init__(self, radius: float, axle: float, wheel_radius: float, max_wheel_speed: float,
-                 metres_per_unit: float, motor_units: str, sensors: Mapping[str, Any] | None = None,
-                 motor_noise: float = 0.0, mass: float = 0.1, light_bulb: list[int] | None = None,
-                 build: Callable[..., Any] | None = None):
+    def __init__(self, *, radius: float, axle: float, wheel_radius: float, max_wheel_speed: float,
+                 metres_per_unit: float, motor_units: str, mass: float, motor_noise: float,
+                 sensors: Mapping[str, Sensor | None], light_bulb: list[int] | None):
         if radius <= 0 or axle <= 0 or max_wheel_speed <= 0 or metres_per_unit <= 0:
             raise UserError(f"robot '{self.model}': radius, axle, max_wheel_speed and metres_per_unit must be positive")
+        if not 0 <= motor_noise < 1:
+            raise ConfigError(f"robot '{self.model}': motor_noise must be in [0, 1), got {motor_noise}")
         self.body = RobotBody(radius=float(radius), axle=float(axle), wheel_radius=float(wheel_radius),
                               max_wheel_speed=float(max_wheel_speed), metres_per_unit=float(metres_per_unit),
                               motor_units=motor_units, mass=float(mass))
+        self.hardware = RobotHardware(name=self.model, body=self.body, mounts=self.mounts)
         self.motor_noise = float(motor_noise)
         self.mounted_lights = [int(i) for i in (light_bulb or [])]
-        if build is None:
-            from framework.build import build
         self.sensors = {}
-        for name, node in (sensors or {}).items():
-            if node is None:
-                continue
-            node = dict(node)
-            plugin = node.get("plugin")
-            if plugin not in self.supported:
-                raise UserError(
-                    f"robot '{self.model}': no sensor '{plugin}' (robot.sensors.{name}); this robot carries: "
-                    f"{', '.join(self.supported)}.{suggest(str(plugin), self.supported)}"
-                )
-            node.setdefault("preset", self.model)
-            self.sensors[name] = build("sensor", node, where=f"robot.sensors.{name}")
-        self._rng = None
+        for name, sensor in (sensors or {}).items():
+            if sensor is not None:
+                self.sensors[name] = self._mount(name, sensor)
+        self._motor_rng = None
+
+    def _mount(self, name: str, sensor: Sensor) -> Sensor:
+        where = f"robot.sensors.{name}"
+        if not isinstance(sensor, Sensor):
+            raise ComponentError(f"{where}: robot '{self.model}' carries Sensor objects, got {type(sensor).__name__} "
+                                 "(framework.build builds the nodes of a component field)")
+        try:
+            sensor.mount(self.hardware)
+        except UserError as error:
+            raise ConfigError(f"{where}: {error}") from None
+        try:
+            spec = sensor.spec
+        except (AttributeError, ComponentError):
+            spec = None
+        if not isinstance(spec, SensorSpec) or not isinstance(spec.channels, (int, np.integer)) or spec.channels < 0:
+            raise ComponentError(f"{where}: sensor {type(sensor).__name__} has no SensorSpec after mount(hardware) "
+                                 f"(got {spec!r}); mount must set spec")
+        return sensor
 
     def reset(self, rng: np.random.Generator) -> None:
-        motor, sensors = rng.spawn(2)
-        self._rng = motor
-        super().reset(sensors)
-
-    def observe_some(self, world, names) -> np.ndarray:
-        """Readings of the named sensors only, side by side ``float32[B, R, C]``."""
-        return np.concatenate([self.sensors[n].read(world) for n in names], axis=-1)
-
-    def channels(self, names=None) -> int:
-        return sum(self.sensors[n].spec.channels for n in (self.sensors if names is None else names))
+        self._motor_rng = child(rng, "motor")
+        super().reset(rng)
 
     def wheel_speeds(self, commands: np.ndarray, source: str | None = None) -> np.ndarray:
         commands = np.asarray(commands, dtype=np.float64)
         who = f" from {source}" if source else ""
-        if commands.shape[-1:] != (2,):
-            raise WheelCommandError(f"robot '{self.model}': wheel commands{who} need a last axis of 2 "
-                                    f"(left, right), got shape {commands.shape}")
+        if commands.ndim != 3 or commands.shape[-1] != 2:
+            raise WheelCommandError(f"robot '{self.model}': wheel commands{who} must be [B, R, 2] (left, right), "
+                                    f"got shape {list(commands.shape)}")
         if not np.isfinite(commands).all():
             raise WheelCommandError(f"robot '{self.model}': wheel command{who} is NaN or infinite")
         limit = self.body.max_wheel_speed
@@ -83,7 +87,8 @@ class DifferentialRobot(Robot):
                                     f"[-{limit:g}, {limit:g}] {self.body.motor_units}")
         speeds = commands * self.body.metres_per_unit
         if self.motor_noise > 0:
-            if self._rng is None:
-                self._rng = np.random.default_rng(0)
-            speeds = speeds * (1.0 + self._rng.uniform(-self.motor_noise, self.motor_noise, speeds.shape))
+            if self._motor_rng is None:
+                raise ComponentError(f"robot '{self.model}': motor_noise needs reset(rng) before wheel_speeds "
+                                     "(the motors draw their noise from the generator reset gives)")
+            speeds = speeds * (1.0 + self._motor_rng.uniform(-self.motor_noise, self.motor_noise, speeds.shape))
         return speeds

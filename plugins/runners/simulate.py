@@ -6,29 +6,48 @@ wheel speed, in [-1, 1]) are turned into motor units and passed through ``postpr
 quantisation). Writes ``figures/trajectory.png`` (episode ``episode``) and, with ``gif: true``,
 ``figures/episode.gif``; returns distance travelled, crashes and zone visits (the wall-clock speed goes
 to ``timings.json``).
+
+Policies (the contract of ``framework.interfaces.Controller``): with ``policy: per_episode`` the
+``n_envs`` episodes have one policy each, shared by the episode's ``n_robots`` robots; with
+``policy: per_robot`` every robot has its own (``n_envs * n_robots`` policies). The controller gets
+one row per robot (row ``e * n_robots + r``) and is loaded with its own ``initial_params()`` in
+every policy, or with ``params``: a ``.npy`` or ``.json`` file holding ``[n_params]`` (every policy)
+or ``[policies, n_params]``.
+
+The first step checks every sensor's readings against its spec, every preprocessor's output against
+its size, and the controller's commands (shape ``[n_envs * n_robots, 2]``, finite): a component that
+breaks its contract is a ``ComponentError`` naming it (exit 1), not bad input.
 """
 
 from __future__ import annotations
 
+import json
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Optional
 
 import numpy as np
 
-from framework.errors import ConfigError, UserError
+from framework.build import component_field
+from framework.errors import ComponentError, ConfigError, UserError
 from framework.hookspecs import hookimpl
-from framework.interfaces import Runner
+from framework.interfaces import Preprocessor, Runner
+
+POLICIES = ("per_episode", "per_robot")
 
 
 @dataclass
 class SimulateConfig:
     steps: int = 800                         # thesis 1.4: N_S = 800 simulation steps per trial
     n_envs: int = 1                          # independent episodes run side by side
-    n_robots: int = 1                        # robots per episode (all driven by the same controller)
+    n_robots: int = 1                        # robots per episode
+    policy: str = "per_episode"              # per_episode: the episode's robots share one policy; per_robot
+    params: Optional[str] = None             # .npy/.json of [n_params] or [policies, n_params]; None: the
+                                             # controller's own (initial_params)
     inputs: Optional[list[str]] = None       # robot sensors the controller sees (None: all, in order)
-    preprocess: list[Any] = field(default_factory=list)   # preprocessor nodes on the observations
-    postprocess: list[Any] = field(default_factory=list)  # preprocessor nodes on the motor commands
+    preprocess: list[Any] = component_field("preprocessor", default_factory=list)   # on the observations
+    postprocess: list[Any] = component_field("preprocessor", default_factory=list)  # on the motor commands
     stop_on_crash: bool = False              # freeze an episode at its first crash (thesis 1.5)
     figure: bool = True
     gif: bool = False
@@ -36,47 +55,134 @@ class SimulateConfig:
     episode: int = 0                         # which episode the pictures show
 
 
+def read_params(path: str, n_params: int, policies: int, where: str = "runner.params") -> np.ndarray:
+    """``float[policies, n_params]`` from a ``.npy`` or ``.json`` file of ``[n_params]`` (broadcast) or
+    ``[policies, n_params]``; a file that does not fit is a one-line ``UserError`` naming it."""
+    file = Path(path).expanduser()
+    if not file.is_file():
+        raise UserError(f"{where}: no file {file}")
+    try:
+        if file.suffix == ".npy":
+            values = np.load(file, allow_pickle=False)
+        elif file.suffix == ".json":
+            values = json.loads(file.read_text())
+        else:
+            raise UserError(f"{where}: {file} must be a .npy or .json file")
+        values = np.asarray(values, dtype=np.float64)
+    except UserError:
+        raise
+    except (OSError, ValueError, TypeError) as error:
+        raise UserError(f"{where}: cannot read parameters from {file}: {str(error).splitlines()[0]}") from None
+    if values.ndim == 1:
+        values = values[None, :]
+    if values.ndim != 2 or values.shape[1] != n_params:
+        raise UserError(f"{where}: {file} holds parameters of shape {list(values.shape)}; the controller takes "
+                        f"{n_params} per policy ([{n_params}] or [{policies}, {n_params}])")
+    if len(values) not in (1, policies):
+        raise UserError(f"{where}: {file} has {len(values)} parameter rows; this run has {policies} policies "
+                        f"([{n_params}] or [{policies}, {n_params}])")
+    if not np.isfinite(values).all():
+        raise UserError(f"{where}: {file} holds NaN or infinite parameters")
+    return np.broadcast_to(values, (policies, n_params)).copy()
+
+
 class Simulate(Runner):
     """Run a controller on a robot in a world and record trajectories, crashes and zone visits."""
 
-    def __init__(self, **params):
-        self.p = SimulateConfig(**params)
+    def __init__(self, *, steps: int, n_envs: int, n_robots: int, policy: str, params: str | None,
+                 inputs: list[str] | None, preprocess: list[Preprocessor], postprocess: list[Preprocessor],
+                 stop_on_crash: bool, figure: bool, gif: bool, gif_every: int, episode: int):
+        if steps < 0 or n_envs < 1 or n_robots < 1 or gif_every < 1:
+            raise ConfigError(f"runner 'simulate': steps >= 0, n_envs >= 1, n_robots >= 1 and gif_every >= 1, got "
+                              f"{steps}, {n_envs}, {n_robots} and {gif_every}")
+        if policy not in POLICIES:
+            raise ConfigError(f"runner.policy: '{policy}' is not one of {', '.join(POLICIES)}")
+        for label, stages in (("preprocess", preprocess), ("postprocess", postprocess)):
+            for i, stage in enumerate(stages):
+                if not isinstance(stage, Preprocessor):
+                    raise ComponentError(f"runner.{label}[{i}]: expected a Preprocessor, got {type(stage).__name__} "
+                                         "(framework.build builds the nodes of a component field)")
+        self.steps, self.n_envs, self.n_robots, self.policy, self.params = steps, n_envs, n_robots, policy, params
+        self.inputs = None if inputs is None else list(inputs)
+        self.preprocess, self.postprocess = list(preprocess), list(postprocess)
+        self.stop_on_crash, self.figure, self.gif, self.gif_every, self.episode = \
+            stop_on_crash, figure, gif, gif_every, episode
+
+    @property
+    def policies(self) -> int:
+        """Number of distinct policies: one per episode, or one per robot (``policy: per_robot``)."""
+        return self.n_envs * (self.n_robots if self.policy == "per_robot" else 1)
 
     def setup(self, ctx):
-        """``(robot, world, controller, pre, post, inputs)`` built from the config."""
-        p, cfg = self.p, ctx.cfg
+        """``(robot, world, controller, inputs)`` built from the config, the controller loaded."""
+        cfg = ctx.cfg
         for role in ("robot", "world", "controller"):
             if cfg.get(role) is None:
                 raise UserError(f"runner 'simulate' needs a {role}: choose one, e.g. {role}=...")
-        robot = ctx.build("robot", cfg.robot, where="robot", build=ctx.build)
-        world = ctx.build("world", cfg.world, where="world", body=robot.body, n_envs=p.n_envs,
-                          n_robots=p.n_robots, mounted_lights=robot.mounted_lights)
-        inputs = list(p.inputs) if p.inputs is not None else list(robot.sensors)
+        robot = ctx.build("robot", cfg.robot, where="robot")
+        world = ctx.build("world", cfg.world, where="world", body=robot.body, n_envs=self.n_envs,
+                          n_robots=self.n_robots, mounted_lights=robot.mounted_lights)
+        inputs = list(self.inputs) if self.inputs is not None else list(robot.sensors)
         missing = [n for n in inputs if n not in robot.sensors]
         if missing:
             raise ConfigError(f"runner.inputs: the robot has no sensor {missing}; it has {list(robot.sensors)}")
         if not inputs:
             raise ConfigError("runner.inputs: the controller sees no sensor; name at least one of the robot's "
                               f"sensors {list(robot.sensors)} (or give the robot sensors: robot.sensors)")
-        pre = [ctx.build("preprocessor", n, where=f"runner.preprocess[{i}]") for i, n in enumerate(p.preprocess)]
-        post = [ctx.build("preprocessor", n, where=f"runner.postprocess[{i}]") for i, n in enumerate(p.postprocess)]
-        n_inputs = robot.channels(inputs)
-        for stage in pre:
-            n_inputs = stage.size(n_inputs)
-        controller = ctx.build("controller", cfg.controller, where="controller", n_inputs=n_inputs, n_outputs=2)
-        return robot, world, controller, pre, post, inputs
+        self.sizes = [robot.channels(inputs)]
+        for stage in self.preprocess:
+            self.sizes.append(stage.size(self.sizes[-1]))
+        self._check_postprocess(robot.body)
+        controller = ctx.build("controller", cfg.controller, where="controller", n_inputs=self.sizes[-1], n_outputs=2)
+        self.controller_name = f"controller '{cfg.controller.get('plugin')}'"
+        controller.load(self.policy_rows(controller))
+        return robot, world, controller, inputs
+
+    def policy_rows(self, controller) -> np.ndarray:
+        """``[n_envs * n_robots, n_params]``: each robot's row of its policy's parameters."""
+        n = int(controller.n_params)
+        if self.params is not None:
+            params = read_params(self.params, n, self.policies)
+        else:
+            initial = np.asarray(controller.initial_params(), dtype=np.float64)
+            if initial.shape != (n,):
+                raise ComponentError(f"{self.controller_name}: initial_params() returned shape {list(initial.shape)}, "
+                                     f"expected [{n}] (n_params)")
+            params = np.broadcast_to(initial, (self.policies, n))
+        return params if self.policy == "per_robot" else np.repeat(params, self.n_robots, axis=0)
+
+    def _check_postprocess(self, body) -> None:
+        """Configured motor stages must keep commands within the motors' range (a config mistake otherwise)."""
+        limit = body.max_wheel_speed
+        probe = np.repeat(np.linspace(-limit, limit, 101)[:, None], 2, axis=1)
+        for i, stage in enumerate(self.postprocess):
+            if stage.size(2) != 2:
+                raise ConfigError(f"runner.postprocess[{i}]: turns 2 wheel commands into {stage.size(2)} values")
+            probe = np.asarray(stage(probe), dtype=np.float64)
+            if not np.isfinite(probe).all() or (np.abs(probe) > limit * (1 + 1e-9)).any():
+                raise ConfigError(f"runner.postprocess[{i}]: gives commands up to {np.abs(probe).max():g}, outside the "
+                                  f"robot's [-{limit:g}, {limit:g}] {body.motor_units}")
+
+    @staticmethod
+    def _checked(value: Any, shape: tuple[int, ...], who: str, what: str) -> np.ndarray:
+        """``value`` as an array if it has ``shape`` and is finite, else a ``ComponentError`` naming ``who``."""
+        value = np.asarray(value)
+        if value.shape != shape:
+            raise ComponentError(f"{who} returned {what} of shape {list(value.shape)}, expected {list(shape)}")
+        if not np.issubdtype(value.dtype, np.number) or not np.isfinite(value).all():
+            raise ComponentError(f"{who} returned NaN, infinite or non-numeric {what}")
+        return value
 
     def run(self, ctx):
-        p = self.p
-        robot, world, controller, pre, post, inputs = self.setup(ctx)
-        name = f"controller '{ctx.cfg.controller.get('plugin')}'"
+        robot, world, controller, inputs = self.setup(ctx)
+        name = self.controller_name
         B, R = world.n_envs, world.n_robots
         world.reset(ctx.rng("world"))
         robot.reset(ctx.rng("robot"))
         controller.reset()
-        e = min(max(p.episode, 0), B - 1)
-        trajectory = np.zeros((p.steps + 1, R, 3))
-        crash_trace = np.zeros((p.steps + 1, R), dtype=bool)
+        e = min(max(self.episode, 0), B - 1)
+        trajectory = np.zeros((self.steps + 1, R, 3))
+        crash_trace = np.zeros((self.steps + 1, R), dtype=bool)
         trajectory[0] = world.poses[e]
         distance = np.zeros((B, R))
         crash_steps = np.zeros((B, R), dtype=np.int64)
@@ -85,25 +191,32 @@ class Simulate(Runner):
         limit = robot.body.max_wheel_speed
         started = time.perf_counter()
         last = world.poses[..., :2]
-        for t in ctx.progress(range(p.steps), total=p.steps, desc="simulate"):
-            obs = robot.observe_some(world, inputs).reshape(B * R, -1)
-            for stage in pre:
+        for t in ctx.progress(range(self.steps), total=self.steps, desc="simulate"):
+            first = t == 0
+            obs = robot.observe(world, inputs, check=first).reshape(B * R, -1)
+            for i, stage in enumerate(self.preprocess):
                 obs = stage(obs)
-            out = np.asarray(controller.act(obs), dtype=np.float64)
+                if first:
+                    obs = self._checked(obs, (B * R, self.sizes[i + 1]), f"preprocessor runner.preprocess[{i}]",
+                                        "observations")
+            out = controller.act(obs)
+            if first:
+                out = self._checked(out, (B * R, 2), name, "wheel commands")
+            out = np.asarray(out, dtype=np.float64)
             if not np.isfinite(out).all():
-                raise UserError(f"{name} returned NaN or infinite wheel commands at step {t}")
+                raise ComponentError(f"{name} returned NaN or infinite wheel commands at step {t}")
             commands = out * limit
-            for stage in post:
+            for stage in self.postprocess:
                 commands = stage(commands)
             speeds = robot.wheel_speeds(commands.reshape(B, R, 2), source=name)
-            if p.stop_on_crash:
+            if self.stop_on_crash:
                 speeds = speeds * alive[:, None, None]
             crashed = world.step(speeds)
             poses = world.poses
             distance += np.hypot(*(poses[..., :2] - last).transpose(2, 0, 1))
             last = poses[..., :2]
             crash_steps += crashed
-            if p.stop_on_crash:
+            if self.stop_on_crash:
                 alive &= ~crashed.any(axis=1)
             visited |= world.in_zones()
             trajectory[t + 1] = poses[e]
@@ -112,9 +225,11 @@ class Simulate(Runner):
         metrics = {
             "engine": ctx.cfg.world.get("engine", "?"),
             "arena": world.arena.name,
-            "steps": p.steps,
+            "steps": self.steps,
             "episodes": B,
             "robots": R,
+            "policies": self.policies,
+            "controller_inputs": int(controller.n_inputs),
             "distance_m": float(distance.mean()),
             "distance_m_per_episode": distance.sum(axis=1).tolist() if B <= 16 else None,
             "crash_steps": int(crash_steps.sum()),
@@ -124,19 +239,19 @@ class Simulate(Runner):
             "final_pose": np.round(world.poses[e], 4).tolist(),
         }
         # Wall-clock speed varies from run to run, so it stays out of the (deterministic) metrics.
-        ctx.write_json("timings.json", {"seconds": seconds, "robot_steps_per_s": B * R * p.steps / max(seconds, 1e-9)})
-        if p.figure:
-            from framework.world.render import trajectory_figure
+        ctx.write_json("timings.json", {"seconds": seconds, "robot_steps_per_s": B * R * self.steps / max(seconds, 1e-9)})
+        if self.figure:
+            from plugins.worlds.render import trajectory_figure
 
-            title = f"{world.arena.name}: {ctx.cfg.controller.get('plugin')} ({metrics['engine']}, {p.steps} steps)"
+            title = f"{world.arena.name}: {ctx.cfg.controller.get('plugin')} ({metrics['engine']}, {self.steps} steps)"
             fig = trajectory_figure(world.arena, trajectory, robot.body.radius, world.zone_centres[e], crash_trace, title,
                                     bulbs=robot.mounted_lights)
             ctx.save_figure(fig, "figures/trajectory.png")
-        if p.gif:
-            from framework.world.render import episode_gif
+        if self.gif:
+            from plugins.worlds.render import episode_gif
 
             episode_gif(world.arena, trajectory, robot.body.radius, ctx.path("figures/episode.gif"),
-                        every=p.gif_every, zone_centres=world.zone_centres[e], bulbs=robot.mounted_lights)
+                        every=self.gif_every, zone_centres=world.zone_centres[e], bulbs=robot.mounted_lights)
         return {k: v for k, v in metrics.items() if v is not None}
 
 

@@ -1,5 +1,6 @@
 """Sensor plugins (kind ``sensor``) and the preprocessors between sensors and controllers (kind
-``preprocessor``). Each sensor has its own noise model and reads noise only from the generator its
+``preprocessor``). Each sensor takes its layout from the hardware description of the robot it is
+mounted on (``Sensor.mount``), has its own noise model and reads noise only from the generator its
 robot gives it at ``reset``."""
 
 from framework.hookspecs import hookimpl

@@ -1,45 +1,70 @@
-"""Shared helpers of the sensor plugins: presets by robot, generators, bounds."""
+"""Shared helpers of the sensor plugins: the mounted-sensor base class, generators, pose arrays."""
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
-from framework.errors import ConfigError
-
-
-def preset(table: Mapping[str, Any], name: str, sensor: str) -> Any:
-    """The robot-specific numbers ``table[name]`` of a sensor, or a clear error listing the robots."""
-    if name not in table:
-        raise ConfigError(
-            f"sensor '{sensor}': no preset '{name or '(none)'}'; presets: {', '.join(sorted(table))} "
-            "(a robot fills this in; give positions/angles explicitly otherwise)"
-        )
-    return table[name]
+from framework.errors import ComponentError, ConfigError
+from framework.interfaces import RobotHardware, Sensor, SensorSpec
 
 
 def pose_arrays(positions: Any, angles_deg: Any, sensor: str) -> tuple[np.ndarray, np.ndarray]:
     """``(offsets [K, 2] m, angles [K] rad)`` from config lists, checked for matching lengths."""
     if angles_deg is None:
         raise ConfigError(f"sensor '{sensor}': positions given without angles_deg (one direction per position)")
-    offsets = np.asarray(positions, dtype=np.float64).reshape(-1, 2)
-    angles = np.deg2rad(np.asarray(angles_deg, dtype=np.float64).reshape(-1))
+    try:
+        offsets = np.asarray(positions, dtype=np.float64).reshape(-1, 2)
+        angles = np.deg2rad(np.asarray(angles_deg, dtype=np.float64).reshape(-1))
+    except (TypeError, ValueError):
+        raise ConfigError(f"sensor '{sensor}': positions must be [[x, y], ...] (m) and angles_deg a list of "
+                          f"degrees, got {positions!r} and {angles_deg!r}") from None
     if len(offsets) != len(angles):
         raise ConfigError(f"sensor '{sensor}': {len(offsets)} positions but {len(angles)} angles")
     return offsets, angles
 
 
-class NoisySensor:
-    """Holds the generator given to ``reset``; sensors read noise only from it."""
+class MountedSensor(Sensor):
+    """A sensor that takes its layout from the robot's hardware in ``mount`` and its noise from the
+    generator given to ``reset``.
 
+    Subclasses set ``name`` (their registry name, for messages), implement ``_mount(hardware)`` (which
+    sets ``spec`` and the layout) and call ``self._rng()`` for noise: it raises before ``reset``.
+    """
+
+    name = "sensor"
     rng: np.random.Generator | None = None
+    hardware: RobotHardware | None = None
+    _spec: SensorSpec | None = None
+
+    @property
+    def spec(self) -> SensorSpec:
+        if self._spec is None:
+            raise ComponentError(f"sensor '{self.name}' is not mounted: its spec and layout are known only after "
+                                 "mount(hardware) (a robot mounts every sensor it carries when it is built)")
+        return self._spec
+
+    @spec.setter
+    def spec(self, value: SensorSpec) -> None:
+        self._spec = value
+
+    def mount(self, hardware: RobotHardware) -> None:
+        self._mount(hardware)
+        self.hardware = hardware
+
+    def _mount(self, hardware: RobotHardware) -> None:
+        raise NotImplementedError
+
+    def _mounted(self) -> None:
+        if self.hardware is None:
+            raise ComponentError(f"sensor '{self.name}' read before mount(hardware): mount it on a robot first")
 
     def reset(self, rng: np.random.Generator) -> None:
         self.rng = rng
 
     def _rng(self) -> np.random.Generator:
-        if self.rng is None:  # reading before reset: a fixed stream, still deterministic
-            self.rng = np.random.default_rng(0)
+        if self.rng is None:
+            raise ComponentError(f"sensor '{self.name}' drew noise before reset(rng): reset it (a robot's reset "
+                                 "gives each sensor its own generator) before reading")
         return self.rng

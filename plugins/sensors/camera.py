@@ -1,10 +1,10 @@
 """The E-puck camera as a landmark detector: for each colour, whether a landmark of it is seen and at
 what bearing. No distance (thesis section 2.5: it "turned out not to be reliable").
 
-Geometry (thesis Attachment 1): ``width_px`` columns over a horizontal field of view of
-``2 * half_fov``. A landmark is seen when its centre is inside the field of view, nothing static is
-between the camera and it, it is within ``max_range`` and it spans at least ``min_pixels`` columns (a
-5 cm landmark spans 2 px up to about 1.4 m). Its bearing is the centre of the pixel column it falls in,
+Geometry (the robot's 'camera' mount; the E-puck's from thesis Attachment 1): ``width_px`` columns
+over a horizontal field of view of ``2 * half_fov``. A landmark is seen when its centre is inside the
+field of view, nothing static is between the camera and it, it is within ``max_range`` and it spans at
+least ``min_pixels`` columns (a 5 cm landmark spans 2 px up to about 1.4 m). Its bearing is the centre of the pixel column it falls in,
 plus Gaussian ``bearing_noise`` (rad); a seen landmark is missed with ``miss_probability``.
 
 Channels: ``[seen_red, seen_green, seen_blue, bearing_red, bearing_green, bearing_blue]`` (for the
@@ -15,42 +15,61 @@ landmarks of one colour, the nearest seen one counts.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Optional
 
 import numpy as np
 
 from framework.errors import ConfigError
-from framework.interfaces import Sensor, SensorSpec
-from plugins.robots import hardware as hw
-from plugins.sensors.base import NoisySensor
+from framework.interfaces import RobotHardware, SensorSpec
+from plugins.sensors.base import MountedSensor
 
-LAYOUTS = {"epuck": (hw.EPUCK_CAMERA_OFFSET, hw.EPUCK_CAMERA_HALF_FOV, hw.EPUCK_CAMERA_WIDTH_PX)}
+EXPLICIT = "position=[x, y] (m), half_fov (rad) and width_px"
 
 
 @dataclass
 class CameraConfig:
-    preset: str = ""
     colours: list[str] = field(default_factory=lambda: ["red", "green", "blue"])
     bearing_noise: float = 0.02   # rad
     miss_probability: float = 0.0
     max_range: float = 1.5        # m
     min_pixels: float = 2.0
+    position: Optional[list[float]] = None  # [x, y] m in the robot frame; None: the robot's 'camera' mount
+    half_fov: Optional[float] = None        # rad; None: the mount's (E-puck: 0.47)
+    width_px: Optional[int] = None          # columns; None: the mount's (E-puck: 52)
 
 
-class Camera(NoisySensor, Sensor):
-    """Landmark detector on the E-puck camera: per colour, seen (0/1) and bearing (rad)."""
+class Camera(MountedSensor):
+    """Landmark detector on the robot's camera: per colour, seen (0/1) and bearing (rad)."""
 
-    def __init__(self, preset: str = "epuck", colours=("red", "green", "blue"), bearing_noise: float = 0.02,
-                 miss_probability: float = 0.0, max_range: float = 1.5, min_pixels: float = 2.0):
-        if preset not in LAYOUTS:
-            raise ConfigError(f"sensor 'camera': no preset '{preset}'; presets: {', '.join(LAYOUTS)}")
-        offset, self.half_fov, self.width_px = LAYOUTS[preset]
-        self.offset = np.asarray([offset], dtype=np.float64)
+    name = "camera"
+
+    def __init__(self, *, colours, bearing_noise, miss_probability, max_range, min_pixels, position, half_fov,
+                 width_px):
         self.colours = list(colours)
+        if not self.colours:
+            raise ConfigError("sensor 'camera': colours must name at least one landmark colour")
         self.bearing_noise, self.miss = float(bearing_noise), float(miss_probability)
         self.max_range, self.min_pixels = float(max_range), float(min_pixels)
+        self.given = {"position": position, "half_fov": half_fov, "width_px": width_px}
+
+    def _mount(self, hardware: RobotHardware) -> None:
+        given = self.given
+        if any(v is None for v in given.values()):
+            mount = hardware.require("camera", self.name, EXPLICIT)
+            given = {"position": mount.positions[0].tolist(), "half_fov": mount.properties.get("half_fov"),
+                     "width_px": mount.properties.get("width_px"), **{k: v for k, v in given.items() if v is not None}}
+            missing = [k for k, v in given.items() if v is None]
+            if missing:
+                raise ConfigError(f"sensor 'camera': robot '{hardware.name}' has a 'camera' mount without "
+                                  f"{', '.join(missing)}; give the sensor {EXPLICIT}")
+        self.offset = np.asarray(given["position"], dtype=np.float64).reshape(1, 2)
+        self.half_fov, self.width_px = float(given["half_fov"]), int(given["width_px"])
+        if not 0 < self.half_fov < np.pi or self.width_px < 1:
+            raise ConfigError(f"sensor 'camera': half_fov must be in (0, pi) rad and width_px at least 1, got "
+                              f"{self.half_fov} and {self.width_px}")
         self.pixel = 2 * self.half_fov / self.width_px
-        n = len(self.colours)
-        self.spec = SensorSpec("camera", 2 * n, -self.half_fov, 1.0, "seen 0/1 per colour, then bearing rad")
+        self.spec = SensorSpec(self.name, 2 * len(self.colours), -self.half_fov, 1.0,
+                               "seen 0/1 per colour, then bearing rad")
 
     def detect(self, world) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(seen bool[B, R, L], bearing [B, R, L] rad, distance [B, R, L] m)`` per landmark, noiseless."""
@@ -70,12 +89,12 @@ class Camera(NoisySensor, Sensor):
         return seen, (column + 0.5) * self.pixel - self.half_fov, dist
 
     def read(self, world) -> np.ndarray:
+        self._mounted()
         seen, bearing, dist = self.detect(world)
-        rng = self._rng()
         if self.bearing_noise > 0:
-            bearing = bearing + self.bearing_noise * rng.standard_normal(bearing.shape)
+            bearing = bearing + self.bearing_noise * self._rng().standard_normal(bearing.shape)
         if self.miss > 0:
-            seen &= rng.random(seen.shape) >= self.miss
+            seen &= self._rng().random(seen.shape) >= self.miss
         B, R = world.n_envs, world.n_robots
         n = len(self.colours)
         out = np.zeros((B, R, 2 * n), dtype=np.float32)

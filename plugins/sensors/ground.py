@@ -7,35 +7,39 @@ from typing import Optional
 
 import numpy as np
 
-from framework.interfaces import Sensor, SensorSpec
-from plugins.robots import hardware as hw
-from plugins.sensors.base import NoisySensor, preset
-
-LAYOUTS = {"epuck": hw.EPUCK_GROUND_OFFSETS, "khepera": hw.KHEPERA_GROUND_OFFSETS}
+from framework.errors import ConfigError
+from framework.interfaces import RobotHardware, SensorSpec
+from plugins.sensors.base import MountedSensor
 
 
 @dataclass
 class GroundConfig:
-    preset: str = ""
-    positions: Optional[list[list[float]]] = None  # [K, 2] m in the robot frame
+    positions: Optional[list[list[float]]] = None  # [K, 2] m in the robot frame; None: the robot's 'ground' mount
     flip_probability: float = 0.0                   # chance that a reading is wrong
 
 
-class Ground(NoisySensor, Sensor):
+class Ground(MountedSensor):
     """Floor sensors pointing down: 1 inside a floor zone (the home area of section 1.5), else 0."""
 
-    def __init__(self, preset: str = "", positions=None, flip_probability: float = 0.0):
-        pos = _layout(preset) if positions is None else positions
-        self.offsets = np.asarray(pos, dtype=np.float64).reshape(-1, 2)
+    name = "ground"
+
+    def __init__(self, *, positions, flip_probability):
+        try:
+            self.explicit = None if positions is None else np.asarray(positions, dtype=np.float64).reshape(-1, 2)
+        except (TypeError, ValueError):
+            raise ConfigError(f"sensor 'ground': positions must be [[x, y], ...] (m), got {positions!r}") from None
         self.flip = float(flip_probability)
-        self.spec = SensorSpec("ground", len(self.offsets), 0.0, 1.0, "1 inside a floor zone")
+
+    def _mount(self, hardware: RobotHardware) -> None:
+        if self.explicit is not None:
+            self.offsets = self.explicit
+        else:
+            self.offsets = np.array(hardware.require("ground", self.name, "positions=[[x, y], ...] (m)").positions)
+        self.spec = SensorSpec(self.name, len(self.offsets), 0.0, 1.0, "1 inside a floor zone")
 
     def read(self, world) -> np.ndarray:
+        self._mounted()
         value = world.on_floor(self.offsets)
         if self.flip > 0:
             value = value ^ (self._rng().random(value.shape) < self.flip)
         return value.astype(np.float32)
-
-
-def _layout(name):
-    return preset(LAYOUTS, name, "ground")

@@ -15,19 +15,18 @@ from typing import Optional
 import numpy as np
 
 from framework.errors import ConfigError
-from framework.interfaces import Sensor, SensorSpec
-from plugins.robots import hardware as hw
-from plugins.sensors.base import NoisySensor, pose_arrays, preset
+from framework.interfaces import RobotHardware, SensorSpec
+from plugins.robots.hardware import ResponseTable
+from plugins.sensors.base import MountedSensor, pose_arrays
 
-LAYOUTS = {"epuck": (hw.EPUCK_IR, hw.EPUCK_IR_TABLE), "khepera": (hw.KHEPERA_IR, hw.KHEPERA_IR_TABLE)}
+EXPLICIT = "positions=[[x, y], ...] (m), angles_deg=[...] and table=[[distance m, value, relative sigma], ...]"
 
 
 @dataclass
 class IRProximityConfig:
-    preset: str = ""                                  # robot whose layout and table to use (the robot sets it)
-    positions: Optional[list[list[float]]] = None     # [K, 2] m in the robot frame; None: the preset's
-    angles_deg: Optional[list[float]] = None          # [K] directions; None: the preset's
-    table: Optional[list[list[float]]] = None         # rows (distance m, value, relative sigma); None: preset's
+    positions: Optional[list[list[float]]] = None     # [K, 2] m in the robot frame; None: the robot's 'ir' mount
+    angles_deg: Optional[list[float]] = None          # [K] directions; None: the mount's
+    table: Optional[list[list[float]]] = None         # rows (distance m, value, relative sigma); None: the mount's
     noise_scale: float = 1.0                          # multiplies the table's noise; 0 = noiseless
     channels: Optional[list[int]] = None              # keep only these sensors (e.g. the 6 front ones)
     rays_per_sensor: int = 3                          # rays in each sensor's cone (1: a single ray)
@@ -35,32 +34,49 @@ class IRProximityConfig:
                                                       # the gaps between the Khepera's 45-degree-apart sensors)
 
 
-class IRProximity(NoisySensor, Sensor):
-    """Active IR proximity sensors (E-puck: 0..4095 up to ~8 cm; Khepera: 0..1023 up to ~5 cm)."""
+class IRProximity(MountedSensor):
+    """Active IR proximity sensors at the robot's 'ir' mount (E-puck: 0..4095 up to ~8 cm; Khepera:
+    0..1023 up to ~5 cm), or at explicit positions with an explicit table."""
 
-    def __init__(self, preset: str = "", positions=None, angles_deg=None, table=None, noise_scale: float = 1.0,
-                 channels=None, rays_per_sensor: int = 3, spread_deg: float = 20.0):
-        layout, response = _preset(preset, positions, table)
-        offsets, angles = (layout.offsets, layout.angles) if positions is None else pose_arrays(
-            positions, angles_deg, "ir_proximity")
-        rows = _table(response.rows if table is None else table)
-        if channels is not None:
-            channels = [int(c) for c in channels]
-            bad = [c for c in channels if not 0 <= c < len(angles)]
+    name = "ir_proximity"
+
+    def __init__(self, *, positions, angles_deg, table, noise_scale, channels, rays_per_sensor, spread_deg):
+        self.explicit = None if positions is None else pose_arrays(positions, angles_deg, self.name)
+        self.table = None if table is None else _table(table)
+        self.keep = None if channels is None else [int(c) for c in channels]
+        self.noise_scale = float(noise_scale)
+        self.n_rays = max(int(rays_per_sensor), 1)
+        self.spread_deg = float(spread_deg)
+
+    def _mount(self, hardware: RobotHardware) -> None:
+        mount = None
+        if self.explicit is None or self.table is None:
+            mount = hardware.require("ir", self.name, EXPLICIT)
+        offsets, angles = self.explicit if self.explicit is not None else (np.array(mount.positions),
+                                                                           np.array(mount.directions))
+        if self.table is not None:
+            rows = self.table
+        else:
+            response = mount.properties.get("table")
+            if not isinstance(response, ResponseTable):
+                raise ConfigError(f"sensor '{self.name}': robot '{hardware.name}' has an 'ir' mount without a "
+                                  "response table; give the sensor table=[[distance m, value, relative sigma], ...]")
+            rows = _table(response.rows)
+        if self.keep is not None:
+            bad = [c for c in self.keep if not 0 <= c < len(angles)]
             if bad:
-                raise ConfigError(f"sensor 'ir_proximity': channels {bad} outside 0..{len(angles) - 1}")
-            offsets, angles = offsets[channels], angles[channels]
+                raise ConfigError(f"sensor '{self.name}': channels {bad} outside 0..{len(angles) - 1} "
+                                  f"(robot '{hardware.name}' has {len(angles)} IR sensors)")
+            offsets, angles = offsets[self.keep], angles[self.keep]
         self.offsets, self.angles = offsets, angles
-        n = max(int(rays_per_sensor), 1)
-        fan = np.deg2rad(np.linspace(-spread_deg, spread_deg, n)) if n > 1 else np.zeros(1)
-        self.n_rays = n
+        n = self.n_rays
+        fan = np.deg2rad(np.linspace(-self.spread_deg, self.spread_deg, n)) if n > 1 else np.zeros(1)
         self.ray_angles = (angles[:, None] + fan[None, :]).reshape(-1)   # [K * n]
         self.ray_offsets = np.repeat(offsets, n, axis=0)                 # [K * n, 2]
         self.distances, self.values, self.sigmas = rows[:, 0], rows[:, 1], rows[:, 2]
         self.max_range = float(rows[-1, 0])
         self.max_value = float(rows[:, 1].max())
-        self.noise_scale = float(noise_scale)
-        self.spec = SensorSpec("ir_proximity", len(angles), 0.0, self.max_value, "raw IR units")
+        self.spec = SensorSpec(self.name, len(angles), 0.0, self.max_value, "raw IR units")
 
     def response(self, distance: np.ndarray) -> np.ndarray:
         """Noiseless value for distances (m); 0 beyond the table."""
@@ -68,6 +84,7 @@ class IRProximity(NoisySensor, Sensor):
         return np.where(distance >= self.max_range, 0.0, v)
 
     def read(self, world) -> np.ndarray:
+        self._mounted()
         d = world.cast_rays(self.ray_angles, self.ray_offsets, self.max_range, group=self.n_rays)
         value = self.response(d)
         if self.noise_scale > 0:
@@ -87,9 +104,3 @@ def _table(table) -> np.ndarray:
         raise ConfigError(f"sensor 'ir_proximity': table must be rows of [distance m, value, relative sigma] "
                           f"with increasing distances, got {table!r}")
     return rows
-
-
-def _preset(name, positions, table):
-    if positions is not None and table is not None:
-        return None, None
-    return preset(LAYOUTS, name, "ir_proximity")

@@ -1,4 +1,7 @@
-"""A scanning laser range finder (the SICK LMS on the Pioneer-2): beams over a field of view, with noise."""
+"""A scanning laser range finder (the SICK LMS on the Pioneer-2): beams over a field of view, with noise.
+
+The beams, field of view, range and position come from the robot's 'laser' mount unless given.
+"""
 
 from __future__ import annotations
 
@@ -7,36 +10,54 @@ from typing import Optional
 
 import numpy as np
 
-from framework.interfaces import Sensor, SensorSpec
+from framework.errors import ConfigError
+from framework.interfaces import RobotHardware, SensorSpec
 from plugins.robots import hardware as hw
-from plugins.sensors.base import NoisySensor
+from plugins.sensors.base import MountedSensor
+
+EXPLICIT = "position=[x, y] (m), beams, fov_deg and max_range (m)"
 
 
 @dataclass
 class LaserConfig:
-    preset: str = ""
-    beams: int = hw.LASER_BEAMS
-    fov_deg: float = hw.LASER_FOV_DEG
-    max_range: float = hw.LASER_MAX_RANGE
-    noise: float = hw.LASER_NOISE          # Gaussian sigma of each range (m)
-    position: Optional[list[float]] = None  # [x, y] m in the robot frame; None: the centre
+    beams: Optional[int] = None         # None: the robot's 'laser' mount (Pioneer-2: SICK LMS, 180)
+    fov_deg: Optional[float] = None     # None: the mount's (180 deg)
+    max_range: Optional[float] = None   # m; None: the mount's (80 m)
+    noise: float = hw.LASER_NOISE       # Gaussian sigma of each range (m)
+    position: Optional[list[float]] = None  # [x, y] m in the robot frame; None: the mount's
 
 
-class Laser(NoisySensor, Sensor):
+class Laser(MountedSensor):
     """Laser ranges (m) along ``beams`` directions evenly spread over ``fov_deg``, right to left."""
 
-    def __init__(self, preset: str = "", beams: int = hw.LASER_BEAMS, fov_deg: float = hw.LASER_FOV_DEG,
-                 max_range: float = hw.LASER_MAX_RANGE, noise: float = hw.LASER_NOISE, position=None):
+    name = "laser"
+
+    def __init__(self, *, beams, fov_deg, max_range, noise, position):
+        self.given = {"beams": beams, "fov_deg": fov_deg, "max_range": max_range, "position": position}
+        self.noise = float(noise)
+
+    def _mount(self, hardware: RobotHardware) -> None:
+        given = self.given
+        if any(v is None for v in given.values()):
+            mount = hardware.require("laser", self.name, EXPLICIT)
+            found = {"position": mount.positions[0].tolist(), **{k: mount.properties.get(k) for k in
+                                                                  ("beams", "fov_deg", "max_range")}}
+            given = {k: found[k] if v is None else v for k, v in given.items()}
+            missing = [k for k, v in given.items() if v is None]
+            if missing:
+                raise ConfigError(f"sensor 'laser': robot '{hardware.name}' has a 'laser' mount without "
+                                  f"{', '.join(missing)}; give the sensor {EXPLICIT}")
+        beams = int(given["beams"])
         if beams < 1:
-            from framework.errors import ConfigError
             raise ConfigError(f"sensor 'laser': beams must be at least 1, got {beams}")
-        half = np.deg2rad(fov_deg) / 2
+        half = np.deg2rad(float(given["fov_deg"])) / 2
         self.angles = np.linspace(-half, half, beams) if beams > 1 else np.zeros(1)
-        self.offsets = np.tile(np.asarray(position or [0.0, 0.0], dtype=np.float64), (beams, 1))
-        self.max_range, self.noise = float(max_range), float(noise)
-        self.spec = SensorSpec("laser", beams, 0.0, self.max_range, "m")
+        self.offsets = np.tile(np.asarray(given["position"], dtype=np.float64).reshape(1, 2), (beams, 1))
+        self.max_range = float(given["max_range"])
+        self.spec = SensorSpec(self.name, beams, 0.0, self.max_range, "m")
 
     def read(self, world) -> np.ndarray:
+        self._mounted()
         d = world.cast_rays(self.angles, self.offsets, self.max_range).astype(np.float64)
         if self.noise > 0:
             d = d + self.noise * self._rng().standard_normal(d.shape)

@@ -13,37 +13,49 @@ from typing import Optional
 
 import numpy as np
 
-from framework.interfaces import Sensor, SensorSpec
-from plugins.robots import hardware as hw
-from plugins.sensors.base import NoisySensor, pose_arrays, preset
+from framework.errors import ConfigError
+from framework.interfaces import RobotHardware, SensorSpec
+from plugins.sensors.base import MountedSensor, pose_arrays
 
-LAYOUTS = {"khepera": hw.KHEPERA_IR, "epuck": hw.EPUCK_IR}
+EXPLICIT = "positions=[[x, y], ...] (m), angles_deg=[...] and range (m)"
 
 
 @dataclass
 class PassiveLightConfig:
-    preset: str = ""
-    positions: Optional[list[list[float]]] = None
-    angles_deg: Optional[list[float]] = None
-    range: float = hw.KHEPERA_LIGHT_RANGE
+    positions: Optional[list[list[float]]] = None  # [K, 2] m in the robot frame; None: the robot's 'light' mount
+    angles_deg: Optional[list[float]] = None       # [K] directions; None: the mount's
+    range: Optional[float] = None                  # m, nothing measured beyond; None: the mount's (Khepera: 20 cm)
     sensor_height: float = 0.0
     noise: float = 0.01
 
 
-class PassiveLight(NoisySensor, Sensor):
+class PassiveLight(MountedSensor):
     """Ambient light per IR sensor in passive mode, 0 (dark) .. 1 (a bulb at contact), occluded by walls."""
 
-    def __init__(self, preset: str = "", positions=None, angles_deg=None, range: float = hw.KHEPERA_LIGHT_RANGE,
-                 sensor_height: float = 0.0, noise: float = 0.01):
-        if positions is None:
-            layout = _layout(preset)
-            self.offsets, self.angles = layout.offsets, layout.angles
-        else:
-            self.offsets, self.angles = pose_arrays(positions, angles_deg, "light")
-        self.range, self.height, self.noise = float(range), float(sensor_height), float(noise)
-        self.spec = SensorSpec("light", len(self.angles), 0.0, 1.0, "relative irradiance")
+    name = "light"
+
+    def __init__(self, *, positions, angles_deg, range, sensor_height, noise):
+        self.explicit = None if positions is None else pose_arrays(positions, angles_deg, self.name)
+        if range is not None and not range > 0:
+            raise ConfigError(f"sensor 'light': range must be positive, got {range}")
+        self.given_range = None if range is None else float(range)
+        self.height, self.noise = float(sensor_height), float(noise)
+
+    def _mount(self, hardware: RobotHardware) -> None:
+        mount = None
+        if self.explicit is None or self.given_range is None:
+            mount = hardware.require("light", self.name, EXPLICIT)
+        self.offsets, self.angles = self.explicit if self.explicit is not None else (
+            np.array(mount.positions), np.array(mount.directions))
+        self.range = self.given_range if self.given_range is not None else mount.properties.get("range")
+        if self.range is None:
+            raise ConfigError(f"sensor 'light': robot '{hardware.name}' has a 'light' mount without a range; "
+                              "give the sensor range (m)")
+        self.range = float(self.range)
+        self.spec = SensorSpec(self.name, len(self.angles), 0.0, 1.0, "relative irradiance")
 
     def read(self, world) -> np.ndarray:
+        self._mounted()
         B, R, K = world.n_envs, world.n_robots, len(self.angles)
         positions, intensity, carrier = world.light_sources()  # [B, Q, 3], [Q], [Q]
         if len(intensity) == 0:
@@ -68,7 +80,3 @@ class PassiveLight(NoisySensor, Sensor):
         if self.noise > 0:
             out = out + self.noise * self._rng().standard_normal(out.shape)
         return np.clip(out, 0.0, 1.0).astype(np.float32)
-
-
-def _layout(name):
-    return preset(LAYOUTS, name, "light")

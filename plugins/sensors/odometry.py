@@ -5,7 +5,7 @@ wheel diameters; if the real ones differ (``diameter_mismatch`` = relative diffe
 than left for positive values), each measured increment is off by a fixed factor: the systematic drift
 of thesis Fig. 2.2. On top, every increment gets Gaussian noise with variance ``random_error^2 * |ds|``
 (m), the random error that grows with the distance. ``axle_error`` is the relative error of the
-assumed axle length.
+assumed axle length (the robot's body's, taken at ``mount``).
 
 ``read`` returns the motion since the previous read in the robot frame of the previous pose:
 ``(d_forward m, d_left m, d_theta rad)`` (what ``Localizer.predict`` takes), and ``estimate``
@@ -18,29 +18,31 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from framework.interfaces import Sensor, SensorSpec
-from plugins.sensors.base import NoisySensor
+from framework.interfaces import RobotHardware, SensorSpec
+from plugins.sensors.base import MountedSensor
 
 
 @dataclass
 class OdometryConfig:
-    preset: str = ""
     diameter_mismatch: float = 0.0   # relative; e.g. 0.01 = right wheel 1 % bigger than left
     random_error: float = 0.0        # sqrt(m): sigma of an increment ds is random_error * sqrt(|ds|)
     axle_error: float = 0.0          # relative error of the axle length used for dead reckoning
 
 
-class Odometry(NoisySensor, Sensor):
+class Odometry(MountedSensor):
     """Wheel encoders: motion increments (forward, left, turn) since the last read and a dead-reckoned pose."""
 
-    def __init__(self, preset: str = "", diameter_mismatch: float = 0.0, random_error: float = 0.0,
-                 axle_error: float = 0.0, axle: float | None = None):
+    name = "odometry"
+
+    def __init__(self, *, diameter_mismatch, random_error, axle_error):
         self.scale = np.array([1.0 - diameter_mismatch / 2, 1.0 + diameter_mismatch / 2])
         self.random_error, self.axle_error = float(random_error), float(axle_error)
-        self.axle = axle
-        self.spec = SensorSpec("odometry", 3, -np.inf, np.inf, "m, m, rad")
         self._last = None
         self.estimate = None
+
+    def _mount(self, hardware: RobotHardware) -> None:
+        self.axle = float(hardware.body.axle)  # every differential-drive body has wheel encoders
+        self.spec = SensorSpec(self.name, 3, -np.inf, np.inf, "m, m, rad")
 
     def reset(self, rng: np.random.Generator) -> None:
         super().reset(rng)
@@ -48,6 +50,7 @@ class Odometry(NoisySensor, Sensor):
         self.estimate = None
 
     def read(self, world) -> np.ndarray:
+        self._mounted()
         travel = world.odometer
         # (re)start: first read, a new world, or a world reset since the last read (its odometer is back
         # to exactly zero). Not "every count went down": that is also a robot driving backwards.
@@ -59,7 +62,7 @@ class Odometry(NoisySensor, Sensor):
         if self.random_error > 0:
             ds_wheels = ds_wheels + self.random_error * np.sqrt(np.abs(ds_wheels)) * \
                 self._rng().standard_normal(ds_wheels.shape)
-        axle = (self.axle if self.axle is not None else world.axle) * (1.0 + self.axle_error)
+        axle = self.axle * (1.0 + self.axle_error)
         ds = 0.5 * (ds_wheels[..., 0] + ds_wheels[..., 1])
         dth = (ds_wheels[..., 1] - ds_wheels[..., 0]) / axle
         th = self.estimate[..., 2]

@@ -31,7 +31,7 @@ class Perception(Preprocessor):
 
     names = PERCEPTIONS
 
-    def __init__(self, upper=TABLE_1_1_UPPER):
+    def __init__(self, *, upper):
         self.upper = np.asarray(upper, dtype=np.float64)
         if np.any(np.diff(self.upper) <= 0):
             raise ConfigError(f"preprocessor 'perception': upper bounds must increase, got {list(upper)}")
@@ -57,7 +57,7 @@ class Pairing(Preprocessor):
     """Groups of sensors reduced to one value each (max or mean), in the order of ``groups``; or, with
     ``sectors``, the inputs split into that many equal runs (e.g. a laser scan into sectors)."""
 
-    def __init__(self, groups=((5, 6), (7, 0), (1, 2)), reduce: str = "max", sectors: int | None = None):
+    def __init__(self, *, groups, reduce: str, sectors: int | None):
         if reduce not in ("max", "mean"):
             raise ConfigError(f"preprocessor 'pairing': reduce must be max or mean, got '{reduce}'")
         if sectors is not None and sectors < 1:
@@ -92,7 +92,7 @@ class MotorQuantiseConfig:
 class MotorQuantise(Preprocessor):
     """Wheel commands (motor units) -> the nearest allowed level (thesis 1.4: -500, -100, 200, 300, 500)."""
 
-    def __init__(self, levels=(-500.0, -100.0, 200.0, 300.0, 500.0)):
+    def __init__(self, *, levels):
         self.levels = np.sort(np.asarray(levels, dtype=np.float64))
         if len(self.levels) == 0:
             raise ConfigError("preprocessor 'motor_quantise': needs at least one level")
@@ -118,7 +118,7 @@ class Proximity(Preprocessor):
     """Ranges (m, e.g. laser beams) -> closeness ``max(0, 1 - d / range)`` in [0, 1], so that range
     finders can drive controllers made for proximity sensors."""
 
-    def __init__(self, range: float = 1.0):
+    def __init__(self, *, range: float):
         if not range > 0:
             raise ConfigError(f"preprocessor 'proximity': range must be positive, got {range}")
         self.range = float(range)

@@ -1,30 +1,61 @@
-"""Sensors and preprocessors: conformance, response curves, noise under a seed, occlusion."""
+"""Sensors and preprocessors: conformance, mounting on any robot, response curves, noise under a
+seed, occlusion."""
+
+import dataclasses
 
 import numpy as np
 import pytest
 
+from framework.errors import ComponentError, ConfigError
+from framework.interfaces import RobotHardware
 from framework.testing import check_sensor
+from plugins.robots import default_hardware
 from plugins.robots import hardware as hw
-from plugins.sensors.camera import Camera
-from plugins.sensors.ground import Ground
-from plugins.sensors.ir import IRProximity
-from plugins.sensors.laser import Laser
-from plugins.sensors.light import PassiveLight
-from plugins.sensors.odometry import Odometry
-from plugins.sensors.preprocess import MotorQuantise, Pairing, Perception, Proximity
+from plugins.sensors import (
+    Camera, CameraConfig, Ground, GroundConfig, IRProximity, IRProximityConfig, Laser, LaserConfig, MotorQuantise,
+    MotorQuantiseConfig, Odometry, OdometryConfig, Pairing, PairingConfig, PassiveLight, PassiveLightConfig,
+    Perception, PerceptionConfig, Proximity, ProximityConfig,
+)
 from tests.world.conftest import SMALL, make_world, poses
 
 OPEN = {"size": [4.0, 4.0]}
+SCHEMAS = {IRProximity: IRProximityConfig, PassiveLight: PassiveLightConfig, Ground: GroundConfig, Camera: CameraConfig,
+           Laser: LaserConfig, Odometry: OdometryConfig, Perception: PerceptionConfig, Pairing: PairingConfig,
+           MotorQuantise: MotorQuantiseConfig, Proximity: ProximityConfig}
 
-SENSORS = {
-    "ir_epuck": lambda: IRProximity("epuck"),
-    "ir_khepera": lambda: IRProximity("khepera"),
-    "light": lambda: PassiveLight("khepera"),
-    "ground": lambda: Ground("epuck", flip_probability=0.1),
-    "camera": lambda: Camera("epuck", miss_probability=0.1),
-    "laser": lambda: Laser(beams=31),
-    "odometry": lambda: Odometry(diameter_mismatch=0.01, random_error=0.01),
+
+def make(cls, **params):
+    """``cls`` built with its schema's defaults and ``params`` (constructors have no defaults of their own)."""
+    schema = SCHEMAS[cls]()
+    return cls(**{**{f.name: getattr(schema, f.name) for f in dataclasses.fields(schema)}, **params})
+
+
+def hardware(robot: str) -> RobotHardware:
+    """The hardware description of a robot as configured by default."""
+    return default_hardware(robot)
+
+
+def mounted(cls, robot: str = "epuck", **params):
+    sensor = make(cls, **params)
+    sensor.mount(hardware(robot))
+    return sensor
+
+
+SENSORS = {  # name: (class, robot, parameters)
+    "ir_epuck": (IRProximity, "epuck", {}),
+    "ir_khepera": (IRProximity, "khepera", {}),
+    "light": (PassiveLight, "khepera", {}),
+    "light_epuck": (PassiveLight, "epuck", {}),
+    "ground": (Ground, "epuck", {"flip_probability": 0.1}),
+    "camera": (Camera, "epuck", {"miss_probability": 0.1}),
+    "laser": (Laser, "pioneer2", {"beams": 31}),
+    "odometry": (Odometry, "epuck", {"diameter_mismatch": 0.01, "random_error": 0.01}),
 }
+
+
+def sensor_of(name):
+    cls, robot, params = SENSORS[name]
+    return mounted(cls, robot, **params)
 
 
 @pytest.fixture
@@ -38,19 +69,81 @@ def world():
 
 @pytest.mark.parametrize("name", sorted(SENSORS))
 def test_sensor_conforms(name, world):
-    check_sensor(SENSORS[name](), world)
+    cls, robot, params = SENSORS[name]
+    check_sensor(make(cls, **params), world, hardware=hardware(robot))
+
+
+# Which kinds each robot physically has; everything else needs its positions given explicitly.
+HAS = {"epuck": {IRProximity, PassiveLight, Camera, Ground, Odometry},
+       "khepera": {IRProximity, PassiveLight, Ground, Odometry},
+       "pioneer2": {Laser, Odometry}}
+EXPLICIT = {
+    IRProximity: {"positions": [[0.03, 0.0], [0.0, 0.03]], "angles_deg": [0.0, 90.0],
+                  "table": [[0.0, 100.0, 0.0], [0.1, 0.0, 0.0]]},
+    PassiveLight: {"positions": [[0.03, 0.0]], "angles_deg": [0.0], "range": 0.3},
+    Camera: {"position": [0.03, 0.0], "half_fov": 0.5, "width_px": 40},
+    Ground: {"positions": [[0.0, 0.0]]},
+    Laser: {"position": [0.0, 0.0], "beams": 7, "fov_deg": 90.0, "max_range": 2.0},
+    Odometry: {},
+}
+
+
+@pytest.mark.parametrize("robot", sorted(HAS))
+@pytest.mark.parametrize("cls", sorted(EXPLICIT, key=lambda c: c.__name__), ids=lambda c: c.__name__)
+def test_any_sensor_mounts_on_any_robot(robot, cls, world):
+    """A robot's own hardware suffices for the kinds it has; with explicit positions every sensor mounts on
+    every robot; otherwise one line naming the robot, the sensor and the parameters to give."""
+    if cls in HAS[robot]:
+        check_sensor(make(cls), world, hardware=hardware(robot))
+    else:
+        with pytest.raises(ConfigError) as error:
+            make(cls).mount(hardware(robot))
+        message = str(error.value)
+        assert f"robot '{robot}'" in message and f"sensor '{cls.name}'" in message and "give the sensor" in message
+        assert "\n" not in message
+        for key in EXPLICIT[cls]:
+            assert key in message
+    check_sensor(make(cls, **EXPLICIT[cls]), world, hardware=hardware(robot))
+
+
+def test_mounts_come_from_the_hardware_description():
+    ir = mounted(IRProximity, "khepera", channels=[0, 1, 2, 3, 4, 5])
+    assert ir.spec.channels == 6 and ir.max_value == hw.KHEPERA_IR_TABLE.max_value
+    assert np.allclose(ir.angles, np.deg2rad(hw.KHEPERA_IR.directions_deg[:6]))
+    assert mounted(IRProximity, "epuck").spec.high == 4095
+    cam = mounted(Camera, "epuck")
+    assert (cam.half_fov, cam.width_px) == (hw.EPUCK_CAMERA_HALF_FOV, hw.EPUCK_CAMERA_WIDTH_PX)
+    assert mounted(Camera, "epuck", width_px=26).width_px == 26  # an explicit parameter wins over the mount
+    assert mounted(Laser, "pioneer2").spec.channels == hw.LASER_BEAMS
+    assert mounted(Odometry, "pioneer2").axle == hw.PIONEER_AXLE
+    with pytest.raises(ConfigError, match=r"channels \[8\] outside 0..7 \(robot 'epuck' has 8 IR sensors\)"):
+        mounted(IRProximity, "epuck", channels=[0, 8])
+
+
+def test_unmounted_or_unreset_sensor_is_a_clear_error(world):
+    ir = make(IRProximity)
+    with pytest.raises(ComponentError, match="sensor 'ir_proximity' is not mounted"):
+        ir.spec
+    with pytest.raises(ComponentError, match="sensor 'ir_proximity' read before mount"):
+        ir.read(world)
+    ir.mount(hardware("epuck"))
+    with pytest.raises(ComponentError, match=r"sensor 'ir_proximity' drew noise before reset\(rng\)"):
+        ir.read(world)  # today's silent seed 0 is gone
+    ir.reset(np.random.default_rng(0))
+    assert ir.read(world).shape == (4, 2, 8)
+    assert mounted(IRProximity, noise_scale=0.0).read(world).shape == (4, 2, 8)  # no noise, no generator needed
 
 
 @pytest.mark.parametrize("name", ["ir_epuck", "light", "camera", "laser", "odometry"])
 def test_noise_is_seeded(name, world):
-    a, b = SENSORS[name](), SENSORS[name]()
+    a, b = sensor_of(name), sensor_of(name)
     a.reset(np.random.default_rng(5))
     b.reset(np.random.default_rng(5))
     if name == "odometry":
         a.read(world), b.read(world)
         world.step(np.full((4, 2, 2), 0.05))
     assert np.array_equal(a.read(world), b.read(world))
-    c = SENSORS[name]()
+    c = sensor_of(name)
     c.reset(np.random.default_rng(6))
     if name == "odometry":  # both read from the same odometer state: only the noise tells them apart
         c.read(world)
@@ -59,7 +152,7 @@ def test_noise_is_seeded(name, world):
 
 
 def test_epuck_ir_follows_the_lookup_table():
-    ir = IRProximity("epuck", noise_scale=0.0, rays_per_sensor=1)
+    ir = mounted(IRProximity, noise_scale=0.0, rays_per_sensor=1)
     table = np.array(hw.EPUCK_IR_TABLE.rows)
     for d, expected in [(0.01, 1465.73), (0.02, 383.84), (0.07, 67.19), (0.09, 0.0)]:
         # sensor ps7 (front-left, +17.1 deg at (3.0, 1.0) cm): put a wall straight along its ray
@@ -76,10 +169,10 @@ def test_epuck_ir_follows_the_lookup_table():
 def test_ir_noise_is_relative_and_clipped():
     w = make_world("batched", {"size": [4.0, 4.0], "walls": [[1.0, 0.0, 1.0, 4.0]]}, n_envs=2000)
     w.reset(np.random.default_rng(0), poses=np.tile([[[0.95, 2.0, 0.0]]], (2000, 1, 1)))
-    ir = IRProximity("epuck", noise_scale=1.0, rays_per_sensor=1)
+    ir = mounted(IRProximity, noise_scale=1.0, rays_per_sensor=1)
     ir.reset(np.random.default_rng(0))
     v = ir.read(w)[:, 0, 0]  # ps0 at -17 deg: its ray hits the wall at a fixed distance
-    clean = IRProximity("epuck", noise_scale=0.0, rays_per_sensor=1).read(w)[0, 0, 0]
+    clean = mounted(IRProximity, noise_scale=0.0, rays_per_sensor=1).read(w)[0, 0, 0]
     assert abs(v.mean() - clean) < 0.01 * clean and 0.005 * clean < v.std() < 0.1 * clean
     assert (v >= 0).all() and (v <= 4095).all()
 
@@ -90,7 +183,7 @@ def test_light_falls_off_and_is_occluded_by_walls():
     w = make_world("batched", arena, n_envs=3)
     # facing the light from 10 cm, from 30 cm (out of range), and behind the wall
     w.reset(np.random.default_rng(0), poses=poses((0.30, 0.5, 0.0), (0.10, 0.5, 0.0), (0.60, 0.5, np.pi)))
-    light = PassiveLight("khepera", noise=0.0)
+    light = mounted(PassiveLight, "khepera", noise=0.0)
     front = light.read(w)[:, 0, 2:4].max(axis=1)  # the two front sensors
     assert front[0] > 0.2 and front[1] == 0.0 and front[2] == 0.0
 
@@ -98,14 +191,14 @@ def test_light_falls_off_and_is_occluded_by_walls():
 def test_leader_bulb_is_seen_by_followers_not_by_itself():
     w = make_world("batched", OPEN, n_envs=1, n_robots=2, mounted_lights=[0])
     w.reset(np.random.default_rng(0), poses=np.array([[[2.0, 2.0, 0.0], [1.9, 2.0, 0.0]]]))
-    light = PassiveLight("khepera", noise=0.0).read(w)[0]
+    light = mounted(PassiveLight, "khepera", noise=0.0).read(w)[0]
     assert light[1].max() > 0.3 and light[0].max() == 0.0
 
 
 def test_ground_sensor_inside_floor_zone_only():
     w = make_world("batched", SMALL, n_envs=2)
     w.reset(np.random.default_rng(0), poses=poses((0.2, 0.2, 0.0), (0.4, 0.75, 0.0)))  # home (floor), hidden
-    g = Ground("khepera").read(w)[:, 0, 0]
+    g = mounted(Ground, "khepera").read(w)[:, 0, 0]
     assert g.tolist() == [1.0, 0.0]
     assert w.in_zones()[:, 0].tolist() == [[True, False], [False, True]]
 
@@ -114,7 +207,7 @@ def test_camera_reports_colour_and_bearing_without_distance():
     w = make_world("batched", SMALL, n_envs=3)
     # red landmark at (2.5, 50) cm: looking at it, looking away, and with it 0.2 rad to the left
     w.reset(np.random.default_rng(0), poses=poses((0.3, 0.5, np.pi), (0.3, 0.5, 0.0), (0.3, 0.5, np.pi - 0.2)))
-    cam = Camera("epuck", bearing_noise=0.0)
+    cam = mounted(Camera, bearing_noise=0.0)
     out = cam.read(w)[:, 0]
     assert out.shape == (3, 6)
     assert out[0, 0] == 1 and abs(out[0, 3]) <= cam.pixel
@@ -129,16 +222,16 @@ def test_camera_landmark_hidden_behind_a_wall():
              "landmarks": [{"position": [2.5, 50], "size": 5, "colour": "blue"}]}
     w = make_world("batched", arena, n_envs=1)
     w.reset(np.random.default_rng(0), poses=poses((0.5, 0.5, np.pi)))
-    assert Camera("epuck", bearing_noise=0.0).read(w)[0, 0, 2] == 0
+    assert mounted(Camera, bearing_noise=0.0).read(w)[0, 0, 2] == 0
 
 
 def test_laser_ranges_and_noise():
     w = make_world("batched", OPEN, n_envs=1)
     w.reset(np.random.default_rng(0), poses=poses((1.0, 2.0, 0.0)))
-    laser = Laser(beams=181, noise=0.0)
+    laser = mounted(Laser, "pioneer2", beams=181, noise=0.0)
     d = laser.read(w)[0, 0]
     assert np.isclose(d[90], 3.0, atol=1e-4) and np.isclose(d[0], 2.0, atol=1e-4) and np.isclose(d[180], 2.0, atol=1e-4)
-    noisy = Laser(beams=181, noise=0.01)
+    noisy = mounted(Laser, "pioneer2", beams=181, noise=0.01)
     noisy.reset(np.random.default_rng(0))
     assert 0.005 < np.std(noisy.read(w)[0, 0] - d) < 0.02
 
@@ -148,7 +241,7 @@ def test_odometry_systematic_drift_and_random_error():
     def drive(mismatch, random_error, seed=0):
         w = make_world("batched", OPEN, n_envs=1)
         w.reset(np.random.default_rng(0), poses=poses((0.5, 2.0, 0.0)))
-        odo = Odometry(diameter_mismatch=mismatch, random_error=random_error)
+        odo = mounted(Odometry, diameter_mismatch=mismatch, random_error=random_error)
         odo.reset(np.random.default_rng(seed))
         odo.read(w)
         total = np.zeros(3)
@@ -167,24 +260,24 @@ def test_odometry_systematic_drift_and_random_error():
 
 
 def test_perception_table_1_1():
-    p = Perception()
+    p = make(Perception)
     raw = np.array([0, 50, 51, 300, 301, 500, 501, 1000, 1001, 2000, 2001, 3000, 3001, 4095])
     assert p(raw).tolist() == [0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 5, 5, 6, 6]
     assert [p.names[int(i)] for i in p(np.array([10, 700, 3500]))] == ["NOWHERE", "FAR", "CRASHED"]
 
 
 def test_pairing_and_quantisation():
-    pair = Pairing()
+    pair = make(Pairing)
     x = np.arange(8, dtype=float)[None, :]
     assert pair.size(8) == 3 and pair(x).tolist() == [[6.0, 7.0, 2.0]]  # left (5,6), front (7,0), right (1,2)
-    q = MotorQuantise()
+    q = make(MotorQuantise)
     assert q(np.array([-1000, -350, -250, 0, 60, 260, 420, 1000])).tolist() == \
         [-500, -500, -100, -100, 200, 300, 500, 500]
-    assert Proximity(2.0)(np.array([0.0, 1.0, 3.0])).tolist() == [1.0, 0.5, 0.0]
+    assert make(Proximity, range=2.0)(np.array([0.0, 1.0, 3.0])).tolist() == [1.0, 0.5, 0.0]
 
 
 def test_pairing_sectors_split_a_scan():
-    pair = Pairing(sectors=4)
+    pair = make(Pairing, sectors=4)
     assert pair.size(180) == 4
     scan = np.zeros((2, 180))
     scan[:, 100] = 0.7
