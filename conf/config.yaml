@@ -20,13 +20,21 @@ seed: 0
 plugins:
   paths: []       # local folders of plugin modules (*.py with a register_components hook)
   strict: false   # true: a plugin that fails to import is an error instead of a warning
+# The metric each job returns to the sweeper, dotted for a nested one: hydra/sweeper=optuna optimises
+# it (in the direction of hydra.sweeper.direction, minimize by default) and summary.md marks the best job.
+objective: null
 
 hydra:
+  # unique_dir claims the folder atomically (a suffix -2, -3, ... when another run took the name).
   run:
-    dir: outputs/runs/${now:%Y-%m-%d_%H-%M-%S}_${name}
+    dir: ${unique_dir:outputs/runs/${now:%Y-%m-%d_%H-%M-%S}_${name}}
   sweep:
-    dir: outputs/sweeps/${now:%Y-%m-%d_%H-%M-%S}_${name}
+    dir: ${unique_dir:outputs/sweeps/${now:%Y-%m-%d_%H-%M-%S}_${name}}
     subdir: ${hydra.job.num}
+  help:
+    app_name: embodied
+    header: "embodied: run, sweep and extend embodied-agent experiments (embodied experiment=NAME)"
+    footer: "More: README.md, `embodied plugins`, `embodied resume SWEEP_DIR`. Powered by Hydra (https://hydra.cc)."
   job:
     name: ${name}   # names the run's log file
     chdir: false

@@ -7,7 +7,8 @@
     embodied resume outputs/sweeps/DIR              rerun only the failed or missing jobs
 
 Exit codes: 0 success; 1 a run (or a job of a sweep) failed; 2 bad input (unknown plugin, bad value,
-missing file, ...), reported in one line without a traceback unless HYDRA_FULL_ERROR=1.
+missing file, ...), reported in one line without a traceback unless HYDRA_FULL_ERROR=1; 130 (Ctrl-C)
+or 143 (SIGTERM): interrupted, recorded as INTERRUPTED so that `resume` reruns it.
 """
 
 from __future__ import annotations
@@ -37,24 +38,40 @@ def report_error(error: BaseException, out_dir: Path | None = None) -> None:
 
 
 # --------------------------------------------------------------------------------------------- Hydra app
+CONF_DIR = Path(__file__).resolve().parents[1] / "conf"
+EXIT_INTERRUPTED = {"KeyboardInterrupt": 130, "Terminated": 143}  # 128 + SIGINT / SIGTERM
+
+
 class _Outcome:
     """What the last job in this process ended with; ``main`` turns it into the exit code."""
 
     code = EXIT_OK
 
 
-def run_job(cfg) -> None:
-    """Hydra's task function: one run, whose failure is recorded and never escapes into a sweep."""
+def run_job(cfg):
+    """Hydra's task function: one run, whose failure is recorded and never escapes into a sweep.
+
+    Returns the ``objective`` metric (None when none is named or the run failed), which is what a
+    sweeper such as Optuna's optimises. An interruption (Ctrl-C, SIGTERM) is recorded by ``execute``
+    and propagates, so it stops the whole sweep.
+    """
     from hydra.core.hydra_config import HydraConfig
     from hydra.types import RunMode
 
-    from framework.pipeline import execute
+    from framework.pipeline import execute, objective_value
+    from framework.sweep import watch_launcher
 
     hydra_cfg = HydraConfig.get()
     out_dir = Path(hydra_cfg.runtime.output_dir)
     in_sweep = hydra_cfg.mode == RunMode.MULTIRUN
+    if in_sweep:
+        watch_launcher(out_dir)
     try:
         metrics = execute(cfg, out_dir)
+    except KeyboardInterrupt:
+        print(f"{'job ' + str(hydra_cfg.job.num) + ': ' if in_sweep else ''}interrupted: {out_dir} is recorded "
+              "as INTERRUPTED", file=sys.stderr)
+        raise
     except Exception as error:
         if _full_errors() and not in_sweep:
             raise
@@ -67,26 +84,48 @@ def run_job(cfg) -> None:
         shown = ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
                           for k, v in metrics.items() if isinstance(v, (int, float, str)))
         print(f"completed: {out_dir}\n  {shown}", file=sys.stderr)
-    return None
+    return objective_value(cfg, metrics)
+
+
+def _raise_terminated(signum, frame):
+    from framework.errors import Terminated
+
+    raise Terminated(f"signal {signum}")
 
 
 def _hydra_main(argv: list[str]) -> int:
+    import signal
+
     import hydra
 
+    from framework.preflight import preflight
+    from framework.sweep import SweepSummary, stop_sweep_workers
+
+    error = preflight(argv, CONF_DIR)
+    if error is not None:
+        print(f"error: {error}", file=sys.stderr)
+        return EXIT_USAGE
     app = hydra.main(version_base="1.3", config_path="../conf", config_name="config")(run_job)
     sys.argv = [sys.argv[0], *argv]
     _Outcome.code = EXIT_OK
+    SweepSummary.reset()
+    previous = signal.signal(signal.SIGTERM, _raise_terminated)
     try:
         app()
     except SystemExit as exit_:
-        # Hydra exits with 1 on errors of its own (composition, unknown override key, missing config
-        # group option): those are bad input.
+        # Hydra exits with 1 on errors of its own that the preflight did not see: bad input too.
         if exit_.code not in (0, None):
             return EXIT_USAGE
-    from framework.sweep import SweepSummary
-
+    except KeyboardInterrupt as interruption:
+        stop_sweep_workers()
+        summary = SweepSummary.interrupted()
+        print(f"interrupted ({type(interruption).__name__}){'; summary of what finished: ' + str(summary) if summary else ''}",
+              file=sys.stderr)
+        return EXIT_INTERRUPTED.get(type(interruption).__name__, 130)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     if SweepSummary.last_failures:
-        print(f"{SweepSummary.last_failures} job(s) failed; see {SweepSummary.last_summary}", file=sys.stderr)
+        print(f"{SweepSummary.last_failures} job(s) did not complete; see {SweepSummary.last_summary}", file=sys.stderr)
         return EXIT_FAILED
     return _Outcome.code
 

@@ -14,3 +14,14 @@ class ConfigError(UserError):
 
 class PluginError(UserError):
     """A plugin that cannot be loaded or registered."""
+
+
+class ComponentError(RuntimeError):
+    """A component broke its contract (NaN commands, a wrong shape): a bug in a plugin, not bad input.
+
+    The run fails with exit 1 and the traceback in ``status.json``; the message names the component.
+    """
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread so that it unwinds like Ctrl-C and is recorded as INTERRUPTED."""

@@ -1,13 +1,13 @@
 """The experiment runner: one run = build the runner plugin, run it, write its results.
 
 Every run directory gets ``manifest.json`` (versions, git revision, seed, host), ``status.json``
-(RUNNING, then COMPLETED or FAILED with the error), ``metrics.json`` and whatever the runner writes
-through its ``RunContext`` (figures, tables, plans), each file atomically.
+(RUNNING with the process id, then COMPLETED, FAILED with the error, or INTERRUPTED by Ctrl-C or
+SIGTERM), ``metrics.json`` and whatever the runner writes through its ``RunContext`` (figures, tables,
+plans), each file atomically.
 """
 
 from __future__ import annotations
 
-import hashlib
 import os
 import platform
 import subprocess
@@ -26,24 +26,15 @@ from omegaconf import DictConfig
 from framework import results
 from framework.build import build as build_component
 from framework.config import check_run_config, registry_for
-from framework.errors import UserError
+from framework.errors import ConfigError, UserError
 from framework.progress import progress
 from framework.registry import Registry
+from framework.seeding import component_rng
 
 MANIFEST_PACKAGES = (
     "embodied-agents", "numpy", "numba", "torch", "hydra-core", "omegaconf", "pluggy",
     "box2d", "filterpy", "ortools", "minizinc",
 )
-
-
-def component_rng(seed: int, name: str) -> np.random.Generator:
-    """An independent generator for one named component, derived from the run's seed.
-
-    The name is hashed stably (not with Python's salted ``hash``) so the same seed and name give the
-    same stream in every process.
-    """
-    key = int.from_bytes(hashlib.sha256(name.encode()).digest()[:8], "little")
-    return np.random.default_rng(np.random.SeedSequence(entropy=seed, spawn_key=(key,)))
 
 
 class RunContext(results.ResultFolder):
@@ -60,7 +51,8 @@ class RunContext(results.ResultFolder):
         return component_rng(self.seed, name)
 
     def build(self, kind: str, node: Any, where: str | None = None, **deps: Any) -> Any:
-        return build_component(kind, node, registry=self.registry, where=where, **deps)
+        """``framework.build.build`` through this run's registry and seed."""
+        return build_component(kind, node, registry=self.registry, where=where, seed=self.seed, **deps)
 
     def progress(self, iterable: Iterable | None = None, total: int | None = None, desc: str | None = None):
         return progress(iterable, total=total, desc=desc)
@@ -105,29 +97,52 @@ def manifest(cfg: DictConfig) -> dict[str, Any]:
     }
 
 
+COMPLETED, FAILED, INTERRUPTED, RUNNING = "COMPLETED", "FAILED", "INTERRUPTED", "RUNNING"
+
+
 def write_status(out_dir: Path, status: str, **extra: Any) -> None:
     results.atomic_write_json(out_dir / "status.json", {"status": status, **extra})
 
 
+def objective_value(cfg: DictConfig, metrics: Mapping[str, Any]) -> float | None:
+    """The metric named by ``objective`` (dotted for nested ones) as a float; None when none is named."""
+    key = cfg.get("objective")
+    if key is None:
+        return None
+    value: Any = metrics
+    for part in str(key).split("."):
+        if not isinstance(value, Mapping) or part not in value:
+            names = ", ".join(sorted(metrics)) or "none"
+            raise ConfigError(f"objective={key}: not a metric of this run (metrics: {names})")
+        value = value[part]
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"objective={key}: the metric is {value!r}, not a number")
+    return float(value)
+
+
 def execute(cfg: DictConfig, out_dir: Path) -> Mapping[str, Any]:
-    """Check the config, run its experiment into ``out_dir``; record FAILED with the error before re-raising."""
+    """Check the config, run its experiment into ``out_dir``; record FAILED or INTERRUPTED before re-raising."""
     out_dir = Path(out_dir)
     results.atomic_write_json(out_dir / "manifest.json", manifest(cfg))
-    write_status(out_dir, "RUNNING")
+    write_status(out_dir, RUNNING, pid=os.getpid(), host=platform.node())
     started = time.perf_counter()
     try:
         check_run_config(cfg)
         ctx = RunContext(cfg, out_dir, registry_for(cfg))
         runner = ctx.build("runner", cfg.runner, where="runner")
         metrics = dict(runner.run(ctx) or {})
+        objective_value(cfg, metrics)
+        results.atomic_write_json(out_dir / "metrics.json", metrics)
+    except KeyboardInterrupt as error:  # Ctrl-C, or SIGTERM raised as framework.errors.Terminated
+        write_status(out_dir, INTERRUPTED, error=f"interrupted ({type(error).__name__})",
+                     seconds=round(time.perf_counter() - started, 3))
+        raise
     except BaseException as error:
         write_status(
-            out_dir, "FAILED", error=f"{type(error).__name__}: {error}",
+            out_dir, FAILED, error=f"{type(error).__name__}: {error}",
             user_error=isinstance(error, UserError), traceback=traceback.format_exc(),
             seconds=round(time.perf_counter() - started, 3),
         )
         raise
-    results.atomic_write_json(out_dir / "metrics.json", metrics)
-    write_status(out_dir, "COMPLETED", seconds=round(time.perf_counter() - started, 3))
+    write_status(out_dir, COMPLETED, seconds=round(time.perf_counter() - started, 3))
     return metrics
-

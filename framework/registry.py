@@ -1,21 +1,22 @@
 """The plugin manager and the name -> component registry.
 
-Three sources of plugins, loaded in this order through the same pluggy hooks:
-1. the built-in modules listed in ``plugins.DEFAULT_PLUGINS``;
-2. installed distributions' entry points in group ``embodied.plugins``;
-3. Python files in local folders (``plugins.paths`` in the config, ``--plugins-dir`` on the CLI).
+Two sources of plugins, loaded in this order through the same pluggy hooks:
+1. installed distributions' entry points in group ``embodied.plugins``, the built-in ones included:
+   this project declares its own modules there exactly as a third-party package does, so the core
+   imports no concrete plugin;
+2. Python files in local folders (``plugins.paths`` in the config, ``--plugins-dir`` on the CLI).
 
-Environment switches (as in ``llm``): ``EMBODIED_LOAD_PLUGINS=a,b`` loads only those entry points
-(empty string: none); ``EMBODIED_DISABLE_PLUGINS=a,b`` skips them; ``EMBODIED_TRACE_PLUGINS=1``
-prints every hook call. A plugin that fails to import warns, naming it and its distribution, and the
-rest still load; with ``strict=True`` it is an error.
+Environment switches (as in ``llm``): ``EMBODIED_LOAD_PLUGINS=a,b`` loads only those entry points of
+other distributions (empty string: none; the built-ins always load); ``EMBODIED_DISABLE_PLUGINS=a,b``
+blocks entry points by name, built-ins included; ``EMBODIED_TRACE_PLUGINS=1`` prints every hook call.
+A plugin that fails to import warns, naming it and its distribution, and the rest still load; with
+``strict=True`` it is an error.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import difflib
-import importlib
 import importlib.util
 import os
 import sys
@@ -129,8 +130,6 @@ def _load_local_module(path: Path):
 
 def load_registry(paths: Sequence[str | os.PathLike] = (), strict: bool = False) -> Registry:
     """Load every plugin and return the registry they filled."""
-    import plugins as builtin
-
     pm = pluggy.PluginManager("embodied")
     pm.add_hookspecs(hookspecs)
     if os.environ.get("EMBODIED_TRACE_PLUGINS"):
@@ -147,21 +146,28 @@ def load_registry(paths: Sequence[str | os.PathLike] = (), strict: bool = False)
         registry.failed.append((plugin, distribution, f"{type(error).__name__}: {error}"))
         warnings.warn(message, PluginLoadWarning, stacklevel=2)
 
-    for module_name in builtin.DEFAULT_PLUGINS:
-        pm.register(importlib.import_module(module_name), name=module_name)
-        distributions[module_name] = BUILTIN_DISTRIBUTION
-
-    only, disabled = _env_list("EMBODIED_LOAD_PLUGINS"), _env_list("EMBODIED_DISABLE_PLUGINS") or set()
-    for ep in entry_points(group=ENTRY_POINT_GROUP):
-        if (only is not None and ep.name not in only) or ep.name in disabled:
-            continue
+    only = _env_list("EMBODIED_LOAD_PLUGINS")
+    for name in _env_list("EMBODIED_DISABLE_PLUGINS") or ():
+        pm.set_blocked(name)
+    # The built-ins first, then the rest by name: the order of registration decides nothing but
+    # which of two clashing components an error names first.
+    found = sorted(entry_points(group=ENTRY_POINT_GROUP),
+                   key=lambda ep: (not (ep.dist and ep.dist.name == BUILTIN_DISTRIBUTION), ep.name))
+    if not any(ep.dist and ep.dist.name == BUILTIN_DISTRIBUTION for ep in found):
+        raise PluginError(f"no built-in plugins: the {BUILTIN_DISTRIBUTION} distribution is not installed "
+                          "(run `make setup`, or `pip install -e .` in the project)")
+    for ep in found:
         distribution = ep.dist.name if ep.dist else "unknown distribution"
+        if only is not None and distribution != BUILTIN_DISTRIBUTION and ep.name not in only:
+            continue
         try:
-            pm.register(ep.load(), name=ep.name)
+            # pluggy's own loader (one entry point at a time, so one broken plugin spares the rest);
+            # it skips blocked names and records the distribution.
+            pm.load_setuptools_entrypoints(ENTRY_POINT_GROUP, name=ep.name)
         except Exception as error:  # any import-time failure of third-party code
             failed(ep.name, distribution, error)
-            continue
-        distributions[ep.name] = distribution
+    for plugin, dist in pm.list_plugin_distinfo():
+        distributions[pm.get_name(plugin)] = dist.project_name
 
     for folder in paths:
         folder = Path(folder)
@@ -191,7 +197,7 @@ def load_registry(paths: Sequence[str | os.PathLike] = (), strict: bool = False)
                     schema=schema,
                     description=description or (doc[0] if doc else ""),
                     module=cls.__module__,
-                    distribution=distributions.get(_plugin, BUILTIN_DISTRIBUTION),
+                    distribution=distributions.get(_plugin, "unknown distribution"),
                 )
             )
 

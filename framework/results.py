@@ -11,19 +11,35 @@ from typing import Any
 
 import numpy as np
 
+from framework.errors import ComponentError, UserError
+
 _UMASK = os.umask(0)
 os.umask(_UMASK)
 
-def _to_jsonable(value: Any) -> Any:
-    if isinstance(value, np.generic):
-        return value.item()
+class NonFiniteError(ComponentError, ValueError):
+    """A result would hold NaN or Infinity, which is not JSON: the component that produced it has a bug
+    (or must say explicitly what the number means, e.g. None for "unreachable")."""
+
+
+def _jsonable(value: Any, where: str) -> Any:
+    """``value`` as plain JSON data, or ``NonFiniteError`` naming the first NaN/Infinity's key path."""
     if isinstance(value, np.ndarray):
-        return value.tolist()
+        value = value.tolist()
+    elif isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float):
+        if not math.isfinite(value):
+            raise NonFiniteError(f"{where} is {value}: result files hold only finite numbers")
+        return value
+    if value is None or isinstance(value, (bool, int, str)):
+        return value
     if isinstance(value, Path):
         return str(value)
-    if isinstance(value, float) and not math.isfinite(value):
-        return None if math.isnan(value) else ("inf" if value > 0 else "-inf")
-    raise TypeError(f"cannot write {type(value).__name__} to JSON")
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v, f"{where}.{k}") for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v, f"{where}[{i}]") for i, v in enumerate(value)]
+    raise TypeError(f"{where}: cannot write {type(value).__name__} to JSON")
 
 
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
@@ -49,7 +65,9 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
 
 
 def atomic_write_json(path: str | os.PathLike, obj: Any) -> Path:
-    return atomic_write_text(path, json.dumps(obj, indent=2, sort_keys=True, default=_to_jsonable) + "\n")
+    """Strict JSON (no NaN, no Infinity: ``NonFiniteError`` names the key), written atomically."""
+    data = _jsonable(obj, Path(path).name)
+    return atomic_write_text(path, json.dumps(data, indent=2, sort_keys=True, allow_nan=False) + "\n")
 
 
 def save_figure(fig, path: str | os.PathLike, **savefig_kwargs) -> Path:
@@ -66,10 +84,29 @@ def save_figure(fig, path: str | os.PathLike, **savefig_kwargs) -> Path:
 
 
 def read_json(path: str | os.PathLike, default: Any = None) -> Any:
+    """The file's JSON, ``default`` when it does not exist; ``UserError`` naming it when it is corrupt."""
     path = Path(path)
     if not path.exists():
         return default
-    return json.loads(path.read_text())
+    try:
+        return json.loads(path.read_text())
+    except (ValueError, UnicodeDecodeError) as error:
+        raise UserError(f"{path}: not valid JSON ({error})") from None
+
+
+def claim_folder(path: str | os.PathLike) -> Path:
+    """Create ``path`` and return it, or ``path-2``, ``path-3``, ... when it exists: ``mkdir`` is atomic,
+    so two runs started in the same second never share a folder."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    for n in range(1, 10_000):
+        candidate = path if n == 1 else path.with_name(f"{path.name}-{n}")
+        try:
+            candidate.mkdir()
+        except FileExistsError:
+            continue
+        return candidate
+    raise UserError(f"{path}: could not claim a free folder name")
 
 
 class ResultFolder:

@@ -2,15 +2,24 @@
 
 A sweep folder (``outputs/sweeps/<time>_<name>``) holds Hydra's ``multirun.yaml`` and one folder per
 job (``0``, ``1``, ...). The job list is recomputed from ``multirun.yaml`` with Hydra's own basic-sweeper
-splitting, so jobs that never started show up as MISSING and ``resume`` can run them.
+splitting, so jobs that never started show up as MISSING and ``resume`` can run them. Under a sweeper
+that chooses its jobs as it goes (Optuna), the jobs are those that started, each with the overrides it
+recorded, and the summary marks the best by the sweep's ``objective``.
+
+While a sweep runs, ``.sweep.pid`` in its folder names the launching process: its job processes
+(joblib's workers) end themselves when it dies, and ``resume`` refuses to run beside a live sweep.
 """
 
 from __future__ import annotations
 
 import csv
 import io
+import os
+import shutil
 import subprocess
 import sys
+import threading
+import time
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,9 +29,31 @@ from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
 from framework import results
+from framework.errors import UserError
+from framework.pipeline import COMPLETED, FAILED, INTERRUPTED, RUNNING, write_status
 from framework.progress import progress
 
-COMPLETED, FAILED, MISSING = "COMPLETED", "FAILED", "MISSING"
+MISSING = "MISSING"
+LOCK = ".sweep.pid"
+LAUNCHER_PID = "EMBODIED_SWEEP_PID"  # set for the job processes: the launching process to watch
+
+
+def _load_multirun(sweep_dir: Path) -> DictConfig | None:
+    path = sweep_dir / "multirun.yaml"
+    if not path.exists():
+        return None
+    try:
+        cfg = OmegaConf.load(path)
+        cfg.hydra.overrides.task  # noqa: B018  (a multirun.yaml without it is not Hydra's)
+    except Exception as error:
+        raise UserError(f"{path}: unreadable ({type(error).__name__}: {str(error).splitlines()[0]})") from None
+    return cfg
+
+
+def _is_adaptive(hydra_cfg: Any) -> bool:
+    """A sweeper that picks its jobs as it goes (Optuna): its job list cannot be recomputed."""
+    target = str((hydra_cfg.get("sweeper") or {}).get("_target_", ""))
+    return "BasicSweeper" not in target and target != ""
 
 
 def expected_jobs(sweep_dir: Path) -> list[list[str]] | None:
@@ -30,11 +61,13 @@ def expected_jobs(sweep_dir: Path) -> list[list[str]] | None:
     from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
     from hydra.core.override_parser.overrides_parser import OverridesParser
 
-    config_path = sweep_dir / "multirun.yaml"
-    if not config_path.exists():
+    cfg = _load_multirun(sweep_dir)
+    if cfg is None:
         return None
     # Unresolved: an override such as `x=${seed}` must be passed on as written.
-    hydra_cfg = OmegaConf.to_container(OmegaConf.load(config_path).hydra, resolve=False)
+    hydra_cfg = OmegaConf.to_container(cfg.hydra, resolve=False)
+    if _is_adaptive(hydra_cfg):
+        return None
     arguments = list(hydra_cfg["overrides"]["task"])
     params = hydra_cfg["sweeper"].get("params") or {}
     given = {a.split("=", 1)[0].lstrip("+~") for a in arguments}
@@ -60,6 +93,8 @@ def collect_rows(sweep_dir: Path) -> list[dict[str, Any]]:
     """One row per job: job number, overrides, status, error, flattened scalar metrics, folder."""
     jobs = expected_jobs(sweep_dir)
     numbers = sorted(int(p.name) for p in sweep_dir.iterdir() if p.is_dir() and p.name.isdigit())
+    if jobs is None and numbers:  # an adaptive sweeper: the jobs that started
+        jobs = [[] for _ in range(numbers[-1] + 1)]
     count = max(len(jobs or ()), (numbers[-1] + 1) if numbers else 0)
     rows = []
     for job in range(count):
@@ -69,19 +104,27 @@ def collect_rows(sweep_dir: Path) -> list[dict[str, Any]]:
             overrides = list(OmegaConf.load(recorded))
         else:
             overrides = jobs[job] if jobs and job < len(jobs) else []
-        status = results.read_json(job_dir / "status.json", {"status": MISSING})
+        try:
+            status = results.read_json(job_dir / "status.json", {"status": MISSING})
+            state = status.get("status", MISSING) if isinstance(status, dict) else FAILED
+        except UserError as error:
+            status, state = {"error": f"corrupt status.json: {error}"}, FAILED
         metrics: dict[str, Any] = {}
-        _flatten("", results.read_json(job_dir / "metrics.json", {}), metrics)
-        state = status.get("status", MISSING)
+        if state == COMPLETED:
+            try:
+                _flatten("", results.read_json(job_dir / "metrics.json", {}), metrics)
+            except UserError as error:
+                status, state = {"error": f"corrupt metrics.json: {error}"}, FAILED
         rows.append({
             "job": job,
             "overrides": _overrides_dict(overrides),
             "override_list": overrides,
-            # A job whose process died mid-run never got to say so: it is FAILED, not RUNNING.
-            "status": FAILED if state == "RUNNING" else state,
-            "error": status.get("error", "interrupted" if state == "RUNNING" else ""),
+            # A job whose process died mid-run never got to say so: it was interrupted, not RUNNING.
+            "status": INTERRUPTED if state == RUNNING else state,
+            "error": status.get("error", "its process ended before it finished" if state == RUNNING else ""),
             "metrics": metrics,
             "dir": job_dir,
+            "pid": status.get("pid") if state == RUNNING else None,
         })
     return rows
 
@@ -130,10 +173,9 @@ def _runner_report(sweep_dir: Path, rows: list[dict[str, Any]]) -> None:
     """Let the sweep's runner aggregate across jobs, if its class defines ``report_sweep``."""
     from framework.config import registry_for
 
-    config_path = sweep_dir / "multirun.yaml"
-    if not config_path.exists():
+    cfg = _load_multirun(sweep_dir)
+    if cfg is None:
         return
-    cfg = OmegaConf.load(config_path)
     runner_node = cfg.get("runner")
     if runner_node is None:
         return
@@ -143,8 +185,28 @@ def _runner_report(sweep_dir: Path, rows: list[dict[str, Any]]) -> None:
         report(SweepReport(sweep_dir, rows, cfg))
 
 
+def best_job(sweep_dir: Path, rows: list[dict[str, Any]]) -> tuple[str, dict[str, Any]] | None:
+    """``(objective, row)`` of the best completed job by the sweep's ``objective`` and direction."""
+    cfg = _load_multirun(sweep_dir)
+    if cfg is None:
+        return None
+    objective = cfg.get("objective")
+    for row in rows:  # a command-line override reaches the jobs' configs, not multirun.yaml
+        job_cfg = row["dir"] / ".hydra" / "config.yaml"
+        if objective is None and job_cfg.exists():
+            objective = OmegaConf.load(job_cfg).get("objective")
+    if objective is None:
+        return None
+    scored = [r for r in rows if r["status"] == COMPLETED and isinstance(r["metrics"].get(objective), (int, float))]
+    if not scored:
+        return None
+    direction = str(OmegaConf.select(cfg, "hydra.sweeper.direction", default="minimize"))
+    pick = max if direction == "maximize" else min
+    return objective, pick(scored, key=lambda r: r["metrics"][objective])
+
+
 def write_summary(sweep_dir: Path) -> list[dict[str, Any]]:
-    """``summary.csv`` and ``summary.md`` for every job (failed and missing ones included)."""
+    """``summary.csv`` and ``summary.md`` for every job (failed, interrupted and missing ones included)."""
     sweep_dir = Path(sweep_dir)
     rows = collect_rows(sweep_dir)
     header, body = _table(rows)
@@ -154,12 +216,18 @@ def write_summary(sweep_dir: Path) -> list[dict[str, Any]]:
     writer.writerows(body)
     results.atomic_write_text(sweep_dir / "summary.csv", buffer.getvalue())
     done = sum(r["status"] == COMPLETED for r in rows)
+    counts = ", ".join(f"{sum(r['status'] == state for r in rows)} {state.lower()}"
+                       for state in (FAILED, INTERRUPTED, MISSING) if any(r["status"] == state for r in rows))
     header, body = _table(rows, varying_only=True)
     common = " ".join(f"`{o}`" for o in _common_overrides(rows)) or "none"
+    best = best_job(sweep_dir, rows)
     lines = [
         f"# Sweep {sweep_dir.name}",
         "",
-        f"{done} of {len(rows)} jobs completed. Overrides shared by every job: {common}.",
+        f"{done} of {len(rows)} jobs completed{' (' + counts + ')' if counts else ''}. "
+        f"Overrides shared by every job: {common}.",
+        *([f"", f"Best {best[0]}: {_cell(best[1]['metrics'][best[0]])} (job {best[1]['job']}: "
+           f"{' '.join('`' + o + '`' for o in best[1]['override_list'])})."] if best else []),
         "",
         "| " + " | ".join(header) + " |",
         "|" + "---|" * len(header),
@@ -175,34 +243,140 @@ def write_summary(sweep_dir: Path) -> list[dict[str, Any]]:
 
 
 class SweepSummary(Callback):
-    """Hydra callback: writes the summary when a multirun ends, in the launching process."""
+    """Hydra callback, in the launching process: claims the sweep (``.sweep.pid``) when a multirun
+    starts and writes the summary when it ends, or when it is interrupted (``interrupted``)."""
 
     last_failures = 0
     last_summary: Path | None = None
+    current: Path | None = None
+
+    @classmethod
+    def reset(cls) -> None:
+        cls.last_failures, cls.last_summary, cls.current = 0, None, None
+
+    def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
+        sweep_dir = Path(config.hydra.sweep.dir)
+        sweep_dir.mkdir(parents=True, exist_ok=True)
+        results.atomic_write_text(sweep_dir / LOCK, f"{os.getpid()}\n")
+        # The basic sweeper saves multirun.yaml itself; others (Optuna) do not, and resume needs it.
+        results.atomic_write_text(sweep_dir / "multirun.yaml", OmegaConf.to_yaml(config))
+        os.environ[LAUNCHER_PID] = str(os.getpid())
+        SweepSummary.current = sweep_dir
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         sweep_dir = Path(config.hydra.sweep.dir)
-        if not sweep_dir.exists():
-            return
+        if sweep_dir.exists():
+            SweepSummary._finish(sweep_dir)
+
+    @classmethod
+    def _finish(cls, sweep_dir: Path) -> Path:
         rows = write_summary(sweep_dir)
-        SweepSummary.last_failures = sum(r["status"] != COMPLETED for r in rows)
-        SweepSummary.last_summary = sweep_dir / "summary.md"
+        (sweep_dir / LOCK).unlink(missing_ok=True)
+        os.environ.pop(LAUNCHER_PID, None)
+        cls.current = None
+        cls.last_failures = sum(r["status"] != COMPLETED for r in rows)
+        cls.last_summary = sweep_dir / "summary.md"
         print(f"sweep summary: {sweep_dir / 'summary.md'}", file=sys.stderr)
+        return cls.last_summary
+
+    @classmethod
+    def interrupted(cls) -> Path | None:
+        """After Ctrl-C or SIGTERM: jobs left RUNNING are marked INTERRUPTED and the summary written."""
+        sweep_dir = cls.current
+        if sweep_dir is None or not sweep_dir.exists():
+            return None
+        for row in collect_rows(sweep_dir):
+            if row["pid"] is not None:
+                write_status(row["dir"], INTERRUPTED, error="the sweep was interrupted")
+        return cls._finish(sweep_dir)
+
+
+def stop_sweep_workers() -> None:
+    """Kill joblib's worker processes (loky's reusable executor), so no job outlives an interrupted sweep."""
+    if "joblib" not in sys.modules:
+        return
+    from joblib.externals.loky import get_reusable_executor
+
+    get_reusable_executor().shutdown(wait=False, kill_workers=True)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def watch_launcher(job_dir: Path, interval: float = 0.5) -> None:
+    """In a job process other than the launcher's: end this process when the launcher dies.
+
+    A SIGKILLed sweep cannot stop its joblib workers, which would otherwise run their jobs for as long
+    as they take, beside a ``resume`` started at once. The job is recorded as INTERRUPTED first.
+    """
+    launcher = os.environ.get(LAUNCHER_PID)
+    if not launcher or int(launcher) == os.getpid():
+        return
+    launcher_pid = int(launcher)
+
+    def watch() -> None:
+        while _alive(launcher_pid):
+            time.sleep(interval)
+        write_status(job_dir, INTERRUPTED, error=f"the sweep's process {launcher_pid} ended")
+        os._exit(143)
+
+    threading.Thread(target=watch, name="embodied-watch-launcher", daemon=True).start()
+
+
+def _quote(value: str) -> str:
+    """``value`` as a quoted Hydra override value: any character is kept, quotes are escaped."""
+    return "'" + value.replace("'", "\\'") + "'"
+
+
+def _check_not_running(sweep_dir: Path, rows: list[dict[str, Any]], grace: float = 5.0) -> None:
+    lock = sweep_dir / LOCK
+    if lock.exists():
+        text = lock.read_text().strip()
+        if text.isdigit() and _alive(int(text)) and int(text) != os.getpid():
+            raise UserError(f"{sweep_dir} is still running (process {text}); stop it or wait for it before resuming")
+    deadline = time.monotonic() + grace  # jobs whose launcher died end themselves within a second
+    for row in rows:
+        while row["pid"] is not None and _alive(int(row["pid"])) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        if row["pid"] is not None and _alive(int(row["pid"])):
+            raise UserError(f"job {row['job']} of {sweep_dir} is still running (process {row['pid']})")
 
 
 def resume(sweep_dir: Path) -> bool:
-    """Rerun every failed or missing job into its own folder of the same sweep; True if all completed."""
-    from framework.errors import UserError
-
-    sweep_dir = Path(sweep_dir)
-    if not (sweep_dir / "multirun.yaml").exists():
+    """Rerun every failed, interrupted or missing job into its own folder of the same sweep, from the
+    sweep's own working directory and with its old results cleared; True if all completed."""
+    sweep_dir = Path(sweep_dir).resolve()
+    cfg = _load_multirun(sweep_dir)
+    if cfg is None:
         raise UserError(f"{sweep_dir} is not a sweep folder (no multirun.yaml in it)")
-    todo = [r for r in collect_rows(sweep_dir) if r["status"] != COMPLETED]
+    rows = collect_rows(sweep_dir)
+    _check_not_running(sweep_dir, rows)
+    todo = [r for r in rows if r["status"] != COMPLETED]
+    unknown = [r["job"] for r in todo if not r["override_list"] and r["status"] == MISSING and _is_adaptive(cfg.hydra)]
+    if unknown:
+        print(f"jobs {unknown} never started and this sweeper chooses its jobs as it goes: run the sweep again "
+              "for more trials", file=sys.stderr)
+        todo = [r for r in todo if r["job"] not in unknown]
+    cwd = OmegaConf.select(cfg, "hydra.runtime.cwd", default=None)
+    cwd = cwd if cwd and Path(cwd).is_dir() else None
     print(f"resuming {len(todo)} job(s) in {sweep_dir}", file=sys.stderr)
     for row in progress(todo, desc="resume"):
-        command = [sys.executable, "-m", "framework.cli", *row["override_list"], f"hydra.run.dir={row['dir']}"]
+        if row["dir"].exists():
+            shutil.rmtree(row["dir"])  # no stale plan or metrics beside the new status
+        command = [sys.executable, "-m", "framework.cli", *row["override_list"],
+                   f"hydra.run.dir={_quote(str(row['dir']))}"]
         print(f"job {row['job']}: {' '.join(row['override_list'])}", file=sys.stderr)
-        subprocess.run(command, check=False)
+        completed = subprocess.run(command, check=False, cwd=cwd)
+        if completed.returncode in (130, 143):
+            print("resume interrupted", file=sys.stderr)
+            break
     rows = write_summary(sweep_dir)
     failed = [r["job"] for r in rows if r["status"] != COMPLETED]
     print(f"{len(rows) - len(failed)} of {len(rows)} jobs completed; summary: {sweep_dir / 'summary.md'}", file=sys.stderr)

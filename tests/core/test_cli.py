@@ -34,7 +34,7 @@ def test_cfg_job_previews_without_running(cli, toy_args, tmp_path):
 
 def test_external_plugin_is_selectable_with_its_options(cli, toy_args, tmp_path):
     out = tmp_path / "run"
-    result = cli(*toy_args, "controller=oscillator", "controller.frequency=2.0", "+controller.n_outputs=3",
+    result = cli(*toy_args, "controller=oscillator", "controller.frequency=2.0", "controller.n_outputs=3",
                  f"hydra.run.dir={out}")
     assert result.returncode == 0, result
     controller = read_json(out / "metrics.json")["controller"]
@@ -55,7 +55,7 @@ def test_plugins_command_lists_components_with_parameters(cli):
         (["+runner.plugin=tyo"], "unknown runner 'tyo'.*Did you mean 'toy'"),
         (["+runner.plugin=toy", "+runner.steps=many"], "runner.*steps"),
         (["+runner.plugin=toy", "+runner.stpes=3"], "unknown parameter 'stpes'.*Did you mean 'steps'"),
-        (["+runner.plugin=toy", "sed=3"], "Could not override 'sed'"),
+        (["+runner.plugin=toy", "sed=3"], "sed: no such key. Did you mean 'seed'"),
         (["+runner.plugin=toy", "controller=nonexistent"], "nonexistent"),
         (["+runner.plugin=toy", "seed=abc"], "seed"),
     ],

@@ -97,3 +97,26 @@ def test_trace_switch_prints_hook_calls(monkeypatch, capsys):
         warnings.simplefilter("ignore")
         load_registry([FIXTURE_PLUGINS])
     assert "register_components" in capsys.readouterr().err
+
+
+def test_builtins_are_entry_points_of_the_projects_own_distribution(monkeypatch):
+    registry = load_registry()
+    world = registry.get("world", "batched")
+    assert world.distribution == "embodied-agents" and world.module.startswith("plugins.worlds")
+    monkeypatch.setenv("EMBODIED_LOAD_PLUGINS", "hello")  # selects other distributions' plugins only
+    assert "batched" in load_registry().names("world")
+    monkeypatch.setenv("EMBODIED_DISABLE_PLUGINS", "worlds")  # pluggy's blocking, built-ins included
+    assert "batched" not in load_registry().names("world")
+
+
+def test_the_core_imports_no_concrete_plugin():
+    import ast
+    from tests.conftest import ROOT
+
+    offenders = []
+    for path in (ROOT / "framework").rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
+                [node.module or ""] if isinstance(node, ast.ImportFrom) else []
+            offenders += [f"{path.relative_to(ROOT)}: {n}" for n in names if n == "plugins" or n.startswith("plugins.")]
+    assert not offenders, offenders

@@ -1,5 +1,5 @@
-# Selected with `controller=oscillator`; parameters checked against OscillatorConfig.
-plugin: oscillator
-amplitude: 0.8
-frequency: 0.5
-dt: 0.1
+# Selected with `controller=oscillator`: OscillatorConfig (stored by the framework as base_oscillator)
+# holds every parameter and its default; an option like this one states only what differs.
+defaults:
+  - base_oscillator
+  - _self_
