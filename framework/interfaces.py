@@ -326,7 +326,8 @@ class Controller(ABC):
 
     @abstractmethod
     def load(self, params: np.ndarray) -> None:
-        """Install ``params[B, n_params]``; also resets every row's state."""
+        """Install ``params[B, n_params]``; also resets every row's state. A wrong shape is the caller's
+        bug: raise ``ValueError`` naming the expected and the given shape."""
 
     def initial_params(self) -> np.ndarray:
         """``float[n_params]``: one policy's parameters as configured (default: zeros)."""

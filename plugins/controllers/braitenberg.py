@@ -72,7 +72,7 @@ class Braitenberg(Controller):
     def load(self, params: np.ndarray) -> None:
         params = np.asarray(params, dtype=np.float64)
         if params.ndim != 2 or params.shape[1] != self.n_params:
-            raise ConfigError(f"controller 'braitenberg': params must be [B, {self.n_params}], got {params.shape}")
+            raise ValueError(f"controller 'braitenberg': params must be [B, {self.n_params}], got {params.shape}")
         k = len(self.channels)
         self.w = np.stack([params[:, :k], params[:, k:2 * k]], axis=1)  # [B, 2, k]
         self.b = params[:, 2 * k:]                                      # [B, 2]
