@@ -6,7 +6,7 @@ PIP := $(VENV)/bin/pip
 TORCH_PIN := torch==2.13.0
 STAMP := $(VENV)/.setup-done
 
-.PHONY: setup run test bench ray-setup ray-test clean
+.PHONY: setup run test test-fast bench ray-setup ray-test clean
 
 setup: $(STAMP)
 
@@ -36,6 +36,10 @@ run: setup
 
 test: setup
 	$(PY) -m pytest -q -m "not ray"
+
+# The fast lane: everything but the end-to-end runs marked slow.
+test-fast: setup
+	$(PY) -m pytest -q -m "not ray and not slow"
 
 bench: setup
 	$(PY) bench/world.py

@@ -119,15 +119,14 @@ def batched_memory(B=10000):
 def bench_full_loop(B=1000):
     """A whole control step as a learning run does it: the E-puck IR sensor (8 sensors x 3 rays, lookup
     table, noise), a Braitenberg controller, motor conversion and the engine step."""
-    from plugins.controllers.braitenberg import Braitenberg
-    from plugins.robots import EPuck
-    from plugins.sensors.ir import IRProximity
+    from framework.build import build
 
     world = make(BatchedWorld, B)
-    robot = EPuck(hw.EPUCK_RADIUS, hw.EPUCK_AXLE, hw.EPUCK_WHEEL_RADIUS, hw.EPUCK_MAX_STEPS,
-                  hw.EPUCK_METRES_PER_STEP, "steps/s", sensors={})
-    ir, controller = IRProximity("epuck"), Braitenberg(n_inputs=8)
-    ir.reset(np.random.default_rng(0))
+    robot = build("robot", {"plugin": "epuck", "sensors": {"ir": {"plugin": "ir_proximity"}}})
+    ir = robot.sensors["ir"]
+    controller = build("controller", {"plugin": "braitenberg"}, n_inputs=8, n_outputs=2)
+    controller.load(np.repeat(controller.initial_params()[None], B, axis=0))
+    robot.reset(np.random.default_rng(0))
 
     def step():
         commands = controller.act(ir.read(world)[:, 0]) * hw.EPUCK_MAX_STEPS
