@@ -7,7 +7,12 @@ reference cost of an instance is the DP optimum where the DP fits, else the best
 of this run found. Printed per size: median time to the first plan, median time to proven
 optimality (and how many proved), mean and worst gap to the reference at each time.
 
+First, the wall-clock checks that are no tests (they depend on the machine): the greedy plan of
+100 + 5 wastes (target: 1 ms) and every planner's overrun of ``time_limit=1`` on
+``conf/instances/w100_c5_cap10.json`` (target: +0.3 s at most, model building included).
+
     .venv/bin/python bench/routing.py                       # the default budget: about 10 minutes
+    .venv/bin/python bench/routing.py --timing-only         # the wall-clock checks alone (~20 s)
     .venv/bin/python bench/routing.py --sizes 10:3:3,14:3:3 --instances 5 --times 1,10
 """
 
@@ -25,9 +30,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from framework.build import build  # noqa: E402
 from framework.routing import (  # noqa: E402
-    RoutingInstance, check_route, generate_instance, integer_distances, route_cost,
+    RoutingInstance, check_route, generate_instance, integer_distances, load_instance, plan_notes, route_cost,
 )
+from plugins.task_planners.common import greedy_route  # noqa: E402
 from plugins.task_planners.dp import dp_route  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
 
 OURS = ["greedy", "hybrid", "cpsat_circuit", "cpsat_flow", "cpsat_automaton", "lns",
         "minizinc_flow", "minizinc_automaton"]  # lns_circuit (LNS over the circuit model) on request
@@ -166,14 +174,41 @@ def pyvrp_routing(instance: RoutingInstance, time_limit: float):
 
 
 # --------------------------------------------------------------------------------------------- ours
-def ours(name: str):
-    planner = build("task_planner", OURS_NODES.get(name, {"plugin": name}))
+def ours(name: str, seed: int = 0):
+    planner = build("task_planner", OURS_NODES.get(name, {"plugin": name}), seed=seed)
 
     def run(instance, time_limit):
         plan = planner.solve(instance, time_limit)
         route = [instance.vertex_index(v) for v in plan.route]
         return route, [(s.t, s.cost) for s in plan.solutions], plan.optimal
     return run
+
+
+def timing_checks(names: list[str], seed: int) -> None:
+    """The greedy plan's speed and each planner's overrun of a 1 s limit on 100 + 5 wastes."""
+    inst = generate_instance(100, 5, 10, seed=0)
+    greedy_route(inst)
+    t0 = time.perf_counter()
+    for _ in range(50):
+        greedy_route(inst)
+    print(f"greedy plan of 100 + 5 wastes: {(time.perf_counter() - t0) / 50 * 1e3:.3f} ms (target 1 ms)")
+    path = ROOT / "conf" / "instances" / "w100_c5_cap10.json"
+    big, small = load_instance(path), generate_instance(5, 2, 2, seed=0)
+    print(f"\ntime_limit=1 on {path.relative_to(ROOT)} (model building included; target <= 1.3 s):\n")
+    print("| planner | seconds | notes |\n|---|---|---|")
+    for name in names:
+        if name in ("ortools", "pyvrp"):
+            continue
+        planner = build("task_planner", OURS_NODES.get(name, {"plugin": name}), seed=seed)
+        try:
+            planner.solve(small, 0.2)  # imports and compiled kernels warm, as in a run's second solve
+            t0 = time.perf_counter()
+            plan = planner.solve(big, 1.0)
+            cells = [f"{time.perf_counter() - t0:.3f}", "; ".join(plan_notes(plan)) or "-"]
+        except Exception as error:  # MiniZinc missing, DP too large: say so and go on
+            cells = ["-", f"{type(error).__name__}: {str(error)[:80]}"]
+        print(f"| {name} | " + " | ".join(cells) + " |")
+    sys.stdout.flush()
 
 
 def cost_at(trajectory, t):
@@ -194,6 +229,8 @@ def main(argv=None) -> int:
                         help=f"comma-separated; also lns_circuit (default: %(default)s)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--dp-max-wastes", type=int, default=16)
+    parser.add_argument("--timing-only", action="store_true", help="only the wall-clock checks")
+    parser.add_argument("--skip-timing", action="store_true", help="no wall-clock checks")
     args = parser.parse_args(argv)
     times = sorted(float(t) for t in args.times.split(","))
     limit = times[-1]
@@ -201,8 +238,12 @@ def main(argv=None) -> int:
     runners = {"ortools": ortools_routing, "pyvrp": pyvrp_routing}
     for name in names:
         if name not in runners:
-            runners[name] = ours(name)
-    dp_route(generate_instance(3, 1, 1, seed=0))  # load numba's cached kernel once, outside the timings
+            runners[name] = ours(name, args.seed)
+    dp_route(generate_instance(3, 1, 1, seed=0), max_states=1e8)  # load numba's cached kernel once, outside the timings
+    if not args.skip_timing:
+        timing_checks(names, args.seed)
+        if args.timing_only:
+            return 0
     started = time.perf_counter()
     print(f"bench/routing.py: {args.instances} instances per size, time limit {limit:g} s, "
           f"gaps at {', '.join(f'{t:g}' for t in times)} s")

@@ -1,3 +1,5 @@
-# MiniZinc + Gecode: the thesis' automaton model (needs `apt-get install minizinc`).
+# MiniZinc + Gecode: the thesis' automaton model (needs `apt-get install minizinc`); resolution 1e5.
+defaults:
+  - base_minizinc_automaton
+  - _self_
 plugin: minizinc_automaton
-resolution: 100000

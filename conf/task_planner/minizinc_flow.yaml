@@ -1,3 +1,5 @@
-# MiniZinc + Gecode: the thesis' network-flow model (needs `apt-get install minizinc`).
+# MiniZinc + Gecode: the thesis' network-flow model (needs `apt-get install minizinc`); resolution 1e5.
+defaults:
+  - base_minizinc_flow
+  - _self_
 plugin: minizinc_flow
-resolution: 100000

@@ -1,12 +1,12 @@
-"""Task planners for the waste-collection routing task (thesis chapter 3) and their runners."""
+"""Task planners for the waste-collection routing task (thesis chapter 3); their runners are in
+``plugins.runners.routing``."""
 
 from framework.hookspecs import hookimpl
 
 
 @hookimpl
 def register_components(register):
-    from plugins.task_planners import (cpsat_automaton, cpsat_circuit, cpsat_flow, dp, greedy, hybrid, lns,
-                                       minizinc_models, runners)
+    from plugins.task_planners import cpsat_automaton, cpsat_circuit, cpsat_flow, dp, greedy, hybrid, lns, minizinc_models
 
     register("task_planner", "greedy", greedy.GreedyPlanner, greedy.GreedyConfig)
     register("task_planner", "dp", dp.DpPlanner, dp.DpConfig)
@@ -18,4 +18,3 @@ def register_components(register):
     register("task_planner", "minizinc_automaton", minizinc_models.MiniZincAutomatonPlanner,
              minizinc_models.MiniZincConfig)
     register("task_planner", "lns", lns.LnsPlanner, lns.LnsConfig)
-    runners.register_runners(register)

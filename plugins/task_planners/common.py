@@ -24,8 +24,9 @@ def greedy_route(instance: RoutingInstance) -> list[int]:
     nearest unvisited waste while the robot has room, else to the nearest collector; from a collector
     to the nearest waste; after the last waste, to the nearest collector. Ties: the lowest index."""
     d, k, cap = instance.distance, instance.n_wastes, instance.cap
-    to_waste = np.array(d[:, 1:k + 1])  # writable copy; a visited waste's column becomes inf
+    to_waste = np.array(d[:, 1:k + 1])  # writable copy; a collected waste's column becomes inf
     nearest_collector = k + 1 + np.argmin(d[:, k + 1:], axis=1)
+    collected = np.zeros(k, dtype=bool)
     route, here, load = [], 0, 0
     for _ in range(k):
         if load == cap:
@@ -33,7 +34,10 @@ def greedy_route(instance: RoutingInstance) -> list[int]:
             route.append(here)
             load = 0
         nxt = int(np.argmin(to_waste[here]))
+        if collected[nxt]:  # only where real distances are inf too: never pick a collected waste twice
+            nxt = int(np.flatnonzero(~collected)[0])
         to_waste[:, nxt] = np.inf
+        collected[nxt] = True
         here = nxt + 1
         route.append(here)
         load += 1
@@ -47,15 +51,32 @@ def route_arcs(route: Sequence[int]) -> list[tuple[int, int]]:
     return list(zip(path, path[1:])) + [(path[-1], END)]
 
 
-def check_time_limit(time_limit: float) -> float:
+#: Longest time limit accepted (seconds, about 11.6 days): beyond it solvers' own clocks overflow
+#: (MiniZinc's ``timedelta``), and no experiment here needs it.
+MAX_TIME_LIMIT = 1e6
+
+
+def check_time_limit(time_limit: float, where: str = "time_limit") -> float:
+    """Seconds as a float; ``UserError`` unless a finite number in ``[0, MAX_TIME_LIMIT]`` (not a bool or string)."""
+    ok = isinstance(time_limit, (int, float, np.integer, np.floating)) and not isinstance(time_limit, (bool, np.bool_))
     try:
-        seconds = float(time_limit)
-    except (TypeError, ValueError):
-        seconds = math.nan
-    if isinstance(time_limit, bool) or not math.isfinite(seconds) or seconds < 0:
-        raise UserError(f"time_limit must be a non-negative number of seconds, got {time_limit!r}")
+        seconds = float(time_limit) if ok else math.nan
+    except OverflowError:
+        seconds = math.inf
+    if not math.isfinite(seconds) or seconds < 0:
+        raise UserError(f"{where} must be a non-negative number of seconds, got {time_limit!r}")
+    if seconds > MAX_TIME_LIMIT:
+        raise UserError(f"{where} = {seconds:.3g} s is more than the {MAX_TIME_LIMIT:g} s (11.6 days) a planner may be given")
     return seconds
 
+
+def solve_seed(rng: np.random.Generator) -> int:
+    """The seed of every solve of a planner, drawn once from the generator ``build`` gives it (spawned
+    from the run's seed by the planner's config path): two solves of one instance search alike, and
+    another run seed searches differently. 31 bits, as CP-SAT's ``random_seed`` takes."""
+    if not isinstance(rng, np.random.Generator):
+        raise TypeError(f"rng must be a numpy Generator, got {type(rng).__name__}")
+    return int(rng.integers(0, 2**31 - 1))
 
 
 def check_resolution(resolution: float) -> float:
@@ -79,6 +100,8 @@ class AnytimePlanner(TaskPlanner):
 
     ``time_limit == 0`` returns the greedy plan marked not optimal. Subclasses implement ``improve``,
     which offers routes to the recorder and returns True only when it proved the best one optimal.
+    ``improve`` keeps to ``recorder.deadline(time_limit)`` with everything it does, building models
+    included; what it gave up for lack of time it says with ``recorder.note`` (the plan's ``notes``).
     """
 
     def solve(self, instance: RoutingInstance, time_limit: float,

@@ -20,11 +20,14 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import numpy as np
 from ortools.sat.python import cp_model
 
 from framework.routing import RoutingInstance
 from plugins.task_planners.common import END
-from plugins.task_planners.cpsat_base import BuiltModel, CpSatConfig, CpSatPlanner, Neighbourhood, ValueFn
+from plugins.task_planners.cpsat_base import (
+    TABLE_LOAD_SECONDS_PER_ROW, BuiltModel, CpSatConfig, CpSatPlanner, Neighbourhood, ValueFn,
+)
 
 
 def link_table(cost, k: int, n_collectors: int) -> list[tuple[int, int, int]]:
@@ -49,10 +52,11 @@ def min_path_length(k: int, cap: int) -> int:
 
 
 class AutomatonModel(BuiltModel):
-    def __init__(self, instance: RoutingInstance, resolution: float):
-        super().__init__(instance, resolution)
+    def __init__(self, instance: RoutingInstance, resolution: float, deadline: float = float("inf")):
+        super().__init__(instance, resolution, deadline)
         m, c = self.model, self.cost
-        k, n_col, cap = instance.n_wastes, instance.n_collectors, instance.cap
+        k, n_col = instance.n_wastes, instance.n_collectors
+        cap = min(instance.cap, k)  # a load above K never occurs; keeps the capa table K-sized
         self.k, self.n = k, 2 * k + 1
         N, V = self.n, k + n_col  # values 0..V
         wastes = range(1, k + 1)
@@ -66,14 +70,18 @@ class AutomatonModel(BuiltModel):
         m.AddElement(self.node[1], [0, *(int(c[0, w]) for w in range(1, V + 1))], self.cost_var[0])
 
         link, capa = link_table(c, k, n_col), capa_table(k, n_col, cap)
+        self.table_rows = (N - 2) * len(link) + (N - 1) * len(capa)
+        self.on_time()
         for i in range(1, N - 1):
             m.AddAllowedAssignments([self.node[i], self.cost_var[i], self.node[i + 1]], link)
+            self.on_time()
         for i in range(N - 1):
             m.AddAllowedAssignments([self.cap[i], self.node[i + 1], self.cap[i + 1]], capa)
 
         # Occurrence (3.15) through indicators is[i][v] <=> Node[i] == v.
         self.is_ = [None] + [[m.NewBoolVar(f"is{i}_{v}") for v in range(V + 1)] for i in range(1, N)]
         for i in range(1, N):
+            self.on_time()
             m.AddExactlyOne(self.is_[i])
             for v in range(V + 1):
                 m.Add(self.node[i] == v).OnlyEnforceIf(self.is_[i][v])
@@ -86,8 +94,9 @@ class AutomatonModel(BuiltModel):
         m.Add(last_index == N - 1 - self.dummies)
         m.AddElement(last_index, self.node, self.last_node)  # (3.16), and it is a collector
 
-        m.Minimize(sum(self.cost_var))  # (3.18)
+        m.Minimize(cp_model.LinearExpr.Sum(self.cost_var))  # (3.18)
         m.AddDecisionStrategy(self.node[1:], cp_model.CHOOSE_MIN_DOMAIN_SIZE, cp_model.SELECT_MIN_VALUE)
+        self.on_time()
 
     def arc_used(self, a: int, b: int) -> list[list]:
         N = self.n
@@ -125,8 +134,6 @@ class AutomatonModel(BuiltModel):
         m.AddHint(self.last_index, len(route))
 
 
-#: Measured CP-SAT load time per link-table row (100 + 5 wastes: 2.2M rows, 27-45 s on this machine).
-TABLE_LOAD_SECONDS_PER_ROW = 1.5e-5
 
 DUMMY, TARGET = -1, -2  # window-model values besides matrix indices (0 is the start there)
 
@@ -138,9 +145,11 @@ class WindowModel(BuiltModel):
     structure and the load the fixed parts impose at both ends. Far smaller than the whole model.
     """
 
-    def __init__(self, instance: RoutingInstance, resolution: float, move: Neighbourhood):
-        super().__init__(instance, resolution)
-        m, c, k, cap = self.model, self.cost, instance.n_wastes, instance.cap
+    def __init__(self, instance: RoutingInstance, resolution: float, move: Neighbourhood,
+                 deadline: float = float("inf")):
+        super().__init__(instance, resolution, deadline)
+        m, c, k = self.model, self.cost, instance.n_wastes
+        cap = min(instance.cap, k)
         self.move, self.k = move, k
         prefix, suffix = move.prefix, move.suffix
         p, s = prefix[-1], suffix[0]
@@ -172,12 +181,14 @@ class WindowModel(BuiltModel):
         capa += ([(l, TARGET, l + 1) for l in range(room)] if s != END and s <= k
                  else [(l, TARGET, 0) for l in range(cap + 1)])
         M = 2 * len(R) + 2
+        self.table_rows = M * (len(link) + len(capa))
         top = int(c.max())
         self.node = [m.NewConstant(p)] + [m.NewIntVarFromDomain(cp_model.Domain.FromValues(values), f"n{j}")
                                           for j in range(1, M + 1)]
         self.load = [m.NewConstant(load)] + [m.NewIntVar(0, cap, f"l{j}") for j in range(1, M + 1)]
         self.cost_var = [m.NewIntVar(0, top, f"q{j}") for j in range(M)]
         for j in range(M):
+            self.on_time()
             m.AddAllowedAssignments([self.node[j], self.cost_var[j], self.node[j + 1]], link)
             m.AddAllowedAssignments([self.load[j], self.node[j + 1], self.load[j + 1]], capa)
         self.values = values
@@ -188,9 +199,10 @@ class WindowModel(BuiltModel):
                 m.Add(self.node[j] == v).OnlyEnforceIf(lit)
         for v in [*R, TARGET]:
             m.AddExactlyOne([self.is_[j][v] for j in range(1, M + 1)])
-        m.Minimize(sum(self.cost_var))
+        m.Minimize(cp_model.LinearExpr.Sum(self.cost_var))
         m.AddDecisionStrategy(self.node[1:], cp_model.CHOOSE_MIN_DOMAIN_SIZE, cp_model.SELECT_MIN_VALUE)
         self.gap_s = s
+        self.on_time()
 
     def _inner(self, value: ValueFn) -> list[int]:
         out = []
@@ -233,26 +245,31 @@ class AutomatonConfig(CpSatConfig):
 class AutomatonPlanner(CpSatPlanner):
     """The thesis' automaton model (eq. 3.13-3.22) in CP-SAT: tables, cardinality, min-dom search."""
 
-    def __init__(self, num_workers: int = 1, seed: int = 0, resolution: float = 100000.0, log: bool = False,
-                 fixed_search: bool = False):
-        super().__init__(num_workers, seed, resolution, log)
-        self.fixed_search = fixed_search
+    label, formulation = "cpsat_automaton", "automaton"
+
+    def __init__(self, num_workers: int, resolution: float, log: bool, fixed_search: bool, rng: np.random.Generator):
+        super().__init__(num_workers, resolution, log, rng)
+        self.fixed_search = bool(fixed_search)
 
     def improve(self, instance: RoutingInstance, recorder, time_limit: float) -> bool:
         # CP-SAT expands the 2K link tables (about (K+L)^2 rows each) before it can be interrupted:
         # about 100+5 wastes take 30-45 s there. Where that alone would overrun the limit, keep greedy.
         rows = 2 * instance.n_wastes * (instance.n_wastes + instance.n_collectors) ** 2
         if rows * TABLE_LOAD_SECONDS_PER_ROW > recorder.remaining(time_limit):
+            recorder.note(f"{self.label}: loading its {rows:.3g} table rows would take about "
+                          f"{rows * TABLE_LOAD_SECONDS_PER_ROW:.0f} s, more than the time limit of {time_limit:g} s; "
+                          "the model was not built (the plan is the incumbent)")
             return False
         return super().improve(instance, recorder, time_limit)
 
-    def build(self, instance: RoutingInstance, move: Neighbourhood | None = None) -> BuiltModel:
+    def build(self, instance: RoutingInstance, move: Neighbourhood | None = None,
+              deadline: float = float("inf")) -> BuiltModel:
         if move is None:
-            return AutomatonModel(instance, self.resolution)
-        return WindowModel(instance, self.resolution, move)
+            return AutomatonModel(instance, self.resolution, deadline)
+        return WindowModel(instance, self.resolution, move, deadline)
 
-    def solver(self, time_limit: float) -> cp_model.CpSolver:
-        solver = super().solver(time_limit)
+    def make_solver(self, time_limit: float) -> cp_model.CpSolver:
+        solver = super().make_solver(time_limit)
         if self.fixed_search:
             solver.parameters.search_branching = cp_model.FIXED_SEARCH
         return solver

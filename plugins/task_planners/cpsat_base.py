@@ -5,29 +5,94 @@ A model class turns an instance (and, for the LNS, a set of arcs that must stay 
 decoding of a solver assignment into a route. ``CpSatPlanner.search`` runs it anytime: the incumbent
 route as a complete hint (so the first CP-SAT solution is never worse than the greedy plan), every
 solution decoded, checked and offered, until the time limit or a proof of optimality.
+
+Time: a model is built against the same deadline as the search (``BuiltModel.on_time`` in its loops
+raises ``ModelTimeout``), so a model too large to build in time leaves the incumbent and a note in
+the plan instead of overrunning the limit. Interrupts: every solver is created with
+``catch_sigint_signal = False`` and runs in a worker thread while the calling thread waits, so a
+Ctrl-C (or any exception a signal handler raises) reaches the caller promptly and stops the search;
+CP-SAT never turns it into a normal, cut-short result.
 """
 
 from __future__ import annotations
 
+import threading
+import time
 from abc import abstractmethod
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
+import numpy as np
 from ortools.sat.python import cp_model
 
+from framework.errors import ComponentError
 from framework.routing import AnytimeRecorder, RoutingInstance, integer_distances
-from plugins.task_planners.common import END, AnytimePlanner, check_resolution, route_arcs
+from plugins.task_planners.common import END, AnytimePlanner, check_resolution, route_arcs, solve_seed
 
 Arc = tuple[int, int]
 ValueFn = Callable[[cp_model.IntVar], int]
+
+#: Seconds CP-SAT spends loading and presolving one constraint before it first looks at its clock
+#: (measured 5-15 us on the models here, up to 27 us on a loaded machine): a solve that could not even
+#: load in the time left is not started, since CP-SAT would overrun its ``max_time_in_seconds``.
+LOAD_SECONDS_PER_CONSTRAINT = 1.5e-5
+#: The same per row of a table constraint (the automaton model; 100 + 5 wastes: 2.2M rows, 27-45 s).
+TABLE_LOAD_SECONDS_PER_ROW = 1.5e-5
+#: Seconds an interrupted search is given to stop before the interrupt is raised anyway.
+STOP_GRACE_S = 2.0
 
 
 @dataclass
 class CpSatConfig:
     num_workers: int = 1          # CP-SAT search workers; 1 is deterministic up to the time limit
-    seed: int = 0                 # CP-SAT random seed
     resolution: float = 100000.0  # the longest arc in integer units (framework.routing.integer_distances)
     log: bool = False             # CP-SAT's search log on stdout
+
+
+class ModelTimeout(Exception):
+    """The model could not be built before its deadline (the caller keeps its incumbent and says so)."""
+
+
+def check_num_workers(num_workers: int) -> int:
+    from framework.errors import ConfigError
+
+    if isinstance(num_workers, bool) or not isinstance(num_workers, int) or not 1 <= num_workers <= 256:
+        raise ConfigError(f"num_workers must be an integer in 1..256, got {num_workers!r}")
+    return num_workers
+
+
+def run_solver(solver: cp_model.CpSolver, model: cp_model.CpModel,
+               callback: cp_model.CpSolverSolutionCallback | None = None):
+    """``solver.Solve(model, callback)`` in a worker thread, the caller waiting interruptibly.
+
+    CP-SAT holds the calling thread inside C++ for the whole search, where Python cannot raise
+    ``KeyboardInterrupt``. Here the caller waits in short ``join``s instead; on any exception there
+    (Ctrl-C, a SIGTERM turned into an exception) the search is stopped and the exception re-raised.
+    """
+    outcome: dict[str, object] = {}
+
+    def target() -> None:
+        try:
+            outcome["status"] = solver.Solve(model, callback)
+        except BaseException as error:  # re-raised in the caller
+            outcome["error"] = error
+
+    worker = threading.Thread(target=target, name="cp-sat", daemon=True)
+    worker.start()
+    try:
+        while worker.is_alive():
+            worker.join(0.05)
+    except BaseException:
+        # StopSearch before Solve started is lost: repeat until it ends. A phase CP-SAT cannot leave
+        # (loading a huge table) is not waited for beyond a grace period: the interrupt comes first.
+        grace = time.monotonic() + STOP_GRACE_S
+        while worker.is_alive() and time.monotonic() < grace:
+            solver.StopSearch()
+            worker.join(0.05)
+        raise
+    if "error" in outcome:
+        raise outcome["error"]  # type: ignore[misc]
+    return outcome["status"]  # type: ignore[return-value]
 
 
 @dataclass(frozen=True)
@@ -67,12 +132,29 @@ class Neighbourhood:
 
 
 class BuiltModel:
-    """A CP-SAT model of one instance: subclasses fill ``model`` and implement the three methods."""
+    """A CP-SAT model of one instance: subclasses fill ``model`` and implement the three methods.
 
-    def __init__(self, instance: RoutingInstance, resolution: float):
+    Their constructors call ``on_time()`` inside every loop that grows with the instance, so that a
+    model whose building would outlast ``deadline`` (a ``time.perf_counter()`` value) stops early.
+    """
+
+    def __init__(self, instance: RoutingInstance, resolution: float, deadline: float = float("inf")):
         self.instance = instance
+        self.deadline = deadline
         self.cost, self.scale = integer_distances(instance, resolution)
         self.model = cp_model.CpModel()
+
+    table_rows = 0  # rows of its table constraints, for load_seconds
+
+    def on_time(self) -> None:
+        """``ModelTimeout`` once the deadline has passed."""
+        if time.perf_counter() > self.deadline:
+            raise ModelTimeout(f"{type(self).__name__} of {self.instance.n_wastes} wastes was not built in time")
+
+    def load_seconds(self) -> float:
+        """About how long CP-SAT takes to load this model before its time limit applies."""
+        return (LOAD_SECONDS_PER_CONSTRAINT * len(self.model.Proto().constraints)
+                + TABLE_LOAD_SECONDS_PER_ROW * self.table_rows)
 
     @abstractmethod
     def decode(self, value: ValueFn) -> list[int] | None:
@@ -122,34 +204,50 @@ class _Callback(cp_model.CpSolverSolutionCallback):
 class CpSatPlanner(AnytimePlanner):
     """A CP-SAT model searched anytime from the greedy plan (``improve``) or inside the LNS (``search``)."""
 
-    def __init__(self, num_workers: int = 1, seed: int = 0, resolution: float = 100000.0, log: bool = False):
-        self.num_workers, self.seed, self.log = num_workers, seed, log
+    family, backend, exact = "cp", "cp-sat", True
+
+    def __init__(self, num_workers: int, resolution: float, log: bool, rng: np.random.Generator):
+        self.num_workers, self.log = check_num_workers(num_workers), bool(log)
         self.resolution = check_resolution(resolution)
+        self.seed = solve_seed(rng)  # CP-SAT's random_seed in every solve
 
     @abstractmethod
-    def build(self, instance: RoutingInstance, move: Neighbourhood | None = None) -> BuiltModel:
-        """The model of the instance, or of the completions of ``move`` (its kept arcs fixed)."""
+    def build(self, instance: RoutingInstance, move: Neighbourhood | None = None,
+              deadline: float = float("inf")) -> BuiltModel:
+        """The model of the instance, or of the completions of ``move`` (its kept arcs fixed);
+        ``ModelTimeout`` where it cannot be built before ``deadline``."""
 
     def improve(self, instance: RoutingInstance, recorder: AnytimeRecorder, time_limit: float) -> bool:
         best = recorder.best_indices()
-        return self.search(instance, lambda: recorder.remaining(time_limit), best, recorder.offer)
+        try:
+            return self.search(instance, lambda: recorder.remaining(time_limit), best, recorder.offer,
+                               deadline=recorder.deadline(time_limit))
+        except ModelTimeout:
+            recorder.note(f"{self.label}: the model could not be built and loaded within the time limit of "
+                          f"{time_limit:g} s (the plan is the incumbent)")
+            return False
 
-    def solver(self, time_limit: float) -> cp_model.CpSolver:
+    def make_solver(self, time_limit: float) -> cp_model.CpSolver:
         solver = cp_model.CpSolver()
         solver.parameters.max_time_in_seconds = max(time_limit, 1e-3)
         solver.parameters.num_workers = self.num_workers
         solver.parameters.random_seed = self.seed
         solver.parameters.log_search_progress = self.log
+        solver.parameters.catch_sigint_signal = False  # Ctrl-C is the caller's (run_solver), never a result
         return solver
 
     def search(self, instance: RoutingInstance, remaining: Callable[[], float], hint: Sequence[int] | None,
                on_route: Callable[[list[int]], object], move: Neighbourhood | None = None,
-               differ: bool = False) -> bool:
+               differ: bool = False, deadline: float | None = None) -> bool:
         """Solve (re-solving after cuts where the model needs them) while ``remaining() > 0``; every
         route found goes to ``on_route``. With ``move``, only its completions; with ``differ`` too,
         not the removed path itself (then ``hint`` should be None). True when the last solve proved
-        its route optimal (within ``move``). False also when there is no such route."""
-        built = self.build(instance, move)
+        its route optimal (within ``move``). False also when there is no such route, or no solution
+        within the time. ``ModelTimeout`` when the model cannot be built before ``deadline`` (by
+        default ``remaining()`` from now); ``ComponentError`` when CP-SAT calls the model invalid."""
+        if deadline is None:
+            deadline = time.perf_counter() + remaining()
+        built = self.build(instance, move, deadline)
         if move is not None and differ:
             built.forbid_together(move.removed_arcs)
         latest = [list(hint) if hint is not None else None]
@@ -159,21 +257,28 @@ class CpSatPlanner(AnytimePlanner):
             on_route(route)
 
         while remaining() > 1e-3:
+            if remaining() < built.load_seconds():
+                raise ModelTimeout(f"no time left to load the model of {instance.n_wastes} wastes into CP-SAT")
             hint = latest[0]
             built.model.ClearHints()
             if hint is not None:
                 built.hint(hint)
+            built.on_time()
             callback = _Callback(built, found)
-            solver = self.solver(remaining())
+            solver = self.make_solver(remaining())
             if move is not None:  # an LNS repair: most of the route is fixed, presolve probing costs more than it saves
                 solver.parameters.cp_model_probing_level = 0
-            status = solver.Solve(built.model, callback)
+            status = run_solver(solver, built.model, callback)
             if callback.error is not None:
                 raise callback.error
             if status == cp_model.INFEASIBLE:
                 return False  # only with fixed arcs that admit no route (never for a plain instance)
+            if status == cp_model.UNKNOWN:
+                return False  # the time ran out before a solution (a short LNS slice, a large model)
             if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
-                return False
+                why = built.model.Validate() or solver.SolutionInfo() or "no reason given"
+                raise ComponentError(f"{self.label}: CP-SAT answered {solver.StatusName(status)} for the model of "
+                                     f"{instance.name} ({why}); a bug in the model, not in the instance")
             route = built.decode(solver.Value)
             if route is not None:
                 found(route)

@@ -14,6 +14,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+from ortools.sat.python import cp_model
 
 from framework.routing import RoutingInstance
 from plugins.task_planners.common import END
@@ -21,8 +22,9 @@ from plugins.task_planners.cpsat_base import Arc, BuiltModel, CpSatConfig, CpSat
 
 
 class CircuitModel(BuiltModel):
-    def __init__(self, instance: RoutingInstance, resolution: float, fixed_arcs: Sequence[Arc]):
-        super().__init__(instance, resolution)
+    def __init__(self, instance: RoutingInstance, resolution: float, fixed_arcs: Sequence[Arc],
+                 deadline: float = float("inf")):
+        super().__init__(instance, resolution, deadline)
         m, c, k, cap = self.model, self.cost, instance.n_wastes, instance.cap
         self.k = k
         W = range(1, k + 1)
@@ -35,12 +37,14 @@ class CircuitModel(BuiltModel):
         self.first = {w: m.NewBoolVar(f"first{w}") for w in W}  # hub -> w
         self.last = {w: m.NewBoolVar(f"last{w}") for w in W}    # w -> collector -> end
         self.arc, self.via = {}, {}
-        arcs, terms = [], []
+        arcs, lits, weights = [], [], []
         for w in W:
             arcs += [(0, w, self.first[w]), (w, 0, self.last[w])]
             m.Add(self.load[w] == 1).OnlyEnforceIf(self.first[w])
-            terms += [int(c[0, w]) * self.first[w], int(self.end_cost[w - 1]) * self.last[w]]
+            lits += [self.first[w], self.last[w]]
+            weights += [int(c[0, w]), int(self.end_cost[w - 1])]
         for u in W:
+            self.on_time()
             for v in W:
                 if u == v:
                     continue
@@ -51,12 +55,15 @@ class CircuitModel(BuiltModel):
                 m.Add(self.load[v] == 1).OnlyEnforceIf(y)
                 m.Add(self.load[v] == self.load[u] + 1).OnlyEnforceIf([x, y.Not()])
                 direct, via = int(c[u, v]), int(self.via_cost[u - 1, v - 1])
-                terms += [direct * x, (via - direct) * y]
+                lits += [x, y]
+                weights += [direct, via - direct]
+        self.on_time()
         m.AddCircuit(arcs)
         # Redundant: at least ceil(K / cap) trips, i.e. that many reloads counting the last one.
-        m.Add(sum(self.via.values()) + 1 >= -(-k // cap))
-        m.Minimize(sum(terms))
+        m.Add(cp_model.LinearExpr.Sum(list(self.via.values())) + 1 >= -(-k // cap))
+        m.Minimize(cp_model.LinearExpr.WeightedSum(lits, weights))
         self._fix(fixed_arcs)
+        self.on_time()
 
     def _fix(self, fixed_arcs: Sequence[Arc]) -> None:
         k, m = self.k, self.model
@@ -122,8 +129,11 @@ class CircuitModel(BuiltModel):
 class CircuitPlanner(CpSatPlanner):
     """CP-SAT circuit over the wastes with best-collector reload arcs; exact, anytime (fastest exact)."""
 
-    def build(self, instance: RoutingInstance, move: Neighbourhood | None = None) -> CircuitModel:
-        return CircuitModel(instance, self.resolution, move.kept_arcs if move else ())
+    label, formulation = "cpsat_circuit", "circuit"
+
+    def build(self, instance: RoutingInstance, move: Neighbourhood | None = None,
+              deadline: float = float("inf")) -> CircuitModel:
+        return CircuitModel(instance, self.resolution, move.kept_arcs if move else (), deadline)
 
 
 CircuitConfig = CpSatConfig

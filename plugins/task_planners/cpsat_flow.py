@@ -14,6 +14,8 @@ from __future__ import annotations
 from collections import defaultdict
 from collections.abc import Sequence
 
+from ortools.sat.python import cp_model
+
 from framework.routing import RoutingInstance
 from plugins.task_planners.common import END, require_symmetric_wastes
 from plugins.task_planners.cpsat_base import Arc, BuiltModel, CpSatConfig, CpSatPlanner, Neighbourhood, ValueFn
@@ -82,8 +84,9 @@ def flow_route(k: int, used: Sequence[tuple[int, int]]) -> list[int] | None:
 
 
 class FlowModel(BuiltModel):
-    def __init__(self, instance: RoutingInstance, resolution: float, fixed_arcs: Sequence[Arc]):
-        super().__init__(instance, resolution)
+    def __init__(self, instance: RoutingInstance, resolution: float, fixed_arcs: Sequence[Arc],
+                 deadline: float = float("inf")):
+        super().__init__(instance, resolution, deadline)
         m, c, k, cap = self.model, self.cost, instance.n_wastes, instance.cap
         require_symmetric_wastes(c, k, "cpsat_flow")
         self.k = k
@@ -103,6 +106,7 @@ class FlowModel(BuiltModel):
         for j in C:                                                  # (3.2)
             m.Add(sum(self.into[j, w] for w in W) + self.end[j] == sum(self.out[w, j] for w in W))
         for w in W:
+            self.on_time()
             ins = [self.start[w], *(self.into[j, w] for j in C)]
             outs = [self.out[w, j] for j in C]
             m.Add(sum(ins) + sum(outs) + sum(incident(w)) == 2)      # (3.3)
@@ -111,22 +115,24 @@ class FlowModel(BuiltModel):
             for lit in ins:                                          # (3.8)
                 m.Add(self.load[w] == 1).OnlyEnforceIf(lit)
         for (u, v), x in self.edge.items():                          # (3.10): |C_u - C_v| = 1
+            if v == u + 1:
+                self.on_time()
             up = m.NewBoolVar(f"up{u}_{v}")
             m.Add(self.load[v] == self.load[u] + 1).OnlyEnforceIf([x, up])
             m.Add(self.load[u] == self.load[v] + 1).OnlyEnforceIf([x, up.Not()])
         for w in W:                                                  # (3.9): u and v on both sides of w
-            for u in W:
+            for u in W:                                              # (about K^3 / 2: the bulk of the build)
+                self.on_time()
                 for v in W:
                     if u < v and w not in (u, v):
                         m.Add(self.load[u] != self.load[v]).OnlyEnforceIf([self._e(u, w), self._e(w, v)])
-        m.Minimize(                                                  # (3.12)
-            sum(int(c[0, w]) * x for w, x in self.start.items())
-            + sum(int(c[u, v]) * x for (u, v), x in self.edge.items())
-            + sum(int(c[w, j]) * x for (w, j), x in self.out.items())
-            + sum(int(c[j, w]) * x for (j, w), x in self.into.items())
-        )
+        self.on_time()
+        terms = [(x, c[0, w]) for w, x in self.start.items()] + [(x, c[u, v]) for (u, v), x in self.edge.items()]
+        terms += [(x, c[w, j]) for (w, j), x in self.out.items()] + [(x, c[j, w]) for (j, w), x in self.into.items()]
+        m.Minimize(cp_model.LinearExpr.WeightedSum([x for x, _ in terms], [int(q) for _, q in terms]))  # (3.12)
         for a, b in fixed_arcs:
             m.Add(self._arc_var(a, b) == 1)
+        self.on_time()
 
     def _e(self, u: int, v: int):
         return self.edge[min(u, v), max(u, v)]
@@ -189,8 +195,11 @@ class FlowModel(BuiltModel):
 class FlowPlanner(CpSatPlanner):
     """The thesis' network-flow model (eq. 3.1-3.12) in CP-SAT with lazily added sub-tour cuts."""
 
-    def build(self, instance: RoutingInstance, move: Neighbourhood | None = None) -> FlowModel:
-        return FlowModel(instance, self.resolution, move.kept_arcs if move else ())
+    label, formulation = "cpsat_flow", "flow"
+
+    def build(self, instance: RoutingInstance, move: Neighbourhood | None = None,
+              deadline: float = float("inf")) -> FlowModel:
+        return FlowModel(instance, self.resolution, move.kept_arcs if move else (), deadline)
 
 
 FlowConfig = CpSatConfig

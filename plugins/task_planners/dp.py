@@ -9,30 +9,30 @@ this enumerates every route. Time ``O(2^K K^2 cap)``, memory ``2^K K cap`` float
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numba
 import numpy as np
 
-from framework.errors import UserError
+from framework.errors import ConfigError, UserError
 from framework.routing import AnytimeRecorder, RoutingInstance
 from plugins.task_planners.common import AnytimePlanner
 from plugins.task_planners.local_search import reload_tables
 
 
 @numba.njit(cache=True)
-def _fill(direct, via, start, min_in, min_end, cap, bound):
-    """``f[S, j, l-1]``; states whose cost plus a lower bound on the rest reaches ``bound`` are not
-    expanded (the bound is each uncollected waste's cheapest way in, plus the cheapest end), nor is
-    a state dominated by the same ``(S, j)`` with a smaller load."""
-    k = direct.shape[0]
-    f = np.full((1 << k, k, cap), np.inf)
+def _fill(f, s_from, s_to, direct, via, min_in, min_end, bound):
+    """Expand the subsets ``s_from <= S < s_to`` of ``f[S, j, l-1]`` (every transition goes to a
+    larger subset, so ranges in increasing order make the whole DP); states whose cost plus a lower
+    bound on the rest reaches ``bound`` are not expanded (the bound is each uncollected waste's
+    cheapest way in, plus the cheapest end), nor is a state dominated by the same ``(S, j)`` with a
+    smaller load."""
+    k, cap = f.shape[1], f.shape[2]
     total_in = 0.0
     for j in range(k):
         total_in += min_in[j]
-    for j in range(k):
-        f[1 << j, j, 0] = start[j]
-    for s in range(1, 1 << k):
+    for s in range(s_from, s_to):
         rest = total_in
         for n in range(k):
             if (s >> n) & 1:
@@ -57,14 +57,26 @@ def _fill(direct, via, start, min_in, min_end, cap, bound):
                     c = v + via[j, n]
                     if c < f[t, n, 0]:
                         f[t, n, 0] = c
-    return f
 
 
-def dp_route(instance: RoutingInstance, max_states: float = 2e7, bound: float = np.inf) -> list[int] | None:
+class DpTimeout(Exception):
+    """The DP did not finish before its deadline."""
+
+
+#: Transitions (state x next waste) per slice of the compiled fill between two looks at the clock.
+SLICE_TRANSITIONS = 2_000_000
+#: Seconds to allocate and fill one state (8 bytes; page faults included), which nothing can interrupt:
+#: measured 1.2e-8 (2e7 states 0.27 s, 1e8 states 1.2 s).
+ALLOC_SECONDS_PER_STATE = 1.2e-8
+
+
+def dp_route(instance: RoutingInstance, max_states: float, bound: float = np.inf,
+             deadline: float = np.inf) -> list[int] | None:
     """An optimal route (matrix indices); ``UserError`` when ``2^K K cap`` exceeds ``max_states``.
 
     With a finite ``bound`` (the cost of a known route, slightly inflated), states that cannot lead
     below it are pruned: the result is an optimal route if one costs less than ``bound``, else None.
+    ``DpTimeout`` once ``time.perf_counter()`` passes ``deadline`` (checked every few milliseconds).
     """
     k, cap = instance.n_wastes, instance.cap
     cap = min(cap, k)  # a load above K never occurs
@@ -76,7 +88,16 @@ def dp_route(instance: RoutingInstance, max_states: float = 2e7, bound: float = 
     start, direct, via, via_c, end, end_c = reload_tables(instance)
     min_in = np.minimum(np.minimum(np.where(np.eye(k, dtype=bool), np.inf, direct).min(0),
                                    np.where(np.eye(k, dtype=bool), np.inf, via).min(0)), start)
-    f = _fill(direct, via, start, min_in, float(end.min()), cap, float(bound))
+    if time.perf_counter() + states * ALLOC_SECONDS_PER_STATE > deadline:
+        raise DpTimeout  # the table alone could not be allocated in time
+    f = np.full((1 << k, k, cap), np.inf)
+    for j in range(k):
+        f[1 << j, j, 0] = start[j]
+    step = max(1, SLICE_TRANSITIONS // (k * k * cap))
+    for s_from in range(1, 1 << k, step):
+        if time.perf_counter() > deadline:
+            raise DpTimeout
+        _fill(f, s_from, min(s_from + step, 1 << k), direct, via, min_in, float(end.min()), float(bound))
 
     full = (1 << k) - 1
     totals = f[full] + end[:, None]
@@ -111,11 +132,21 @@ class DpConfig:
 
 
 class DpPlanner(AnytimePlanner):
-    """Exact subset DP (numba): optimal for small instances; ignores the time limit once started."""
+    """Exact subset DP (numba): optimal for small instances; the greedy plan if it cannot finish in time."""
 
-    def __init__(self, max_states: float = 2e7):
+    label, family, backend, exact = "dp", "dp", "numba", True
+
+    def __init__(self, max_states: float):
+        if isinstance(max_states, bool) or not isinstance(max_states, (int, float)) or not 0 <= max_states <= 1e10:
+            raise ConfigError(f"dp: max_states must be a number of states in [0, 1e10], got {max_states!r}")
         self.max_states = max_states
 
     def improve(self, instance: RoutingInstance, recorder: AnytimeRecorder, time_limit: float) -> bool:
-        recorder.offer(dp_route(instance, self.max_states))
+        try:
+            route = dp_route(instance, self.max_states, deadline=recorder.deadline(time_limit))
+        except DpTimeout:
+            recorder.note(f"dp: the subset DP did not finish within the time limit of {time_limit:g} s "
+                          "(the plan is the greedy one)")
+            return False
+        recorder.offer(route)
         return True

@@ -16,5 +16,7 @@ class GreedyConfig:
 class GreedyPlanner(AnytimePlanner):
     """Nearest waste while there is room, else nearest collector; one plan, never claimed optimal."""
 
+    label, family = "greedy", "heuristic"
+
     def improve(self, instance: RoutingInstance, recorder: AnytimeRecorder, time_limit: float) -> bool:
         return False

@@ -15,11 +15,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from framework.errors import ConfigError
 from framework.routing import AnytimeRecorder, RoutingInstance
-from plugins.task_planners.common import AnytimePlanner
+from plugins.task_planners.common import AnytimePlanner, check_resolution
 from plugins.task_planners.cpsat_circuit import CircuitPlanner
-from plugins.task_planners.dp import dp_route
+from plugins.task_planners.dp import ALLOC_SECONDS_PER_STATE, DpTimeout, dp_route
 from plugins.task_planners.local_search import iterated_local_search
 
 #: Seconds per DP transition (state x next waste), measured with the numba kernel; used only to choose.
@@ -35,20 +37,30 @@ class HybridConfig:
     ls_share: float = 0.2        # share of the limit for the local search before CP-SAT
     ls_only_above: int = 30      # more wastes than this: local search only
     num_workers: int = 1         # CP-SAT workers of the circuit model
-    seed: int = 0
     resolution: float = 100000.0
 
 
 class HybridPlanner(AnytimePlanner):
     """Subset DP when it fits, else iterated local search then the CP-SAT circuit model (anytime)."""
 
-    def __init__(self, max_states: float = 2e7, proof_max_states: float = 2e8, ls_share: float = 0.2,
-                 ls_only_above: int = 30, num_workers: int = 1, seed: int = 0, resolution: float = 100000.0):
-        if not 0 <= ls_share <= 1:
+    label, family, exact = "hybrid", "hybrid", True
+
+    def __init__(self, max_states: float, proof_max_states: float, ls_share: float, ls_only_above: int,
+                 num_workers: int, resolution: float, rng: np.random.Generator):
+        if isinstance(ls_share, bool) or not isinstance(ls_share, (int, float)) or not 0 <= ls_share <= 1:
             raise ConfigError(f"hybrid: ls_share is a share of the time limit, 0..1, got {ls_share}")
-        self.max_states, self.ls_share, self.ls_only_above, self.seed = max_states, ls_share, ls_only_above, seed
+        for name, value in (("max_states", max_states), ("proof_max_states", proof_max_states)):
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value <= 1e10:
+                raise ConfigError(f"hybrid: {name} must be a number of states in [0, 1e10], got {value!r}")
+        self.max_states, self.ls_share, self.ls_only_above = max_states, ls_share, ls_only_above
         self.proof_max_states = proof_max_states
-        self.circuit = CircuitPlanner(num_workers=num_workers, seed=seed, resolution=resolution)
+        local, circuit = rng.spawn(2)
+        self.seed = int(local.integers(0, 2**31 - 1))  # the local search's kicks, the same in every solve
+        self.circuit = CircuitPlanner(num_workers=num_workers, resolution=check_resolution(resolution), log=False,
+                                      rng=circuit)
+
+    def describe(self) -> dict:
+        return {**super().describe(), "parts": ["dp", "local_search", self.circuit.label]}
 
     @staticmethod
     def states(instance: RoutingInstance) -> int:
@@ -57,24 +69,35 @@ class HybridPlanner(AnytimePlanner):
 
     def use_dp(self, instance: RoutingInstance, time_limit: float) -> bool:
         states = self.states(instance)
-        return states <= self.max_states and states * instance.n_wastes * DP_SECONDS_PER_TRANSITION <= 0.5 * time_limit
+        seconds = states * (instance.n_wastes * DP_SECONDS_PER_TRANSITION + ALLOC_SECONDS_PER_STATE)
+        return states <= self.max_states and seconds <= 0.5 * time_limit
 
     def use_bounded_dp(self, instance: RoutingInstance, seconds: float) -> bool:
         states = self.states(instance)
-        return states <= self.proof_max_states and states * instance.n_wastes * BOUNDED_DP_SECONDS_PER_TRANSITION <= seconds
+        needed = states * (instance.n_wastes * BOUNDED_DP_SECONDS_PER_TRANSITION + ALLOC_SECONDS_PER_STATE)
+        return states <= self.proof_max_states and needed <= seconds
 
     def improve(self, instance: RoutingInstance, recorder: AnytimeRecorder, time_limit: float) -> bool:
+        deadline = recorder.deadline(time_limit)
         if self.use_dp(instance, time_limit):
-            recorder.offer(dp_route(instance, self.max_states))
-            return True
+            try:
+                recorder.offer(dp_route(instance, self.max_states, deadline=deadline))
+                return True
+            except DpTimeout:  # slower than estimated (a loaded machine): go on from the incumbent
+                recorder.note("hybrid: the subset DP did not finish in the time it was given")
         share = 1.0 if instance.n_wastes > self.ls_only_above else self.ls_share
-        deadline = recorder.started + share * time_limit
         best = recorder.best_indices()
-        iterated_local_search(instance, best, deadline, recorder.offer, seed=self.seed)
-        if share >= 1.0:
+        iterated_local_search(instance, best, min(deadline, recorder.started + share * time_limit), recorder.offer,
+                              rng=np.random.default_rng(self.seed))
+        if share >= 1.0 or recorder.remaining(time_limit) <= 0:
             return False
         if self.use_bounded_dp(instance, recorder.remaining(time_limit)):
-            better = dp_route(instance, self.proof_max_states, bound=recorder.best_cost * (1 + 1e-9))
+            try:
+                better = dp_route(instance, self.proof_max_states, bound=recorder.best_cost * (1 + 1e-9),
+                                  deadline=deadline)
+            except DpTimeout:
+                recorder.note("hybrid: the bounded DP proof did not finish within the time limit")
+                return False
             if better is not None:
                 recorder.offer(better)
             return True

@@ -7,61 +7,93 @@ without it the incumbent is the hint and a repair is never worse). The repaired 
 current one by simplified simulated annealing: always when it is no worse, otherwise with probability
 ``exp(-delta / T)``, where ``T`` starts at ``temperature`` times the first cost and is multiplied by
 ``cooling`` after every move. The first route is the greedy one, the first solution of every model.
+
+The inner model is a nested component (``framework.build.component_field``): ``build`` makes it at
+``task_planner.inner`` through the run's registry, with its own generator. The LNS's cuts and
+annealing draws come from the generator of ``task_planner``, so the run seed decides them. With
+``max_moves`` and a slice long enough to prove each repair, a run does not depend on machine speed.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from framework.build import build
+from framework.build import component_field
 from framework.errors import ConfigError
 from framework.routing import AnytimeRecorder, RoutingInstance, route_cost
-from plugins.task_planners.common import AnytimePlanner
-from plugins.task_planners.cpsat_base import CpSatPlanner, Neighbourhood
+from plugins.task_planners.common import AnytimePlanner, solve_seed
+from plugins.task_planners.cpsat_base import CpSatPlanner, ModelTimeout, Neighbourhood
 
 
 @dataclass
 class LnsConfig:
-    inner: dict[str, Any] = field(default_factory=lambda: {"plugin": "cpsat_flow"})  # the CP model repairing
+    # The CP model repairing (cpsat_flow, cpsat_automaton or cpsat_circuit, with its parameters): a
+    # nested component, built by framework.build at task_planner.inner with its own seeded generator.
+    inner: Any = component_field("task_planner", default_factory=lambda: {"plugin": "cpsat_flow"})
     path_length: int = 5     # arcs removed per move (5 in the thesis)
-    slice_s: float = 1.0     # seconds per repair (1 s in the thesis)
+    slice_s: float = 1.0     # seconds per repair (1 s in the thesis), model building included
     temperature: float = 0.01  # initial temperature as a fraction of the first route's cost
     cooling: float = 0.95
-    seed: int = 0
     diversify: bool = True   # a repair must differ from the removed path, so annealing can accept worse
+    max_moves: int = 0       # stop after this many repairs (0: at the time limit only); with slices long
+                             # enough to prove each repair, a run is then the same on any machine
 
 
 class LnsPlanner(AnytimePlanner):
     """LNS: remove an induced path, repair it optimally with a CP model, accept by simulated annealing."""
 
-    def __init__(self, inner: dict[str, Any] | None = None, path_length: int = 5, slice_s: float = 1.0,
-                 temperature: float = 0.01, cooling: float = 0.95, seed: int = 0, diversify: bool = True):
-        self.inner = build("task_planner", inner or {"plugin": "cpsat_flow"}, where="task_planner.inner")
-        if not isinstance(self.inner, CpSatPlanner):
+    family, exact = "lns", False
+
+    def __init__(self, inner: Any, path_length: int, slice_s: float, temperature: float, cooling: float,
+                 diversify: bool, max_moves: int, rng: np.random.Generator):
+        if not isinstance(inner, CpSatPlanner):
             raise ConfigError(f"task_planner.inner: the LNS repairs with a CP-SAT model (cpsat_flow, "
-                              f"cpsat_automaton, cpsat_circuit), not {type(self.inner).__name__}")
-        if path_length < 1 or slice_s <= 0 or not 0 < cooling <= 1 or temperature < 0:
-            raise ConfigError("lns: need path_length >= 1, slice_s > 0, 0 < cooling <= 1, temperature >= 0")
+                              f"cpsat_automaton, cpsat_circuit), not {type(inner).__name__}")
+        if path_length < 1 or not 0 < slice_s <= 1e6 or not 0 < cooling <= 1 or not 0 <= temperature < math.inf:
+            raise ConfigError("lns: need path_length >= 1, 0 < slice_s <= 1e6, 0 < cooling <= 1, temperature >= 0")
+        if isinstance(max_moves, bool) or not isinstance(max_moves, int) or max_moves < 0:
+            raise ConfigError(f"lns: max_moves must be a number of repairs >= 0 (0: no limit), got {max_moves!r}")
+        self.max_moves = max_moves
+        self.inner = inner
         self.path_length, self.slice_s = path_length, slice_s
-        self.temperature, self.cooling, self.seed = temperature, cooling, seed
+        self.temperature, self.cooling = temperature, cooling
         self.diversify = diversify
+        self.seed = solve_seed(rng)  # the cuts and the annealing draws, the same in every solve
         self.moves = 0  # repairs done by the last solve (for reports)
+        self.cuts: list[int] = []  # where each move of the last solve cut the route
+
+    @property
+    def label(self) -> str:
+        return f"lns({self.inner.describe()['label']})"
+
+    @property
+    def formulation(self) -> str | None:
+        return self.inner.formulation
+
+    @property
+    def backend(self) -> str | None:
+        return self.inner.backend
+
+    def describe(self) -> dict[str, Any]:
+        return {**super().describe(), "inner": self.inner.describe()}
 
     def improve(self, instance: RoutingInstance, recorder: AnytimeRecorder, time_limit: float) -> bool:
         rng = np.random.default_rng(self.seed)
         current = recorder.best_indices()
         current_cost = route_cost(instance, current)
         temperature = self.temperature * current_cost
-        self.moves = 0
-        while recorder.remaining(time_limit) > 1e-3:
+        self.moves, self.cuts, unbuilt = 0, [], 0
+        end = recorder.deadline(time_limit)
+        while recorder.remaining(time_limit) > 1e-3 and not (self.max_moves and self.moves >= self.max_moves):
             n_arcs = len(current) + 1
             length = min(self.path_length, n_arcs)
             move = Neighbourhood(tuple(current), int(rng.integers(0, n_arcs - length + 1)), length)
+            self.cuts.append(move.cut)
             best = [None, math.inf]
 
             def repaired(route: list[int]) -> None:
@@ -70,10 +102,13 @@ class LnsPlanner(AnytimePlanner):
                 if cost < best[1]:
                     best[:] = [route, cost]
 
-            deadline = time.perf_counter() + self.slice_s
-            proven = self.inner.search(
-                instance, lambda: min(deadline - time.perf_counter(), recorder.remaining(time_limit)),
-                None if self.diversify else current, repaired, move, differ=self.diversify)
+            deadline = min(time.perf_counter() + self.slice_s, end)
+            try:
+                proven = self.inner.search(
+                    instance, lambda: deadline - time.perf_counter(),
+                    None if self.diversify else current, repaired, move, differ=self.diversify, deadline=deadline)
+            except ModelTimeout:  # counted where the model had its whole slice (not cut short by the limit)
+                proven, unbuilt = False, unbuilt + (deadline < end or self.moves == 0)
             self.moves += 1
             if proven and length == n_arcs and not self.diversify:
                 return True  # the neighbourhood was the whole problem
@@ -83,4 +118,7 @@ class LnsPlanner(AnytimePlanner):
             if delta <= 0 or (temperature > 0 and rng.random() < math.exp(-delta / temperature)):
                 current, current_cost = best
             temperature *= self.cooling
+        if unbuilt:
+            recorder.note(f"{self.label}: {unbuilt} of {self.moves} repair models could not be built and loaded "
+                          f"within their {min(self.slice_s, time_limit):g} s slice")
         return False

@@ -57,51 +57,91 @@ def split_cost(order, start, direct, via, end, cap, f, g):
 
 
 @numba.njit(cache=True)
-def _descend(order, start, direct, via, end, cap):
-    """First-improvement 2-opt, relocation and swap until no move improves; returns the cost."""
+def _trial_of(order, trial, phase, i, j):
+    """``trial`` = ``order`` with move ``(phase, i, j)``: 0 2-opt reverses ``order[i..j]``, 1 moves
+    ``order[i]`` to position ``j``, 2 swaps ``order[i]`` and ``order[j]``."""
+    n = order.shape[0]
+    trial[:] = order
+    if phase == 0:
+        trial[i:j + 1] = order[i:j + 1][::-1]
+    elif phase == 1:
+        x = order[i]
+        if i < j:
+            trial[i:j] = order[i + 1:j + 1]
+            trial[j] = x
+        else:
+            trial[j] = x
+            trial[j + 1:i + 1] = order[j:i]
+    else:
+        trial[i], trial[j] = order[j], order[i]
+    return n
+
+
+@numba.njit(cache=True)
+def _descend_some(order, start, direct, via, end, cap, state, cost, budget):
+    """At most ``budget`` moves of the first-improvement descent (2-opt, relocation, swap, cyclically),
+    resumed at ``state = [phase, i, j, clean]`` (``clean``: moves tried since the last improvement)
+    with ``cost[0]`` the cost of ``order``; both are updated. True once a whole cycle of moves found
+    no improvement (a local optimum). The moves tried do not depend on how the budget is split."""
     n = order.shape[0]
     f, g = np.empty(cap + 1), np.empty(cap + 1)
     trial = order.copy()
-    cost = split_cost(order, start, direct, via, end, cap, f, g)
-    improved = True
-    while improved:
-        improved = False
-        for i in range(n - 1):           # 2-opt: reverse order[i..j]
-            for j in range(i + 1, n):
-                trial[:] = order
-                trial[i:j + 1] = order[i:j + 1][::-1]
-                c = split_cost(trial, start, direct, via, end, cap, f, g)
-                if c < cost - 1e-9:
-                    order[:] = trial
-                    cost, improved = c, True
-        for i in range(n):               # relocation: move order[i] to position j
-            for j in range(n):
-                if i == j:
-                    continue
-                x = order[i]
-                if i < j:
-                    trial[:i] = order[:i]
-                    trial[i:j] = order[i + 1:j + 1]
-                    trial[j] = x
-                    trial[j + 1:] = order[j + 1:]
-                else:
-                    trial[:j] = order[:j]
-                    trial[j] = x
-                    trial[j + 1:i + 1] = order[j:i]
-                    trial[i + 1:] = order[i + 1:]
-                c = split_cost(trial, start, direct, via, end, cap, f, g)
-                if c < cost - 1e-9:
-                    order[:] = trial
-                    cost, improved = c, True
-        for i in range(n - 1):           # swap
-            for j in range(i + 1, n):
-                trial[:] = order
-                trial[i], trial[j] = order[j], order[i]
-                c = split_cost(trial, start, direct, via, end, cap, f, g)
-                if c < cost - 1e-9:
-                    order[:] = trial
-                    cost, improved = c, True
-    return cost
+    cycle = 2 * n * (n - 1)  # moves in one cycle of the three neighbourhoods
+    phase, i, j, clean = state[0], state[1], state[2], state[3]
+    done = False
+    for _ in range(budget):
+        if clean >= cycle:
+            done = True
+            break
+        _trial_of(order, trial, phase, i, j)
+        c = split_cost(trial, start, direct, via, end, cap, f, g)
+        if c < cost[0] - 1e-9:
+            order[:] = trial
+            cost[0] = c
+            clean = 0
+        else:
+            clean += 1
+        while True:  # the next move: (i, j) pairs in order, then the next neighbourhood
+            j += 1
+            if phase == 1:
+                if j >= n:
+                    i, j = i + 1, 0
+                if i >= n:
+                    phase, i, j = 2, 0, 1
+                    break
+                if i != j:
+                    break
+            else:
+                if j >= n:
+                    i += 1
+                    j = i + 1
+                if i >= n - 1:
+                    if phase == 0:
+                        phase, i, j = 1, 0, 1
+                    else:
+                        phase, i, j = 0, 0, 1
+                break
+    if clean >= cycle:
+        done = True
+    state[0], state[1], state[2], state[3] = phase, i, j, clean
+    return done
+
+
+def descend(order: np.ndarray, tables, cap: int, deadline: float = float("inf")) -> tuple[float, bool]:
+    """First-improvement descent of ``order`` (in place) until a local optimum or ``deadline``
+    (``time.perf_counter()``); ``(cost, reached a local optimum)``. The compiled kernel runs in
+    slices of a few milliseconds, so the deadline (and Ctrl-C) is kept however large the instance."""
+    start, direct, via, _, end, _ = tables
+    n = order.shape[0]
+    cost = np.array([split_cost(order, start, direct, via, end, cap, np.empty(cap + 1), np.empty(cap + 1))])
+    if n < 2:
+        return float(cost[0]), True
+    state = np.array([0, 0, 1, 0], dtype=np.int64)
+    budget = max(16, int(2e6 // (n * cap)))  # about 2e6 split steps, a few ms, per slice
+    while not _descend_some(order, start, direct, via, end, cap, state, cost, budget):
+        if time.perf_counter() >= deadline:
+            return float(cost[0]), False
+    return float(cost[0]), True
 
 
 def split_route(order: np.ndarray, tables, cap: int) -> list[int]:
@@ -128,17 +168,15 @@ def split_route(order: np.ndarray, tables, cap: int) -> list[int]:
 
 
 def iterated_local_search(instance: RoutingInstance, initial: list[int], deadline: float,
-                          on_route: Callable[[list[int]], object], seed: int = 0) -> None:
+                          on_route: Callable[[list[int]], object], rng: np.random.Generator) -> None:
     """Improve from ``initial`` (a route) until ``time.perf_counter() >= deadline``; every better
-    route goes to ``on_route``."""
+    route goes to ``on_route``. ``rng`` draws the kicks."""
     k, cap = instance.n_wastes, min(instance.cap, instance.n_wastes)
     if k < 2:
         return
     tables = reload_tables(instance)
-    start, direct, via, _, end, _ = tables
-    rng = np.random.default_rng(seed)
     order = np.array([v - 1 for v in initial if 1 <= v <= k], dtype=np.int64)
-    cost = _descend(order, start, direct, via, end, cap)
+    cost, _ = descend(order, tables, cap, deadline)
     best, best_cost = order.copy(), cost
     on_route(split_route(best, tables, cap))
     while time.perf_counter() < deadline:
@@ -149,7 +187,7 @@ def iterated_local_search(instance: RoutingInstance, initial: list[int], deadlin
         else:
             i, j = rng.choice(k, 2, replace=False)
             trial[i], trial[j] = trial[j], trial[i]
-        c = _descend(trial, start, direct, via, end, cap)
+        c, _ = descend(trial, tables, cap, deadline)
         if c <= cost + 1e-9:
             order, cost = trial, c
         if c < best_cost - 1e-9:

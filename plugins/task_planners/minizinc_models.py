@@ -10,7 +10,11 @@ Each MiniZinc call costs about 0.1 s of compilation; these planners are for comp
 from __future__ import annotations
 
 import asyncio
+import contextlib
+import os
 import shutil
+import signal
+import threading
 import warnings
 from abc import abstractmethod
 from dataclasses import dataclass
@@ -42,6 +46,57 @@ def gecode():
         raise UserError(f"MiniZinc has no Gecode solver ({error}): run `sudo apt-get install minizinc`") from None
 
 
+class _TrackedDriver:
+    """MiniZinc's driver, remembering the processes it starts, so that none outlives the solve."""
+
+    @classmethod
+    def wrapping(cls, driver):
+        import minizinc
+
+        tracked_cls = type("TrackedDriver", (cls, type(driver)), {})
+        tracked = tracked_cls.__new__(tracked_cls)
+        tracked.__dict__.update(driver.__dict__)  # no second `minizinc --version` call
+        tracked.processes = []
+        assert isinstance(tracked, minizinc.Driver)
+        return tracked
+
+    async def _create_process(self, args, solver=None):
+        process = await super()._create_process(args, solver=solver)
+        self.processes.append(process)
+        return process
+
+    def kill_all(self) -> None:
+        """SIGTERM to every process still running (MiniZinc then stops its solver process too)."""
+        for process in self.processes:
+            if process.returncode is None:
+                try:
+                    process.terminate()
+                except ProcessLookupError:
+                    pass
+
+
+@contextlib.contextmanager
+def _children_die_with_us(driver: _TrackedDriver):
+    """Whatever ends the solve, MiniZinc ends with it: an exception (Ctrl-C's KeyboardInterrupt, whatever
+    a signal handler raises) kills its processes before propagating, never returning normally; a
+    SIGTERM that would kill this process outright (no handler installed) kills them first, then this
+    process as before (the handler restores the default and re-sends the signal)."""
+    previous = None
+    if threading.current_thread() is threading.main_thread() and signal.getsignal(signal.SIGTERM) == signal.SIG_DFL:
+        def on_term(signum, frame):
+            driver.kill_all()
+            signal.signal(signum, signal.SIG_DFL)
+            os.kill(os.getpid(), signum)
+
+        previous = signal.signal(signal.SIGTERM, on_term)
+    try:
+        yield
+    finally:
+        driver.kill_all()
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
 @dataclass
 class MiniZincConfig:
     resolution: float = 100000.0  # the longest arc in integer units
@@ -51,8 +106,9 @@ class MiniZincPlanner(AnytimePlanner):
     """A MiniZinc model solved by Gecode, anytime from the greedy plan."""
 
     model_file: str
+    family, backend, exact = "cp", "gecode", True
 
-    def __init__(self, resolution: float = 100000.0):
+    def __init__(self, resolution: float):
         self.resolution = check_resolution(resolution)
 
     @abstractmethod
@@ -77,10 +133,18 @@ class MiniZincPlanner(AnytimePlanner):
         while recorder.remaining(time_limit) > 0.05:
             best = recorder.best_indices()
             ub = int(sum(cost[a, b] for a, b in zip([0, *best], best)))
-            mzn = minizinc.Instance(solver, model)
+            driver = _TrackedDriver.wrapping(minizinc.default_driver)
+            mzn = minizinc.Instance(solver, model, driver)
             for key, value in {**self.data(instance, cost), "ub": ub}.items():
                 mzn[key] = value
-            status = asyncio.run(self._run(instance, mzn, recorder, recorder.remaining(time_limit)))
+            if recorder.remaining(time_limit) <= 0.05:
+                recorder.note(f"{self.label}: the MiniZinc data could not be prepared within the time limit of "
+                              f"{time_limit:g} s (the plan is the incumbent)")
+                return False
+            with warnings.catch_warnings(), _children_die_with_us(driver):
+                # Gecode's bundled globals trigger "overrides a global constraint" warnings: harmless.
+                warnings.filterwarnings("ignore", message=".*overrides a global constraint.*")
+                status = asyncio.run(self._run(instance, mzn, recorder, recorder.remaining(time_limit)))
             if status == minizinc.Status.UNSATISFIABLE:
                 return True  # no route below the incumbent (cuts only remove non-routes)
             if status == minizinc.Status.OPTIMAL_SOLUTION and not self.extra_rounds():
@@ -91,8 +155,6 @@ class MiniZincPlanner(AnytimePlanner):
 
     async def _run(self, instance, mzn, recorder, seconds):
         status = None
-        # Gecode's bundled globals trigger "overrides a global constraint" warnings: harmless.
-        warnings.filterwarnings("ignore", message=".*overrides a global constraint.*")
         async for result in mzn.solutions(time_limit=timedelta(seconds=seconds), intermediate_solutions=True):
             status = result.status
             if result.solution is not None:
@@ -109,6 +171,7 @@ class MiniZincFlowPlanner(MiniZincPlanner):
     """The network-flow model (eq. 3.1-3.12) in MiniZinc/Gecode, sub-tour cuts added lazily."""
 
     model_file = "flow.mzn"
+    label, formulation = "minizinc_flow", "flow"
 
     def reset(self) -> None:
         self.cuts: list[set[int]] = []
@@ -118,7 +181,7 @@ class MiniZincFlowPlanner(MiniZincPlanner):
         require_symmetric_wastes(cost, instance.n_wastes, "minizinc_flow")
         self.new_cuts = False
         n = instance.n_vertices
-        return {"K": instance.n_wastes, "L": instance.n_collectors, "cap": instance.cap,
+        return {"K": instance.n_wastes, "L": instance.n_collectors, "cap": min(instance.cap, instance.n_wastes),
                 "d": [[int(cost[a, b]) for b in range(n)] for a in range(n)],
                 "n_cuts": len(self.cuts), "cuts": [set(c) for c in self.cuts]}
 
@@ -146,9 +209,11 @@ class MiniZincAutomatonPlanner(MiniZincPlanner):
     """The automaton model (eq. 3.13-3.22) in MiniZinc/Gecode: global_cardinality, table, regular."""
 
     model_file = "automaton.mzn"
+    label, formulation = "minizinc_automaton", "automaton"
 
     def data(self, instance, cost):
-        k, L, cap = instance.n_wastes, instance.n_collectors, instance.cap
+        k, L = instance.n_wastes, instance.n_collectors
+        cap = min(instance.cap, k)  # a load above K never occurs; keeps the capa table K-sized
         return {"K": k, "L": L, "cap": cap, "min_length": min_path_length(k, cap),
                 "d_start": [int(cost[0, w]) for w in range(1, k + 1)], "top": int(cost.max()),
                 "link": [list(t) for t in link_table(cost, k, L)],

@@ -2,6 +2,8 @@
 
 import json
 
+import pytest
+
 from framework.routing import check_plan, load_instance, plan_from_dict
 from tests.conftest import ROOT, read_json, run_cli
 
@@ -37,6 +39,7 @@ def test_route_without_an_instance_says_how_to_give_one(tmp_path):
     assert result.returncode == 2 and "instance=" in result.stderr, result
 
 
+@pytest.mark.slow
 def test_sweep_over_instances_and_scaling_report(tmp_path):
     other = ROOT / "conf" / "instances" / "w7_c3.json"
     result = run_cli("-m", "experiment=route", f"instance={FIG},{other}", "task_planner=greedy",
@@ -53,6 +56,7 @@ def test_sweep_over_instances_and_scaling_report(tmp_path):
         assert (tmp_path / "scaling" / name).exists()
 
 
+@pytest.mark.slow
 def test_convergence_lns_and_large_sweeps_write_their_figures(tmp_path):
     small = ["runner.n_wastes=8", "runner.n_collectors=2", "runner.cap=3", "runner.time_limit=1"]
     result = run_cli("-m", "experiment=routing_convergence", "task_planner=greedy,cpsat_flow", *small,

@@ -1,12 +1,14 @@
 """Every planner against the DP oracle, the anytime contract, greedy's order, the LNS and MiniZinc."""
 
+import dataclasses
 import math
 
+import numpy as np
 import pytest
 
 from framework.build import build
 from framework.errors import UserError
-from framework.routing import generate_instance, instance_from_dict, instance_to_dict, route_cost
+from framework.routing import check_route, generate_instance, instance_from_dict, instance_to_dict, route_cost
 from framework.testing import check_task_planner
 from plugins.task_planners import minizinc_models
 from plugins.task_planners.common import greedy_route
@@ -23,21 +25,31 @@ SLOW_EXACT = ["cpsat_automaton"]
 MINIZINC = ["minizinc_flow", "minizinc_automaton"]
 
 
-def planner(name, **params):
-    return build("task_planner", {"plugin": name, **params})
+def planner(name, seed=0, **params):
+    return build("task_planner", {"plugin": name, **params}, seed=seed)
 
 
 def oracle(instance):
-    return route_cost(instance, dp_route(instance))
+    return route_cost(instance, dp_route(instance, max_states=1e8))
 
 
-@pytest.mark.parametrize("spec", SMALL + MEDIUM, ids=str)
+@pytest.mark.parametrize("spec", SMALL + MEDIUM[:2], ids=str)
 @pytest.mark.parametrize("name", FAST_EXACT)
 def test_fast_exact_planners_match_the_dp(name, spec):
     instance = make(spec)
     plan = check_task_planner(planner(name), instance, time_limit=30, deterministic=True)
     assert plan.optimal
     assert math.isclose(plan.cost, oracle(instance), rel_tol=RTOL)
+
+
+@pytest.mark.parametrize("name", [pytest.param("cpsat_flow", marks=pytest.mark.slow),
+                                  pytest.param("cpsat_circuit", marks=pytest.mark.slow), "hybrid"])
+def test_fast_exact_planners_prove_the_dp_optimum_on_12_wastes_and_5_collectors(name):
+    # The CP-SAT proofs take 20-30 s here (hybrid's DP: 0.1 s): one solve each, where there were two
+    # (the determinism of a second solve is shown on the instances above).
+    instance = make(MEDIUM[2])
+    plan = planner(name).solve(instance, 60)
+    assert plan.optimal and math.isclose(plan.cost, oracle(instance), rel_tol=RTOL)
 
 
 @pytest.mark.parametrize("spec", SMALL, ids=str)
@@ -110,16 +122,39 @@ def test_greedy_follows_the_thesis_search_order():
     assert not plan.optimal and len(plan.solutions) == 1
 
 
-def test_greedy_is_fast_for_100_wastes():
-    import time
+def reference_greedy(inst):
+    """The thesis' search order (3.2.1) spelled out with plain loops, lowest index on ties."""
+    d, k = inst.distance, inst.n_wastes
+    collectors = range(k + 1, inst.n_vertices)
+    route, here, load, left = [], 0, 0, list(range(1, k + 1))
+    while left:
+        if load == inst.cap:
+            here = min(collectors, key=lambda c: (d[here, c], c))
+            route.append(here)
+            load = 0
+        here = min(left, key=lambda w: (d[here, w], w))
+        left.remove(here)
+        route.append(here)
+        load += 1
+    return route + [min(collectors, key=lambda c: (d[here, c], c))]
 
-    inst = generate_instance(100, 5, 10, seed=0)
-    greedy_route(inst)
-    started = time.perf_counter()
-    for _ in range(20):
-        greedy_route(inst)
-    # Target: first plan <= 1 ms; on a loaded shared machine allow 5x before calling it a regression.
-    assert (time.perf_counter() - started) / 20 < 5e-3
+
+@pytest.mark.parametrize("seed", range(4))
+def test_greedy_is_the_thesis_order_on_large_instances(seed):
+    # Its speed (first plan within about 1 ms for 100 + 5) is measured by bench/routing.py, not here.
+    for spec in [(100, 5, 10), (60, 3, 1), (30, 2, 40)]:
+        inst = generate_instance(*spec, seed=seed)
+        assert greedy_route(inst) == reference_greedy(inst)
+
+
+def test_greedy_never_visits_a_waste_twice_whatever_the_distances():
+    # A matrix built in code (not loaded, so not validated) with equal and infinite entries: the
+    # visited wastes are excluded by index, never by an inf marker that real entries could tie.
+    base = generate_instance(6, 2, 2, seed=3)
+    d = np.full_like(base.distance, np.inf)
+    np.fill_diagonal(d, 0.0)
+    inst = dataclasses.replace(base, distance=d)
+    check_route(inst, [inst.vertex_name(v) for v in greedy_route(inst)])
 
 
 @pytest.mark.parametrize("name", ["greedy", "dp", "cpsat_flow", "cpsat_automaton", "cpsat_circuit", "hybrid", "lns"])
@@ -133,13 +168,25 @@ def test_time_limit_zero_returns_the_greedy_plan(name):
         planner(name).solve(inst, "soon")
 
 
-@pytest.mark.parametrize("inner", ["cpsat_flow", "cpsat_automaton", "cpsat_circuit"])
-def test_lns_improves_on_greedy_on_20_wastes(inner):
-    inst = generate_instance(20, 3, 7, seed=3)
-    greedy = route_cost(inst, greedy_route(inst))
-    lns = planner("lns", inner={"plugin": inner}, slice_s=0.3)
-    plan = check_task_planner(lns, inst, time_limit=4)
-    assert plan.cost < greedy * 0.99 and not plan.optimal and lns.moves > 3
+def lns_ratio(inner, instance_seed, seed, moves=10):
+    """Cost over greedy's after ``moves`` repairs, each proven within its (generous) slice: the same
+    number on any machine, however loaded."""
+    inst = generate_instance(20, 3, 7, seed=instance_seed)
+    lns = planner("lns", seed=seed, inner={"plugin": inner}, max_moves=moves, slice_s=20)
+    plan = check_task_planner(lns, inst, time_limit=120)
+    assert lns.moves == moves and not plan.optimal
+    return plan.cost / route_cost(inst, greedy_route(inst))
+
+
+def test_lns_improves_on_greedy_on_20_wastes_over_instances_and_seeds():
+    # 4 runs (2 instances x 2 run seeds) of 10 repairs: 0.93-0.99 of greedy, 0.96 on average.
+    ratios = [lns_ratio("cpsat_circuit", i, seed) for i in (0, 1) for seed in (0, 1)]
+    assert max(ratios) < 1 - 1e-6 and sum(ratios) / len(ratios) < 0.975, ratios
+
+
+@pytest.mark.parametrize("inner", ["cpsat_flow", "cpsat_automaton"])
+def test_lns_over_the_thesis_models_improves_on_greedy(inner):
+    assert lns_ratio(inner, 0, 0) < 0.98  # 0.951 for both
 
 
 @pytest.mark.parametrize("inner", ["cpsat_flow", "cpsat_automaton", "cpsat_circuit"])
@@ -175,8 +222,8 @@ def test_hybrid_local_search_then_bounded_dp_proof_matches_the_dp():
 def test_bounded_dp_prunes_only_what_cannot_beat_the_bound():
     inst = make(MEDIUM[1])
     best = oracle(inst)
-    assert dp_route(inst, bound=best * (1 - 1e-9)) is None
-    assert math.isclose(route_cost(inst, dp_route(inst, bound=best * (1 + 1e-9))), best, rel_tol=1e-12)
+    assert dp_route(inst, 1e8, bound=best * (1 - 1e-9)) is None
+    assert math.isclose(route_cost(inst, dp_route(inst, 1e8, bound=best * (1 + 1e-9))), best, rel_tol=1e-12)
 
 
 def test_split_is_exact_for_its_order():
@@ -195,12 +242,20 @@ def test_split_is_exact_for_its_order():
         assert [v - 1 for v in route if v <= 9] == list(order)
 
 
-def test_hybrid_is_anytime_beyond_the_dp():
-    inst = generate_instance(25, 3, 7, seed=1)
-    plan = check_task_planner(planner("hybrid"), inst, time_limit=2)
-    # Greedy is 15-20 % above the best known on instances of this size (bench/routing.py); 2 s of
-    # local search must win back at least 5 % of it even on a loaded machine.
-    assert plan.cost < 0.95 * route_cost(inst, greedy_route(inst))
+@pytest.mark.parametrize("seed", range(3))
+def test_hybrid_is_anytime_beyond_the_dp(seed):
+    from plugins.task_planners.local_search import descend, reload_tables, split_route
+
+    inst = generate_instance(25, 3, 7, seed=seed)
+    greedy = route_cost(inst, greedy_route(inst))
+    # The local search starts with one descent from the greedy order: deterministic, a few ms, and
+    # 7-15 % below greedy on these instances. The hybrid's plan can only be better than that.
+    order = np.array([v - 1 for v in greedy_route(inst) if v <= inst.n_wastes])
+    descent, converged = descend(order, reload_tables(inst), min(inst.cap, inst.n_wastes))
+    assert converged and math.isclose(route_cost(inst, split_route(order, reload_tables(inst), 7)), descent)
+    assert descent < 0.95 * greedy
+    plan = check_task_planner(planner("hybrid", seed=seed), inst, time_limit=0.5)
+    assert plan.solutions[0].cost == greedy and plan.cost <= descent + 1e-9 and not plan.optimal
 
 
 def test_minizinc_missing_is_a_clear_error_and_cp_sat_still_runs(monkeypatch):

@@ -1,0 +1,208 @@
+"""Runners of the routing experiments (thesis 3.3): one instance per run, or one size of a scaling study.
+
+Every job writes ``plan.json`` (or, for a scaling job, only ``timings.json``) and ``timings.json``
+(wall-clock: first plan, best plan, proof, every improving solution); ``metrics.json`` keeps what
+does not depend on the clock (instance size, greedy cost, the DP optimum where it is computed, and
+what the planner says it is: ``TaskPlanner.describe()``). What a sweep of them reports (figures,
+``table.md``) lives in ``plugins.runners.routing_report``; each runner's ``report_sweep`` hands over.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from framework.errors import ConfigError
+from framework.hookspecs import hookimpl
+from framework.interfaces import Plan, Runner, TaskPlanner
+from framework.routing import (
+    RoutingInstance, check_plan, generate_instance, instance_to_dict, load_instance, plan_notes, plan_to_dict,
+    route_cost,
+)
+from plugins.runners import routing_report
+from plugins.task_planners.common import check_time_limit, greedy_route
+
+#: The planner of a routing run whose config names none (the route experiment names hybrid itself).
+DEFAULT_PLANNER = {"plugin": "hybrid"}
+
+
+def build_planner(ctx) -> TaskPlanner:
+    node = ctx.cfg.get("task_planner") or DEFAULT_PLANNER
+    planner = ctx.build("task_planner", node, where="task_planner")
+    if not isinstance(planner, TaskPlanner):
+        raise ConfigError(f"task_planner: '{node['plugin']}' is a {type(planner).__name__}, not a TaskPlanner")
+    return planner
+
+
+def planner_metrics(planner: TaskPlanner) -> dict[str, Any]:
+    """What the planner says it is, as flat metrics (``planner`` is its label in every table)."""
+    info = planner.describe()
+    return {"planner": info["label"], "planner_family": info.get("family"),
+            "planner_formulation": info.get("formulation"), "planner_backend": info.get("backend"),
+            "planner_exact": bool(info.get("exact"))}
+
+
+def solve_timed(planner: TaskPlanner, instance: RoutingInstance, time_limit: float) -> tuple[Plan, dict[str, Any]]:
+    started = time.perf_counter()
+    plan = planner.solve(instance, time_limit)
+    seconds = time.perf_counter() - started
+    check_plan(instance, plan)
+    return plan, {
+        "seconds": seconds,
+        "first_plan_s": plan.solutions[0].t if plan.solutions else None,
+        "best_plan_s": plan.solutions[-1].t if plan.solutions else None,
+        "proof_s": seconds if plan.optimal else None,
+        "cost": plan.cost,
+        "optimal": plan.optimal,
+        "notes": plan_notes(plan),
+        "solutions": [{"t": s.t, "cost": s.cost} for s in plan.solutions],
+    }
+
+
+def dp_cost(instance: RoutingInstance, max_wastes: int) -> float | None:
+    """The DP optimum of a small instance (the reference of the gaps), None above ``max_wastes``."""
+    if instance.n_wastes > max_wastes:
+        return None
+    from plugins.task_planners.dp import dp_route
+
+    return route_cost(instance, dp_route(instance, max_states=1e8))
+
+
+def _count(value: Any, what: str, low: int, high: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+        raise ConfigError(f"runner.{what} must be an integer in {low}..{high}, got {value!r}")
+    return value
+
+
+# ------------------------------------------------------------------------------------------- route
+@dataclass
+class RouteConfig:
+    instance: str = ""      # an instance JSON file (the experiment's `instance=PATH`)
+    time_limit: float = 10.0
+
+
+class RouteRunner(Runner):
+    """Solve one instance file with the configured task planner (default: hybrid); write plan.json."""
+
+    def __init__(self, instance: str, time_limit: float):
+        self.instance = instance
+        self.time_limit = check_time_limit(time_limit, "time_limit")
+
+    def run(self, ctx) -> dict[str, Any]:
+        if not self.instance:
+            raise ConfigError("no instance file: give one, e.g. `embodied experiment=route instance=conf/instances/w7_c3.json`")
+        instance = load_instance(Path(self.instance).expanduser())
+        planner = build_planner(ctx)
+        plan, timing = solve_timed(planner, instance, self.time_limit)
+        ctx.write_json("plan.json", plan_to_dict(plan))
+        ctx.write_json("timings.json", {k: v for k, v in timing.items() if k != "solutions"})
+        for note in plan_notes(plan):
+            ctx.log(f"note: {note}")
+        ctx.log(f"{instance.name}: cost {plan.cost:.4f} ({'optimal' if plan.optimal else 'best found'}) "
+                f"after {timing['seconds']:.3f} s -> {ctx.path('plan.json')}")
+        return {"instance": instance.name, **planner_metrics(planner), "n_wastes": instance.n_wastes,
+                "n_collectors": instance.n_collectors, "cap": instance.cap,
+                "greedy_cost": route_cost(instance, greedy_route(instance))}
+
+
+# ---------------------------------------------------------------------------- one generated instance
+@dataclass
+class GeneratedConfig:
+    n_wastes: int = 7
+    n_collectors: int = 3
+    cap: int = 3
+    instance_seed: int = 0
+    time_limit: float = 10.0
+    oracle_max_wastes: int = 14  # compute the DP optimum up to this size (for gaps)
+
+
+class GeneratedRunner(Runner):
+    """Solve one generated instance (section 3.3) and record the cost over time (the unit of a sweep)."""
+
+    def __init__(self, n_wastes: int, n_collectors: int, cap: int, instance_seed: int, time_limit: float,
+                 oracle_max_wastes: int):
+        self.instance = generate_instance(n_wastes, n_collectors, cap, seed=instance_seed)
+        self.time_limit = check_time_limit(time_limit, "runner.time_limit")
+        self.oracle_max_wastes = _count(oracle_max_wastes, "oracle_max_wastes", 0, 20)
+
+    def run(self, ctx) -> dict[str, Any]:
+        planner = build_planner(ctx)
+        plan, timing = solve_timed(planner, self.instance, self.time_limit)
+        ctx.write_json("instance.json", instance_to_dict(self.instance))
+        ctx.write_json("plan.json", plan_to_dict(plan))
+        ctx.write_json("timings.json", timing)
+        optimum = dp_cost(self.instance, self.oracle_max_wastes)
+        return {"instance": self.instance.name, **planner_metrics(planner), "n_wastes": self.instance.n_wastes,
+                "n_collectors": self.instance.n_collectors, "cap": self.instance.cap, "optimum": optimum,
+                "greedy_cost": route_cost(self.instance, greedy_route(self.instance))}
+
+
+class ConvergenceRunner(GeneratedRunner):
+    """Cost over time of each planner on one instance (Fig. 3.5)."""
+
+    @classmethod
+    def report_sweep(cls, sweep) -> None:
+        routing_report.convergence(sweep)
+
+
+class LnsRunner(GeneratedRunner):
+    """Pure CP versus LNS on one instance; the sweep plots their mean relative gap over time (Fig. 3.6)."""
+
+    @classmethod
+    def report_sweep(cls, sweep) -> None:
+        routing_report.lns_gap(sweep)
+
+
+class LargeRunner(GeneratedRunner):
+    """A large instance, anytime; the sweep tabulates cost at several times per planner and size."""
+
+    @classmethod
+    def report_sweep(cls, sweep) -> None:
+        routing_report.large(sweep)
+
+
+# ------------------------------------------------------------------------------------------- scaling
+@dataclass
+class ScalingConfig:
+    n_wastes: int = 5
+    n_collectors: int = 3
+    cap: int = 3
+    instances: int = 15
+    time_limit: float = 10.0  # per instance; an instance not proven by then is a timeout
+
+
+class ScalingRunner(Runner):
+    """Runtime to prove optimality on ``instances`` generated instances of one size (Fig. 3.4, 3.7, 3.8)."""
+
+    def __init__(self, n_wastes: int, n_collectors: int, cap: int, instances: int, time_limit: float):
+        self.count = _count(instances, "instances", 1, 10_000)
+        generate_instance(n_wastes, n_collectors, cap, seed=0)  # the size is checked before the first job runs
+        self.n_wastes, self.n_collectors, self.cap = n_wastes, n_collectors, cap
+        self.time_limit = check_time_limit(time_limit, "runner.time_limit")
+
+    def run(self, ctx) -> dict[str, Any]:
+        planner = build_planner(ctx)
+        records = []
+        for i in ctx.progress(range(self.count), total=self.count, desc=f"{self.n_wastes}+{self.n_collectors}"):
+            seed = ctx.seed * 1_000_000 + self.n_wastes * 10_000 + self.n_collectors * 100 + i
+            instance = generate_instance(self.n_wastes, self.n_collectors, self.cap, seed=seed)
+            _, timing = solve_timed(planner, instance, self.time_limit)
+            records.append({"instance": instance.name, **{k: v for k, v in timing.items() if k != "solutions"}})
+        ctx.write_json("timings.json", {"instances": records, "time_limit": self.time_limit})
+        return {**planner_metrics(planner), "n_wastes": self.n_wastes, "n_collectors": self.n_collectors,
+                "cap": self.cap, "instances": self.count}
+
+    @classmethod
+    def report_sweep(cls, sweep) -> None:
+        routing_report.scaling(sweep)
+
+
+@hookimpl
+def register_components(register):
+    register("runner", "route", RouteRunner, RouteConfig)
+    register("runner", "routing_scaling", ScalingRunner, ScalingConfig)
+    register("runner", "routing_convergence", ConvergenceRunner, GeneratedConfig)
+    register("runner", "routing_lns", LnsRunner, GeneratedConfig)
+    register("runner", "routing_large", LargeRunner, GeneratedConfig)
