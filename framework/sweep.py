@@ -335,6 +335,10 @@ def _quote(value: str) -> str:
     return "'" + value.replace("'", "\\'") + "'"
 
 
+_SWEEP_ONLY = ("hydra.sweep", "hydra.sweeper", "hydra/sweeper", "hydra.launcher", "hydra/launcher", "hydra.mode",
+               "hydra.run", "hydra.job.num", "hydra.job.id")
+
+
 def _check_not_running(sweep_dir: Path, rows: list[dict[str, Any]], grace: float = 5.0) -> None:
     lock = sweep_dir / LOCK
     if lock.exists():
@@ -364,13 +368,16 @@ def resume(sweep_dir: Path) -> bool:
         print(f"jobs {unknown} never started and this sweeper chooses its jobs as it goes: run the sweep again "
               "for more trials", file=sys.stderr)
         todo = [r for r in todo if r["job"] not in unknown]
+    # Hydra overrides that shaped the jobs (a search path, say), less those of the sweep itself.
+    hydra_overrides = [o for o in OmegaConf.select(cfg, "hydra.overrides.hydra", default=[]) or []
+                       if not str(o).lstrip("+~").startswith(_SWEEP_ONLY)]
     cwd = OmegaConf.select(cfg, "hydra.runtime.cwd", default=None)
     cwd = cwd if cwd and Path(cwd).is_dir() else None
     print(f"resuming {len(todo)} job(s) in {sweep_dir}", file=sys.stderr)
     for row in progress(todo, desc="resume"):
         if row["dir"].exists():
             shutil.rmtree(row["dir"])  # no stale plan or metrics beside the new status
-        command = [sys.executable, "-m", "framework.cli", *row["override_list"],
+        command = [sys.executable, "-m", "framework.cli", *hydra_overrides, *row["override_list"],
                    f"hydra.run.dir={_quote(str(row['dir']))}"]
         print(f"job {row['job']}: {' '.join(row['override_list'])}", file=sys.stderr)
         completed = subprocess.run(command, check=False, cwd=cwd)

@@ -116,6 +116,11 @@ def test_sweep_declared_in_an_experiment_file_runs_every_job(cli, tmp_path):
     assert result.returncode == 0, result
     assert [read_json(sweep / str(i) / "metrics.json")["seed"] for i in range(2)] == [7, 8]
     assert "2 of 2 jobs completed" in (sweep / "summary.md").read_text()
+    import shutil
+
+    shutil.rmtree(sweep / "1")  # resume needs the sweep's own search path to find the experiment again
+    resumed = cli("resume", str(sweep))
+    assert resumed.returncode == 0 and read_json(sweep / "1" / "metrics.json")["seed"] == 8, resumed
 
 
 def test_resume_reruns_only_failed_and_missing_jobs(cli, toy_args, tmp_path):
