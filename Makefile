@@ -34,12 +34,13 @@ minizinc:
 run: setup
 	$(VENV)/bin/embodied experiment=demo
 
+# Two workers (pytest-xdist): most tests run the `embodied` command in a subprocess.
 test: setup
-	$(PY) -m pytest -q -m "not ray"
+	$(PY) -m pytest -q -n 2 -m "not ray"
 
 # The fast lane: everything but the end-to-end runs marked slow.
 test-fast: setup
-	$(PY) -m pytest -q -m "not ray and not slow"
+	$(PY) -m pytest -q -n 2 -m "not ray and not slow"
 
 bench: setup
 	$(PY) bench/world.py
