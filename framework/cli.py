@@ -197,6 +197,9 @@ def main(argv: list[str] | None = None) -> int:
                 raise
             report_error(error)
             return EXIT_USAGE
+        except KeyboardInterrupt:
+            print(f"{argv[0]} interrupted", file=sys.stderr)
+            return EXIT_INTERRUPTED["KeyboardInterrupt"]
     return _hydra_main(argv)
 
 

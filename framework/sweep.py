@@ -374,16 +374,19 @@ def resume(sweep_dir: Path) -> bool:
     cwd = OmegaConf.select(cfg, "hydra.runtime.cwd", default=None)
     cwd = cwd if cwd and Path(cwd).is_dir() else None
     print(f"resuming {len(todo)} job(s) in {sweep_dir}", file=sys.stderr)
-    for row in progress(todo, desc="resume"):
-        if row["dir"].exists():
-            shutil.rmtree(row["dir"])  # no stale plan or metrics beside the new status
-        command = [sys.executable, "-m", "framework.cli", *hydra_overrides, *row["override_list"],
-                   f"hydra.run.dir={_quote(str(row['dir']))}"]
-        print(f"job {row['job']}: {' '.join(row['override_list'])}", file=sys.stderr)
-        completed = subprocess.run(command, check=False, cwd=cwd)
-        if completed.returncode in (130, 143):
-            print("resume interrupted", file=sys.stderr)
-            break
+    try:
+        for row in progress(todo, desc="resume"):
+            if row["dir"].exists():
+                shutil.rmtree(row["dir"])  # no stale plan or metrics beside the new status
+            command = [sys.executable, "-m", "framework.cli", *hydra_overrides, *row["override_list"],
+                       f"hydra.run.dir={_quote(str(row['dir']))}"]
+            print(f"job {row['job']}: {' '.join(row['override_list'])}", file=sys.stderr)
+            completed = subprocess.run(command, check=False, cwd=cwd)
+            if completed.returncode in (130, 143):
+                raise KeyboardInterrupt
+    except KeyboardInterrupt:
+        write_summary(sweep_dir)  # what finished stays counted; the interrupted job reruns next time
+        raise
     rows = write_summary(sweep_dir)
     failed = [r["job"] for r in rows if r["status"] != COMPLETED]
     print(f"{len(rows) - len(failed)} of {len(rows)} jobs completed; summary: {sweep_dir / 'summary.md'}", file=sys.stderr)

@@ -216,3 +216,27 @@ def test_bad_input_is_one_line_and_exit_2(cli, tmp_path, override, message):
     result = cli(*TOY, override, f"hydra.run.dir={tmp_path / 'r'}")
     assert result.returncode == 2 and len(result.stderr.strip().splitlines()) == 1, result
     assert re.search(message, result.stderr), result
+
+
+@pytest.mark.slow
+def test_ctrl_c_during_resume_stops_it_and_keeps_the_summary(tmp_path):
+    sweep, marker = tmp_path / "sweep", tmp_path / "fail-"
+    for seed in (0, 1):
+        (tmp_path / f"fail-{seed}").touch()
+    first = subprocess.run([sys.executable, "-m", "framework.cli", "-m", *TOY, "runner.steps=200", "runner.sleep_s=0.05",
+                            f"runner.fail_marker={marker}", "seed=0,1", f"hydra.sweep.dir={sweep}"],
+                           capture_output=True, text=True)
+    assert first.returncode == 1, first.stderr
+    for seed in (0, 1):
+        (tmp_path / f"fail-{seed}").unlink()
+    env = {**os.environ, "EMBODIED_NO_PROGRESS": "1"}
+    proc = subprocess.Popen([sys.executable, "-m", "framework.cli", "resume", str(sweep)], env=env,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    deadline = time.monotonic() + 60
+    while read_json(sweep / "0" / "status.json", {}).get("status") != "RUNNING":
+        assert time.monotonic() < deadline, "job 0 never started again"
+        time.sleep(0.1)
+    os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C reaches the whole foreground process group
+    assert proc.wait(timeout=30) == 130, proc.stderr.read()
+    assert read_json(sweep / "0" / "status.json")["status"] == "INTERRUPTED"
+    assert "0 of 2 jobs completed (1 failed, 1 interrupted)" in (sweep / "summary.md").read_text()
