@@ -1,0 +1,91 @@
+"""An Elman network controller (thesis 1.1.2), batched over policies, with a copy layer per row.
+
+One step, as the thesis orders it: the hidden activations ``h = sigma(W_in x + W_ctx c + b_h)`` from
+the inputs and the copy layer ``c``; the outputs ``2 * sigma(W_out h + b_out) - 1`` in [-1, 1]; then
+``c <- h``. ``sigma`` is eq. 1.2's logistic sigmoid of steepness ``t`` (``steepness``). The copy layer
+starts at zeros (the thesis does not say; ours) after ``load`` and for the rows ``reset(mask)`` clears.
+
+Parameter vector of one policy (``layout``), for ``n`` inputs, ``h`` hidden units and ``m`` outputs:
+``W_in[h, n]`` row-major, ``W_ctx[h, h]`` row-major, ``b_h[h]``, ``W_out[m, h]`` row-major, ``b_out[m]``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from framework.errors import ConfigError
+from framework.hookspecs import hookimpl
+from framework.interfaces import Controller
+from plugins.controllers.networks import check_params, check_row, check_sizes, sigmoid, to_command, torch_module
+
+
+@dataclass
+class ElmanConfig:
+    hidden: int = 5             # hidden units (and copy-layer units)
+    steepness: float = 1.0      # t of eq. 1.2
+    input_scale: float = 1.0    # inputs are divided by this (raw E-puck IR: 4095)
+    n_inputs: int = 3           # fixed by the runner
+    n_outputs: int = 2          # fixed by the runner
+
+
+class Elman(Controller):
+    """Elman recurrent network (thesis 1.1.2): a sigmoid hidden layer fed back through a copy layer per row."""
+
+    def __init__(self, *, hidden, steepness, input_scale, n_inputs, n_outputs):
+        check_sizes("elman", int(n_inputs), int(n_outputs), float(steepness))
+        if int(hidden) < 1:
+            raise ConfigError(f"controller 'elman': hidden must be positive, got {hidden}")
+        if not input_scale > 0:
+            raise ConfigError(f"controller 'elman': input_scale must be positive, got {input_scale}")
+        self.n_inputs, self.n_outputs, self.hidden = int(n_inputs), int(n_outputs), int(hidden)
+        self.steepness, self.input_scale = float(steepness), float(input_scale)
+        n, h, m = self.n_inputs, self.hidden, self.n_outputs
+        sizes = {"w_in": (h, n), "w_ctx": (h, h), "b_h": (h,), "w_out": (m, h), "b_out": (m,)}
+        self.layout, at = {}, 0
+        for name, shape in sizes.items():
+            size = int(np.prod(shape))
+            self.layout[name] = (slice(at, at + size), shape)
+            at += size
+        self._n_params = at
+        self.load(np.zeros((1, self._n_params)))
+
+    @property
+    def n_params(self) -> int:
+        return self._n_params
+
+    def load(self, params: np.ndarray) -> None:
+        params = check_params(params, self._n_params, "elman")
+        self.params = params.copy()
+        B = len(params)
+        for name, (s, shape) in self.layout.items():
+            setattr(self, name, params[:, s].reshape(B, *shape))
+        self.context = np.zeros((B, self.hidden))
+
+    def reset(self, mask: np.ndarray | None = None) -> None:
+        """Clear the copy layer of the rows where ``mask`` is true (all rows for None)."""
+        if mask is None:
+            self.context[:] = 0.0
+        else:
+            self.context[np.asarray(mask, dtype=bool)] = 0.0
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        x = np.asarray(obs, dtype=np.float64) / self.input_scale
+        net = np.einsum("bhi,bi->bh", self.w_in, x) + np.einsum("bhk,bk->bh", self.w_ctx, self.context) + self.b_h
+        h = sigmoid(net, self.steepness)
+        out = to_command(np.einsum("boh,bh->bo", self.w_out, h) + self.b_out, self.steepness)
+        self.context = h
+        return out
+
+    def to_torch(self, row: int = 0):
+        """Policy ``row`` as a ``torch.nn.Module`` with its own copy layer (zeros, whatever row ``row``'s
+        state is now): call it once per time step; ``reset_state()`` clears it."""
+        row = check_row(row, len(self.params), "elman")
+        return torch_module("ElmanModule", self.w_in[row], self.w_ctx[row], self.b_h[row], self.w_out[row],
+                            self.b_out[row], self.steepness, self.input_scale)
+
+
+@hookimpl
+def register_components(register):
+    register("controller", "elman", Elman, ElmanConfig)

@@ -1,0 +1,80 @@
+"""A multilayer perceptron controller (thesis 1.1.1, eq. 1.1-1.2), batched over policies.
+
+Every hidden unit computes ``sigma(sum_i w_i x_i + w_0)`` with the logistic sigmoid of steepness ``t``
+(eq. 1.2, ``steepness``); the output units use the same sigmoid mapped to [-1, 1] as
+``2 * sigma - 1`` (see ``plugins/controllers/networks.py``), a fraction of the maximum wheel speed.
+Inputs are divided by ``input_scale`` first (1: as given, e.g. Table 1.1's perception codes).
+
+Parameter vector of one policy (``layout``), for layer sizes ``n_inputs -> hidden... -> n_outputs``:
+for each layer in order, its weights ``W[n_out, n_in]`` row-major, then its biases ``b[n_out]``.
+``initial_params()`` is zeros (every command 0); a learner starts from its own random population.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from framework.errors import ConfigError
+from framework.hookspecs import hookimpl
+from framework.interfaces import Controller
+from plugins.controllers.networks import check_params, check_row, check_sizes, dense_layout, sigmoid, to_command, torch_module
+
+
+@dataclass
+class MLPConfig:
+    hidden: list[int] = field(default_factory=lambda: [5])  # hidden layer sizes ([] : a single layer)
+    steepness: float = 1.0      # t of eq. 1.2
+    input_scale: float = 1.0    # inputs are divided by this (raw E-puck IR: 4095)
+    n_inputs: int = 3           # fixed by the runner (the controller's input width)
+    n_outputs: int = 2          # fixed by the runner (two wheels)
+
+
+class MLP(Controller):
+    """Multilayer perceptron (thesis eq. 1.1-1.2): sigmoid hidden layers, outputs 2*sigmoid-1 in [-1, 1]."""
+
+    def __init__(self, *, hidden, steepness, input_scale, n_inputs, n_outputs):
+        check_sizes("mlp", int(n_inputs), int(n_outputs), float(steepness))
+        if any(int(h) < 1 for h in hidden):
+            raise ConfigError(f"controller 'mlp': hidden layer sizes must be positive, got {list(hidden)}")
+        if not input_scale > 0:
+            raise ConfigError(f"controller 'mlp': input_scale must be positive, got {input_scale}")
+        self.n_inputs, self.n_outputs = int(n_inputs), int(n_outputs)
+        self.hidden = [int(h) for h in hidden]
+        self.steepness, self.input_scale = float(steepness), float(input_scale)
+        self.sizes = [self.n_inputs, *self.hidden, self.n_outputs]
+        self.layout, self._n_params = dense_layout(self.sizes)
+        self.load(np.zeros((1, self._n_params)))
+
+    @property
+    def n_params(self) -> int:
+        return self._n_params
+
+    def load(self, params: np.ndarray) -> None:
+        params = check_params(params, self._n_params, "mlp")
+        self.params = params.copy()
+        self.weights = [params[:, w].reshape(len(params), *shape) for w, _, shape in self.layout]  # [B, out, in]
+        self.biases = [params[:, b] for _, b, _ in self.layout]                                   # [B, out]
+
+    def reset(self, mask: np.ndarray | None = None) -> None:
+        """Stateless: nothing to clear."""
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        h = np.asarray(obs, dtype=np.float64) / self.input_scale
+        last = len(self.weights) - 1
+        for i, (w, b) in enumerate(zip(self.weights, self.biases)):
+            net = np.einsum("boi,bi->bo", w, h) + b
+            h = to_command(net, self.steepness) if i == last else sigmoid(net, self.steepness)
+        return h
+
+    def to_torch(self, row: int = 0):
+        """Policy ``row`` as a ``torch.nn.Module`` (``x[..., n_inputs] -> [..., n_outputs]``), same outputs."""
+        row = check_row(row, len(self.params), "mlp")
+        return torch_module("MLPModule", [w[row] for w in self.weights], [b[row] for b in self.biases],
+                            self.steepness, self.input_scale)
+
+
+@hookimpl
+def register_components(register):
+    register("controller", "mlp", MLP, MLPConfig)
