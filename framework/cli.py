@@ -4,7 +4,8 @@
     embodied -m experiment=NAME seed='range(4)'      a sweep into outputs/sweeps/...
     embodied --cfg job experiment=NAME              print the composed config, run nothing
     embodied plugins [--kind KIND] [--plugins-dir DIR]
-    embodied resume outputs/sweeps/DIR              rerun only the failed or missing jobs
+    embodied resume outputs/sweeps/DIR              rerun only the failed, interrupted or missing jobs
+    embodied resume outputs/runs/DIR                continue a run that did not complete, in place
 
 Exit codes: 0 success; 1 a run (or a job of a sweep) failed; 2 bad input (unknown plugin, bad value,
 missing file, ...), reported in one line without a traceback unless HYDRA_FULL_ERROR=1; 130 (Ctrl-C)
@@ -171,8 +172,9 @@ def _subcommand_parser() -> argparse.ArgumentParser:
     plugins.add_argument("--plugins-dir", action="append", help="also load plugin modules from this folder")
     plugins.add_argument("--strict", action="store_true", help="a plugin that fails to load is an error")
     plugins.set_defaults(func=cmd_plugins)
-    resume_ = sub.add_parser("resume", help="rerun the failed or missing jobs of a sweep into its folder")
-    resume_.add_argument("sweep_dir")
+    resume_ = sub.add_parser("resume", help="rerun the failed, interrupted or missing jobs of a sweep, or "
+                                            "continue one run, in its folder")
+    resume_.add_argument("sweep_dir", metavar="folder")
     resume_.set_defaults(func=cmd_resume)
     return parser
 

@@ -353,13 +353,45 @@ def _check_not_running(sweep_dir: Path, rows: list[dict[str, Any]], grace: float
             raise UserError(f"job {row['job']} of {sweep_dir} is still running (process {row['pid']})")
 
 
+def resume_run(run_dir: Path) -> bool:
+    """Rerun one run that did not complete into its own folder, with its overrides, from its working
+    directory. Its files stay: a runner that checkpoints (``evolve``) continues from them."""
+    hydra_file = run_dir / ".hydra" / "hydra.yaml"
+    try:
+        hydra_cfg = OmegaConf.load(hydra_file).hydra
+        overrides = [str(o) for o in hydra_cfg.overrides.task]
+        extra = [str(o) for o in hydra_cfg.overrides.hydra if not str(o).lstrip("+~").startswith(_SWEEP_ONLY)]
+        cwd = OmegaConf.select(hydra_cfg, "runtime.cwd", default=None)
+    except Exception as error:
+        raise UserError(f"{hydra_file}: unreadable ({type(error).__name__}: {str(error).splitlines()[0]})") from None
+    try:
+        status = results.read_json(run_dir / "status.json", {}).get("status")
+    except UserError:
+        status = None
+    if status == COMPLETED:
+        print(f"{run_dir} has already completed; nothing to resume", file=sys.stderr)
+        return True
+    pid = results.read_json(run_dir / "status.json", {}).get("pid") if status == RUNNING else None
+    if pid is not None and _alive(int(pid)) and int(pid) != os.getpid():
+        raise UserError(f"{run_dir} is still running (process {pid})")
+    print(f"resuming {run_dir}: {' '.join(overrides)}", file=sys.stderr)
+    command = [sys.executable, "-m", "framework.cli", *extra, *overrides, f"hydra.run.dir={_quote(str(run_dir))}"]
+    completed = subprocess.run(command, check=False, cwd=cwd if cwd and Path(cwd).is_dir() else None)
+    if completed.returncode in (130, 143):
+        raise KeyboardInterrupt
+    return completed.returncode == 0
+
+
 def resume(sweep_dir: Path) -> bool:
     """Rerun every failed, interrupted or missing job into its own folder of the same sweep, from the
-    sweep's own working directory and with its old results cleared; True if all completed."""
+    sweep's own working directory and with its old results cleared; True if all completed. A single
+    run's folder is resumed in place (``resume_run``)."""
     sweep_dir = Path(sweep_dir).resolve()
     cfg = _load_multirun(sweep_dir)
+    if cfg is None and (sweep_dir / ".hydra" / "hydra.yaml").exists():
+        return resume_run(sweep_dir)
     if cfg is None:
-        raise UserError(f"{sweep_dir} is not a sweep folder (no multirun.yaml in it)")
+        raise UserError(f"{sweep_dir} is neither a sweep folder (no multirun.yaml) nor a run folder (no .hydra/hydra.yaml)")
     rows = collect_rows(sweep_dir)
     _check_not_running(sweep_dir, rows)
     todo = [r for r in rows if r["status"] != COMPLETED]

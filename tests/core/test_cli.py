@@ -146,7 +146,7 @@ def test_resume_reruns_only_failed_and_missing_jobs(cli, toy_args, tmp_path):
 
 def test_resume_of_a_folder_that_is_no_sweep(cli, tmp_path):
     result = cli("resume", str(tmp_path))
-    assert result.returncode == 2 and "not a sweep folder" in result.stderr, result
+    assert result.returncode == 2 and "is neither a sweep folder" in result.stderr, result
 
 
 def test_plugin_failing_at_import_is_a_warning_and_the_run_goes_on(cli, tmp_path):

@@ -240,3 +240,25 @@ def test_ctrl_c_during_resume_stops_it_and_keeps_the_summary(tmp_path):
     assert proc.wait(timeout=30) == 130, proc.stderr.read()
     assert read_json(sweep / "0" / "status.json")["status"] == "INTERRUPTED"
     assert "0 of 2 jobs completed (1 failed, 1 interrupted)" in (sweep / "summary.md").read_text()
+
+
+@pytest.mark.slow
+def test_an_interrupted_run_resumes_in_its_own_folder_from_anywhere(tmp_path):
+    work, elsewhere = tmp_path / "work", tmp_path / "elsewhere"
+    work.mkdir(), elsewhere.mkdir()
+    (work / "needed.txt").write_text("x")
+    out = work / "run"
+    proc = start(*TOY, "runner.steps=150", "runner.sleep_s=0.05", "runner.input_file=needed.txt",
+                 f"hydra.run.dir={out}", cwd=work)
+    wait_for(out / "status.json")
+    time.sleep(0.5)
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=30) == 143
+    (out / "checkpoint.txt").write_text("kept")  # a runner's own files stay for it to continue from
+    resumed = subprocess.run([sys.executable, "-m", "framework.cli", "resume", str(out)], cwd=elsewhere,
+                             capture_output=True, text=True, env={**os.environ, "EMBODIED_NO_PROGRESS": "1"},
+                             timeout=120)
+    assert resumed.returncode == 0, resumed.stderr
+    assert read_json(out / "status.json")["status"] == "COMPLETED" and (out / "checkpoint.txt").exists()
+    again = subprocess.run([sys.executable, "-m", "framework.cli", "resume", str(out)], capture_output=True, text=True)
+    assert again.returncode == 0 and "already completed" in again.stderr
