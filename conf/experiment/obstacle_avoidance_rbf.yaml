@@ -1,0 +1,23 @@
+# @package _global_
+# Thesis 1.4.1: an RBF network 3-5-2 evolved by the GA to explore the E-puck training maze without
+# crashing; 10 runs x 200 generations, the best of each re-evaluated in the test maze.
+#   embodied experiment=obstacle_avoidance_rbf runner.runs=2 learner.generations=10 learner.population=20
+defaults:
+  - /world@runner.test_world: epuck_test_maze   # the test maze (Fig. 1.5 right)
+  - override /robot: epuck
+  - override /world: epuck_training_maze
+  - override /controller: rbf
+  - override /learner: ga
+  - override /task: obstacle_avoidance
+  - override /runner: evolve
+name: obstacle_avoidance_rbf
+controller:
+  units: 5          # 5 hidden Gaussian units (the schema's default, stated here: it is the experiment)
+learner:
+  generations: 200  # thesis: "each run lasted 200 generations"
+  # The thesis gives no population size; 100 (the schema has 50) because one generation is a single
+  # batched world of 100 x 2 episodes, about as cheap per robot-step as 50, and a larger population
+  # makes a 10/10 success rate over 10 runs more likely within 200 generations.
+  population: 100
+runner:
+  runs: 10          # thesis: "repeated 10 times"

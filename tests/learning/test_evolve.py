@@ -1,0 +1,147 @@
+"""Task obstacle_avoidance (thesis 1.4.1) and runner evolve: fitness, batch layout, determinism, CLI
+runs, kill-and-resume, corrupt checkpoints."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from framework.build import build
+from framework.registry import load_registry
+from plugins.tasks.obstacle_avoidance import step_score
+from tests.conftest import ROOT
+
+REGISTRY = load_registry([])
+EMBODIED = [str(Path(sys.executable).with_name("embodied"))]
+REDUCED = ["experiment=obstacle_avoidance_rbf", "runner.runs=2", "learner.generations=3",
+           "learner.population=6", "task.steps=100", "runner.figure=false"]
+
+
+# ------------------------------------------------------------------------------------------ fitness
+def test_step_score_on_hand_made_readings():
+    assert step_score(1.0, 1.0, 0.0) == pytest.approx(1.0)          # full speed ahead, nothing near
+    assert step_score(-1.0, -1.0, 0.0) == pytest.approx(1.0)        # |V|: backwards counts as moving
+    assert step_score(1.0, -1.0, 0.0) == pytest.approx(0.0)         # spinning on the spot: dV = 1
+    assert step_score(0.0, 0.0, 0.0) == pytest.approx(0.0)          # standing still
+    assert step_score(0.6, 0.2, 0.0) == pytest.approx(0.4 * (1 - np.sqrt(0.2)))
+    assert step_score(1.0, 1.0, 0.25) == pytest.approx(0.75)        # a wall near: 1 - i
+    assert step_score(0.5, 0.5, 1.0) == pytest.approx(0.0)          # touching a wall
+
+
+def make_task(steps=60, trials=2, world="epuck_training_maze"):
+    import yaml
+    from omegaconf import OmegaConf
+
+    robot = build("robot", {"plugin": "epuck"}, registry=REGISTRY, seed=0)
+    node = yaml.safe_load((ROOT / "conf" / "world" / f"{world}.yaml").read_text())
+    node.pop("defaults")
+    node["plugin"] = "batched"
+
+    def make_world(n):
+        return build("world", node, registry=REGISTRY, seed=0, body=robot.body, n_envs=n, n_robots=1,
+                     mounted_lights=robot.mounted_lights)
+
+    task = build("task", {"plugin": "obstacle_avoidance", "steps": steps, "trials": trials}, registry=REGISTRY,
+                 robot=robot, make_world=make_world)
+    controller = task.make_controller(lambda **kw: build("controller", {"plugin": "rbf"}, registry=REGISTRY, **kw))
+    return task, controller
+
+
+def population(controller, n, seed=1):
+    return np.random.default_rng(seed).uniform(-1, 1, (n, controller.n_params))
+
+
+def test_batch_layout_policies_are_independent_and_trials_start_at_their_poses():
+    task, controller = make_task()
+    assert controller.n_inputs == 3
+    pop = population(controller, 4)
+    controller.load(pop)
+    first = task.run(controller, np.random.default_rng(0))
+    assert first["fitness"].shape == (4,) and first["score"].shape == (4, 2)
+    np.testing.assert_allclose(first["fitness"], (first["score"] + first["zones"]).sum(axis=1))
+    other = pop.copy()
+    other[[0, 2, 3]] = population(controller, 3, seed=7)
+    controller.load(other)
+    second = task.run(controller, np.random.default_rng(0))
+    assert second["fitness"][1] == first["fitness"][1]
+    assert (controller.params == other).all()           # the P rows are loaded back
+    world = task.world(8)
+    controller.load(pop)
+    task.run(controller, np.random.default_rng(0), trace=3)   # policy 1, trial 1
+    listed = world.arena.start_poses
+    starts = task.start_poses(world, np.random.default_rng(0))
+    np.testing.assert_allclose(starts, listed[:2])
+    trace = task.diagnostics(controller, np.random.default_rng(0), episode=3)
+    np.testing.assert_allclose(trace["trajectory"][0], listed[1])
+    trace = task.diagnostics(controller, np.random.default_rng(0), episode=2)
+    np.testing.assert_allclose(trace["trajectory"][0], listed[0])
+
+
+def test_evaluate_is_deterministic_for_a_generator():
+    task, controller = make_task()
+    controller.load(population(controller, 3))
+    a = task.evaluate(controller, np.random.default_rng(5))
+    b = task.evaluate(controller, np.random.default_rng(5))
+    assert (a == b).all() and np.all(np.isfinite(a)) and (a >= 0).all() and (a <= 2 * 4).all()
+
+
+# ----------------------------------------------------------------------------------------- the CLI
+def run_cli(args, cwd, **kwargs):
+    env = {**os.environ, "EMBODIED_NO_PROGRESS": "1"}
+    return subprocess.run([*EMBODIED, *args], cwd=cwd, env=env, capture_output=True, text=True, **kwargs)
+
+
+def test_reduced_experiment_end_to_end(tmp_path):
+    out = tmp_path / "run"
+    done = run_cli([*REDUCED, "runner.figure=true", f"hydra.run.dir={out}"], cwd=tmp_path, timeout=120)
+    assert done.returncode == 0, done.stderr
+    import json
+
+    metrics = json.loads((out / "metrics.json").read_text())
+    for key in ("runs", "runs_successful", "fitness_best_mean", "fitness_best", "test_fitness"):
+        assert key in metrics
+    assert metrics["runs"] == 2 and len(metrics["fitness_best"]) == 2
+    for f in ("run0/best_params.npy", "run1/best_params.npy", "figures/fitness.png", "table.md",
+              "timings.json", "checkpoints/run0.pkl"):
+        assert (out / f).is_file(), f
+    assert np.load(out / "run0/best_params.npy").shape == (32,)  # 5 units x (3 centre + width + 2 weights) + 2 biases
+    assert "seconds" not in json.dumps(metrics)
+
+
+def test_killed_run_resumed_into_its_folder_ends_as_an_uninterrupted_one(tmp_path):
+    args = [a for a in REDUCED if not a.startswith(("learner.generations", "task.steps"))]
+    args += ["learner.generations=6", "task.steps=200", "runner.test_world=null"]
+    whole = tmp_path / "whole"
+    assert run_cli([*args, f"hydra.run.dir={whole}"], cwd=tmp_path, timeout=120).returncode == 0
+    cut = tmp_path / "cut"
+    env = {**os.environ, "EMBODIED_NO_PROGRESS": "1"}
+    proc = subprocess.Popen([*EMBODIED, *args, f"hydra.run.dir={cut}"], cwd=tmp_path, env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 60
+    while not (cut / "checkpoints" / "run0.pkl").exists() and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.02)
+    killed = proc.poll() is None
+    proc.send_signal(signal.SIGKILL) if killed else None
+    proc.wait()
+    assert killed, "the run finished before it could be killed"
+    assert not (cut / "metrics.json").exists()
+    again = run_cli([*args, f"hydra.run.dir={cut}"], cwd=tmp_path, timeout=120)
+    assert again.returncode == 0, again.stderr
+    assert (cut / "metrics.json").read_bytes() == (whole / "metrics.json").read_bytes()
+
+
+def test_a_corrupt_checkpoint_is_one_line_and_exit_2(tmp_path):
+    out = tmp_path / "run"
+    bad = out / "checkpoints" / "run1.pkl"
+    bad.parent.mkdir(parents=True)
+    bad.write_bytes(b"not a pickle")
+    done = run_cli([*REDUCED, f"hydra.run.dir={out}"], cwd=tmp_path, timeout=120)
+    assert done.returncode == 2
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and "corrupt checkpoint" in lines[0] and str(bad) in lines[0], done.stderr
+    assert bad.read_bytes() == b"not a pickle" and not (out / "checkpoints" / "run0.pkl").exists()
