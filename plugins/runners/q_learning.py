@@ -1,0 +1,323 @@
+"""Runner ``q_learning``: thesis 1.4.2, Q-learning of obstacle avoidance (Alg. 7, Fig. 1.7-1.8, Table 1.3).
+
+``runs`` independent learners (one ``qtable`` controller row and one Q-table each, updated by the
+``qlearning`` learner) learn side by side in one batched world of ``n_envs = runs``. The state is
+Table 1.1's perceptions of the coupled sensor pairs (``preprocess``: perception, pairing: left, front,
+right); an action is a pair of the controller's wheel levels.
+
+Starts: each run draws ``starts`` (thesis: 5) start poses once, with the world's start rule (the
+experiment sets ``world.start: random``: uniform in free space); every episode begins at one of them,
+chosen uniformly.
+
+Episodes: asynchronous restarts. A row's episode ends when it crashes (a terminal transition, no
+bootstrap) or when it has run ``steps`` steps (not terminal: the budget is not part of the task); that
+row alone then restarts at one of its starts while the other rows go on, and a row that has done its
+``episodes`` episodes stands still (masked out of every update) until all have. So row r's experience is
+a function of its own table, starts and random draws only, and early, short episodes cost little.
+
+After learning, every run's greedy table (no exploration) and a uniformly random policy run one test
+episode from each of the run's starts (at most ``test_steps`` steps, ending on a crash); their lengths are
+the ``test_*`` metrics. Files: ``q_tables.npy`` ``[runs, states, actions]``, ``episodes.npz`` (per-run
+episode lengths and returns), ``figures/learning.png`` (Fig. 1.7: mean episode length over episodes, and
+the test lengths: Fig. 1.8), ``table.md`` (Table 1.3 from the thesis beside the best run's table);
+wall-clock time goes to ``timings.json`` only.
+"""
+
+from __future__ import annotations
+
+import io
+import time
+from dataclasses import dataclass, field
+from typing import Any, Optional
+
+import numpy as np
+
+from framework.build import component_field
+from framework.errors import ComponentError, ConfigError, UserError
+from framework.hookspecs import hookimpl
+from framework.interfaces import Preprocessor, Runner
+from framework.results import atomic_write_bytes
+
+# Thesis Table 1.3: (left, front, right), best action [left, right], Q-value.
+TABLE_1_3 = [
+    (("NOWHERE", "NOWHERE", "VERYFAR"), (500, 300), 5775.71729),
+    (("NOWHERE", "NOWHERE", "NOWHERE"), (300, 300), 5768.35059),
+    (("VERYFAR", "NOWHERE", "NOWHERE"), (300, 500), 5759.31055),
+    (("NOWHERE", "NOWHERE", "FEEL"), (300, 300), 5753.71240),
+    (("NOWHERE", "VERYFAR", "NOWHERE"), (500, 100), 5718.16797),
+    (("CRASHED", "CRASHED", "CRASHED"), (300, 500), -40055.38281),
+    (("CRASHED", "NOWHERE", "CRASHED"), (300, 300), -40107.77734),
+    (("NOWHERE", "CRASHED", "VERYNEAR"), (300, 500), -40128.28906),
+    (("FAR", "VERYNEAR", "CRASHED"), (300, 500), -40210.53125),
+    (("NOWHERE", "CRASHED", "NEAR"), (200, 500), -40376.87891),
+]
+
+
+@dataclass
+class QLearningRunnerConfig:
+    episodes: int = 10000        # thesis 1.4.2: 10000 episodes
+    steps: int = 800             # thesis 1.4.2: at most 800 simulation steps per episode
+    runs: int = 30               # thesis Fig. 1.7-1.8: thirty runs (side by side: n_envs = runs)
+    starts: int = 5              # thesis: one of 5 randomly chosen positions per episode
+    test_steps: Optional[int] = None   # budget of a test episode (None: steps)
+    inputs: Optional[list[str]] = field(default_factory=lambda: ["ir"])   # robot sensors the states come from
+    preprocess: list[Any] = component_field(   # Table 1.1 perceptions of the pairs left, front, right
+        "preprocessor", default_factory=lambda: [{"plugin": "perception"}, {"plugin": "pairing"}])
+    postprocess: list[Any] = component_field("preprocessor", default_factory=list)  # on the motor commands
+    figure: bool = True
+
+
+class QLearningRunner(Runner):
+    """Q-learning of obstacle avoidance (thesis 1.4.2): R independent Q-tables learn side by side, then greedy tests."""
+
+    def __init__(self, *, episodes, steps, runs, starts, test_steps, inputs, preprocess, postprocess, figure):
+        if episodes < 1 or steps < 1 or runs < 1 or starts < 1:
+            raise ConfigError(f"runner 'q_learning': episodes, steps, runs and starts must be >= 1, got "
+                              f"{episodes}, {steps}, {runs}, {starts}")
+        if test_steps is not None and test_steps < 1:
+            raise ConfigError(f"runner 'q_learning': test_steps must be >= 1 or null, got {test_steps}")
+        for label, stages in (("preprocess", preprocess), ("postprocess", postprocess)):
+            for i, stage in enumerate(stages):
+                if not isinstance(stage, Preprocessor):
+                    raise ComponentError(f"runner.{label}[{i}]: expected a Preprocessor, got {type(stage).__name__}")
+        self.episodes, self.steps, self.runs, self.n_starts = int(episodes), int(steps), int(runs), int(starts)
+        self.test_steps = int(test_steps) if test_steps is not None else self.steps
+        self.inputs = None if inputs is None else list(inputs)
+        self.preprocess, self.postprocess, self.figure = list(preprocess), list(postprocess), figure
+
+    # ------------------------------------------------------------------------------------------ parts
+    def setup(self, ctx):
+        cfg = ctx.cfg
+        for role in ("robot", "world", "controller", "learner"):
+            if cfg.get(role) is None:
+                raise UserError(f"runner 'q_learning' needs a {role}: choose one, e.g. {role}=...")
+        self.robot = ctx.build("robot", cfg.robot, where="robot")
+        self.world = ctx.build("world", cfg.world, where="world", body=self.robot.body, n_envs=self.runs,
+                               n_robots=1, mounted_lights=self.robot.mounted_lights)
+        inputs = list(self.inputs) if self.inputs is not None else list(self.robot.sensors)
+        missing = [n for n in inputs if n not in self.robot.sensors]
+        if missing or not inputs:
+            raise ConfigError(f"runner.inputs: {inputs} must name some of the robot's sensors {list(self.robot.sensors)}")
+        self.input_names = inputs
+        size = self.robot.channels(inputs)
+        for stage in self.preprocess:
+            size = stage.size(size)
+        self.controller = ctx.build("controller", cfg.controller, where="controller", n_inputs=size, n_outputs=2)
+        for attr in ("table", "state_index", "greedy", "actions"):
+            if not hasattr(self.controller, attr):
+                raise ConfigError(f"runner 'q_learning' needs a tabular controller (controller=qtable); "
+                                  f"'{cfg.controller.get('plugin')}' has no {attr}")
+        self.controller.load(np.zeros((self.runs, self.controller.n_params)))
+        self.learner = ctx.build("learner", cfg.learner, where="learner")
+        for attr in ("update", "explore", "reward"):
+            if not hasattr(self.learner, attr):
+                raise ConfigError(f"runner 'q_learning' needs an on-line learner (learner=qlearning); "
+                                  f"'{cfg.learner.get('plugin')}' has no {attr}")
+
+    def observe(self) -> np.ndarray:
+        obs = self.robot.observe(self.world, self.input_names).reshape(self.runs, -1)
+        for stage in self.preprocess:
+            obs = stage(obs)
+        return np.asarray(obs, dtype=np.float64)
+
+    def drive(self, actions: np.ndarray, moving: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Apply action indices ``[B]`` (rows not ``moving`` stand still); ``(commands[B, 2], crashed[B])``."""
+        commands = self.controller.actions[actions]
+        motor = commands * self.robot.body.max_wheel_speed
+        for stage in self.postprocess:
+            motor = stage(motor)
+        speeds = self.robot.wheel_speeds(np.asarray(motor).reshape(self.runs, 1, 2), source="controller 'qtable'")
+        crashed = np.asarray(self.world.step(speeds * moving[:, None, None]))[:, 0]
+        return commands, crashed & moving
+
+    # ------------------------------------------------------------------------------------- learning
+    def learn(self, ctx, starts: np.ndarray, rng: np.random.Generator):
+        B, E, K = self.runs, self.episodes, self.n_starts
+        rows = np.arange(B)
+        table, learner, ctrl = self.controller.table, self.learner, self.controller
+        lengths = np.zeros((B, E), dtype=np.int64)
+        returns = np.zeros((B, E))
+        crashes = np.zeros((B, E), dtype=bool)
+        visits = np.zeros((B, ctrl.n_states), dtype=np.int64)
+        done_eps = np.zeros(B, dtype=np.int64)
+        t = np.zeros(B, dtype=np.int64)
+        ret = np.zeros(B)
+        self.world.reset(rng, starts[rows, rng.integers(K, size=B)])
+        obs = self.observe()
+        s = ctrl.state_index(obs)
+        active = np.ones(B, dtype=bool)
+        bar = ctx.progress(total=E, desc="q-learning episodes")
+        shown = 0
+        while active.any():
+            a = learner.explore(ctrl.greedy(s), ctrl.n_actions)
+            commands, crashed = self.drive(a, active)
+            obs2 = self.observe()
+            s2 = ctrl.state_index(obs2)
+            r = learner.reward(commands, crashed, obs, ctrl.n_levels)
+            learner.update(table, s, a, r, s2, crashed, active)
+            np.add.at(visits, (rows[active], s[active]), 1)
+            t += active
+            ret += np.where(active, r, 0.0)
+            end = active & (crashed | (t >= self.steps))
+            if end.any():
+                i = done_eps[end]
+                lengths[end, i], returns[end, i], crashes[end, i] = t[end], ret[end], crashed[end]
+                done_eps += end
+                t[end], ret[end] = 0, 0.0
+                active = done_eps < E
+                poses = self.world.poses.copy()
+                poses[end] = starts[rows[end], rng.integers(K, size=int(end.sum()))]
+                self.world.reset(rng, poses)
+                obs2 = self.observe()
+                s2 = ctrl.state_index(obs2)
+                low = int(done_eps.min())
+                if low > shown:
+                    bar.update(low - shown)
+                    shown = low
+            obs, s = obs2, s2
+        bar.close()
+        return lengths, returns, crashes, visits
+
+    def test(self, starts: np.ndarray, rng: np.random.Generator | None) -> np.ndarray:
+        """``int[B, K]``: steps of one episode from each start, greedy (``rng`` None) or uniformly random."""
+        B, K = self.runs, self.n_starts
+        out = np.zeros((B, K), dtype=np.int64)
+        for k in range(K):
+            self.world.reset(np.random.default_rng(k), starts[:, k])
+            alive = np.ones(B, dtype=bool)
+            s = self.controller.state_index(self.observe())
+            for _ in range(self.test_steps):
+                a = self.controller.greedy(s) if rng is None else rng.integers(self.controller.n_actions, size=B)
+                _, crashed = self.drive(a, alive)
+                out[:, k] += alive
+                alive &= ~crashed
+                if not alive.any():
+                    break
+                s = self.controller.state_index(self.observe())
+        return out
+
+    # ------------------------------------------------------------------------------------------ run
+    def run(self, ctx):
+        self.setup(ctx)
+        self.robot.reset(ctx.rng("robot"))
+        start_rng = ctx.rng("runner.starts")
+        starts = np.stack([self.world.draw_start_poses(start_rng) for _ in range(self.n_starts)], axis=1)  # [B, K, 1, 3]
+        started = time.perf_counter()
+        lengths, returns, crashes, visits = self.learn(ctx, starts, ctx.rng("runner.episodes"))
+        learn_s = time.perf_counter() - started
+        learned = self.test(starts, None)
+        random = self.test(starts, ctx.rng("runner.random_policy"))
+        seconds = time.perf_counter() - started
+        tables = self.controller.table
+        atomic_write_bytes(ctx.path("q_tables.npy"), _npy(tables))
+        atomic_write_bytes(ctx.path("episodes.npz"), _npz(lengths=lengths, returns=returns, crashed=crashes,
+                                                          test_learned=learned, test_random=random, starts=starts[:, :, 0]))
+        tenth = max(1, self.episodes // 10)
+        per_run_learned = learned.mean(axis=1)
+        best = int(np.argmax(per_run_learned))
+        metrics = {
+            "arena": self.world.arena.name,
+            "runs": self.runs, "episodes": self.episodes, "steps": self.steps, "starts": self.n_starts,
+            "states": int(self.controller.n_states), "actions": int(self.controller.n_actions),
+            "episode_length_first10": float(lengths[:, :tenth].mean()),
+            "episode_length_last10": float(lengths[:, -tenth:].mean()),
+            "episode_return_first10": float(returns[:, :tenth].mean()),
+            "episode_return_last10": float(returns[:, -tenth:].mean()),
+            "crash_fraction_first10": float(crashes[:, :tenth].mean()),
+            "crash_fraction_last10": float(crashes[:, -tenth:].mean()),
+            "test_length_learned": float(learned.mean()),
+            "test_length_random": float(random.mean()),
+            "test_length_learned_per_run": per_run_learned.tolist(),
+            "test_length_random_per_run": random.mean(axis=1).tolist(),
+            "test_full_episodes_learned": float((learned >= self.test_steps).mean()),
+            "states_visited_mean": float((visits > 0).sum(axis=1).mean()),
+            "best_run": best,
+        }
+        ctx.write_json("timings.json", {"seconds": seconds, "learning_seconds": learn_s,
+                                        "robot_steps_per_s": float(lengths.sum()) / max(learn_s, 1e-9)})
+        ctx.write_text("table.md", self.table_md(tables[best], visits[best], best, metrics))
+        if self.figure:
+            ctx.save_figure(self.learning_figure(lengths, learned, random), "figures/learning.png")
+        return metrics
+
+    # -------------------------------------------------------------------------------------- reports
+    def table_md(self, table: np.ndarray, visits: np.ndarray, best: int, metrics: dict) -> str:
+        from plugins.sensors.preprocess import PERCEPTIONS
+
+        ctrl = self.controller
+        motor = self.robot.body.max_wheel_speed
+        q = table.max(axis=1)
+        seen = np.flatnonzero(visits > 0)
+        order = seen[np.argsort(-q[seen], kind="stable")]
+        ours = [*order[:5], *order[::-1][:5][::-1]] if len(order) >= 10 else list(order)
+
+        def state_names(s: int) -> list[str]:
+            digits = [(s // int(r)) % ctrl.n_levels for r in ctrl.radix]
+            return [PERCEPTIONS[d] if ctrl.n_levels == len(PERCEPTIONS) else str(d) for d in digits]
+
+        lines = [
+            "# Q-learning of obstacle avoidance (thesis 1.4.2)", "",
+            f"{metrics['runs']} runs x {metrics['episodes']} episodes of at most {metrics['steps']} steps, "
+            f"{metrics['starts']} random starts per run.", "",
+            "| | thesis | ours |", "|---|---|---|",
+            f"| mean episode length, first 10 % of episodes | (Fig. 1.7, curve only) | {metrics['episode_length_first10']:.1f} |",
+            f"| mean episode length, last 10 % of episodes | (Fig. 1.7, curve only) | {metrics['episode_length_last10']:.1f} |",
+            f"| greedy test episode length | (Fig. 1.8, curve only) | {metrics['test_length_learned']:.1f} |",
+            f"| random policy test episode length | - | {metrics['test_length_random']:.1f} |", "",
+            f"## Table 1.3: 5 states with the biggest and smallest Q-values and their best actions",
+            f"(ours: run {best}, the best greedy test, among the states it visited; actions in motor units; "
+            "Q-values depend on the reward's scale, which the thesis does not give)", "",
+            "| thesis state (left, front, right) | action | Q-value | our state | action | Q-value |",
+            "|---|---|---|---|---|---|",
+        ]
+        for i, (state, action, value) in enumerate(TABLE_1_3):
+            if i < len(ours):
+                s = int(ours[i])
+                a = ctrl.actions[int(table[s].argmax())] * motor
+                mine = f"{', '.join(state_names(s))} | [{a[0]:g}, {a[1]:g}] | {q[s]:.5f}"
+            else:
+                mine = "- | - | -"
+            lines.append(f"| {', '.join(state)} | [{action[0]}, {action[1]}] | {value:.5f} | {mine} |")
+        return "\n".join(lines) + "\n"
+
+    def learning_figure(self, lengths: np.ndarray, learned: np.ndarray, random: np.ndarray):
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4), gridspec_kw={"width_ratios": [3, 1]})
+        E = lengths.shape[1]
+        x = np.arange(1, E + 1)
+        mean = lengths.mean(axis=0)
+        w = max(1, E // 100)
+        smooth = np.convolve(mean, np.ones(w) / w, mode="valid")
+        ax.plot(x, mean, color="0.8", lw=0.5, label=f"mean of {lengths.shape[0]} runs")
+        ax.plot(x[w - 1:], smooth, color="C0", label=f"moving mean ({w} episodes)")
+        ax.set_xlabel("episode")
+        ax.set_ylabel("steps per episode")
+        ax.set_title("training (thesis Fig. 1.7)")
+        ax.legend(loc="lower right")
+        bx.bar(["greedy\n(learned)", "random"], [learned.mean(), random.mean()], color=["C0", "C3"],
+               yerr=[learned.mean(axis=1).std(), random.mean(axis=1).std()])
+        bx.set_ylabel("steps per test episode")
+        bx.set_title("testing (Fig. 1.8)")
+        fig.tight_layout()
+        return fig
+
+
+def _npy(array: np.ndarray) -> bytes:
+    buffer = io.BytesIO()
+    np.save(buffer, array, allow_pickle=False)
+    return buffer.getvalue()
+
+
+def _npz(**arrays: np.ndarray) -> bytes:
+    buffer = io.BytesIO()
+    np.savez(buffer, **arrays)
+    return buffer.getvalue()
+
+
+@hookimpl
+def register_components(register):
+    register("runner", "q_learning", QLearningRunner, QLearningRunnerConfig)
