@@ -21,3 +21,11 @@ learner:
   population: 100
 runner:
   runs: 10          # thesis: "repeated 10 times"
+  reference:
+    source: 1.4.1 and Fig. 1.6
+    runs_successful: 10   # "In all cases, the successful behavior was found"
+    scale: 100            # Fig. 1.6 is rescaled to 0-800
+    note: >-
+      The thesis prints no per-run fitness: all 10 runs found a robot that explores the whole maze
+      without crashing, and "a successful walk through the whole maze corresponds to the fitness 600
+      and higher" on Fig. 1.6's 0-800 scale, 6 on ours (2 trials x (3 zones + mean T)).

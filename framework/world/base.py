@@ -178,6 +178,18 @@ class ArenaWorld(World):
             else:
                 self._zone_centres[:, z] = zone.center
 
+    def share_random_zones(self, groups: np.ndarray) -> None:
+        """Give every episode the random zones drawn for the first episode of its group
+        (``groups[B]`` ints): e.g. the policies of a generation meeting the same zone in the same trial."""
+        groups = np.asarray(groups)
+        if groups.shape != (self.n_envs,):
+            raise ValueError(f"share_random_zones: groups must be [{self.n_envs}], got {list(groups.shape)}")
+        _, first = np.unique(groups, return_index=True)
+        lookup = dict(zip(groups[first].tolist(), first.tolist()))
+        source = np.array([lookup[g] for g in groups.tolist()])
+        random = [z for z, zone in enumerate(self.arena.zones) if zone.random]
+        self._zone_centres[:, random] = self._zone_centres[source][:, random]
+
     def _place(self, poses: np.ndarray) -> None:  # pragma: no cover - engines implement it
         raise NotImplementedError
 

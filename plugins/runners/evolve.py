@@ -1,21 +1,29 @@
 """Runner ``evolve``: ``runs`` independent runs of a learner on a task (thesis 1.4.1: 10 runs x 200
-generations of the GA on ``obstacle_avoidance``), resumable from per-generation checkpoints.
+generations of the GA on ``obstacle_avoidance``), resumable from per-generation checkpoints, and the
+comparisons of Table 1.4 and Fig. 1.15 (several networks, each for ``runs`` runs) in one experiment.
 
 Builds ``robot``, ``world``, ``task`` (given ``robot=`` and ``make_world=``, a function building the
-run's world node for ``n_envs`` episodes), ``controller`` (through ``task.make_controller``) and, per
-run, a fresh ``learner``; run r fits with its own generator ``ctx.rng("run<r>")``.
+run's world node for ``n_envs`` episodes), then per variant a ``controller`` (through
+``task.make_controller``) and, per run, a fresh ``learner``; run r of variant v fits with its own
+generator ``ctx.rng("<v>/run<r>")`` (``ctx.rng("run<r>")`` without variants).
 
-Checkpoints: after every generation ``checkpoints/run<r>.pkl`` holds ``{"run", "state"}`` (the
+Variants: ``controllers`` (label -> controller node) and ``learners`` (label -> learner node) replace
+the experiment's controller or learner; with both, every pair runs (label ``<controller>+<learner>``).
+Every node is checked before the first generation; ``only`` keeps a subset (a reduced budget).
+
+Checkpoints: after every generation ``checkpoints/[<v>/]run<r>.pkl`` holds ``{"run", "state"}`` (the
 learner's ``state_dict``), written atomically. On start every checkpoint found is loaded and its run
-continues from it (a finished run's final state is kept and not rerun), so a killed run rerun into the
-same folder ends with the metrics of an uninterrupted one. A checkpoint that cannot be read is a
-one-line ``UserError`` naming the file; nothing is overwritten.
+continues from it (a finished run's final state is kept and not rerun), so a killed run resumed with
+``embodied resume <run folder>`` ends with the metrics of an uninterrupted one. A checkpoint that
+cannot be read is a one-line ``UserError`` naming the file; nothing is overwritten.
 
-Results: ``run<r>/best_params.npy`` (replay with ``simulate``: see table.md), ``figures/fitness.png``
-(best and mean fitness per generation of every run, thesis Fig. 1.6), ``table.md`` (thesis beside
-ours), metrics (deterministic) and ``timings.json`` (wall clock). The best controller of every run is
-re-evaluated in the training world (``runs_successful``: all zones in every trial, no crash step) and,
-with ``test_world`` (a world node, e.g. conf/world/epuck_test_maze.yaml), in the test arena.
+Results: ``[<v>/]run<r>/best_params.npy`` (replay with ``simulate``: see table.md),
+``figures/fitness[_<v>].png`` (best, mean and worst per generation: thesis Fig. 1.6, 1.10, 1.11,
+1.13), ``figures/comparison.png`` with variants (Fig. 1.15 left), ``figures/best_run.png`` (and
+``figures/test_run.png``), ``table.md`` (the thesis' numbers from ``reference`` beside ours, with a
+sentence on agreement), metrics (deterministic) and ``timings.json`` (wall clock). The best
+controller of every run is re-evaluated in the training world (``runs_successful``: the task's
+``success``), in ``test_world`` if given, and under the task's ``evaluations`` (e.g. the light-off test).
 """
 
 from __future__ import annotations
@@ -28,22 +36,29 @@ from typing import Any, Optional
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
+from framework.build import resolve
 from framework.errors import ConfigError, UserError
 from framework.hookspecs import hookimpl
 from framework.interfaces import Runner
 from framework.results import atomic_write_bytes
-
-# Thesis 1.4.1 / Fig. 1.6 (Fig. 1.6 plots 100 x fitness; "a successful walk through the whole maze
-# corresponds to the fitness 600 and higher").
-THESIS = {"runs": 10, "generations": 200, "runs_successful": 10, "successful_fitness": 6.0}
+from plugins.runners.evolve_report import figures, write_table
 
 
 @dataclass
 class EvolveConfig:
-    runs: int = 10                     # thesis 1.4.1: "repeated 10 times"
-    test_world: Optional[Any] = None   # a world node: the best controllers re-evaluated there too
-    checkpoint: bool = True            # checkpoints/run<r>.pkl after every generation; resume from them
-    figure: bool = True                # figures/fitness.png and figures/best_run.png
+    runs: int = 10                          # thesis 1.4.1: "repeated 10 times"
+    controllers: Optional[Any] = None       # label -> controller node: one variant each (Table 1.4)
+    learners: Optional[Any] = None          # label -> learner node: one variant each (GA vs CMA-ES)
+    only: Optional[list[str]] = None        # run just these variant labels (e.g. [mlp5, rbf5])
+    test_world: Optional[Any] = None        # a world node: the best controllers re-evaluated there too
+    reference: Optional[Any] = None         # the thesis' numbers for table.md: {source, fitness: {label: {mean, std,
+                                            # min, max}}, runs_successful, note}
+    checkpoint: bool = True                 # checkpoints/run<r>.pkl after every generation; resume from them
+    figure: bool = True                     # figures/*.png
+
+
+# Per-episode numbers whose mean over the runs' bests and trials goes into the metrics, where a task has them.
+SUMMARY_MEANS = ("fitness", "distance_to_leader", "steps_alive", "steps_near_cylinder", "zones")
 
 
 def _plain(node):
@@ -51,20 +66,47 @@ def _plain(node):
 
 
 class Evolve(Runner):
-    """Independent learner runs on a task, checkpointed per generation; fitness curves, test re-evaluation."""
+    """Independent learner runs on a task per variant, checkpointed per generation; reports."""
 
-    def __init__(self, *, runs, test_world, checkpoint, figure):
+    def __init__(self, *, runs, controllers, learners, only, test_world, reference, checkpoint, figure):
         if int(runs) < 1:
             raise ConfigError(f"runner.runs must be >= 1, got {runs}")
         self.runs, self.test_world = int(runs), _plain(test_world)
+        self.controllers, self.learners = _plain(controllers), _plain(learners)
+        for field, value in (("controllers", self.controllers), ("learners", self.learners)):
+            if value is not None and (not isinstance(value, dict) or not value):
+                raise ConfigError(f"runner.{field}: a mapping label -> node, e.g. {{mlp5: {{plugin: mlp, hidden: [5]}}}}; "
+                                  f"got {value!r}")
+        self.only = None if only is None else [str(x) for x in only]
+        self.reference = _plain(reference) or {}
         self.checkpoint, self.figure = bool(checkpoint), bool(figure)
 
     # ------------------------------------------------------------------------------------ building
     def build_task(self, ctx, robot, world_node, where):
-        def make_world(n_envs):
-            return ctx.build("world", world_node, where=where, body=robot.body, n_envs=n_envs, n_robots=1,
-                             mounted_lights=robot.mounted_lights)
+        def make_world(n_envs, **overrides):
+            deps = {"body": robot.body, "n_envs": n_envs, "n_robots": 1, "mounted_lights": robot.mounted_lights,
+                    **overrides}
+            return ctx.build("world", world_node, where=where, **deps)
         return ctx.build("task", ctx.cfg.task, where="task", robot=robot, make_world=make_world)
+
+    def variants(self, ctx, task) -> list[tuple[str, Any, Any]]:
+        """``[(label, controller node, learner node)]``, every node checked (nothing has run yet)."""
+        cfg = ctx.cfg
+        controllers = self.controllers or {"": cfg.controller}
+        learners = self.learners or {"": cfg.learner}
+        for l_label, l_node in learners.items():
+            resolve("learner", l_node, ctx.registry, f"runner.learners.{l_label}" if l_label else "learner")
+        out = []
+        for c_label, c_node in controllers.items():
+            resolve("controller", c_node, ctx.registry, f"runner.controllers.{c_label}" if c_label else "controller",
+                    fixed={"n_inputs": task.n_inputs, "n_outputs": 2})
+            out += [("+".join(x for x in (c_label, l_label) if x), c_node, l_node) for l_label, l_node in learners.items()]
+        if self.only is not None:
+            unknown = sorted(set(self.only) - {label for label, _, _ in out})
+            if unknown:
+                raise ConfigError(f"runner.only: no variant {unknown}; the variants: {[label for label, _, _ in out]}")
+            out = [v for v in out if v[0] in self.only]
+        return out
 
     @staticmethod
     def load_checkpoint(path):
@@ -86,138 +128,118 @@ class Evolve(Runner):
                 raise UserError(f"runner 'evolve' needs a {role}: choose one, e.g. {role}=...")
         robot = ctx.build("robot", cfg.robot, where="robot")
         task = self.build_task(ctx, robot, cfg.world, "world")
-        controller = task.make_controller(
-            lambda **fixed: ctx.build("controller", cfg.controller, where="controller", **fixed))
-        paths = [ctx.path(f"checkpoints/run{r}.pkl") for r in range(self.runs)]
-        states = {r: self.load_checkpoint(p) for r, p in enumerate(paths) if self.checkpoint and p.is_file()}
+        test_task = self.build_task(ctx, robot, self.test_world, "runner.test_world") if self.test_world else None
+        variants = self.variants(ctx, task)
+        prefix = {label: f"{label}/" if label else "" for label, _, _ in variants}
+        states = {}
+        for label, _, _ in variants:
+            for r in range(self.runs):
+                path = ctx.path(f"checkpoints/{prefix[label]}run{r}.pkl")
+                if self.checkpoint and path.is_file():
+                    states[label, r] = self.load_checkpoint(path)
 
         started = time.perf_counter()
-        results, seconds, fitted = [], [], [0]
-        for r in range(self.runs):
-            learner = ctx.build("learner", cfg.learner, where="learner")
-            if r in states:
-                learner.load_state_dict(states[r])
-            total = int(getattr(learner, "generations", 0)) or None
-            done = int(states[r]["generation"]) if r in states else 0
-            bar = ctx.progress(total=total, desc=f"run {r}")
-            bar.update(min(done, total or done))
+        fitted = [0]
+        report: dict[str, dict[str, Any]] = {}
+        for label, c_node, l_node in variants:
+            where = f"runner.controllers.{label.split('+')[0]}" if self.controllers else "controller"
+            controller = task.make_controller(lambda **fixed: ctx.build("controller", c_node, where=where, **fixed))
+            results = []
+            for r in range(self.runs):
+                learner = ctx.build("learner", l_node, where="learner")
+                key = (label, r)
+                if key in states:
+                    learner.load_state_dict(states[key])
+                total = int(getattr(learner, "generations", 0)) or None
+                done = int(states[key]["generation"]) if key in states else 0
+                bar = ctx.progress(total=total, desc=f"{label + ' ' if label else ''}run {r}")
+                bar.update(min(done, total or done))
+                path = ctx.path(f"checkpoints/{prefix[label]}run{r}.pkl")
 
-            def callback(g, stats, bar=bar, pop=int(getattr(learner, "population", 0))):
-                fitted[0] += pop * task.trials * task.steps
-                bar.update(1)
-                bar.set_postfix(best=f"{stats['best_ever']:.3f}")
+                def callback(g, stats, bar=bar, pop=int(getattr(learner, "population", 0))):
+                    fitted[0] += pop * task.trials * task.steps * task.n_robots
+                    bar.update(1)
+                    bar.set_postfix(best=f"{stats['best_ever']:.3f}")
 
-            def save(g, lrn, path=paths[r], r=r):
-                atomic_write_bytes(path, pickle.dumps({"run": r, "state": lrn.state_dict()}))
+                def save(g, lrn, path=path, r=r):
+                    atomic_write_bytes(path, pickle.dumps({"run": r, "state": lrn.state_dict()}))
 
-            t0 = time.perf_counter()
-            result = learner.fit(task, controller, ctx.rng(f"run{r}"), callback=callback,
-                                 checkpoint=save if self.checkpoint else None)
-            seconds.append(time.perf_counter() - t0)
-            bar.close()
-            results.append(result)
-            ctx.path(f"run{r}").mkdir(parents=True, exist_ok=True)
-            np.save(ctx.path(f"run{r}/best_params.npy"), np.asarray(result.best_params, dtype=np.float64))
+                result = learner.fit(task, controller, ctx.rng(f"{prefix[label]}run{r}"), callback=callback,
+                                     checkpoint=save if self.checkpoint else None)
+                bar.close()
+                results.append(result)
+                ctx.path(f"{prefix[label]}run{r}").mkdir(parents=True, exist_ok=True)
+                np.save(ctx.path(f"{prefix[label]}run{r}/best_params.npy"), np.asarray(result.best_params, np.float64))
+            report[label] = self.evaluate_bests(ctx, label, task, test_task, controller, results)
         fit_seconds = time.perf_counter() - started
 
-        # --------------------------------------------------------------- re-evaluation of the bests
-        best = np.stack([np.asarray(res.best_params, np.float64) for res in results])
-        controller.load(best)
-        train = task.diagnostics(controller, ctx.rng("evaluate.train"), episode=0)
-        n_zones = train["visited"].shape[-1]
-        success = (train["zones"] == n_zones).all(axis=1) & (train["crash_steps"] == 0).all(axis=1)
-        metrics: dict[str, Any] = {
-            "runs": self.runs,
-            "generations": [len(res.history) for res in results],
-            "runs_successful": int(success.sum()),
-            "fitness_best_mean": float(np.mean([res.best_fitness for res in results])),
-            "fitness_best": [float(res.best_fitness) for res in results],
-            "train_fitness": train["fitness"].tolist(),
-            "train_zones": train["zones"].tolist(),
-            "train_crash_steps": train["crash_steps"].tolist(),
-        }
-        test = None
-        if self.test_world is not None:
-            test_task = self.build_task(ctx, robot, self.test_world, "runner.test_world")
-            controller.load(best)
-            test = test_task.diagnostics(controller, ctx.rng("evaluate.test"), episode=0)
-            t_zones = test["visited"].shape[-1]
-            t_success = (test["zones"] == t_zones).all(axis=1) & (test["crash_steps"] == 0).all(axis=1)
-            metrics.update({
-                "test_fitness": test["fitness"].tolist(),
-                "test_fitness_mean": float(test["fitness"].mean()),
-                "test_zones": test["zones"].tolist(),
-                "test_crash_steps": test["crash_steps"].tolist(),
-                "test_runs_successful": int(t_success.sum()),
-            })
+        metrics = self.metrics(report)
         ctx.write_json("timings.json", {
-            "seconds_fit": fit_seconds, "seconds_per_run": seconds, "robot_steps_fitted": fitted[0],
+            "seconds": fit_seconds, "robot_steps_fitted": fitted[0],
             "robot_steps_per_s": fitted[0] / max(fit_seconds, 1e-9),
-            "note": "resumed runs count only the generations fitted in this process",
+            "note": "resumed runs count only the generations fitted in this process; seconds include re-evaluation",
         })
-        self.write_table(ctx, metrics, results)
+        write_table(ctx, metrics, report, self.reference, task)
         if self.figure:
-            self.figures(ctx, results, task, train, test, robot)
+            figures(ctx, report, task, test_task, robot)
         return metrics
 
-    # ------------------------------------------------------------------------------------- reports
-    def write_table(self, ctx, metrics, results):
-        gens = max(metrics["generations"])
-        rows = [
-            ("runs", THESIS["runs"], metrics["runs"]),
-            ("generations per run", THESIS["generations"], gens),
-            ("runs successful (all zones, both trials, no crash)", f"{THESIS['runs_successful']} / 10",
-             f"{metrics['runs_successful']} / {metrics['runs']}"),
-            ("best fitness, mean over runs (0..8; Fig. 1.6 shows x100)",
-             f">= {THESIS['successful_fitness']:g} (a successful walk)", f"{metrics['fitness_best_mean']:.3f}"),
-        ]
-        if "test_fitness_mean" in metrics:
-            rows.append(("test arena: best controllers' fitness, mean", "-", f"{metrics['test_fitness_mean']:.3f}"))
-            rows.append(("test arena: runs successful", "-", f"{metrics['test_runs_successful']} / {metrics['runs']}"))
-        lines = ["| quantity | thesis (1.4.1) | ours |", "|---|---|---|", *[f"| {a} | {b} | {c} |" for a, b, c in rows]]
-        lines += ["", "| run | best fitness | train fitness (re-evaluated) | zones per trial | crash steps per trial |",
-                  "|---|---|---|---|---|"]
-        for r in range(metrics["runs"]):
-            lines.append(f"| {r} | {metrics['fitness_best'][r]:.3f} | {metrics['train_fitness'][r]:.3f} | "
-                         f"{metrics['train_zones'][r]} | {metrics['train_crash_steps'][r]} |")
-        lines += ["", "Replay a run's best controller in the training maze:", "",
-                  "```", "embodied experiment=demo controller=rbf runner.inputs=[ir] "
-                  "'runner.preprocess=[{plugin:perception},{plugin:pairing}]' "
-                  "'runner.postprocess=[{plugin:motor_quantise}]' runner.params=<this folder>/run0/best_params.npy",
-                  "```", ""]
-        ctx.write_text("table.md", "\n".join(lines))
+    # ----------------------------------------------------------------------------- re-evaluation
+    def evaluate_bests(self, ctx, label, task, test_task, controller, results) -> dict[str, Any]:
+        """The best controller of every run re-evaluated: in training, in the test world, under the
+        task's ``evaluations``; what the reports need."""
+        best = np.stack([np.asarray(res.best_params, np.float64) for res in results])
+        key = f"{label}/" if label else ""
+        controller.load(best)
+        train = task.diagnostics(controller, ctx.rng(f"{key}evaluate.train"), episode=0)
+        entry = {"results": results, "train": train, "success": task.success(train)}
+        if test_task is not None:
+            controller.load(best)
+            entry["test"] = test_task.diagnostics(controller, ctx.rng(f"{key}evaluate.test"), episode=0)
+            entry["test_success"] = test_task.success(entry["test"])
+        entry["evaluations"] = {}
+        for name, overrides in task.evaluations.items():
+            controller.load(best)
+            entry["evaluations"][name] = task.diagnostics(controller, ctx.rng(f"{key}evaluate.{name}"), episode=0,
+                                                          world_overrides=overrides)
+        return entry
 
-    def figures(self, ctx, results, task, train, test, robot):
-        import matplotlib
+    def metrics(self, report) -> dict[str, Any]:
+        """Deterministic numbers: flat for one variant (``runs_successful``, ``fitness_best_mean``, ...),
+        and ``table.<label>.{mean, std, min, max}`` of the runs' best fitness per variant."""
+        per_variant = {label: self.variant_metrics(entry) for label, entry in report.items()}
+        if list(per_variant) == [""]:
+            return {"runs": self.runs, **per_variant[""]}
+        table = {label: {k: m[k] for k in ("mean", "std", "min", "max", "runs_successful")}
+                 for label, m in per_variant.items()}
+        return {"runs": self.runs, "table": table, "variants": per_variant}
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        fig, ax = plt.subplots(figsize=(7, 4))
-        for r, res in enumerate(results):
-            g = [h["generation"] for h in res.history]
-            ax.plot(g, [h["best"] for h in res.history], color="tab:blue", alpha=0.35, lw=0.8,
-                    label="best, per run" if r == 0 else None)
-            ax.plot(g, [h["mean"] for h in res.history], color="tab:orange", alpha=0.35, lw=0.8,
-                    label="mean, per run" if r == 0 else None)
-        n = min(len(res.history) for res in results)
-        for key, colour in (("best", "tab:blue"), ("mean", "tab:orange")):
-            curve = np.mean([[h[key] for h in res.history[:n]] for res in results], axis=0)
-            ax.plot(range(n), curve, color=colour, lw=2, label=f"{key}, mean over runs")
-        ax.set_xlabel("generation")
-        ax.set_ylabel("fitness (0..8)")
-        ax.set_title(f"{len(results)} runs (thesis Fig. 1.6 shows 100 x fitness)")
-        ax.legend(loc="lower right", fontsize=8)
-        ctx.save_figure(fig, "figures/fitness.png")
-        plt.close(fig)
-        from plugins.worlds.render import trajectory_figure
-
-        world = task.world(len(results) * task.trials)
-        fig = trajectory_figure(world.arena, train["trajectory"][:, None, :], robot.body.radius,
-                                train["zone_centres"], train["crashed"][:, None],
-                                f"{world.arena.name}: run 0's best, trial 0")
-        ctx.save_figure(fig, "figures/best_run.png")
-        plt.close(fig)
+    @staticmethod
+    def variant_metrics(entry) -> dict[str, Any]:
+        results, train = entry["results"], entry["train"]
+        best = np.array([res.best_fitness for res in results])
+        out: dict[str, Any] = {
+            "generations": [len(res.history) for res in results],
+            "runs_successful": int(entry["success"].sum()),
+            "fitness_best_mean": float(best.mean()),
+            "fitness_best": best.tolist(),
+            "mean": float(best.mean()), "std": float(best.std()), "min": float(best.min()), "max": float(best.max()),
+            "train_fitness": train["fitness"].tolist(),
+            "train_crash_steps": train["crash_steps"].tolist(),
+        }
+        for key in ("zones", "distance_to_leader", "steps_near_cylinder"):
+            if key in train:
+                out[f"train_{key}"] = train[key].tolist()
+        if "test" in entry:
+            test = entry["test"]
+            out.update({"test_fitness": test["fitness"].tolist(), "test_fitness_mean": float(test["fitness"].mean()),
+                        "test_crash_steps": test["crash_steps"].tolist(),
+                        "test_runs_successful": int(entry["test_success"].sum())})
+            if "zones" in test:
+                out["test_zones"] = test["zones"].tolist()
+        for name, result in {"train": train, **entry["evaluations"]}.items():
+            out[f"{name}_means"] = {k: float(np.mean(v)) for k, v in result.items() if k in SUMMARY_MEANS}
+        return out
 
 
 @hookimpl

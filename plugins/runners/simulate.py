@@ -33,6 +33,7 @@ from framework.build import component_field
 from framework.errors import ComponentError, ConfigError, UserError
 from framework.hookspecs import hookimpl
 from framework.interfaces import Preprocessor, Runner
+from plugins.tasks.loop import SensorimotorLoop
 
 POLICIES = ("per_episode", "per_robot")
 
@@ -97,11 +98,6 @@ class Simulate(Runner):
                               f"{steps}, {n_envs}, {n_robots} and {gif_every}")
         if policy not in POLICIES:
             raise ConfigError(f"runner.policy: '{policy}' is not one of {', '.join(POLICIES)}")
-        for label, stages in (("preprocess", preprocess), ("postprocess", postprocess)):
-            for i, stage in enumerate(stages):
-                if not isinstance(stage, Preprocessor):
-                    raise ComponentError(f"runner.{label}[{i}]: expected a Preprocessor, got {type(stage).__name__} "
-                                         "(framework.build builds the nodes of a component field)")
         self.steps, self.n_envs, self.n_robots, self.policy, self.params = steps, n_envs, n_robots, policy, params
         self.inputs = None if inputs is None else list(inputs)
         self.preprocess, self.postprocess = list(preprocess), list(postprocess)
@@ -114,7 +110,8 @@ class Simulate(Runner):
         return self.n_envs * (self.n_robots if self.policy == "per_robot" else 1)
 
     def setup(self, ctx):
-        """``(robot, world, controller, inputs)`` built from the config, the controller loaded."""
+        """``(robot, world, controller)`` built from the config, the controller loaded; ``self.loop`` the
+        sensorimotor loop around it."""
         cfg = ctx.cfg
         for role in ("robot", "world", "controller"):
             if cfg.get(role) is None:
@@ -122,21 +119,11 @@ class Simulate(Runner):
         robot = ctx.build("robot", cfg.robot, where="robot")
         world = ctx.build("world", cfg.world, where="world", body=robot.body, n_envs=self.n_envs,
                           n_robots=self.n_robots, mounted_lights=robot.mounted_lights)
-        inputs = list(self.inputs) if self.inputs is not None else list(robot.sensors)
-        missing = [n for n in inputs if n not in robot.sensors]
-        if missing:
-            raise ConfigError(f"runner.inputs: the robot has no sensor {missing}; it has {list(robot.sensors)}")
-        if not inputs:
-            raise ConfigError("runner.inputs: the controller sees no sensor; name at least one of the robot's "
-                              f"sensors {list(robot.sensors)} (or give the robot sensors: robot.sensors)")
-        self.sizes = [robot.channels(inputs)]
-        for stage in self.preprocess:
-            self.sizes.append(stage.size(self.sizes[-1]))
-        self._check_postprocess(robot.body)
-        controller = ctx.build("controller", cfg.controller, where="controller", n_inputs=self.sizes[-1], n_outputs=2)
+        self.loop = SensorimotorLoop(robot, self.inputs, self.preprocess, self.postprocess, where="runner")
+        controller = ctx.build("controller", cfg.controller, where="controller", n_inputs=self.loop.n_inputs, n_outputs=2)
         self.controller_name = f"controller '{cfg.controller.get('plugin')}'"
         controller.load(self.policy_rows(controller))
-        return robot, world, controller, inputs
+        return robot, world, controller
 
     def policy_rows(self, controller) -> np.ndarray:
         """``[n_envs * n_robots, n_params]``: each robot's row of its policy's parameters."""
@@ -151,30 +138,8 @@ class Simulate(Runner):
             params = np.broadcast_to(initial, (self.policies, n))
         return params if self.policy == "per_robot" else np.repeat(params, self.n_robots, axis=0)
 
-    def _check_postprocess(self, body) -> None:
-        """Configured motor stages must keep commands within the motors' range (a config mistake otherwise)."""
-        limit = body.max_wheel_speed
-        probe = np.repeat(np.linspace(-limit, limit, 101)[:, None], 2, axis=1)
-        for i, stage in enumerate(self.postprocess):
-            if stage.size(2) != 2:
-                raise ConfigError(f"runner.postprocess[{i}]: turns 2 wheel commands into {stage.size(2)} values")
-            probe = np.asarray(stage(probe), dtype=np.float64)
-            if not np.isfinite(probe).all() or (np.abs(probe) > limit * (1 + 1e-9)).any():
-                raise ConfigError(f"runner.postprocess[{i}]: gives commands up to {np.abs(probe).max():g}, outside the "
-                                  f"robot's [-{limit:g}, {limit:g}] {body.motor_units}")
-
-    @staticmethod
-    def _checked(value: Any, shape: tuple[int, ...], who: str, what: str) -> np.ndarray:
-        """``value`` as an array if it has ``shape`` and is finite, else a ``ComponentError`` naming ``who``."""
-        value = np.asarray(value)
-        if value.shape != shape:
-            raise ComponentError(f"{who} returned {what} of shape {list(value.shape)}, expected {list(shape)}")
-        if not np.issubdtype(value.dtype, np.number) or not np.isfinite(value).all():
-            raise ComponentError(f"{who} returned NaN, infinite or non-numeric {what}")
-        return value
-
     def run(self, ctx):
-        robot, world, controller, inputs = self.setup(ctx)
+        robot, world, controller = self.setup(ctx)
         name = self.controller_name
         B, R = world.n_envs, world.n_robots
         world.reset(ctx.rng("world"))
@@ -188,30 +153,11 @@ class Simulate(Runner):
         crash_steps = np.zeros((B, R), dtype=np.int64)
         visited = world.in_zones()
         alive = np.ones(B, dtype=bool)
-        limit = robot.body.max_wheel_speed
         started = time.perf_counter()
         last = world.poses[..., :2]
         for t in ctx.progress(range(self.steps), total=self.steps, desc="simulate"):
-            first = t == 0
-            obs = robot.observe(world, inputs, check=first).reshape(B * R, -1)
-            for i, stage in enumerate(self.preprocess):
-                obs = stage(obs)
-                if first:
-                    obs = self._checked(obs, (B * R, self.sizes[i + 1]), f"preprocessor runner.preprocess[{i}]",
-                                        "observations")
-            out = controller.act(obs)
-            if first:
-                out = self._checked(out, (B * R, 2), name, "wheel commands")
-            out = np.asarray(out, dtype=np.float64)
-            if not np.isfinite(out).all():
-                raise ComponentError(f"{name} returned NaN or infinite wheel commands at step {t}")
-            commands = out * limit
-            for stage in self.postprocess:
-                commands = stage(commands)
-            speeds = robot.wheel_speeds(commands.reshape(B, R, 2), source=name)
-            if self.stop_on_crash:
-                speeds = speeds * alive[:, None, None]
-            crashed = world.step(speeds)
+            obs, _ = self.loop.observe(world, check=t == 0)
+            _, crashed = self.loop.drive(world, controller.act(obs), alive if self.stop_on_crash else None, name)
             poses = world.poses
             distance += np.hypot(*(poses[..., :2] - last).transpose(2, 0, 1))
             last = poses[..., :2]

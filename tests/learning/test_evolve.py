@@ -13,7 +13,7 @@ import pytest
 
 from framework.build import build
 from framework.registry import load_registry
-from plugins.tasks.obstacle_avoidance import step_score
+from plugins.tasks.base import step_score
 from tests.conftest import ROOT
 
 REGISTRY = load_registry([])
@@ -42,9 +42,9 @@ def make_task(steps=60, trials=2, world="epuck_training_maze"):
     node.pop("defaults")
     node["plugin"] = "batched"
 
-    def make_world(n):
-        return build("world", node, registry=REGISTRY, seed=0, body=robot.body, n_envs=n, n_robots=1,
-                     mounted_lights=robot.mounted_lights)
+    def make_world(n, **overrides):
+        deps = {"body": robot.body, "n_envs": n, "n_robots": 1, "mounted_lights": robot.mounted_lights, **overrides}
+        return build("world", node, registry=REGISTRY, seed=0, **deps)
 
     task = build("task", {"plugin": "obstacle_avoidance", "steps": steps, "trials": trials}, registry=REGISTRY,
                  robot=robot, make_world=make_world)
@@ -75,11 +75,11 @@ def test_batch_layout_policies_are_independent_and_trials_start_at_their_poses()
     task.run(controller, np.random.default_rng(0), trace=3)   # policy 1, trial 1
     listed = world.arena.start_poses
     starts = task.start_poses(world, np.random.default_rng(0))
-    np.testing.assert_allclose(starts, listed[:2])
+    np.testing.assert_allclose(starts[:, 0], listed[:2])
     trace = task.diagnostics(controller, np.random.default_rng(0), episode=3)
-    np.testing.assert_allclose(trace["trajectory"][0], listed[1])
+    np.testing.assert_allclose(trace["trajectory"][0, 0], listed[1])
     trace = task.diagnostics(controller, np.random.default_rng(0), episode=2)
-    np.testing.assert_allclose(trace["trajectory"][0], listed[0])
+    np.testing.assert_allclose(trace["trajectory"][0, 0], listed[0])
 
 
 def test_evaluate_is_deterministic_for_a_generator():

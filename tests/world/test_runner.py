@@ -48,7 +48,7 @@ class Recorder:
         setup = Simulate.setup
 
         def recording_setup(runner, ctx):
-            robot, world, controller, inputs = setup(runner, ctx)
+            robot, world, controller = setup(runner, ctx)
             for trace in (self.raw, self.poses, self.obs, self.out, self.commands):
                 trace.clear()
             self.robot, self.world, self.controller = robot, world, controller
@@ -71,7 +71,7 @@ class Recorder:
                 return wheel_speeds(commands, source)
 
             robot.observe, controller.act, robot.wheel_speeds = observe_, act_, wheel_speeds_
-            return robot, world, controller, inputs
+            return robot, world, controller
 
         monkeypatch.setattr(Simulate, "setup", recording_setup)
 

@@ -1,0 +1,139 @@
+"""The ``evolve`` runner's reports: ``table.md`` (the thesis' numbers beside ours, a sentence on
+agreement) and the figures (fitness curves, the comparison of variants, trajectories).
+
+``reference`` (the runner's field, from the experiment file) holds the thesis' numbers:
+``source`` (where they are printed), ``fitness`` (``{mean, std, min, max}`` of the runs' best fitness,
+per variant label when the experiment has variants), ``runs_successful`` (a number, or per label),
+``scale`` (what the thesis' plot multiplies our fitness by, e.g. 100 for Fig. 1.6) and ``note``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+STATS = ("mean", "std", "min", "max")
+
+
+def _per_label(value: Any, label: str) -> Any:
+    """A reference entry for ``label``: the value itself for an experiment without variants."""
+    if label == "" or not isinstance(value, dict):
+        return value
+    return value.get(label)
+
+
+def agreement(metrics_by_label: dict[str, dict[str, Any]], reference: dict[str, Any]) -> str:
+    """One sentence: how many variants' mean best fitness lies within the thesis' spread of its mean
+    (one thesis or one of our standard deviations, whichever is larger), and the two rankings."""
+    fitness = reference.get("fitness") or {}
+    pairs = [(label, m, _per_label(fitness, label)) for label, m in metrics_by_label.items()]
+    pairs = [(label, m, ref) for label, m, ref in pairs if isinstance(ref, dict) and "mean" in ref]
+    if not pairs:
+        return "The thesis gives no fitness to compare with."
+    close = [label or "ours" for label, m, ref in pairs
+             if abs(m["mean"] - ref["mean"]) <= max(ref.get("std", 0.0), m["std"], 1e-9)]
+    text = (f"Our mean best fitness is within one standard deviation of the thesis' for {len(close)} of "
+            f"{len(pairs)} {'variants' if len(pairs) > 1 else 'experiment'}")
+    if len(pairs) > 1:
+        ours = " > ".join(label for label, m, _ in sorted(pairs, key=lambda p: -p[1]["mean"]))
+        theirs = " > ".join(label for label, _, ref in sorted(pairs, key=lambda p: -p[2]["mean"]))
+        text += f"; ranked by mean, ours: {ours}; the thesis': {theirs}"
+    return text + "."
+
+
+def write_table(ctx, metrics: dict[str, Any], report: dict[str, dict[str, Any]], reference: dict[str, Any], task) -> None:
+    by_label = {"": metrics} if list(report) == [""] else metrics["variants"]
+    source = reference.get("source", "the thesis")
+    runs = metrics["runs"]
+    lines = [f"# {ctx.cfg.get('name', 'evolve')}: {type(task).__name__} ({task.trials} trials x {task.steps} steps"
+             f"{f', {task.n_robots} robots' if task.n_robots > 1 else ''})", "",
+             f"Best fitness per run ({runs} runs), thesis ({source}) beside ours:", "",
+             "| variant | generations | thesis mean | std | min | max | ours mean | std | min | max | "
+             "runs successful (thesis) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    fitness_ref, success_ref = reference.get("fitness") or {}, reference.get("runs_successful")
+    for label, m in by_label.items():
+        ref = _per_label(fitness_ref, label) or {}
+        thesis = [f"{ref[k]:g}" if k in ref else "-" for k in STATS]
+        ours = [f"{m[k]:.3f}" for k in STATS]
+        ref_success = _per_label(success_ref, label)
+        success = f"{m['runs_successful']} / {runs}" + (f" ({ref_success} / 10)" if ref_success is not None else "")
+        lines.append(f"| {label or ctx.cfg.controller.get('plugin')} | {max(m['generations'])} | {' | '.join(thesis)} | "
+                     f"{' | '.join(ours)} | {success} |")
+    lines += ["", agreement(by_label, reference)]
+    if reference.get("scale"):
+        lines += ["", f"The thesis plots {reference['scale']:g} x this fitness."]
+    if reference.get("note"):
+        lines += ["", str(reference["note"]).strip()]
+    lines += ["", "Success: the task's own test on each run's best controller, re-evaluated on fresh noise "
+              f"({type(task).success.__doc__.strip()})"]
+    evaluations = [k[: -len("_means")] for k in next(iter(by_label.values())) if k.endswith("_means")]
+    if len(evaluations) > 1:
+        keys = sorted({k for m in by_label.values() for e in evaluations for k in m[f"{e}_means"]})
+        lines += ["", "Re-evaluated best controllers, means over runs and trials:", "",
+                  f"| variant | quantity | {' | '.join(evaluations)} |", f"|---|---|{'---|' * len(evaluations)}"]
+        for label, m in by_label.items():
+            for k in keys:
+                cells = [f"{m[f'{e}_means'].get(k, float('nan')):.4g}" for e in evaluations]
+                lines.append(f"| {label or '-'} | {k} | {' | '.join(cells)} |")
+    if any("test_fitness_mean" in m for m in by_label.values()):
+        lines += ["", "| variant | test world: fitness of the bests, mean | test world: runs successful |", "|---|---|---|"]
+        lines += [f"| {label or '-'} | {m['test_fitness_mean']:.3f} | {m['test_runs_successful']} / {runs} |"
+                  for label, m in by_label.items()]
+    lines += ["", "| variant | run | best fitness | re-evaluated | crash steps per trial |", "|---|---|---|---|---|"]
+    for label, m in by_label.items():
+        for r in range(runs):
+            lines.append(f"| {label or '-'} | {r} | {m['fitness_best'][r]:.3f} | {m['train_fitness'][r]:.3f} | "
+                         f"{m['train_crash_steps'][r]} |")
+    folder = "<variant>/" if by_label.keys() != {""} else ""
+    lines += ["", f"Each run's best parameters: `{folder}run<r>/best_params.npy` (float64 [n_params]); "
+              "`embodied resume <this folder>` continues an interrupted run from its checkpoints.", ""]
+    ctx.write_text("table.md", "\n".join(lines))
+
+
+def figures(ctx, report: dict[str, dict[str, Any]], task, test_task, robot) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from plugins.worlds.render import trajectory_figure
+
+    for label, entry in report.items():
+        results = entry["results"]
+        fig, ax = plt.subplots(figsize=(7, 4))
+        for r, res in enumerate(results[1:], start=1):
+            ax.plot([h["best"] for h in res.history], color="tab:blue", alpha=0.25, lw=0.8,
+                    label="best, other runs" if r == 1 else None)
+        first = results[0].history
+        for key, colour in (("best", "tab:blue"), ("mean", "tab:orange"), ("min", "tab:gray")):
+            ax.plot([h[key] for h in first], color=colour, lw=2, label=f"{'max' if key == 'best' else key}, run 0")
+        ax.set_xlabel("generation")
+        ax.set_ylabel("fitness")
+        ax.set_title(f"{label or ctx.cfg.controller.get('plugin')}: {len(results)} runs")
+        ax.legend(loc="lower right", fontsize=8)
+        ctx.save_figure(fig, f"figures/fitness{'_' + label.replace('+', '_') if label else ''}.png")
+        plt.close(fig)
+    if len(report) > 1:
+        fig, ax = plt.subplots(figsize=(1.2 * len(report) + 3, 4))
+        labels = list(report)
+        ax.boxplot([[res.best_fitness for res in report[k]["results"]] for k in labels], tick_labels=labels)
+        ax.set_ylabel("best fitness per run")
+        ax.set_title("variants compared (thesis Table 1.4 / Fig. 1.15 left)")
+        ctx.save_figure(fig, "figures/comparison.png")
+        plt.close(fig)
+    best = max(report, key=lambda k: np.mean([res.best_fitness for res in report[k]["results"]]))
+    entry = report[best]
+    bulbs = robot.mounted_lights
+    pictures = [("best_run", task, entry["train"], bulbs), ("test_run", test_task, entry.get("test"), bulbs)]
+    pictures += [(f"{name}_run", task, result, task.evaluations[name].get("mounted_lights", bulbs))
+                 for name, result in entry["evaluations"].items()]
+    for name, which, result, bulbs in pictures:
+        if result is None:
+            continue
+        arena = which.world(len(entry["results"]) * which.trials).arena
+        fig = trajectory_figure(arena, result["trajectory"], robot.body.radius, result["zone_centres"],
+                                result["crashed"], f"{arena.name}: {best or 'run 0'} run 0's best, trial 0", bulbs=bulbs)
+        ctx.save_figure(fig, f"figures/{name}.png")
+        plt.close(fig)

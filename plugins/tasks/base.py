@@ -1,0 +1,227 @@
+"""``EpisodeTask``: what the chapter-1 tasks share. A task runs every policy loaded in a controller for
+``trials`` episodes of ``steps`` steps in one batched world and sums a per-step reward into its fitness.
+
+Batch layout: the ``P`` policies (the controller's ``params``) run ``B = P * trials`` episodes; episode
+``e`` runs policy ``e // trials`` in trial ``j = e % trials``; every robot of an episode runs the same
+policy (thesis 1.5: "all robots were guided by the same neural network"), controller row ``e * R + r``.
+Trial ``j`` is the same for every policy: its start poses and its random zones (drawn once per trial;
+``World.share_random_zones``). Sensor and motor noise, random poses and zones come from ``rng`` only, through a
+generator seeded by four draws of it (fresh noise every generation, and a learner restored from a
+checkpoint continues bit for bit). The controller is loaded back with its ``P`` rows afterwards.
+
+A task subclass says what differs:
+
+- ``start_poses(world, rng) -> [trials, R, 3]`` (default: the arena's listed pose ``j`` for trial
+  ``j``, a listed heading of null drawn once per trial and shared by every policy);
+- ``reward(world, episode, step) -> float[B]`` for one step (``episode`` is the task's per-episode
+  state from ``begin``); the fitness of a policy is the sum over its trials of the rewards summed over
+  steps (after the first crash only, with ``stop_on_crash``, nothing more is added);
+- ``success(result) -> bool[P]`` and ``extra_inputs``/``extra(world)`` where the controller sees more
+  than the sensors.
+
+The same pieces make the single-robot tasks Gymnasium environments (``plugins.gym``).
+
+Dependencies (not schema fields; the ``evolve`` runner passes them): ``robot`` (a built Robot) and
+``make_world(n_envs, n_robots=R, **overrides) -> World`` (builds the run's world node with the robot's
+body for ``n_envs`` episodes of ``R`` robots, the keyword arguments replacing the world's build
+dependencies; worlds are cached per size and overrides).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from framework.build import component_field
+from framework.errors import ComponentError, ConfigError
+from framework.interfaces import Controller, Task
+from plugins.tasks.loop import SensorimotorLoop, Step
+
+
+@dataclass
+class EpisodeTaskConfig:
+    """The fields every episode task has; each task's schema subclasses it with its own defaults."""
+
+    trials: int = 1
+    steps: int = 500
+    inputs: list[str] = field(default_factory=lambda: ["ir"])   # robot sensors the controller sees
+    proximity: str = "ir"                 # the sensor whose most active channel is the avoidance term i
+    normalise: bool = False               # each input sensor divided by its maximum, into [0, 1]
+    preprocess: list[Any] = component_field("preprocessor", default_factory=list)   # on the observations
+    postprocess: list[Any] = component_field("preprocessor", default_factory=list)  # on the wheel commands
+    fused: bool = True                    # the compiled loop for built-in parts (same numbers; False: generic)
+
+
+def step_score(left: np.ndarray, right: np.ndarray, proximity: np.ndarray) -> np.ndarray:
+    """Thesis 1.4.1's ``T = V (1 - sqrt(dV)) (1 - i)`` from speeds in [-1, 1] and ``i`` in [0, 1]:
+    ``V = (|l| + |r|) / 2`` and ``dV = |(l/2 + 0.5) - (r/2 + 0.5)|`` (each speed shifted into [0, 1])."""
+    left, right = np.asarray(left, np.float64), np.asarray(right, np.float64)
+    v = (np.abs(left) + np.abs(right)) / 2.0
+    dv = np.abs((left / 2 + 0.5) - (right / 2 + 0.5))
+    return v * (1.0 - np.sqrt(dv)) * (1.0 - np.asarray(proximity, np.float64))
+
+
+class EpisodeTask(Task):
+    """Trials of batched episodes with a per-step reward; see the module docstring."""
+
+    name = "episode_task"      # the registry name, for messages
+    n_robots = 1
+    stop_on_crash = False      # thesis 1.5: an episode ends at its first collision
+    extra_inputs = 0           # controller inputs beyond the sensors (``extra``)
+
+    def __init__(self, *, trials, steps, inputs, proximity, normalise, preprocess, postprocess, fused,
+                 robot=None, make_world: Callable[..., Any] | None = None):
+        if int(trials) < 1 or int(steps) < 1:
+            raise ConfigError(f"task '{self.name}': trials and steps must be >= 1, got {trials} and {steps}")
+        if robot is None or make_world is None:
+            raise ConfigError(f"task '{self.name}': needs robot= and make_world= (the evolve runner passes them)")
+        self.trials, self.steps = int(trials), int(steps)
+        self.robot, self.make_world = robot, make_world
+        loop_class = SensorimotorLoop
+        if fused:
+            from plugins.tasks.fused import FusedLoop
+
+            loop_class = FusedLoop
+        self.loop = loop_class(robot, inputs, preprocess, postprocess, proximity, self.extra_inputs, normalise,
+                               where="task")
+        self.n_inputs = self.loop.n_inputs
+        self._worlds: dict[tuple, Any] = {}
+
+    # ------------------------------------------------------------------------------------- contract
+    def make_controller(self, build_controller: Callable[..., Controller]) -> Controller:
+        return build_controller(n_inputs=self.n_inputs, n_outputs=2)
+
+    def world(self, n_envs: int, **overrides: Any):
+        key = (n_envs, *sorted((k, repr(v)) for k, v in overrides.items()))
+        if key not in self._worlds:
+            world = self.make_world(n_envs, **{"n_robots": self.n_robots, **overrides})
+            if world.n_envs != n_envs or world.n_robots != self.n_robots:
+                raise ComponentError(f"task '{self.name}': make_world({n_envs}) gave {world.n_envs} episodes x "
+                                     f"{world.n_robots} robots, expected {n_envs} x {self.n_robots}")
+            self._worlds[key] = world
+        return self._worlds[key]
+
+    def evaluate(self, controller: Controller, rng: np.random.Generator) -> np.ndarray:
+        return self.run(controller, rng)["fitness"]
+
+    # ------------------------------------------------------------------------------ what differs
+    def start_poses(self, world, rng: np.random.Generator) -> np.ndarray:
+        """``[trials, R, 3]``: trial j starts at the arena's listed pose j (mod their number)."""
+        listed = np.asarray(world.arena.start_poses, dtype=np.float64)
+        if len(listed) < self.n_robots:
+            raise ConfigError(f"task '{self.name}': arena '{world.arena.name}' lists {len(listed)} start_poses, "
+                              f"needs at least {self.n_robots}")
+        index = (np.arange(self.trials)[:, None] * self.n_robots + np.arange(self.n_robots)) % len(listed)
+        poses = listed[index].copy()
+        nan = np.isnan(poses[..., 2])
+        poses[nan, 2] = rng.uniform(-np.pi, np.pi, nan.sum())
+        return poses
+
+    def begin(self, world, rng: np.random.Generator, policies: int) -> dict[str, Any]:
+        """Place every episode's robots (``world.reset``) and return the per-episode state ``reward`` uses."""
+        poses = np.tile(self.start_poses(world, rng), (policies, 1, 1))
+        world.reset(rng, poses)
+        world.share_random_zones(np.arange(world.n_envs) % self.trials)
+        return {}
+
+    def reward(self, world, episode: dict[str, Any], step: Step) -> np.ndarray:
+        raise NotImplementedError
+
+    @property
+    def evaluations(self) -> dict[str, dict[str, Any]]:
+        """Named re-evaluations of the best controllers in a differently built world (``run``'s
+        ``world_overrides``), reported beside the training numbers."""
+        return {}
+
+    def extra(self, world) -> np.ndarray | None:
+        """The ``extra_inputs`` columns ``[B * R, extra_inputs]`` (None when there are none)."""
+        return None
+
+    def success(self, result: dict[str, np.ndarray]) -> np.ndarray:
+        """``bool[P]``: the policies that did what the task asks (for ``runs_successful``)."""
+        return result["crash_steps"].sum(axis=1) == 0
+
+    def summarise(self, world, episode: dict[str, Any]) -> dict[str, np.ndarray]:
+        """Per-episode numbers ``[B, ...]`` for reports, beside ``fitness`` and ``crash_steps``."""
+        return {}
+
+    # ------------------------------------------------------------------------------------ episodes
+    def run(self, controller: Controller, rng: np.random.Generator, trace: int | None = None,
+            world_overrides: dict[str, Any] | None = None) -> dict[str, np.ndarray]:
+        """Every loaded policy for ``trials`` episodes: ``fitness[P]``, per trial ``trial_fitness[P, J]``
+        and ``crash_steps[P, J]`` (steps with any robot crashing), the task's ``summarise`` numbers as
+        ``[P, J, ...]``; with ``trace=e`` also ``trajectory[steps + 1, R, 3]``, ``crashed[steps + 1, R]``
+        and ``zone_centres[Z, 2]`` of episode e. ``world_overrides`` build the world differently (e.g.
+        the collective task's light-off test: ``mounted_lights=[]``)."""
+        params = getattr(controller, "params", None)
+        if params is None:
+            raise ComponentError(f"task '{self.name}': controller {type(controller).__name__} exposes no "
+                                 "`params` [P, n_params] to repeat per trial")
+        params = np.asarray(params, dtype=np.float64)
+        P, J, R = len(params), self.trials, self.n_robots
+        B = P * J
+        world = self.world(B, **(world_overrides or {}))
+        # A generator seeded from draws of ``rng``: it depends on rng's state only (the robot's
+        # ``child`` streams use the seed sequence, which a generator restored from a checkpoint lacks).
+        rng = np.random.default_rng(np.random.SeedSequence(rng.integers(0, 2**63, size=4).tolist()))
+        episode = self.begin(world, rng, P)
+        self.robot.reset(rng)
+        controller.load(np.repeat(params, J * R, axis=0))
+        controller.reset()
+        total = np.zeros(B)
+        crash_steps = np.zeros(B, dtype=np.int64)
+        alive = np.ones(B, dtype=bool)
+        extra = self.extra(world)
+        if trace is not None:
+            trajectory = np.zeros((self.steps + 1, R, 3))
+            crashed_trace = np.zeros((self.steps + 1, R), dtype=bool)
+            trajectory[0] = world.poses[trace]
+        try:
+            for t in range(self.steps):
+                moving = alive if self.stop_on_crash else None
+                step = self.loop.step(world, controller, moving, extra, check=t == 0)
+                reward = np.asarray(self.reward(world, episode, step), dtype=np.float64)
+                crashed = step.crashed.any(axis=1)
+                if self.stop_on_crash:
+                    total += np.where(alive, reward, 0.0)
+                    crash_steps += crashed & alive
+                    alive &= ~crashed
+                else:
+                    total += reward
+                    crash_steps += crashed
+                if trace is not None:
+                    trajectory[t + 1] = world.poses[trace]
+                    crashed_trace[t + 1] = step.crashed[trace]
+        finally:
+            controller.load(params)
+        result = {"fitness": total.reshape(P, J).sum(axis=1), "trial_fitness": total.reshape(P, J),
+                  "crash_steps": crash_steps.reshape(P, J)}
+        for key, value in self.summarise(world, episode).items():
+            result[key] = np.asarray(value).reshape(P, J, *np.shape(value)[1:])
+        if trace is not None:
+            result.update(trajectory=trajectory, crashed=crashed_trace, zone_centres=np.asarray(world.zone_centres[trace]))
+        return result
+
+    def diagnostics(self, controller: Controller, rng: np.random.Generator, episode: int = 0,
+                    world_overrides: dict[str, Any] | None = None) -> dict[str, Any]:
+        """``run`` with the trajectory of ``episode`` (policy ``episode // trials``, trial ``episode % trials``)."""
+        return self.run(controller, rng, trace=episode, world_overrides=world_overrides)
+
+
+class ZoneVisits:
+    """Per-episode bookkeeping of the arena's zones: ``update(world)``, called after each step, returns
+    the number of zones each episode's robot ``robot`` is in for the first time (``float[B]``; a zone
+    the robot starts in counts after the first step); ``visited[B, Z]`` is what it has seen."""
+
+    def __init__(self, world, robot: int = 0):
+        self.robot = robot
+        self.visited = np.zeros((world.n_envs, len(world.zone_names)), dtype=bool)
+
+    def update(self, world) -> np.ndarray:
+        inside = world.in_zones()[:, self.robot, :]
+        new = inside & ~self.visited
+        self.visited |= inside
+        return new.sum(axis=1).astype(np.float64)

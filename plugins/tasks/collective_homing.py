@@ -1,0 +1,116 @@
+"""Task ``collective_homing``: three Kheperas find a home area together, thesis section 1.5 (Fig. 1.12-1.14).
+
+One network drives every robot of an episode. The leader (robot ``leader``) carries a light bulb
+(``robot.light_bulb=[0]``) that the others can see with their passive light sensors up to about 20 cm;
+the home is a floor zone placed at random in every trial, seen by the ground sensor. Per step k of
+trial j:
+
+    T = L * M_1 * ... (one M per follower)               in [0, 2]
+    L = V (1 - sqrt(dV)) (1 - i) + Z                      the leader's 1.4.1 term (its wheels, its IR) plus
+                                                          Z = 1 while it is in the home area
+    M_i = 1 - D(i, leader),  D = min(dist / follow_distance, 1)   (dist in m, 200 mm in the thesis)
+
+``S_j = sum_k T`` (0..1000 for 500 steps) and the fitness is ``sum_j S_j``. "As soon as any robot hits a
+wall or another robot, simulation was stopped": an episode adds nothing after its first collision.
+
+Inputs: the thesis' 17 = 8 IR + 8 light + 1 ground, each divided by its maximum ("17 values from
+the interval [0, 1]"). The robots cannot tell who leads (a robot does not see its own bulb); with
+``leader_bit`` an 18th input is 1 for the leader and 0 for the others (not in the thesis).
+
+``summarise`` gives each episode's mean distance from the followers to the leader over the steps
+before the first collision (``distance_to_leader``), what the light-off test compares: the
+``evaluations`` entry ``light_off`` rebuilds the world without the bulb (thesis Fig. 1.14 right).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from framework.errors import ConfigError
+from plugins.tasks.base import EpisodeTask, EpisodeTaskConfig, ZoneVisits, step_score
+
+
+@dataclass
+class CollectiveHomingConfig(EpisodeTaskConfig):
+    trials: int = 10                 # "simulation was launched 10 times"
+    steps: int = 500                 # "500 simulation steps"
+    inputs: list[str] = field(default_factory=lambda: ["ir", "light", "ground"])   # 8 + 8 + 1 = 17
+    normalise: bool = True           # every input into [0, 1]
+    robots: int = 3                  # "the group consisted of three Khepera robots"
+    leader: int = 0                  # the robot carrying the bulb (robot.light_bulb=[0])
+    follow_distance: float = 0.2     # m: D = 1 beyond 200 mm
+    leader_bit: bool = False         # an 18th input, 1 for the leader (not in the thesis)
+    zone: str = "home"               # the arena zone the leader should reach
+
+
+class CollectiveHoming(EpisodeTask):
+    """Thesis 1.5: T = L x M_1 x M_2 per step, stopped at the first collision; light-off test."""
+
+    name = "collective_homing"
+    stop_on_crash = True
+
+    def __init__(self, *, robots, leader, follow_distance, leader_bit, zone, **common):
+        if int(robots) < 1 or not 0 <= int(leader) < int(robots):
+            raise ConfigError(f"task 'collective_homing': needs robots >= 1 and leader in 0..robots-1, got "
+                              f"{robots} and {leader}")
+        if not follow_distance > 0:
+            raise ConfigError(f"task 'collective_homing': follow_distance must be > 0 m, got {follow_distance}")
+        self.n_robots, self.leader = int(robots), int(leader)
+        self.follow_distance, self.zone = float(follow_distance), str(zone)
+        self.extra_inputs = 1 if leader_bit else 0
+        super().__init__(**common)
+        self.followers = [r for r in range(self.n_robots) if r != self.leader]
+
+    @property
+    def evaluations(self):
+        return {"light_off": {"mounted_lights": []}}
+
+    def start_poses(self, world, rng):
+        """Random, as the thesis: ``[trials, R, 3]`` drawn by the world (``start: random``), one draw per
+        trial shared by every policy."""
+        return world.draw_start_poses(rng)[: self.trials]
+
+    def begin(self, world, rng, policies):
+        if self.zone not in world.zone_names:
+            raise ConfigError(f"task 'collective_homing': arena '{world.arena.name}' has no zone '{self.zone}'; "
+                              f"its zones: {world.zone_names}")
+        poses = self.start_poses(world, rng)
+        if len(poses) < self.trials:
+            raise ConfigError("task 'collective_homing': the world drew fewer start poses than trials")
+        world.reset(rng, np.tile(poses, (policies, 1, 1)))
+        world.share_random_zones(np.arange(world.n_envs) % self.trials)
+        return {"zone": world.zone_names.index(self.zone), "home": ZoneVisits(world, self.leader),
+                "distance": np.zeros(world.n_envs), "counted": np.zeros(world.n_envs),
+                "alive": np.ones(world.n_envs, dtype=bool)}
+
+    def extra(self, world):
+        if not self.extra_inputs:
+            return None
+        bit = np.zeros((world.n_envs, self.n_robots, 1))
+        bit[:, self.leader] = 1.0
+        return bit.reshape(-1, 1)
+
+    def reward(self, world, episode, step):
+        lead = self.leader
+        poses = world.poses
+        in_home = world.in_zones()[:, lead, episode["zone"]]
+        episode["home"].update(world)
+        leader_term = step_score(step.commands[:, lead, 0], step.commands[:, lead, 1], step.proximity[:, lead]) + in_home
+        gaps = np.linalg.norm(poses[:, self.followers, :2] - poses[:, lead:lead + 1, :2], axis=-1)   # [B, F]
+        follow = 1.0 - np.minimum(gaps / self.follow_distance, 1.0)
+        alive = episode["alive"]
+        episode["distance"] += np.where(alive, gaps.mean(axis=1), 0.0)
+        episode["counted"] += alive
+        alive &= ~step.crashed.any(axis=1)
+        return leader_term * follow.prod(axis=1)
+
+    def summarise(self, world, episode):
+        return {"distance_to_leader": episode["distance"] / np.maximum(episode["counted"], 1),
+                "home_found": episode["home"].visited[:, episode["zone"]],
+                "steps_alive": episode["counted"]}
+
+    def success(self, result):
+        """The leader reached home in every trial ("able to find the target area in all ten trials")."""
+        return result["home_found"].all(axis=1)
