@@ -33,10 +33,11 @@ from typing import Any, Optional
 import numpy as np
 
 from framework.build import component_field
-from framework.errors import ComponentError, ConfigError, UserError
+from framework.errors import ConfigError, UserError
 from framework.hookspecs import hookimpl
-from framework.interfaces import Preprocessor, Runner
+from framework.interfaces import Runner
 from framework.results import atomic_write_bytes
+from plugins.tasks.loop import SensorimotorLoop
 
 # Thesis Table 1.3: (left, front, right), best action [left, right], Q-value.
 TABLE_1_3 = [
@@ -76,10 +77,6 @@ class QLearningRunner(Runner):
                               f"{episodes}, {steps}, {runs}, {starts}")
         if test_steps is not None and test_steps < 1:
             raise ConfigError(f"runner 'q_learning': test_steps must be >= 1 or null, got {test_steps}")
-        for label, stages in (("preprocess", preprocess), ("postprocess", postprocess)):
-            for i, stage in enumerate(stages):
-                if not isinstance(stage, Preprocessor):
-                    raise ComponentError(f"runner.{label}[{i}]: expected a Preprocessor, got {type(stage).__name__}")
         self.episodes, self.steps, self.runs, self.n_starts = int(episodes), int(steps), int(runs), int(starts)
         self.test_steps = int(test_steps) if test_steps is not None else self.steps
         self.inputs = None if inputs is None else list(inputs)
@@ -94,15 +91,9 @@ class QLearningRunner(Runner):
         self.robot = ctx.build("robot", cfg.robot, where="robot")
         self.world = ctx.build("world", cfg.world, where="world", body=self.robot.body, n_envs=self.runs,
                                n_robots=1, mounted_lights=self.robot.mounted_lights)
-        inputs = list(self.inputs) if self.inputs is not None else list(self.robot.sensors)
-        missing = [n for n in inputs if n not in self.robot.sensors]
-        if missing or not inputs:
-            raise ConfigError(f"runner.inputs: {inputs} must name some of the robot's sensors {list(self.robot.sensors)}")
-        self.input_names = inputs
-        size = self.robot.channels(inputs)
-        for stage in self.preprocess:
-            size = stage.size(size)
-        self.controller = ctx.build("controller", cfg.controller, where="controller", n_inputs=size, n_outputs=2)
+        self.loop = SensorimotorLoop(self.robot, self.inputs, self.preprocess, self.postprocess, where="runner")
+        self.controller = ctx.build("controller", cfg.controller, where="controller", n_inputs=self.loop.n_inputs,
+                                    n_outputs=2)
         for attr in ("table", "state_index", "greedy", "actions"):
             if not hasattr(self.controller, attr):
                 raise ConfigError(f"runner 'q_learning' needs a tabular controller (controller=qtable); "
@@ -115,20 +106,13 @@ class QLearningRunner(Runner):
                                   f"'{cfg.learner.get('plugin')}' has no {attr}")
 
     def observe(self) -> np.ndarray:
-        obs = self.robot.observe(self.world, self.input_names).reshape(self.runs, -1)
-        for stage in self.preprocess:
-            obs = stage(obs)
-        return np.asarray(obs, dtype=np.float64)
+        return np.asarray(self.loop.observe(self.world)[0], dtype=np.float64)
 
     def drive(self, actions: np.ndarray, moving: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Apply action indices ``[B]`` (rows not ``moving`` stand still); ``(commands[B, 2], crashed[B])``."""
-        commands = self.controller.actions[actions]
-        motor = commands * self.robot.body.max_wheel_speed
-        for stage in self.postprocess:
-            motor = stage(motor)
-        speeds = self.robot.wheel_speeds(np.asarray(motor).reshape(self.runs, 1, 2), source="controller 'qtable'")
-        crashed = np.asarray(self.world.step(speeds * moving[:, None, None]))[:, 0]
-        return commands, crashed & moving
+        """Apply action indices ``[B]`` (rows not ``moving`` stand still); ``(commands[B, 2] as sent, as
+        fractions of the maximum, crashed[B])``."""
+        commands, crashed = self.loop.drive(self.world, self.controller.actions[actions], moving, "controller 'qtable'")
+        return commands[:, 0], crashed[:, 0] & moving
 
     # ------------------------------------------------------------------------------------- learning
     def learn(self, ctx, starts: np.ndarray, rng: np.random.Generator):
