@@ -481,6 +481,31 @@ def _equal(a: Any, b: Any) -> bool:
         return False
 
 
+def check_task(task: Task, make_controller: Callable[[], Controller], policies: int = 3, seed: int = 0) -> None:
+    """``make_controller`` builds a controller for the task; ``evaluate`` of ``policies`` random policies
+    returns a finite ``float[policies]``, the same for the same generator, leaves the controller's
+    ``params`` as they were, and a policy's fitness does not depend on the other policies loaded."""
+    controller = _call("make_controller", make_controller)
+    _require(isinstance(controller, Controller), f"make_controller gave {type(controller).__name__}, not a Controller")
+    n = int(_attribute(controller, "n_params", type(controller).__name__))
+    params = np.random.default_rng(seed).uniform(-1.0, 1.0, (policies, n))
+    _call("load", controller.load, params)
+    first = _numbers(_call("evaluate", task.evaluate, controller, np.random.default_rng(seed)), "evaluate's fitness")
+    _require(first.shape == (policies,), f"evaluate returned shape {first.shape}, expected ({policies},)")
+    _require(np.all(np.isfinite(first)), "evaluate returned a non-finite fitness")
+    loaded = np.asarray(getattr(controller, "params", params))
+    _require(loaded.shape == params.shape and np.array_equal(loaded, params),
+             "evaluate must leave the controller loaded with the policies it was given")
+    again = _numbers(_call("evaluate", task.evaluate, controller, np.random.default_rng(seed)), "evaluate's fitness")
+    _same(first, again, "evaluate's fitness for the same generator")
+    others = params.copy()
+    others[1:] = np.random.default_rng(seed + 1).uniform(-1.0, 1.0, (policies - 1, n))
+    _call("load", controller.load, others)
+    mixed = _numbers(_call("evaluate", task.evaluate, controller, np.random.default_rng(seed)), "evaluate's fitness")
+    _require(mixed[0] == first[0], "policy 0's fitness changed when the other policies changed: the policies "
+             "must not share episodes or noise in a way that depends on each other")
+
+
 def check_learner(make: Callable[[], Learner], task: Task, make_controller: Callable[[], Controller], seed: int = 0) -> None:
     """``fit`` returns a ``LearnResult`` with a finite ``float[n_params]`` best and its fitness, records a
     history and calls the callback with increasing generations; two fits with the same seed agree; the

@@ -197,12 +197,31 @@ class Evolve(Runner):
             controller.load(best)
             entry["test"] = test_task.diagnostics(controller, ctx.rng(f"{key}evaluate.test"), episode=0)
             entry["test_success"] = test_task.success(entry["test"])
+        entry["rules"] = self.rules(task, controller, train)
         entry["evaluations"] = {}
         for name, overrides in task.evaluations.items():
             controller.load(best)
             entry["evaluations"][name] = task.diagnostics(controller, ctx.rng(f"{key}evaluate.{name}"), episode=0,
                                                           world_overrides=overrides)
         return entry
+
+    @staticmethod
+    def rules(task, controller, train) -> str | None:
+        """Table 1.2 and Appendix 2 (``plugins.runners.rules``) for an RBF controller on Table 1.1's
+        perceptions of three sensor pairs; None for anything else. ``controller`` holds the runs' bests
+        and ``train`` their re-evaluation, with run 0's first trial traced."""
+        from plugins.sensors.preprocess import MotorQuantise, Pairing, Perception
+
+        stages = [type(stage) for stage in task.loop.preprocess]
+        if stages != [Perception, Pairing] or task.n_inputs != 3 or not hasattr(controller, "centres"):
+            return None
+        from plugins.runners.rules import rules_in_use, rules_markdown, unit_rules
+
+        limit = task.loop.limit
+        quantise = [stage for stage in task.loop.postprocess if isinstance(stage, MotorQuantise)]
+        levels = quantise[-1].levels if quantise else np.linspace(-limit, limit, 21)
+        used = rules_in_use(train["inputs"][:, 0], train["commands"][:, 0], limit)
+        return rules_markdown(unit_rules(controller, 0, limit, levels), used)
 
     def metrics(self, report) -> dict[str, Any]:
         """Deterministic numbers: flat for one variant (``runs_successful``, ``fitness_best_mean``, ...),

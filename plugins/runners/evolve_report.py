@@ -23,12 +23,19 @@ def _per_label(value: Any, label: str) -> Any:
     return value.get(label)
 
 
-def agreement(metrics_by_label: dict[str, dict[str, Any]], reference: dict[str, Any]) -> str:
+def agreement(metrics_by_label: dict[str, dict[str, Any]], reference: dict[str, Any], runs: int) -> str:
     """One sentence: how many variants' mean best fitness lies within the thesis' spread of its mean
-    (one thesis or one of our standard deviations, whichever is larger), and the two rankings."""
+    (one thesis or one of our standard deviations, whichever is larger), and the two rankings; or, where
+    the thesis gives only its count of successful runs, ours beside it."""
     fitness = reference.get("fitness") or {}
     pairs = [(label, m, _per_label(fitness, label)) for label, m in metrics_by_label.items()]
     pairs = [(label, m, ref) for label, m, ref in pairs if isinstance(ref, dict) and "mean" in ref]
+    success = reference.get("runs_successful")
+    if not pairs and isinstance(success, (int, float)):
+        ours = sum(m["runs_successful"] for m in metrics_by_label.values())
+        verdict = "matching" if ours / runs >= success / 10 else "below"
+        return (f"The thesis gives no fitness per run; {ours} of our {runs} runs succeeded, {verdict} the "
+                f"thesis' {success:g} of 10.")
     if not pairs:
         return "The thesis gives no fitness to compare with."
     close = [label or "ours" for label, m, ref in pairs
@@ -61,7 +68,7 @@ def write_table(ctx, metrics: dict[str, Any], report: dict[str, dict[str, Any]],
         success = f"{m['runs_successful']} / {runs}" + (f" ({ref_success} / 10)" if ref_success is not None else "")
         lines.append(f"| {label or ctx.cfg.controller.get('plugin')} | {max(m['generations'])} | {' | '.join(thesis)} | "
                      f"{' | '.join(ours)} | {success} |")
-    lines += ["", agreement(by_label, reference)]
+    lines += ["", agreement(by_label, reference, runs)]
     if reference.get("scale"):
         lines += ["", f"The thesis plots {reference['scale']:g} x this fitness."]
     if reference.get("note"):
@@ -86,6 +93,9 @@ def write_table(ctx, metrics: dict[str, Any], report: dict[str, dict[str, Any]],
         for r in range(runs):
             lines.append(f"| {label or '-'} | {r} | {m['fitness_best'][r]:.3f} | {m['train_fitness'][r]:.3f} | "
                          f"{m['train_crash_steps'][r]} |")
+    for label, entry in report.items():
+        if entry.get("rules"):
+            lines += ["", f"{'### ' + label if label else ''}", entry["rules"]]
     folder = "<variant>/" if by_label.keys() != {""} else ""
     lines += ["", f"Each run's best parameters: `{folder}run<r>/best_params.npy` (float64 [n_params]); "
               "`embodied resume <this folder>` continues an interrupted run from its checkpoints.", ""]

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -153,8 +154,9 @@ class EpisodeTask(Task):
             world_overrides: dict[str, Any] | None = None) -> dict[str, np.ndarray]:
         """Every loaded policy for ``trials`` episodes: ``fitness[P]``, per trial ``trial_fitness[P, J]``
         and ``crash_steps[P, J]`` (steps with any robot crashing), the task's ``summarise`` numbers as
-        ``[P, J, ...]``; with ``trace=e`` also ``trajectory[steps + 1, R, 3]``, ``crashed[steps + 1, R]``
-        and ``zone_centres[Z, 2]`` of episode e. ``world_overrides`` build the world differently (e.g.
+        ``[P, J, ...]``; with ``trace=e`` also ``trajectory[steps + 1, R, 3]``, ``crashed[steps + 1, R]``,
+        ``zone_centres[Z, 2]``, the controller's ``inputs[steps, R, n_inputs]`` and the ``commands[steps,
+        R, 2]`` sent (fractions of the maximum) of episode e (a traced run takes the generic path). ``world_overrides`` build the world differently (e.g.
         the collective task's light-off test: ``mounted_lights=[]``)."""
         params = getattr(controller, "params", None)
         if params is None:
@@ -178,11 +180,14 @@ class EpisodeTask(Task):
         if trace is not None:
             trajectory = np.zeros((self.steps + 1, R, 3))
             crashed_trace = np.zeros((self.steps + 1, R), dtype=bool)
+            inputs = np.zeros((self.steps, R, self.n_inputs))
+            commands = np.zeros((self.steps, R, 2))
             trajectory[0] = world.poses[trace]
+        advance = self.loop.step if trace is None else partial(SensorimotorLoop.step, self.loop)
         try:
             for t in range(self.steps):
                 moving = alive if self.stop_on_crash else None
-                step = self.loop.step(world, controller, moving, extra, check=t == 0)
+                step = advance(world, controller, moving, extra, check=t == 0)
                 reward = np.asarray(self.reward(world, episode, step), dtype=np.float64)
                 crashed = step.crashed.any(axis=1)
                 if self.stop_on_crash:
@@ -195,6 +200,8 @@ class EpisodeTask(Task):
                 if trace is not None:
                     trajectory[t + 1] = world.poses[trace]
                     crashed_trace[t + 1] = step.crashed[trace]
+                    inputs[t] = np.asarray(step.observations).reshape(B, R, -1)[trace]
+                    commands[t] = step.commands[trace]
         finally:
             controller.load(params)
         result = {"fitness": total.reshape(P, J).sum(axis=1), "trial_fitness": total.reshape(P, J),
@@ -202,7 +209,8 @@ class EpisodeTask(Task):
         for key, value in self.summarise(world, episode).items():
             result[key] = np.asarray(value).reshape(P, J, *np.shape(value)[1:])
         if trace is not None:
-            result.update(trajectory=trajectory, crashed=crashed_trace, zone_centres=np.asarray(world.zone_centres[trace]))
+            result.update(trajectory=trajectory, crashed=crashed_trace, zone_centres=np.asarray(world.zone_centres[trace]),
+                          inputs=inputs, commands=commands)
         return result
 
     def diagnostics(self, controller: Controller, rng: np.random.Generator, episode: int = 0,

@@ -30,11 +30,14 @@ from framework.interfaces import Controller, Preprocessor, Robot, World
 class Step:
     """What one step did: ``commands[B, R, 2]`` sent (after ``postprocess``) as fractions of the maximum
     wheel speed in [-1, 1]; ``proximity[B, R]`` the proximity sensor's most active channel over its
-    maximum, in [0, 1], read before the move (None without a proximity sensor); ``crashed[B, R]``."""
+    maximum, in [0, 1], read before the move (None without a proximity sensor); ``crashed[B, R]``;
+    ``observations[B * R, n_inputs]`` what the controller saw (the generic path keeps them; a fused
+    path may leave None)."""
 
     commands: np.ndarray
     proximity: np.ndarray | None
     crashed: np.ndarray
+    observations: np.ndarray | None = None
 
 
 def checked(value: Any, shape: tuple[int, ...], who: str, what: str) -> np.ndarray:
@@ -142,4 +145,4 @@ class SensorimotorLoop:
         obs, proximity = self.observe(world, extra, check)
         who = f"controller {type(controller).__name__}"
         commands, crashed = self.drive(world, controller.act(obs), moving, who)
-        return Step(commands, proximity, crashed)
+        return Step(commands, proximity, crashed, obs)
