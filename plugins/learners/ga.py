@@ -32,7 +32,6 @@ Operators, each a small pure function of numpy arrays and an explicit generator:
 
 from __future__ import annotations
 
-import copy
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -40,8 +39,9 @@ from typing import Any
 
 import numpy as np
 
-from framework.errors import ComponentError, ConfigError
-from framework.interfaces import Controller, LearnResult, Learner, Task
+from framework.errors import ConfigError
+from framework.interfaces import Controller
+from plugins.learners.generational import GenerationalLearner, check_budget
 
 SELECTIONS = ("roulette", "tournament")
 
@@ -168,13 +168,7 @@ def block_mutation(population: np.ndarray, blocks: Sequence[slice], probability:
 
 
 # ------------------------------------------------------------------------------------------ the learner
-def _generator_from_state(state: dict[str, Any]) -> np.random.Generator:
-    bit_generator = getattr(np.random, state["bit_generator"])()
-    bit_generator.state = copy.deepcopy(state)
-    return np.random.Generator(bit_generator)
-
-
-class GeneticAlgorithm(Learner):
+class GeneticAlgorithm(GenerationalLearner):
     """The thesis' GA (Algorithm 1) with Algorithms 2-5; parameters in ``GAConfig``.
 
     ``fit(task, controller, rng, callback=None, checkpoint=None)`` runs until ``generations``
@@ -187,24 +181,21 @@ class GeneticAlgorithm(Learner):
     ``rng`` (or, when that is None, the one injected at construction); its bit-generator state is part
     of the state, so ``load_state_dict`` + ``fit`` continues bit for bit as an uninterrupted fit would.
 
-    ``state_dict()``: ``generation`` (populations evaluated), ``population`` and its ``fitness`` (the
-    last evaluated; the initial, unevaluated one with ``fitness`` None at generation 0), ``best_params``,
-    ``best_fitness``, ``history`` and ``rng`` (the bit generator's state dict), all plain data.
+    ``state_dict()`` (``plugins.learners.generational``) adds ``population`` and its ``fitness`` (the
+    last evaluated; the initial, unevaluated one with ``fitness`` None at generation 0).
     """
 
-    def __init__(self, population: int = 50, elites: int = 2, generations: int = 200,
-                 crossover_probability: float = 0.8, mutation_probability: float = 0.1,
-                 mutation_scale: float = 1.0, init_scale: float = 1.0, selection: str = "roulette",
-                 tournament_size: int = 3, block_operators: bool = True,
-                 rng: np.random.Generator | None = None,
+    name = "ga"
+    array_keys = ("population", "fitness")
+
+    def __init__(self, *, population: int, elites: int, generations: int, crossover_probability: float,
+                 mutation_probability: float, mutation_scale: float, init_scale: float, selection: str,
+                 tournament_size: int, block_operators: bool, rng: np.random.Generator | None = None,
                  checkpoint: Callable[[int, "GeneticAlgorithm"], None] | None = None):
         where = "learner 'ga'"
-        if int(population) < 1:
-            raise ConfigError(f"{where}: population must be >= 1, got {population}")
+        check_budget("ga", population, generations)
         if not 0 <= int(elites) <= int(population):
             raise ConfigError(f"{where}: elites must be in 0..population ({population}), got {elites}")
-        if int(generations) < 1:
-            raise ConfigError(f"{where}: generations must be >= 1, got {generations}")
         for name, p in (("crossover_probability", crossover_probability), ("mutation_probability", mutation_probability)):
             if not 0.0 <= float(p) <= 1.0:
                 raise ConfigError(f"{where}: {name} must be in [0, 1], got {p}")
@@ -220,13 +211,11 @@ class GeneticAlgorithm(Learner):
         self.mutation_probability, self.mutation_scale = float(mutation_probability), float(mutation_scale)
         self.init_scale, self.selection = float(init_scale), str(selection)
         self.tournament_size, self.block_operators = int(tournament_size), bool(block_operators)
-        self.rng, self.checkpoint = rng, checkpoint
-        self.state: dict[str, Any] = self._fresh_state()
+        self._blocks: list[slice] | None = None
+        super().__init__(rng, checkpoint)
 
-    @staticmethod
-    def _fresh_state() -> dict[str, Any]:
-        return {"generation": 0, "population": None, "fitness": None, "best_params": None,
-                "best_fitness": -math.inf, "history": [], "rng": None}
+    def extra_state(self) -> dict[str, Any]:
+        return {"population": None, "fitness": None}
 
     # ---------------------------------------------------------------------------------- one generation
     def blocks_of(self, controller: Controller) -> list[slice] | None:
@@ -255,20 +244,10 @@ class GeneticAlgorithm(Learner):
             children = block_mutation(children, blocks, self.mutation_probability, self.mutation_scale, rng)
         return np.concatenate([elites, children.reshape(-1, population.shape[1])])
 
-    # ---------------------------------------------------------------------------------------------- fit
-    def fit(self, task: Task, controller: Controller, rng: np.random.Generator | None = None,
-            callback: Callable[[int, dict[str, float]], None] | None = None,
-            checkpoint: Callable[[int, "GeneticAlgorithm"], None] | None = None) -> LearnResult:
-        s = self.state
-        checkpoint = checkpoint if checkpoint is not None else self.checkpoint
-        if s["rng"] is not None:          # continuing: the generator exactly where it stopped
-            rng = _generator_from_state(s["rng"])
-        elif rng is None:
-            rng = self.rng
-        if rng is None:
-            raise ValueError("learner 'ga': fit needs a generator (rng=) or one given at construction")
-        n = int(controller.n_params)
-        blocks = self.blocks_of(controller)
+    # ------------------------------------------------------------------------------------ the loop's steps
+    def start(self, controller: Controller, rng: np.random.Generator) -> None:
+        s, n = self.state, int(controller.n_params)
+        self._blocks = self.blocks_of(controller)
         if s["population"] is None:       # Alg. 1 "Start": P(0) random
             centre = np.asarray(controller.initial_params(), dtype=float).reshape(n)
             s["population"] = centre + rng.uniform(-self.init_scale, self.init_scale, (self.population, n))
@@ -276,46 +255,12 @@ class GeneticAlgorithm(Learner):
         if s["population"].shape != (self.population, n):
             raise ValueError(f"learner 'ga': the state's population is {list(s['population'].shape)}, "
                              f"expected [{self.population}, {n}] (population, the controller's n_params)")
-        while s["generation"] < self.generations:
-            g = s["generation"]
-            if s["fitness"] is not None:
-                s["population"] = self.next_population(s["population"], s["fitness"], rng, blocks)
-            controller.load(s["population"])
-            fitness = np.asarray(task.evaluate(controller, rng), dtype=float)
-            if fitness.shape != (self.population,) or not np.all(np.isfinite(fitness)):
-                raise ComponentError(f"task {type(task).__name__}: evaluate must return a finite float[{self.population}], "
-                                     f"got shape {list(fitness.shape)}" + ("" if fitness.shape != (self.population,)
-                                                                          else " with non-finite values"))
-            s["fitness"] = fitness
-            i = int(np.argmax(fitness))
-            if fitness[i] > s["best_fitness"]:
-                s["best_params"], s["best_fitness"] = s["population"][i].copy(), float(fitness[i])
-            stats = {"best": float(fitness[i]), "mean": float(fitness.mean()), "min": float(fitness.min()),
-                     "best_ever": s["best_fitness"]}
-            s["history"].append({"generation": g, **stats})
-            s["generation"] = g + 1
-            s["rng"] = copy.deepcopy(rng.bit_generator.state)
-            if callback is not None:
-                callback(g, dict(stats))
-            if checkpoint is not None:
-                checkpoint(g, self)
-        if s["best_params"] is None:
-            raise ValueError("learner 'ga': nothing evaluated (the state is already at its last generation "
-                             "but holds no best)")
-        return LearnResult(best_params=s["best_params"].copy(), best_fitness=s["best_fitness"],
-                           history=copy.deepcopy(s["history"]))
 
-    # ------------------------------------------------------------------------------------ checkpoints
-    def state_dict(self) -> dict[str, Any]:
-        return copy.deepcopy(self.state)
+    def propose(self, rng: np.random.Generator) -> np.ndarray:
+        s = self.state
+        if s["fitness"] is not None:
+            s["population"] = self.next_population(s["population"], s["fitness"], rng, self._blocks)
+        return s["population"]
 
-    def load_state_dict(self, state: dict[str, Any]) -> None:
-        missing = set(self._fresh_state()) - set(state)
-        if missing:
-            raise ValueError(f"learner 'ga': state lacks {sorted(missing)}")
-        state = copy.deepcopy(dict(state))
-        for key in ("population", "fitness", "best_params"):
-            if state[key] is not None:
-                state[key] = np.asarray(state[key], dtype=float)
-        state["generation"], state["best_fitness"] = int(state["generation"]), float(state["best_fitness"])
-        self.state = state
+    def learn(self, population: np.ndarray, fitness: np.ndarray, rng: np.random.Generator) -> None:
+        self.state["fitness"] = fitness

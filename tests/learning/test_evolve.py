@@ -11,12 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from framework.build import build
-from framework.registry import load_registry
 from plugins.tasks.base import step_score
-from tests.conftest import ROOT
+from tests.learning.builders import obstacle_avoidance
 
-REGISTRY = load_registry([])
 EMBODIED = [str(Path(sys.executable).with_name("embodied"))]
 REDUCED = ["experiment=obstacle_avoidance_rbf", "runner.runs=2", "learner.generations=3",
            "learner.population=6", "task.steps=100", "runner.figure=false"]
@@ -33,31 +30,12 @@ def test_step_score_on_hand_made_readings():
     assert step_score(0.5, 0.5, 1.0) == pytest.approx(0.0)          # touching a wall
 
 
-def make_task(steps=60, trials=2, world="epuck_training_maze"):
-    import yaml
-    from omegaconf import OmegaConf
-
-    robot = build("robot", {"plugin": "epuck"}, registry=REGISTRY, seed=0)
-    node = yaml.safe_load((ROOT / "conf" / "world" / f"{world}.yaml").read_text())
-    node.pop("defaults")
-    node["plugin"] = "batched"
-
-    def make_world(n, **overrides):
-        deps = {"body": robot.body, "n_envs": n, "n_robots": 1, "mounted_lights": robot.mounted_lights, **overrides}
-        return build("world", node, registry=REGISTRY, seed=0, **deps)
-
-    task = build("task", {"plugin": "obstacle_avoidance", "steps": steps, "trials": trials}, registry=REGISTRY,
-                 robot=robot, make_world=make_world)
-    controller = task.make_controller(lambda **kw: build("controller", {"plugin": "rbf"}, registry=REGISTRY, **kw))
-    return task, controller
-
-
 def population(controller, n, seed=1):
     return np.random.default_rng(seed).uniform(-1, 1, (n, controller.n_params))
 
 
 def test_batch_layout_policies_are_independent_and_trials_start_at_their_poses():
-    task, controller = make_task()
+    task, controller = obstacle_avoidance()
     assert controller.n_inputs == 3
     pop = population(controller, 4)
     controller.load(pop)
@@ -83,7 +61,7 @@ def test_batch_layout_policies_are_independent_and_trials_start_at_their_poses()
 
 
 def test_evaluate_is_deterministic_for_a_generator():
-    task, controller = make_task()
+    task, controller = obstacle_avoidance()
     controller.load(population(controller, 3))
     a = task.evaluate(controller, np.random.default_rng(5))
     b = task.evaluate(controller, np.random.default_rng(5))

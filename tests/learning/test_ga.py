@@ -3,6 +3,7 @@ its block operators (thesis Alg. 4-5) and an interrupted fit resumed bit for bit
 
 from __future__ import annotations
 
+import dataclasses
 import pickle
 
 import numpy as np
@@ -12,10 +13,16 @@ from framework.build import build
 from framework.errors import ConfigError
 from framework.testing import check_learner
 from plugins.learners.ga import (
-    GeneticAlgorithm, additive_mutation, block_crossover, block_mutation, crossover_population,
+    GAConfig, GeneticAlgorithm, additive_mutation, block_crossover, block_mutation, crossover_population,
     elite_indices, one_point_crossover, roulette_select, tournament_select,
 )
 from tests.fixtures.conformance_toys import ConstantController, TargetTask
+
+
+def make_ga(**changes) -> GeneticAlgorithm:
+    """A GA with the schema's defaults but ``changes``."""
+    return GeneticAlgorithm(**{**dataclasses.asdict(GAConfig()), **changes})
+
 
 # Proportions from K draws have a standard deviation of at most sqrt(0.25 / K) (0.0011 for K = 200000);
 # a tolerance of 0.006 is over 5 of them: a correct operator never fails (and every draw is seeded).
@@ -165,7 +172,7 @@ def test_block_mutation_changes_one_whole_block():
 def test_the_ga_uses_block_operators_for_a_controller_with_blocks():
     population = rng(1).standard_normal((9, 12))
     fitness = rng(2).standard_normal(9)
-    ga = GeneticAlgorithm(population=9, elites=1, crossover_probability=1.0, mutation_probability=0.0)
+    ga = make_ga(population=9, elites=1, crossover_probability=1.0, mutation_probability=0.0)
     blocks = ga.blocks_of(BlockController())
     assert blocks == BLOCKS
     children = ga.next_population(population, fitness, rng(3), blocks)
@@ -174,19 +181,19 @@ def test_the_ga_uses_block_operators_for_a_controller_with_blocks():
             assert any(np.array_equal(child[s], parent[s]) for parent in population)
     flat = ga.next_population(population, fitness, rng(3), None)
     assert not all(any(np.array_equal(c[s], p[s]) for p in population) for c in flat for s in BLOCKS)
-    assert GeneticAlgorithm(block_operators=False).blocks_of(BlockController()) is None
+    assert make_ga(block_operators=False).blocks_of(BlockController()) is None
 
 
 def test_ga_with_blocks_learns():
     target = np.linspace(-1.0, 1.0, 12)
-    ga = GeneticAlgorithm(population=30, elites=2, generations=40, mutation_probability=0.5, mutation_scale=0.3)
+    ga = make_ga(population=30, elites=2, generations=40, mutation_probability=0.5, mutation_scale=0.3)
     result = ga.fit(TargetTask(target=target, noise=0.0), BlockController(), rng())
     assert result.best_fitness > -0.5 and result.history[0]["best"] < result.best_fitness
 
 
 # --------------------------------------------------------------------------------------- the learner
 def small(**kwargs):
-    return GeneticAlgorithm(**{"population": 12, "elites": 2, "generations": 6, **kwargs})
+    return make_ga(**{"population": 12, "elites": 2, "generations": 6, **kwargs})
 
 
 def test_check_learner():
@@ -201,9 +208,9 @@ def test_built_from_its_config_with_an_injected_generator():
     again = build("learner", {"plugin": "ga", "population": 8, "generations": 3}, seed=0)
     assert np.array_equal(result.best_params, again.fit(TargetTask(), ConstantController(), None).best_params)
     with pytest.raises(ConfigError):
-        GeneticAlgorithm(population=4, elites=5)
+        make_ga(population=4, elites=5)
     with pytest.raises(ConfigError):
-        GeneticAlgorithm(selection="rank")
+        make_ga(selection="rank")
 
 
 def test_one_evaluation_per_generation_callback_and_elites():
@@ -227,7 +234,7 @@ def test_one_evaluation_per_generation_callback_and_elites():
 def test_elites_are_copied_unchanged():
     population = rng(1).standard_normal((10, 5))
     fitness = rng(2).standard_normal(10)
-    ga = GeneticAlgorithm(population=10, elites=3, crossover_probability=1.0, mutation_probability=1.0)
+    ga = make_ga(population=10, elites=3, crossover_probability=1.0, mutation_probability=1.0)
     new = ga.next_population(population, fitness, rng(3))
     assert np.array_equal(new[:3], population[elite_indices(fitness, 3)])
     assert new.shape == (10, 5) and not any(np.array_equal(c, p) for c in new[3:] for p in population)
@@ -244,14 +251,14 @@ def test_ga_beats_pure_random_search_at_equal_evaluations():
     target = np.array([0.5, -1.0, 2.0, 1.5, -0.5, 0.0])
     task = TargetTask(target=target, noise=0.0)
     for seed in range(5):
-        ga = GeneticAlgorithm(population=20, elites=2, generations=20, init_scale=3.0,
+        ga = make_ga(population=20, elites=2, generations=20, init_scale=3.0,
                               mutation_probability=0.2, mutation_scale=0.5)
         got = ga.fit(task, ConstantController(n_outputs=6), rng(seed)).best_fitness
         assert got > random_search_best(400, 6, 3.0, task, rng(seed)), seed
 
 
 def test_resume_from_state_dict_is_bit_identical():
-    task, make = TargetTask(noise=0.05), lambda n: GeneticAlgorithm(population=9, elites=1, generations=n)
+    task, make = TargetTask(noise=0.05), lambda n: make_ga(population=9, elites=1, generations=n)
     straight = make(6).fit(task, ConstantController(), rng(7))
 
     saved = []
@@ -277,7 +284,7 @@ def test_resume_from_state_dict_is_bit_identical():
 def test_block_operators_with_the_rbf_controller():
     rbf = pytest.importorskip("plugins.controllers.rbf")
     controller = rbf.RBF(units=3, input_scale=1.0, n_inputs=2, n_outputs=2)
-    ga = GeneticAlgorithm(population=8, elites=0, crossover_probability=1.0, mutation_probability=0.0)
+    ga = make_ga(population=8, elites=0, crossover_probability=1.0, mutation_probability=0.0)
     blocks = ga.blocks_of(controller)
     assert blocks[:3] == controller.unit_blocks
     population = rng(1).standard_normal((8, controller.n_params))

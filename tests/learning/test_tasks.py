@@ -11,35 +11,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 
-from framework.build import build
-from framework.registry import load_registry
 from framework.testing import check_task
-from tests.conftest import ROOT
+from tests.learning.builders import make_task, world_node
 
-REGISTRY = load_registry([])
 EMBODIED = str(Path(sys.executable).with_name("embodied"))
-
-
-def world_node(name: str, **changes) -> dict:
-    node = yaml.safe_load((ROOT / "conf" / "world" / f"{name}.yaml").read_text())
-    node.pop("defaults")
-    node["plugin"] = "batched"
-    node.update(changes)
-    return node
-
-
-def make_task(task: dict, robot: dict, world: dict, controller: dict):
-    robot = build("robot", robot, registry=REGISTRY, seed=0)
-
-    def make_world(n, **overrides):
-        deps = {"body": robot.body, "n_envs": n, "n_robots": 1, "mounted_lights": robot.mounted_lights, **overrides}
-        return build("world", world, registry=REGISTRY, seed=0, **deps)
-
-    built = build("task", task, registry=REGISTRY, robot=robot, make_world=make_world)
-    make = lambda: built.make_controller(lambda **kw: build("controller", controller, registry=REGISTRY, **kw))  # noqa: E731
-    return built, make
 
 
 KHEPERA = {"plugin": "khepera"}

@@ -1,0 +1,134 @@
+"""``GenerationalLearner``: what the population-based learners (GA, CMA-ES, random search) share.
+
+One generation: ``propose(rng)`` gives ``population`` parameter vectors, the controller is loaded with
+them, ``task.evaluate`` scores them (with the same generator), ``learn(population, fitness, rng)``
+updates the search. The skeleton keeps the best vector ever evaluated, a history entry per
+generation (``{"generation", "best", "mean", "min", "best_ever"}``), calls ``callback(generation,
+stats)`` and then ``checkpoint(generation, learner)`` (the constructor's ``checkpoint`` is the
+default; a runner saves ``learner.state_dict()`` there).
+
+All randomness comes from ``fit``'s ``rng`` (or, when that is None, the one injected at
+construction); the generator's state is part of the learner's state, so ``load_state_dict`` + ``fit``
+continues bit for bit as an uninterrupted fit would. ``state_dict()`` holds ``generation``
+(populations evaluated), ``best_params``, ``best_fitness``, ``history``, ``rng`` (the bit generator's
+state dict) and the subclass' own keys (``extra_state``), all data a pickle can hold.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from framework.errors import ComponentError, ConfigError
+from framework.interfaces import Controller, Learner, LearnResult, Task
+
+
+def generator_from_state(state: dict[str, Any]) -> np.random.Generator:
+    """A generator continuing exactly where the one whose ``bit_generator.state`` this is stopped."""
+    bit_generator = getattr(np.random, state["bit_generator"])()
+    bit_generator.state = copy.deepcopy(state)
+    return np.random.Generator(bit_generator)
+
+
+def check_budget(name: str, population: Any, generations: Any, smallest_population: int = 1) -> None:
+    if int(population) < smallest_population:
+        raise ConfigError(f"learner '{name}': population must be >= {smallest_population}, got {population}")
+    if int(generations) < 1:
+        raise ConfigError(f"learner '{name}': generations must be >= 1, got {generations}")
+
+
+class GenerationalLearner(Learner):
+    """The generation loop; subclasses set ``name``, ``population``, ``generations`` and implement
+    ``start``, ``propose`` and ``learn`` (see the module docstring)."""
+
+    name = "learner"
+    population: int
+    generations: int
+    array_keys: tuple[str, ...] = ()   # the subclass' state keys holding arrays (restored as float arrays)
+
+    def __init__(self, rng: np.random.Generator | None, checkpoint: Callable[[int, Any], None] | None):
+        self.rng, self.checkpoint = rng, checkpoint
+        self.state: dict[str, Any] = self._fresh_state()
+
+    # --------------------------------------------------------------------------- what differs
+    def extra_state(self) -> dict[str, Any]:
+        """The subclass' own state keys with their values before the first generation."""
+        return {}
+
+    def start(self, controller: Controller, rng: np.random.Generator) -> None:
+        """Prepare ``fit`` (fresh or continued from ``self.state``) for ``controller``."""
+
+    def propose(self, rng: np.random.Generator) -> np.ndarray:
+        """This generation's ``float[population, n_params]``."""
+        raise NotImplementedError
+
+    def learn(self, population: np.ndarray, fitness: np.ndarray, rng: np.random.Generator) -> None:
+        """Update the search from this generation's evaluated population."""
+
+    # ---------------------------------------------------------------------------------- the loop
+    def _fresh_state(self) -> dict[str, Any]:
+        return {"generation": 0, "best_params": None, "best_fitness": -math.inf, "history": [], "rng": None,
+                **self.extra_state()}
+
+    def fit(self, task: Task, controller: Controller, rng: np.random.Generator | None = None,
+            callback: Callable[[int, dict[str, float]], None] | None = None,
+            checkpoint: Callable[[int, Any], None] | None = None) -> LearnResult:
+        s = self.state
+        checkpoint = checkpoint if checkpoint is not None else self.checkpoint
+        if s["rng"] is not None:          # continuing: the generator exactly where it stopped
+            rng = generator_from_state(s["rng"])
+        elif rng is None:
+            rng = self.rng
+        if rng is None:
+            raise ValueError(f"learner '{self.name}': fit needs a generator (rng=) or one given at construction")
+        n = int(controller.n_params)
+        if s["best_params"] is not None and s["best_params"].shape != (n,):
+            raise ValueError(f"learner '{self.name}': the state's best has {s['best_params'].size} parameters, "
+                             f"expected {n} (the controller's n_params)")
+        self.start(controller, rng)
+        while s["generation"] < self.generations:
+            g = s["generation"]
+            population = np.asarray(self.propose(rng), dtype=float)
+            controller.load(population)
+            fitness = np.asarray(task.evaluate(controller, rng), dtype=float)
+            if fitness.shape != (self.population,) or not np.all(np.isfinite(fitness)):
+                got = f"shape {list(fitness.shape)}" if fitness.shape != (self.population,) else "non-finite values"
+                raise ComponentError(f"task {type(task).__name__}: evaluate must return a finite "
+                                     f"float[{self.population}], got {got}")
+            self.learn(population, fitness, rng)
+            i = int(np.argmax(fitness))
+            if fitness[i] > s["best_fitness"]:
+                s["best_params"], s["best_fitness"] = population[i].copy(), float(fitness[i])
+            stats = {"best": float(fitness[i]), "mean": float(fitness.mean()), "min": float(fitness.min()),
+                     "best_ever": s["best_fitness"]}
+            s["history"].append({"generation": g, **stats})
+            s["generation"] = g + 1
+            s["rng"] = copy.deepcopy(rng.bit_generator.state)
+            if callback is not None:
+                callback(g, dict(stats))
+            if checkpoint is not None:
+                checkpoint(g, self)
+        if s["best_params"] is None:
+            raise ValueError(f"learner '{self.name}': nothing evaluated (the state is already at its last "
+                             "generation but holds no best)")
+        return LearnResult(best_params=s["best_params"].copy(), best_fitness=s["best_fitness"],
+                           history=copy.deepcopy(s["history"]))
+
+    # ---------------------------------------------------------------------------------- checkpoints
+    def state_dict(self) -> dict[str, Any]:
+        return copy.deepcopy(self.state)
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        missing = set(self._fresh_state()) - set(state)
+        if missing:
+            raise ValueError(f"learner '{self.name}': state lacks {sorted(missing)}")
+        state = copy.deepcopy(dict(state))
+        for key in ("best_params", *self.array_keys):
+            if state[key] is not None:
+                state[key] = np.asarray(state[key], dtype=float)
+        state["generation"], state["best_fitness"] = int(state["generation"]), float(state["best_fitness"])
+        self.state = state
