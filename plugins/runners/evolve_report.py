@@ -24,29 +24,34 @@ def _per_label(value: Any, label: str) -> Any:
 
 
 def agreement(metrics_by_label: dict[str, dict[str, Any]], reference: dict[str, Any], runs: int) -> str:
-    """One sentence: how many variants' mean best fitness lies within the thesis' spread of its mean
-    (one thesis or one of our standard deviations, whichever is larger), and the two rankings; or, where
-    the thesis gives only its count of successful runs, ours beside it."""
+    """How ours agrees with the thesis: how many variants' mean best fitness lies within the thesis'
+    spread of its mean (one thesis or one of our standard deviations, whichever is larger), or, where
+    the thesis gives only its count of successful runs, ours beside it; and the rankings by mean."""
     fitness = reference.get("fitness") or {}
     pairs = [(label, m, _per_label(fitness, label)) for label, m in metrics_by_label.items()]
     pairs = [(label, m, ref) for label, m, ref in pairs if isinstance(ref, dict) and "mean" in ref]
-    success = reference.get("runs_successful")
-    if not pairs and isinstance(success, (int, float)):
-        ours = sum(m["runs_successful"] for m in metrics_by_label.values())
+    first = next(iter(metrics_by_label))
+    success = _per_label(reference.get("runs_successful"), first)
+    sentences = []
+    if pairs:
+        close = [label for label, m, ref in pairs if abs(m["mean"] - ref["mean"]) <= max(ref.get("std", 0.0), m["std"], 1e-9)]
+        text = (f"Our mean best fitness is within one standard deviation of the thesis' for {len(close)} of "
+                f"{len(pairs)} {'variants' if len(pairs) > 1 else 'compared'}")
+        if len(pairs) > 1:
+            theirs = " > ".join(label for label, _, ref in sorted(pairs, key=lambda p: -p[2]["mean"]))
+            text += f"; the thesis ranks them {theirs}"
+        sentences.append(text + ".")
+    elif isinstance(success, (int, float)):
+        ours = metrics_by_label[first]["runs_successful"]
         verdict = "matching" if ours / runs >= success / 10 else "below"
-        return (f"The thesis gives no fitness per run; {ours} of our {runs} runs succeeded, {verdict} the "
-                f"thesis' {success:g} of 10.")
-    if not pairs:
-        return "The thesis gives no fitness to compare with."
-    close = [label or "ours" for label, m, ref in pairs
-             if abs(m["mean"] - ref["mean"]) <= max(ref.get("std", 0.0), m["std"], 1e-9)]
-    text = (f"Our mean best fitness is within one standard deviation of the thesis' for {len(close)} of "
-            f"{len(pairs)} {'variants' if len(pairs) > 1 else 'experiment'}")
-    if len(pairs) > 1:
-        ours = " > ".join(label for label, m, _ in sorted(pairs, key=lambda p: -p[1]["mean"]))
-        theirs = " > ".join(label for label, _, ref in sorted(pairs, key=lambda p: -p[2]["mean"]))
-        text += f"; ranked by mean, ours: {ours}; the thesis': {theirs}"
-    return text + "."
+        sentences.append(f"The thesis gives no fitness per run; {ours} of our {runs} {first + ' ' if first else ''}runs "
+                         f"succeeded, {verdict} the thesis' {success:g} of 10.")
+    else:
+        sentences.append("The thesis gives no fitness to compare with.")
+    if len(metrics_by_label) > 1:
+        ours = " > ".join(sorted(metrics_by_label, key=lambda k: -metrics_by_label[k]["mean"]))
+        sentences.append(f"Ranked by mean best fitness, ours: {ours}.")
+    return " ".join(sentences)
 
 
 def write_table(ctx, metrics: dict[str, Any], report: dict[str, dict[str, Any]], reference: dict[str, Any], task) -> None:

@@ -138,7 +138,7 @@ def test_exploration_comparison_writes_table_1_4(tmp_path):
     for stats in metrics["table"].values():
         assert stats["min"] <= stats["mean"] <= stats["max"] and stats["std"] >= 0
     table = (tmp_path / "run" / "table.md").read_text()
-    assert "| mlp5 | 2 | 4.29 | 0.08 | 4.2 | 4.44 |" in table and "ranked by mean" in table
+    assert "| mlp5 | 2 | 4.29 | 0.08 | 4.2 | 4.44 |" in table and "Ranked by mean best fitness, ours:" in table
     assert (tmp_path / "run" / "rbf10" / "run1" / "best_params.npy").is_file()
 
 
