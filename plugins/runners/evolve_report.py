@@ -78,8 +78,9 @@ def write_table(ctx, metrics: dict[str, Any], report: dict[str, dict[str, Any]],
         lines += ["", f"The thesis plots {reference['scale']:g} x this fitness."]
     if reference.get("note"):
         lines += ["", str(reference["note"]).strip()]
-    lines += ["", "Success: the task's own test on each run's best controller, re-evaluated on fresh noise "
-              f"({type(task).success.__doc__.strip()})"]
+    rule = " ".join((type(task).success.__doc__ or "").split())
+    lines += ["", "Success: the task's own test on each run's best controller, re-evaluated on fresh noise"
+              + (f" ({rule})" if rule else ".")]
     evaluations = [k[: -len("_means")] for k in next(iter(by_label.values())) if k.endswith("_means")]
     if len(evaluations) > 1:
         keys = sorted({k for m in by_label.values() for e in evaluations for k in m[f"{e}_means"]})

@@ -144,7 +144,7 @@ def guide(tmp_path) -> Path:
 
 # ------------------------------------------------------------------------------------------ the guide
 def test_every_command_and_block_is_run_here_or_in_the_mount_docs():
-    tested_here = {"A controller", "The config convention", "Seeds", "An arena", "A runner",
+    tested_here = {"A controller", "The config convention", "Seeds", "An arena", "A runner", "A task",
                    "Conformance checks", "Shipping config groups", "Exit codes and errors"}
     for title, text in sections().items():
         if title in RUN_ELSEWHERE:
@@ -156,9 +156,10 @@ def test_every_command_and_block_is_run_here_or_in_the_mount_docs():
 
 
 def test_the_guides_own_tests_pass(guide, monkeypatch):
-    ran = run_guide_tests(guide, monkeypatch, ["Seeds", "An arena", "Conformance checks"])
+    ran = run_guide_tests(guide, monkeypatch, ["Seeds", "An arena", "A task", "Conformance checks"])
     assert ran == ["test_the_random_turns_follow_the_seed", "test_a_component_that_draws_needs_a_seed",
                    "test_the_lab_in_metres", "test_a_map_is_found_in_the_engines_map_folder",
+                   "test_the_dock_task_meets_the_task_contract", "test_standing_still_in_the_dock_earns_one_per_step",
                    "test_wander_meets_the_controller_contract",
                    "test_random_turns_for_the_whole_batch_make_rows_depend_on_each_other",
                    "test_the_compass_meets_the_sensor_contract_on_two_robots"]
@@ -189,6 +190,15 @@ def test_an_arena(guide):
     _, runs, _ = run(command, guide)
     metrics = read_json(runs[0] / "metrics.json")
     assert metrics["arena"] == "lab" and metrics["zones"] == ["dock", "goal"] and metrics["steps"] == 20
+
+
+def test_a_task_evolved_by_config(guide):
+    (command,) = commands("A task")
+    _, runs, _ = run(command, guide)
+    metrics = read_json(runs[0] / "metrics.json")
+    assert metrics["runs"] == 1 and metrics["generations"] == [3]
+    assert 0 <= metrics["fitness_best_mean"] <= 2 * 50                  # 2 trials x 50 steps, at most 1 each
+    assert (runs[0] / "run0" / "best_params.npy").is_file() and (runs[0] / "table.md").is_file()
 
 
 def test_a_runner_run_a_sweep_and_an_optuna_search(guide):
