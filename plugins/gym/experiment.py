@@ -9,7 +9,7 @@ one-line errors naming the key) and is then composed with Hydra's compose API fr
 app. A composition is cached per experiment and overrides (read-only), because building an
 environment again (``SyncVectorEnv``, ``check_env``) is common and composing takes most of a second.
 
-Building: the experiment's runner builds the task (``plugins.runners.evolve.Evolve.build_task``),
+Building: the task is built as the ``evolve`` runner builds it (``plugins.runners.evolve.build_task``),
 so the environment's task, with its world cache and sensorimotor loop, is the one a learner is
 scored on.
 """
@@ -84,21 +84,18 @@ def build_experiment(experiment: str, overrides: Sequence[str] = ()) -> Experime
     """Compose ``experiment`` with ``overrides`` (Hydra override strings) and build its robot and task."""
     from framework.config import registry_for
     from framework.pipeline import RunContext
+    from plugins.runners.evolve import build_task
 
     if isinstance(overrides, str) or not all(isinstance(o, str) for o in overrides):
         raise ConfigError(f"overrides: a list of Hydra overrides such as ['task.steps=200'], got {overrides!r}")
     cfg = composed(str(experiment), tuple(overrides))
     # Nothing is written: a runner that tried would fail on the folder os.devnull.
     ctx = RunContext(cfg, Path(os.devnull), registry_for(cfg))
-    runner = ctx.build("runner", cfg.runner, where="runner")
-    if not hasattr(runner, "build_task"):
-        raise ConfigError(f"experiment '{experiment}': its runner '{cfg.runner.plugin}' builds no task to learn; "
-                          "the environments take experiments of the evolve runner")
     for role in ("robot", "world", "task"):
         if cfg.get(role) is None:
             raise ConfigError(f"experiment '{experiment}' has no {role}: choose one, e.g. {role}=...")
     robot = ctx.build("robot", cfg.robot, where="robot")
-    task = runner.build_task(ctx, robot, cfg.world, "world")
+    task = build_task(ctx, robot, cfg.world, "world")
     if not isinstance(task, EpisodeTask) or task.n_robots != 1:
         raise ConfigError(f"experiment '{experiment}': task '{cfg.task.plugin}' is not a single-robot episode "
                           "task; the environments control one robot")

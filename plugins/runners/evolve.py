@@ -53,12 +53,21 @@ class EvolveConfig:
     test_world: Optional[Any] = None        # a world node: the best controllers re-evaluated there too
     reference: Optional[Any] = None         # the thesis' numbers for table.md: {source, fitness: {label: {mean, std,
                                             # min, max}}, runs_successful, note}
+    evaluate: Optional[str] = None          # a .npy/.json of saved parameters: score them instead of learning
     checkpoint: bool = True                 # checkpoints/run<r>.pkl after every generation; resume from them
     figure: bool = True                     # figures/*.png
 
 
 # Per-episode numbers whose mean over the runs' bests and trials goes into the metrics, where a task has them.
 SUMMARY_MEANS = ("fitness", "distance_to_leader", "steps_alive", "steps_near_cylinder", "zones")
+
+
+def build_task(ctx, robot, world_node, where: str):
+    """The run's task node built with ``robot`` and a ``make_world`` of ``world_node`` (config path ``where``)."""
+    def make_world(n_envs, **overrides):
+        deps = {"body": robot.body, "n_envs": n_envs, "n_robots": 1, "mounted_lights": robot.mounted_lights, **overrides}
+        return ctx.build("world", world_node, where=where, **deps)
+    return ctx.build("task", ctx.cfg.task, where="task", robot=robot, make_world=make_world)
 
 
 def _plain(node):
@@ -68,7 +77,7 @@ def _plain(node):
 class Evolve(Runner):
     """Independent learner runs on a task per variant, checkpointed per generation; reports."""
 
-    def __init__(self, *, runs, controllers, learners, only, test_world, reference, checkpoint, figure):
+    def __init__(self, *, runs, controllers, learners, only, test_world, reference, evaluate, checkpoint, figure):
         if int(runs) < 1:
             raise ConfigError(f"runner.runs must be >= 1, got {runs}")
         self.runs, self.test_world = int(runs), _plain(test_world)
@@ -79,15 +88,8 @@ class Evolve(Runner):
                                   f"got {value!r}")
         self.only = None if only is None else [str(x) for x in only]
         self.reference = _plain(reference) or {}
+        self.evaluate = None if evaluate is None else str(evaluate)
         self.checkpoint, self.figure = bool(checkpoint), bool(figure)
-
-    # ------------------------------------------------------------------------------------ building
-    def build_task(self, ctx, robot, world_node, where):
-        def make_world(n_envs, **overrides):
-            deps = {"body": robot.body, "n_envs": n_envs, "n_robots": 1, "mounted_lights": robot.mounted_lights,
-                    **overrides}
-            return ctx.build("world", world_node, where=where, **deps)
-        return ctx.build("task", ctx.cfg.task, where="task", robot=robot, make_world=make_world)
 
     def variants(self, ctx, task) -> list[tuple[str, Any, Any]]:
         """``[(label, controller node, learner node)]``, every node checked (nothing has run yet)."""
@@ -127,9 +129,11 @@ class Evolve(Runner):
             if cfg.get(role) is None:
                 raise UserError(f"runner 'evolve' needs a {role}: choose one, e.g. {role}=...")
         robot = ctx.build("robot", cfg.robot, where="robot")
-        task = self.build_task(ctx, robot, cfg.world, "world")
-        test_task = self.build_task(ctx, robot, self.test_world, "runner.test_world") if self.test_world else None
+        task = build_task(ctx, robot, cfg.world, "world")
+        test_task = build_task(ctx, robot, self.test_world, "runner.test_world") if self.test_world else None
         variants = self.variants(ctx, task)
+        if self.evaluate is not None:
+            return self.score_saved(ctx, task, test_task, robot, variants)
         prefix = {label: f"{label}/" if label else "" for label, _, _ in variants}
         states = {}
         for label, _, _ in variants:
@@ -182,6 +186,39 @@ class Evolve(Runner):
         write_table(ctx, metrics, report, self.reference, task)
         if self.figure:
             figures(ctx, report, task, test_task, robot)
+        return metrics
+
+    def score_saved(self, ctx, task, test_task, robot, variants) -> dict[str, Any]:
+        """``evaluate``: the saved parameters scored like the bests of a run (no learning); metrics
+        ``fitness[P]``, ``trial_fitness``, ``crash_steps``, ``successful`` (and ``test_*``), and
+        ``figures/best_run.png`` (``figures/test_run.png``)."""
+        from plugins.runners.simulate import load_params
+
+        if len(variants) != 1:
+            raise ConfigError(f"runner.evaluate: the experiment has {len(variants)} variants; name one with "
+                              f"runner.only=[<label>] (labels: {[label for label, _, _ in variants]})")
+        label, c_node, _ = variants[0]
+        where = f"runner.controllers.{label.split('+')[0]}" if self.controllers else "controller"
+        controller = task.make_controller(lambda **fixed: ctx.build("controller", c_node, where=where, **fixed))
+        n = int(controller.n_params)
+        params = load_params(self.evaluate, n, "runner.evaluate")
+        metrics: dict[str, Any] = {"policies": len(params)}
+        pictures = {}
+        for name, which in (("", task), ("test_", test_task)):
+            if which is None:
+                continue
+            controller.load(params)
+            result = which.diagnostics(controller, ctx.rng(f"evaluate.{name or 'train'}"), episode=0)
+            metrics.update({f"{name}arena": which.world(len(params) * which.trials).arena.name,
+                            f"{name}fitness": result["fitness"].tolist(),
+                            f"{name}trial_fitness": result["trial_fitness"].tolist(),
+                            f"{name}crash_steps": result["crash_steps"].tolist(),
+                            f"{name}successful": int(which.success(result).sum())})
+            pictures[f"{name or 'best_'}run"] = (which, result, robot.mounted_lights)
+        if self.figure:
+            from plugins.runners.evolve_report import trajectory_pictures
+
+            trajectory_pictures(ctx, pictures, robot, f"{label or 'saved parameters'}, policy 0, trial 0")
         return metrics
 
     # ----------------------------------------------------------------------------- re-evaluation

@@ -114,8 +114,6 @@ def figures(ctx, report: dict[str, dict[str, Any]], task, test_task, robot) -> N
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from plugins.worlds.render import trajectory_figure
-
     for label, entry in report.items():
         results = entry["results"]
         fig, ax = plt.subplots(figsize=(7, 4))
@@ -142,14 +140,26 @@ def figures(ctx, report: dict[str, dict[str, Any]], task, test_task, robot) -> N
     best = max(report, key=lambda k: np.mean([res.best_fitness for res in report[k]["results"]]))
     entry = report[best]
     bulbs = robot.mounted_lights
-    pictures = [("best_run", task, entry["train"], bulbs), ("test_run", test_task, entry.get("test"), bulbs)]
-    pictures += [(f"{name}_run", task, result, task.evaluations[name].get("mounted_lights", bulbs))
-                 for name, result in entry["evaluations"].items()]
-    for name, which, result, bulbs in pictures:
-        if result is None:
-            continue
-        arena = which.world(len(entry["results"]) * which.trials).arena
+    pictures = {"best_run": (task, entry["train"], bulbs)}
+    if entry.get("test") is not None:
+        pictures["test_run"] = (test_task, entry["test"], bulbs)
+    for name, result in entry["evaluations"].items():
+        pictures[f"{name}_run"] = (task, result, task.evaluations[name].get("mounted_lights", bulbs))
+    trajectory_pictures(ctx, pictures, robot, f"{best or 'run 0'}: run 0's best, trial 0")
+
+
+def trajectory_pictures(ctx, pictures: dict[str, tuple], robot, title: str) -> None:
+    """``figures/<name>.png`` for each ``name -> (task, diagnostics result, bulbs)``: its traced episode."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from plugins.worlds.render import trajectory_figure
+
+    for name, (task, result, bulbs) in pictures.items():
+        arena = task.world(len(result["fitness"]) * task.trials).arena
         fig = trajectory_figure(arena, result["trajectory"], robot.body.radius, result["zone_centres"],
-                                result["crashed"], f"{arena.name}: {best or 'run 0'} run 0's best, trial 0", bulbs=bulbs)
+                                result["crashed"], f"{arena.name}: {title}", bulbs=bulbs)
         ctx.save_figure(fig, f"figures/{name}.png")
         plt.close(fig)

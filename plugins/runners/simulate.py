@@ -56,9 +56,9 @@ class SimulateConfig:
     episode: int = 0                         # which episode the pictures show
 
 
-def read_params(path: str, n_params: int, policies: int, where: str = "runner.params") -> np.ndarray:
-    """``float[policies, n_params]`` from a ``.npy`` or ``.json`` file of ``[n_params]`` (broadcast) or
-    ``[policies, n_params]``; a file that does not fit is a one-line ``UserError`` naming it."""
+def load_params(path: str, n_params: int, where: str = "runner.params") -> np.ndarray:
+    """``float[rows, n_params]`` from a ``.npy`` or ``.json`` file of ``[n_params]`` or ``[rows, n_params]``;
+    a file that does not fit is a one-line ``UserError`` naming it."""
     file = Path(path).expanduser()
     if not file.is_file():
         raise UserError(f"{where}: no file {file}")
@@ -78,12 +78,18 @@ def read_params(path: str, n_params: int, policies: int, where: str = "runner.pa
         values = values[None, :]
     if values.ndim != 2 or values.shape[1] != n_params:
         raise UserError(f"{where}: {file} holds parameters of shape {list(values.shape)}; the controller takes "
-                        f"{n_params} per policy ([{n_params}] or [{policies}, {n_params}])")
-    if len(values) not in (1, policies):
-        raise UserError(f"{where}: {file} has {len(values)} parameter rows; this run has {policies} policies "
-                        f"([{n_params}] or [{policies}, {n_params}])")
+                        f"{n_params} per policy ([{n_params}] or [rows, {n_params}])")
     if not np.isfinite(values).all():
         raise UserError(f"{where}: {file} holds NaN or infinite parameters")
+    return values
+
+
+def read_params(path: str, n_params: int, policies: int, where: str = "runner.params") -> np.ndarray:
+    """``float[policies, n_params]`` from a file of ``[n_params]`` (broadcast) or ``[policies, n_params]``."""
+    values = load_params(path, n_params, where)
+    if len(values) not in (1, policies):
+        raise UserError(f"{where}: {path} has {len(values)} parameter rows; this run has {policies} policies "
+                        f"([{n_params}] or [{policies}, {n_params}])")
     return np.broadcast_to(values, (policies, n_params)).copy()
 
 

@@ -89,6 +89,16 @@ def test_reduced_experiment_end_to_end(tmp_path):
         assert (out / f).is_file(), f
     assert np.load(out / "run0/best_params.npy").shape == (32,)  # 5 units x (3 centre + width + 2 weights) + 2 biases
     assert "seconds" not in json.dumps(metrics)
+    # the saved best scored again, in the training maze and the test maze, without learning
+    scored = run_cli([*REDUCED, f"runner.evaluate={out}/run0/best_params.npy", f"hydra.run.dir={tmp_path}/scored"],
+                     cwd=tmp_path, timeout=120)
+    assert scored.returncode == 0, scored.stderr
+    again = json.loads((tmp_path / "scored" / "metrics.json").read_text())
+    assert again["policies"] == 1 and again["test_arena"] == "epuck_test_maze" and len(again["test_fitness"]) == 1
+    assert 0 <= again["fitness"][0] <= 8 and not (tmp_path / "scored" / "checkpoints").exists()
+    (tmp_path / "short.npy").write_bytes(b"not numpy")
+    broken = run_cli([*REDUCED, f"runner.evaluate={tmp_path}/short.npy", f"hydra.run.dir={tmp_path}/broken"], cwd=tmp_path)
+    assert broken.returncode == 2 and "runner.evaluate" in broken.stderr and len(broken.stderr.strip().splitlines()) == 1
 
 
 def test_killed_run_resumed_into_its_folder_ends_as_an_uninterrupted_one(tmp_path):
