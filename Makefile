@@ -45,6 +45,7 @@ test-fast: setup
 bench: setup
 	$(PY) bench/world.py
 	$(PY) bench/routing.py
+	$(PY) bench/learning.py
 
 # Ray conflicts with joblib's cloudpickle, so it gets an environment of its own.
 RAY_VENV := .venv-ray

@@ -56,7 +56,7 @@ class SimulateConfig:
     episode: int = 0                         # which episode the pictures show
 
 
-def load_params(path: str, n_params: int, where: str = "runner.params") -> np.ndarray:
+def load_params(path: str, n_params: int, where: str = "runner.params", rows: str = "rows") -> np.ndarray:
     """``float[rows, n_params]`` from a ``.npy`` or ``.json`` file of ``[n_params]`` or ``[rows, n_params]``;
     a file that does not fit is a one-line ``UserError`` naming it."""
     file = Path(path).expanduser()
@@ -78,7 +78,7 @@ def load_params(path: str, n_params: int, where: str = "runner.params") -> np.nd
         values = values[None, :]
     if values.ndim != 2 or values.shape[1] != n_params:
         raise UserError(f"{where}: {file} holds parameters of shape {list(values.shape)}; the controller takes "
-                        f"{n_params} per policy ([{n_params}] or [rows, {n_params}])")
+                        f"{n_params} per policy ([{n_params}] or [{rows}, {n_params}])")
     if not np.isfinite(values).all():
         raise UserError(f"{where}: {file} holds NaN or infinite parameters")
     return values
@@ -86,7 +86,7 @@ def load_params(path: str, n_params: int, where: str = "runner.params") -> np.nd
 
 def read_params(path: str, n_params: int, policies: int, where: str = "runner.params") -> np.ndarray:
     """``float[policies, n_params]`` from a file of ``[n_params]`` (broadcast) or ``[policies, n_params]``."""
-    values = load_params(path, n_params, where)
+    values = load_params(path, n_params, where, rows=str(policies))
     if len(values) not in (1, policies):
         raise UserError(f"{where}: {path} has {len(values)} parameter rows; this run has {policies} policies "
                         f"([{n_params}] or [{policies}, {n_params}])")

@@ -59,7 +59,11 @@ class EpisodeTaskConfig:
 def step_score(left: np.ndarray, right: np.ndarray, proximity: np.ndarray) -> np.ndarray:
     """Thesis 1.4.1's ``T = V (1 - sqrt(dV)) (1 - i)`` from speeds in [-1, 1] and ``i`` in [0, 1]:
     ``V = (|l| + |r|) / 2`` and ``dV = |(l/2 + 0.5) - (r/2 + 0.5)|`` (each speed shifted into [0, 1])."""
-    left, right = np.asarray(left, np.float64), np.asarray(right, np.float64)
+    left, right, proximity = np.asarray(left, np.float64), np.asarray(right, np.float64), np.asarray(proximity)
+    if left.ndim == 1 and left.shape == right.shape == proximity.shape and proximity.dtype.char in "fd":
+        from plugins.tasks.fused import step_scores   # compiled, the same operations in the same order
+
+        return step_scores(left, right, proximity)
     v = (np.abs(left) + np.abs(right)) / 2.0
     dv = np.abs((left / 2 + 0.5) - (right / 2 + 0.5))
     return v * (1.0 - np.sqrt(dv)) * (1.0 - np.asarray(proximity, np.float64))
@@ -225,10 +229,15 @@ class ZoneVisits:
     the robot starts in counts after the first step); ``visited[B, Z]`` is what it has seen."""
 
     def __init__(self, world, robot: int = 0):
+        from plugins.tasks.fused import zone_entries
+
         self.robot = robot
         self.visited = np.zeros((world.n_envs, len(world.zone_names)), dtype=bool)
+        self._compiled = (world, zone_entries(world, robot))   # the same test compiled, for a BatchedWorld
 
     def update(self, world) -> np.ndarray:
+        if self._compiled[1] is not None and self._compiled[0] is world:
+            return self._compiled[1](self.visited)
         inside = world.in_zones()[:, self.robot, :]
         new = inside & ~self.visited
         self.visited |= inside

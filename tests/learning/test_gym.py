@@ -78,7 +78,7 @@ def test_bad_experiments_overrides_and_options_are_one_line_config_errors():
         (lambda: EmbodiedEnv("nope"), "experiment=nope: no such option"),
         (lambda: EmbodiedEnv("obstacle_avoidance_rbf", ["task.stepz=3"]), "Did you mean 'steps'"),
         (lambda: EmbodiedEnv("obstacle_avoidance_rbf", "task.steps=3"), "a list of Hydra overrides"),
-        (lambda: EmbodiedEnv("wall_cylinder_braitenberg"), "runner 'simulate' builds no task"),
+        (lambda: EmbodiedEnv("wall_cylinder_braitenberg"), "experiment 'wall_cylinder_braitenberg' has no task"),
         (lambda: EmbodiedEnv("collective_homing"), "not a single-robot episode task"),
     ]:
         with pytest.raises(ConfigError, match=expected) as error:
