@@ -1,6 +1,7 @@
 """Task obstacle_avoidance (thesis 1.4.1) and runner evolve: fitness, batch layout, determinism, CLI
 runs, kill-and-resume, corrupt checkpoints."""
 
+import dataclasses
 import os
 import signal
 import subprocess
@@ -133,3 +134,22 @@ def test_a_corrupt_checkpoint_is_one_line_and_exit_2(tmp_path):
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and "corrupt checkpoint" in lines[0] and str(bad) in lines[0], done.stderr
     assert bad.read_bytes() == b"not a pickle" and not (out / "checkpoints" / "run0.pkl").exists()
+
+
+@pytest.mark.slow
+def test_the_evolved_e_puck_explores_the_maze_without_crashing():
+    """Thesis 1.4.1 on a reduced budget (population 50, 25 generations, the full 2 x 800 steps): the best
+    controller of each of two GA runs, re-evaluated on fresh noise, drives through at least 3 of the 6
+    zone-trials (3 zones x 2 trials) without one crash step, and its fitness is at least 0.5 (half a
+    zone's worth) above the best of the GA's random first generation. At the full budget our runs
+    reach 5 of 6 (table.md of experiment obstacle_avoidance_rbf; the maze is drawn, not the thesis')."""
+    from plugins.learners.ga import GAConfig, GeneticAlgorithm
+
+    task, controller = obstacle_avoidance(steps=800)
+    for seed in (0, 1):
+        ga = GeneticAlgorithm(**{**dataclasses.asdict(GAConfig()), "population": 50, "generations": 25})
+        result = ga.fit(task, controller, np.random.default_rng(seed))
+        controller.load(result.best_params[None])
+        check = task.run(controller, np.random.default_rng(100 + seed))
+        assert check["zones"].sum() >= 3 and check["crash_steps"].sum() == 0, (seed, check["zones"], check["crash_steps"])
+        assert result.best_fitness > result.history[0]["best"] + 0.5, (seed, result.history[0], result.best_fitness)
