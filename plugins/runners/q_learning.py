@@ -248,6 +248,11 @@ class QLearningRunner(Runner):
             f"| mean episode length, last 10 % of episodes | (Fig. 1.7, curve only) | {metrics['episode_length_last10']:.1f} |",
             f"| greedy test episode length | (Fig. 1.8, curve only) | {metrics['test_length_learned']:.1f} |",
             f"| random policy test episode length | - | {metrics['test_length_random']:.1f} |", "",
+            "The thesis shows curves only (learned episodes grow to the 800-step budget); ours: greedy test "
+            f"episodes last {metrics['test_length_learned']:.0f} steps against {metrics['test_length_random']:.0f} "
+            f"for a random policy, {100 * metrics['test_full_episodes_learned']:.0f} % of them the whole "
+            f"{metrics['steps']}-step budget" + (" (agreeing)." if metrics['test_length_learned'] > metrics['test_length_random']
+                                                 else " (not agreeing: no better than random)."), "",
             f"## Table 1.3: 5 states with the biggest and smallest Q-values and their best actions",
             f"(ours: run {best}, the best greedy test, among the states it visited; actions in motor units; "
             "Q-values depend on the reward's scale, which the thesis does not give)", "",
