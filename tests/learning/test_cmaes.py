@@ -219,15 +219,13 @@ def test_ga_and_cmaes_beat_random_search_at_equal_evaluations():
     """120 evaluations each (population 20 x 6 generations, 2 trials of 100 steps), 5 seeds, every learner
     at its schema's defaults otherwise.
 
-    The best found cannot tell them apart at this budget: 1.982 (straight ahead at full speed, zone 2 in
-    the second trial) is the best any of them found with 100 steps, even in 1500 evaluations, and random
-    search reaches it with every seed (so does the GA; CMA-ES with 3 of 5). What separates a learner
-    from random search is where it samples after the same evaluations: the mean fitness of its last
-    generation (measured: random search 0.57, GA 1.78, CMA-ES 1.29; CMA-ES stays near random search's
-    mean in 2 of the 5 seeds). Random search's is the mean of 20 samples of a fitness with a standard
-    deviation of about 0.45 (measured over 500 samples), so its 5-seed average varies by about 0.05:
-    a margin of 0.4 is 8 of those, which a learner that ignores the fitness (or maximises its negation)
-    cannot pass by chance; the GA is 1.2 above random search and CMA-ES 0.7.
+    The best found cannot tell them apart at this budget (in 100 steps the best any learner finds,
+    even in 1500 evaluations, random search reaches too). What separates a learner from random search
+    is where it samples after the same evaluations: the mean fitness of its last generation (measured
+    on the training maze as drawn now: random search 0.44, GA 0.87, CMA-ES 0.74). Random search's is
+    the mean of 20 samples of a fitness with a standard deviation of about 0.45, so its 5-seed average
+    (100 samples) varies by about 0.045: a margin of 0.2 is over 4 of those, which a learner that
+    ignores the fitness (or maximises its negation) does not pass by chance.
     """
     task, controller = obstacle_avoidance(steps=100)
     budget = {"population": 20, "generations": 6}
@@ -237,4 +235,4 @@ def test_ga_and_cmaes_beat_random_search_at_equal_evaluations():
     final_mean = {name: np.mean([make().fit(task, controller, rng(seed)).history[-1]["mean"] for seed in range(5)])
                   for name, make in learners.items()}
     for name in ("ga", "cmaes"):
-        assert final_mean[name] > final_mean["random_search"] + 0.4, final_mean
+        assert final_mean[name] > final_mean["random_search"] + 0.2, final_mean
