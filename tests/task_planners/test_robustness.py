@@ -237,9 +237,9 @@ def test_cli_refuses_an_absurd_time_limit_in_one_line(tmp_path):
 
 def timed(name, inst, limit, **params):
     p = planner(name, **params)
-    # compiled kernels and imports warm: above the hybrid's ls_only_above (30), so that its local search
-    # is compiled too (with an empty numba cache that takes seconds, which no time limit can hold)
-    p.solve(generate_instance(35, 2, 5, seed=0), 0.3)
+    # compiled kernels and imports warm; the hybrid's above its ls_only_above (30 wastes), so that its
+    # local search is compiled too (with an empty numba cache that takes seconds, which no limit holds)
+    p.solve(generate_instance(35 if name == "hybrid" else 5, 2, 5 if name == "hybrid" else 2, seed=0), 0.3)
     started = time.perf_counter()
     plan = p.solve(inst, limit)
     return plan, time.perf_counter() - started
