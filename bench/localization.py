@@ -3,9 +3,10 @@
 field for 2000 particles x 181 beams, the numpy path and the numba path side by side.
 
 The E-puck stands in the localization arena (thesis Fig. 2.5) where two landmarks are in view and
-three IR sensors feel the wall; every update resamples (``resample_threshold=1``). Both paths get the
-same generator, and the bench checks that they end with the same particles. Each case is timed for
-``REPEATS`` updates after one warm-up; the median is reported. Targets (the issue): 2000 particles
+three IR sensors feel the wall; every update resamples (``resample_threshold=1``). The numba path
+scores every model and the map prior in one compiled pass (``MonteCarloLocalizer.fused``). Both paths
+get the same generator, and the bench checks that they end with the same particles. Each case is timed
+for ``REPEATS`` updates after one warm-up; the median is reported. Targets (the issue): 2000 particles
 <= 1 ms, 100000 <= 50 ms, laser 2000 x 181 <= 5 ms. Run alone with ``.venv/bin/python
 bench/localization.py`` (about a minute); the last two lines are the numba path's medians.
 """
@@ -65,6 +66,7 @@ def mcl_update(particles: int) -> dict[str, float]:
         loc = build("localizer", {"plugin": "mcl", "particles": particles, "compiled": compiled,
                                   "resample_threshold": 1.0}, registry=REGISTRY, seed=0, world=world, robot=robot)
         loc.reset(np.random.default_rng(7), POSE)
+        assert loc.fused == compiled
 
         def step(loc=loc):
             loc.predict(odometry)

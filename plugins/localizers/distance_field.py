@@ -1,9 +1,9 @@
 """Precomputed fields of the map, looked up by the measurement models instead of casting rays.
 
 ``DistanceField``: for every cell of a grid over the arena, the distance (m) from its centre to the
-nearest wall, box or cylinder (0 inside solids). ``ContactTable``: for every cell and each of ``D``
-directions, whether a wall lies within a given reach along that direction (the IR bumpers' question
-"would this sensor's ray touch a wall?"). The laser likelihood field (Thrun et al., Probabilistic Robotics, section 6.4) asks "how
+nearest wall, box or cylinder (0 inside solids). ``ContactTable``: for every cell and each of ``D`` (at
+most 64) directions, whether a wall lies within a given reach along that direction (the IR bumpers'
+question "would this sensor's ray touch a wall?"). The laser likelihood field (Thrun et al., Probabilistic Robotics, section 6.4) asks "how
 far is this beam's end point from the nearest wall?" of the distance field. Since their likelihoods depend on that distance
 alone, a model precomputes its likelihood on the grid once (``map``) and a particle's update is a table
 read. A lookup is a nearest-cell read, so the numpy path here and the compiled one (``kernels.field_at``)
@@ -110,33 +110,38 @@ class DistanceField:
 
 
 class ContactTable:
-    """``values bool[D, H, W]``: a wall within ``reach`` (m) of the cell's centre along one of the rays of
-    a cone (``fan``: the rays' angles, rad, around its axis) whose axis points at ``2 pi d / D``; the grid
-    is the distance field's. A lookup takes the nearest cell and direction."""
+    """``bits uint64[H, W]``: bit ``d`` of a cell is set where a wall lies within ``reach`` (m) of the cell's
+    centre along one of the rays of a cone (``fan``: the rays' angles, rad, around its axis) whose axis
+    points at ``2 pi d / D``, for ``D`` <= 64 directions; the grid is the distance field's. A lookup takes
+    the nearest cell and direction. (One word per cell rather than a bool per cell and direction: 8 times
+    smaller, and the bumpers' eight lookups per particle a few per cent faster.)"""
+
+    MAX_DIRECTIONS = 64  # the bits of a word
 
     def __init__(self, world, field: DistanceField, reach: float, directions: int, fan: np.ndarray):
         h, w = field.values.shape
         centres = cell_centres(field.origin, field.resolution, w, h)
-        self.values = np.zeros((directions, h, w), dtype=np.bool_)
+        self.bits = np.zeros((h, w), dtype=np.uint64)
         for d in range(directions):
-            self.values[d] = field.values <= 0.0
+            contact = field.values <= 0.0
             for offset in np.asarray(fan, dtype=np.float64).reshape(-1):
                 angle = 2 * np.pi * d / directions + offset
                 targets = centres + reach * np.array([np.cos(angle), np.sin(angle)])
-                self.values[d] |= world.geometry.blocked(centres, targets)
+                contact |= world.geometry.blocked(centres, targets)
+            self.bits |= contact.astype(np.uint64) << np.uint64(d)
         self.field, self.directions = field, int(directions)
 
     def at(self, x: np.ndarray, y: np.ndarray, angle: np.ndarray) -> np.ndarray:
         """Whether a wall is within reach of points ``(x, y)`` along ``angle`` (rad); true beyond the grid."""
         col = np.floor((x - self.field.origin[0]) * self.field.inv_resolution)
         row = np.floor((y - self.field.origin[1]) * self.field.inv_resolution)
-        h, w = self.field.values.shape
+        h, w = self.bits.shape
         valid = (col >= 0) & (col < w) & (row >= 0) & (row < h)
-        turns = angle * (self.directions / (2 * np.pi)) + 0.5 + 2 * self.directions  # as kernels.bumper_loglik
-        direction = np.floor(turns).astype(np.int64) % self.directions
-        cell = np.where(valid, (direction * h + row) * w + col, 0).astype(np.int64)
-        return np.where(valid, self.values.ravel()[cell], True)
+        turns = angle * (self.directions / (2 * np.pi)) + 0.5 + 2 * self.directions  # as kernels._bumpers
+        direction = (np.floor(turns).astype(np.int64) % self.directions).astype(np.uint64)
+        cell = np.where(valid, row * w + col, 0).astype(np.int64)
+        return np.where(valid, (self.bits.ravel()[cell] >> direction) & np.uint64(1) != 0, True)
 
     def kernel_args(self) -> tuple:
-        """``(values, x0, y0, inv_resolution)`` for the compiled lookup."""
-        return self.values, self.field.origin[0], self.field.origin[1], self.field.inv_resolution
+        """``(bits, directions, x0, y0, inv_resolution)`` for the compiled lookup."""
+        return self.bits, self.directions, self.field.origin[0], self.field.origin[1], self.field.inv_resolution

@@ -31,7 +31,10 @@ Beyond the thesis (and beyond ROS AMCL's fixed sample size):
 
 Every random number comes from the generator of the last ``reset`` (the constructor's ``rng`` until
 then). ``compiled`` runs each stage through the numba kernels of ``kernels.py``; the numpy path gives
-the same numbers and runs any measurement model.
+the same numbers and runs any measurement model. With the built-in measurement models (each has a
+slot of ``kernels.log_likelihood``) an update scores the particles in one compiled pass, every model and
+the map prior together; a model without a slot (a third-party one) makes the compiled path score model
+by model, each compiled where it can be.
 """
 
 from __future__ import annotations
@@ -121,6 +124,11 @@ class MonteCarloLocalizer(Localizer):
                 raise ConfigError(f"localizer.measurements.{name}: the robot has no sensor '{name}' (its sensors: "
                                   f"{', '.join(robot.sensors)}); remove it with localizer.measurements.{name}=null")
             model.bind(robot.sensors[name], world, self.field, f"localizer.measurements.{name}")
+        slots = [model.kernel for model in self.measurements.values()]
+        # one compiled pass for every model and the prior, when each model has a slot of its own
+        self.fused = self.compiled and None not in slots and len(set(slots)) == len(slots)
+        self.prior = (*self.field.kernel_args(), self.radius, self.log_wall)  # the wall prior's kernel slot
+        self.noise = np.empty((self.max_particles, 3))  # the motion model's draws, reused
         self.recoveries = 0
         self.reset(rng)
 
@@ -169,7 +177,7 @@ class MonteCarloLocalizer(Localizer):
     # ------------------------------------------------------------------------------------ the filter
     def predict(self, odometry: np.ndarray) -> None:
         motion = self.motion.decompose(odometry)
-        noise = self.rng.standard_normal(self.particles.shape)
+        noise = self.rng.standard_normal(out=self.noise[:len(self.particles)])
         if self.compiled:
             kernels.sample_motion(self.particles, motion.rot1, motion.trans, motion.rot2, *motion.sigmas, noise)
         else:
@@ -178,12 +186,17 @@ class MonteCarloLocalizer(Localizer):
     def log_likelihood(self, observation: Mapping[str, Any]) -> np.ndarray:
         """``log p(observation | particle)`` of every particle, the map prior included."""
         out = np.zeros(len(self.particles))
-        for name, model in self.measurements.items():
-            reading = observation.get(name)
-            if reading is not None:
-                model.log_likelihood(self.particles, np.asarray(reading).reshape(-1), out, self.compiled)
+        readings = {name: np.asarray(observation[name]).reshape(-1) for name in self.measurements
+                    if observation.get(name) is not None}
+        if self.fused:
+            packed = {self.measurements[name].kernel: self.measurements[name].kernel_args(self.particles, reading)
+                      for name, reading in readings.items()}
+            kernels.add_log_likelihood(self.particles, {**packed, "prior": self.prior}, out)
+            return out
+        for name, reading in readings.items():
+            self.measurements[name].log_likelihood(self.particles, reading, out, self.compiled)
         if self.compiled:
-            kernels.wall_loglik(self.particles, *self.field.kernel_args(), self.radius, self.log_wall, out)
+            kernels.add_log_likelihood(self.particles, {"prior": self.prior}, out)
         else:
             out += np.where(self.field.at(self.particles[:, 0], self.particles[:, 1]) < self.radius, self.log_wall, 0.0)
         return out
@@ -197,21 +210,34 @@ class MonteCarloLocalizer(Localizer):
         log_likelihood = self.log_likelihood(observation)
         if self.min_ess > 0:
             log_likelihood = self.temper(log_likelihood) * log_likelihood
+        weighed = self.weigh(log_likelihood)
+        if weighed is None:  # no particle explains the readings: start over, uniformly
+            self.recoveries += 1
+            self.reset(self.rng)
+            return
+        self.log_weights, weights, log_total, ess = weighed
+        if self.alpha_slow > 0:
+            self._track_likelihood(log_total)
+        if ess < self.resample_threshold * len(self.particles):
+            self.resample(weights)
+
+    def weigh(self, log_likelihood: np.ndarray) -> tuple[np.ndarray, np.ndarray, float, float] | None:
+        """The normalised log weights after ``log_likelihood``, the weights, the log of their total before
+        normalising (the weighted mean likelihood: the old weights sum to 1) and their effective sample
+        size; None when every weight is 0."""
+        if self.compiled:
+            log_weights, weights = np.empty(len(log_likelihood)), np.empty(len(log_likelihood))
+            log_total, square_sum = kernels.weigh(self.log_weights, log_likelihood, log_weights, weights)
+            return (log_weights, weights, log_total, 1.0 / square_sum) if math.isfinite(log_total) else None
         log_weights = self.log_weights + log_likelihood
         top = np.max(log_weights)
         weights = np.exp(log_weights - top) if np.isfinite(top) else None
         total = float(weights.sum()) if weights is not None else 0.0
-        if not total > 0 or not math.isfinite(total):  # no particle explains the readings: start over, uniformly
-            self.recoveries += 1
-            self.reset(self.rng)
-            return
-        log_total = top + math.log(total)  # log of the weighted mean likelihood (the old weights sum to 1)
-        self.log_weights = log_weights - log_total
+        if not total > 0 or not math.isfinite(total):
+            return None
+        log_total = top + math.log(total)
         weights /= total
-        if self.alpha_slow > 0:
-            self._track_likelihood(log_total)
-        if effective_size(weights) < self.resample_threshold * len(self.particles):
-            self.resample(weights)
+        return log_weights - log_total, weights, log_total, effective_size(weights)
 
     def temper(self, log_likelihood: np.ndarray) -> float:
         """The largest exponent ``beta`` in (0, 1] (to 1 %, by bisection) for which weighing by
@@ -250,8 +276,10 @@ class MonteCarloLocalizer(Localizer):
         """Draw a new, equally weighted particle set in proportion to the normalised ``weights``."""
         n = self.max_particles
         u = self.rng.random()
-        index = kernels.low_variance(weights, u, n) if self.compiled else low_variance(weights, u, n)
-        particles = self.particles[index]
+        if self.compiled:
+            particles = kernels.resample(self.particles, weights, u, n)
+        else:
+            particles = self.particles[low_variance(weights, u, n)]
         if self.kld_epsilon > 0:
             particles = particles[self.rng.permutation(n)]
             particles = particles[:kld_count(particles, self.kld_bins, self.kld_epsilon, self.kld_delta,

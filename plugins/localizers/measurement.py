@@ -22,7 +22,9 @@ multiplying their likelihoods.
   Pioneer's laser: every ``beam_step``-th beam's end point is scored by its distance to the nearest wall.
 
 Each model computes in numpy, or with the compiled kernels (``plugins.localizers.kernels``) when the
-localizer asks for them; both give the same numbers.
+localizer asks for them; both give the same numbers. A model with a ``kernel`` slot packs its geometry
+and a reading for it (``kernel_args``), so that the localizer weighs with every such model in one
+compiled pass over the particles.
 """
 
 from __future__ import annotations
@@ -50,12 +52,18 @@ class MeasurementModel(ABC):
     """One sensor's likelihood. ``bind`` once (before ``log_likelihood``) with the mounted sensor, the
     world (its arena) and the map's distance field; ``where`` names the config path in messages."""
 
+    kernel: str | None = None  # its slot of kernels.log_likelihood (None: it has none)
+
     @abstractmethod
     def bind(self, sensor, world, field: DistanceField, where: str) -> None: ...
 
     @abstractmethod
     def log_likelihood(self, particles: np.ndarray, reading: np.ndarray, out: np.ndarray, compiled: bool) -> None:
         """Add ``log p(reading | particle)`` to ``out[M]`` for ``particles[M, 3]``."""
+
+    def kernel_args(self, particles: np.ndarray, reading: np.ndarray) -> tuple:
+        """The model and ``reading`` packed for its ``kernel`` slot, to weigh ``particles``."""
+        raise NotImplementedError(f"{type(self).__name__} has no compiled kernel")
 
 
 def _check(where: str, **positive: float) -> None:
@@ -80,6 +88,8 @@ class LandmarkBearingsConfig:
 class LandmarkBearings(MeasurementModel):
     """Bearings to coloured landmarks (a ``camera`` reading: seen flags, then bearings, per colour)."""
 
+    kernel = "bearings"
+
     def __init__(self, *, sigma, floor, miss_likelihood, visibility_resolution):
         self.sigma, self.floor = float(sigma), float(floor)
         self.visibility_resolution = float(visibility_resolution)
@@ -88,12 +98,13 @@ class LandmarkBearings(MeasurementModel):
         _check_rate("measurement 'landmark_bearings'", "floor", self.floor, 1.0)
         if miss_likelihood > 1:
             raise ConfigError(f"measurement 'landmark_bearings': miss_likelihood is in (0, 1], got {miss_likelihood}")
-        self.log_miss = math.log(miss_likelihood)
+        self.kappa, self.miss = 1.0 / self.sigma ** 2, float(miss_likelihood)
 
     def bind(self, sensor, world, field, where):
         colours, offset, half_fov, max_range = _attribute(sensor, ("colours", "offset", "half_fov", "max_range"),
                                                           "landmark_bearings", where)
         self.half_fov, self.max_range = float(half_fov), float(max_range)
+        self.cos_half_fov = math.cos(self.half_fov)
         self.n = len(colours)
         self.offset = np.asarray(offset, dtype=np.float64).reshape(2)
         arena = world.arena
@@ -128,16 +139,22 @@ class LandmarkBearings(MeasurementModel):
         col, row = np.where(inside, fx, 0).astype(np.int64), np.where(inside, fy, 0).astype(np.int64)
         return ~inside | ~self.visible[i, row, col]
 
-    def log_likelihood(self, particles, reading, out, compiled):
+    def bearings(self, reading: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``seen`` flags and ``cos, sin`` of the bearings, per colour, of a camera ``reading``."""
         reading = np.asarray(reading, dtype=np.float64)
-        seen, bearing = reading[:self.n] > 0.5, reading[self.n:2 * self.n]
-        cos_z, sin_z = np.cos(bearing), np.sin(bearing)
-        kappa, cos_half_fov, miss = 1.0 / self.sigma ** 2, math.cos(self.half_fov), math.exp(self.log_miss)
+        bearing = reading[self.n:2 * self.n]
+        return reading[:self.n] > 0.5, np.cos(bearing), np.sin(bearing)
+
+    def kernel_args(self, particles, reading):
+        return (self.offset[0], self.offset[1], self.landmark_x, self.landmark_y, self.landmark_channel,
+                *self.bearings(reading), self.kappa, self.floor, self.miss, self.cos_half_fov, self.max_range,
+                self.visible, *self.visible_origin, self.visible_inv_res)
+
+    def log_likelihood(self, particles, reading, out, compiled):
         if compiled:
-            kernels.bearing_loglik(particles, self.offset[0], self.offset[1], self.landmark_x, self.landmark_y,
-                                   self.landmark_channel, seen, cos_z, sin_z, kappa, self.floor, miss, cos_half_fov,
-                                   self.max_range, self.visible, *self.visible_origin, self.visible_inv_res, out)
+            kernels.add_log_likelihood(particles, {self.kernel: self.kernel_args(particles, reading)}, out)
             return
+        seen, cos_z, sin_z = self.bearings(reading)
         c, s = np.cos(particles[:, 2]), np.sin(particles[:, 2])
         cx = particles[:, 0] + c * self.offset[0] - s * self.offset[1]
         cy = particles[:, 1] + s * self.offset[0] + c * self.offset[1]
@@ -149,10 +166,10 @@ class LandmarkBearings(MeasurementModel):
                 dx, dy = self.landmark_x[i] - cx, self.landmark_y[i] - cy
                 distance = np.sqrt(dx * dx + dy * dy)
                 if seen[k]:
-                    best = np.maximum(best, np.exp(kappa * ((dx * ux + dy * uy) / distance - 1.0)))
+                    best = np.maximum(best, np.exp(self.kappa * ((dx * ux + dy * uy) / distance - 1.0)))
                 else:
-                    in_view = (dx * c + dy * s >= cos_half_fov * distance) & (distance <= self.max_range)
-                    product *= np.where(in_view & ~self.hidden(i, cx, cy), miss, 1.0)
+                    in_view = (dx * c + dy * s >= self.cos_half_fov * distance) & (distance <= self.max_range)
+                    product *= np.where(in_view & ~self.hidden(i, cx, cy), self.miss, 1.0)
             if seen[k]:
                 product *= self.floor + (1.0 - self.floor) * best
         out += np.log(product)
@@ -168,9 +185,14 @@ class IRBumpersConfig:
 class IRBumpers(MeasurementModel):
     """IR proximity sensors thresholded into contacts, against a precomputed contact table."""
 
+    kernel = "bumpers"
+
     def __init__(self, *, contact_distance, false_rate, directions):
         self.contact_distance, self.false_rate, self.directions = float(contact_distance), float(false_rate), int(directions)
         _check("measurement 'ir_bumpers'", contact_distance=self.contact_distance, directions=self.directions)
+        if self.directions > ContactTable.MAX_DIRECTIONS:
+            raise ConfigError(f"measurement 'ir_bumpers': directions is at most {ContactTable.MAX_DIRECTIONS}, got "
+                              f"{self.directions}")
         _check_rate("measurement 'ir_bumpers'", "false_rate", self.false_rate, 0.5)
 
     def bind(self, sensor, world, field, where):
@@ -187,12 +209,19 @@ class IRBumpers(MeasurementModel):
         key = ("contact", field.resolution, self.contact_distance, self.directions, tuple(np.round(fan, 12)))
         self.table = shared(world, key, lambda: ContactTable(world, field, self.contact_distance, self.directions, fan))
 
+    def contacts(self, reading: np.ndarray) -> np.ndarray:
+        """Which sensors of an IR ``reading`` report a contact."""
+        return np.asarray(reading, dtype=np.float64) >= self.threshold
+
+    def kernel_args(self, particles, reading):
+        return (self.sensor_x, self.sensor_y, self.sensor_angle, self.contacts(reading), *self.table.kernel_args(),
+                self.false_rate)
+
     def log_likelihood(self, particles, reading, out, compiled):
-        bumped = np.asarray(reading, dtype=np.float64) >= self.threshold
         if compiled:
-            kernels.bumper_loglik(particles, self.sensor_x, self.sensor_y, self.sensor_angle, bumped,
-                                  *self.table.kernel_args(), self.false_rate, out)
+            kernels.add_log_likelihood(particles, {self.kernel: self.kernel_args(particles, reading)}, out)
             return
+        bumped = self.contacts(reading)
         th = particles[:, 2:3]
         c, s = np.cos(th), np.sin(th)
         expected = self.table.at(particles[:, 0:1] + c * self.sensor_x - s * self.sensor_y,
@@ -226,6 +255,7 @@ class LaserLikelihoodField(MeasurementModel):
     """
 
     MAX_LEVEL = 8  # sigma * 256 at most
+    kernel = "laser"
 
     def __init__(self, *, sigma, z_hit, z_random, beam_step, anneal):
         self.sigma, self.z_hit, self.z_random, self.beam_step = float(sigma), float(z_hit), float(z_random), int(beam_step)
@@ -264,13 +294,20 @@ class LaserLikelihoodField(MeasurementModel):
             self.tables[level] = self.field.map(lambda d: self.beam_log_likelihood(d, self.sigma * 2.0 ** level))
         return self.tables[level]
 
+    def ranges(self, reading: np.ndarray) -> np.ndarray:
+        """The used beams' ranges of a laser ``reading``."""
+        return np.asarray(reading, dtype=np.float64)[self.used]
+
+    def kernel_args(self, particles, reading):
+        return (self.offset[0], self.offset[1], self.cos_a, self.sin_a, self.ranges(reading), self.max_range,
+                *self.table(self.level(particles)).kernel_args(), self.outside)
+
     def log_likelihood(self, particles, reading, out, compiled):
-        ranges = np.ascontiguousarray(np.asarray(reading, dtype=np.float64)[self.used])
-        beam = self.table(self.level(particles))
         if compiled:
-            kernels.laser_loglik(particles, self.offset[0], self.offset[1], self.cos_a, self.sin_a, ranges,
-                                 self.max_range, *beam.kernel_args(), self.outside, out)
+            kernels.add_log_likelihood(particles, {self.kernel: self.kernel_args(particles, reading)}, out)
             return
+        ranges = self.ranges(reading)
+        beam = self.table(self.level(particles))
         keep = ranges < self.max_range
         r, cos_a, sin_a = ranges[keep], self.cos_a[keep], self.sin_a[keep]
         th = particles[:, 2:3]

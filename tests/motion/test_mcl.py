@@ -1,6 +1,7 @@
 """Monte-Carlo localization (plugins/localizers/mcl.py): the conformance check, the compiled path equal
-to the numpy path, the motion model's reversing, global start in free space, recovery from zero
-weights and from kidnapping, KLD-adaptive size."""
+to the numpy path (fused: every model in one pass; or model by model beside a third-party model), the
+motion model's reversing, global start in free space, recovery from zero weights and from kidnapping,
+KLD-adaptive size, the IR bumpers' contact table."""
 
 import numpy as np
 import pytest
@@ -71,8 +72,38 @@ def test_compiled_path_gives_the_numpy_paths_numbers(scene):
             localizer.predict(odometry)
             localizer.update(observation)
     assert both >= 6  # the models had something to weigh
+    assert fast.fused and not plain.fused  # one compiled pass for the bearings, the bumpers and the prior
     np.testing.assert_allclose(fast.particles, plain.particles, rtol=0, atol=1e-12)
     np.testing.assert_allclose(fast.log_weights, plain.log_weights, rtol=0, atol=1e-9)
+
+
+class HeadingPrior(MeasurementModel):
+    """A third-party model, without a kernel slot: prefers headings near 2.6 rad, whatever the reading."""
+
+    def bind(self, sensor, world, field, where):
+        pass
+
+    def log_likelihood(self, particles, reading, out, compiled):
+        out -= (particles[:, 2] - 2.6) ** 2 / 0.5
+
+
+def test_beside_a_third_party_model_the_compiled_path_scores_model_by_model_with_the_same_numbers(scene):
+    robot, world = scene
+    place(scene, [0.08, 0.45, 2.6])
+    camera = mcl(scene).measurements["camera"]
+    fast, plain = (MonteCarloLocalizer(**{**mcl_params(particles=500, compiled=compiled),
+                                          "measurements": {"camera": camera, "ir": HeadingPrior()}},
+                                       world=world, robot=robot, rng=np.random.default_rng(3))
+                   for compiled in (True, False))
+    assert not fast.fused
+    for _ in range(6):
+        odometry, observation = turn(scene, speed=-0.3), readings(scene)
+        for localizer in (fast, plain):
+            localizer.predict(odometry)
+            localizer.update(observation)
+    np.testing.assert_allclose(fast.particles, plain.particles, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(fast.log_weights, plain.log_weights, rtol=0, atol=1e-9)
+    assert abs(fast.estimate()[0][2] - 2.6) < 0.3  # the third-party model was heard
 
 
 def test_laser_field_compiled_and_numpy_agree():
@@ -96,6 +127,19 @@ def test_laser_field_compiled_and_numpy_agree():
     out_shifted = np.zeros(300)
     model.log_likelihood(shifted, scan, out_shifted, True)
     assert out_fast.mean() > out_shifted.mean() + 10
+
+
+def test_laser_localizer_fused_and_numpy_agree():
+    robot, world, scan = pioneer_hall([1.0, 2.5, 0.5])
+    fast, plain = (laser_mcl(robot, world, particles=400, compiled=compiled) for compiled in (True, False))
+    assert fast.fused
+    for localizer in (fast, plain):
+        localizer.reset(np.random.default_rng(4), np.array([1.05, 2.45, 0.45]))
+        for _ in range(3):
+            localizer.predict(np.array([0.0, 0.0, 0.0]))
+            localizer.update({"laser": scan})
+    np.testing.assert_allclose(fast.particles, plain.particles, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(fast.log_weights, plain.log_weights, rtol=0, atol=1e-9)
 
 
 def test_reversing_has_the_noise_of_driving_forwards():
@@ -247,3 +291,21 @@ def test_a_landmark_a_wall_hides_is_not_missed(scene):
         scores[compiled] = out
     np.testing.assert_allclose(scores[True], scores[False], atol=1e-12)
     assert scores[True][0] == 0.0 and scores[True][1] == pytest.approx(np.log(0.1))
+
+
+def test_contact_table_finds_the_wall_along_a_direction_and_both_paths_read_it_alike(scene):
+    """2 cm from the arena's left wall (x = 0) a sensor facing it (pi) touches it within 3 cm, one facing
+    away does not; beyond the grid counts as a wall. The numpy lookup and the compiled model agree."""
+    model = mcl(scene).measurements["ir"]
+    x, y = np.array([0.02, 0.02, 0.02, -0.5]), np.array([0.4, 0.4, 0.4, 0.4])
+    angle = np.array([np.pi, -np.pi + 0.01, 0.0, 0.0])
+    np.testing.assert_array_equal(model.table.at(x, y, angle), [True, True, False, True])
+    particles = np.column_stack([np.full(64, 0.05), np.full(64, 0.4), np.linspace(-np.pi, np.pi, 64, endpoint=False)])
+    reading = np.zeros(8)
+    reading[::3] = 4000.0  # a few sensors report contact
+    scores = {}
+    for compiled in (True, False):
+        scores[compiled] = np.zeros(64)
+        model.log_likelihood(particles, reading, scores[compiled], compiled)
+    np.testing.assert_array_equal(scores[True], scores[False])
+    assert np.ptp(scores[True]) > 1.0  # the headings differ in what they expect
