@@ -107,14 +107,14 @@ def store_schemas(registry: Registry) -> None:
 
     store = ConfigStore.instance()
     for component in registry.components():
-        node = schema_node(component.kind, component.name, component.schema)
+        name = f"base_{component.name}"
         try:
-            OmegaConf.structured(node)
+            store.store(group=component.kind, name=name, provider=component.distribution,
+                        node=schema_node(component.kind, component.name, component.schema))
         except OmegaConfBaseException:  # a field type OmegaConf cannot hold: store the defaults untyped
-            node = {"plugin": component.name, **{n: (None if d is dataclasses.MISSING else d)
-                                                  for n, _, d in component.parameters()}}
-        store.store(group=component.kind, name=f"base_{component.name}", node=node,
-                    provider=component.distribution)
+            untyped = {"plugin": component.name, **{n: (None if d is dataclasses.MISSING else d)
+                                                     for n, _, d in component.parameters()}}
+            store.store(group=component.kind, name=name, node=untyped, provider=component.distribution)
 
 
 _REGISTRIES: dict[tuple[tuple[str, ...], bool], Registry] = {}

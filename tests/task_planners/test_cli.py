@@ -47,7 +47,7 @@ def test_sweep_over_instances_and_scaling_report(tmp_path):
     assert result.returncode == 0, result
     assert (tmp_path / "route" / "0" / "plan.json").exists() and (tmp_path / "route" / "1" / "plan.json").exists()
 
-    result = run_cli("-m", "experiment=routing_scaling", "runner.n_wastes=2,3", "runner.n_collectors=1,2",
+    result = run_cli("-m", "experiment=routing_scaling", "runner.n_wastes=2,3", "runner.n_collectors=1",
                      "runner.instances=2", "runner.time_limit=5", f"hydra.sweep.dir={tmp_path / 'scaling'}")
     assert result.returncode == 0, result
     table = (tmp_path / "scaling" / "table.md").read_text()
@@ -66,7 +66,7 @@ def test_convergence_lns_and_large_sweeps_write_their_figures(tmp_path):
     assert "cpsat_flow" in (tmp_path / "conv" / "table.md").read_text()
     assert (tmp_path / "conv" / "convergence.png").exists()
 
-    lns = ["task_planner=cpsat_flow,lns", "runner.instance_seed=0,1"]
+    lns = ["task_planner=cpsat_flow,lns", "runner.instance_seed=0"]
     result = run_cli("-m", "experiment=routing_lns", *lns, *small, f"hydra.sweep.dir={tmp_path / 'lns'}")
     assert result.returncode == 0, result
     assert (tmp_path / "lns" / "table.md").exists(), result

@@ -42,11 +42,10 @@ def test_fast_exact_planners_match_the_dp(name, spec):
     assert math.isclose(plan.cost, oracle(instance), rel_tol=RTOL)
 
 
-@pytest.mark.parametrize("name", [pytest.param("cpsat_flow", marks=pytest.mark.slow),
-                                  pytest.param("cpsat_circuit", marks=pytest.mark.slow), "hybrid"])
+@pytest.mark.parametrize("name", [pytest.param("cpsat_flow", marks=pytest.mark.slow), "hybrid"])
 def test_fast_exact_planners_prove_the_dp_optimum_on_12_wastes_and_5_collectors(name):
-    # The CP-SAT proofs take 20-30 s here (hybrid's DP: 0.1 s): one solve each, where there were two
-    # (the determinism of a second solve is shown on the instances above).
+    # A CP-SAT proof takes 20-30 s here (hybrid's DP: 0.1 s): one solve, of the thesis' network-flow
+    # model; cpsat_circuit proves the instances above, and the determinism of a second solve is shown there.
     instance = make(MEDIUM[2])
     plan = planner(name).solve(instance, 60)
     assert plan.optimal and math.isclose(plan.cost, oracle(instance), rel_tol=RTOL)

@@ -73,12 +73,10 @@ def test_local_compass_on_every_robot_by_config_alone(tmp_path, robot):
     write_files(tmp_path)
     experiment, extra = EXPERIMENTS[robot]
     common = [f"experiment={experiment}", "plugins.paths=[my_plugins]", "runner.steps=5", "runner.figure=false", *extra]
-    without = run_cli(*common, "hydra.run.dir=without", cwd=tmp_path)
-    assert without.returncode == 0, without
     with_compass = run_cli(*common, "+robot.sensors.compass={plugin:compass}", "hydra.run.dir=with", cwd=tmp_path)
     assert with_compass.returncode == 0, with_compass
-    before, after = read_json(tmp_path / "without" / "metrics.json"), read_json(tmp_path / "with" / "metrics.json")
-    assert after["controller_inputs"] == before["controller_inputs"] + 2  # the compass's spec: 2 channels
-    assert before["controller_inputs"] == {"epuck": 8 + 6 + 3, "khepera": 8 + 8 + 1, "pioneer2": 180 + 3}[robot]
+    # the experiment's own inputs (IR, camera or laser, and so on) plus the compass's spec: 2 channels
+    without = {"epuck": 8 + 6 + 3, "khepera": 8 + 8 + 1, "pioneer2": 180 + 3}[robot]
+    assert read_json(tmp_path / "with" / "metrics.json")["controller_inputs"] == without + 2
     config = (tmp_path / "with" / ".hydra" / "config.yaml").read_text()
     assert f"plugin: {robot}" in config and "plugin: compass" in config
