@@ -9,18 +9,18 @@ arena:
   units: cm
   size: [110, 100]
   note: walls drawn to resemble Fig. 1.5 (right); the thesis gives only the size
-  walls:
-    - [25, 0, 25, 62]
-    - [25, 62, 48, 62]
-    - [0, 82, 40, 82]
-    - [50, 100, 50, 80]
-    - [50, 38, 50, 20]
-    - [50, 38, 78, 38]
-    - [78, 38, 78, 62]
-    - [68, 80, 92, 80]
-    - [92, 80, 92, 62]
-    - [88, 0, 88, 22]
-  boxes:
+  boxes:               # [x, y, w, h]: walls 2 cm thick, as in the training maze (an IR cone misses
+                       # the end of a zero-width wall); the last one is the 12 cm block
+    - [24, 0, 2, 63]
+    - [24, 61, 25, 2]
+    - [0, 81, 41, 2]
+    - [49, 79, 2, 21]
+    - [49, 19, 2, 20]
+    - [49, 37, 30, 2]
+    - [77, 37, 2, 26]
+    - [67, 79, 26, 2]
+    - [91, 61, 2, 20]
+    - [87, 0, 2, 23]
     - [60, 10, 12, 12]
   zones:
     - {name: zone1, center: [12, 92], radius: 6}

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from plugins.tasks.base import step_score
+from tests.conftest import ROOT
 from tests.learning.builders import obstacle_avoidance
 
 EMBODIED = [str(Path(sys.executable).with_name("embodied"))]
@@ -137,19 +138,24 @@ def test_a_corrupt_checkpoint_is_one_line_and_exit_2(tmp_path):
 
 
 @pytest.mark.slow
-def test_the_evolved_e_puck_explores_the_maze_without_crashing():
-    """Thesis 1.4.1 on a reduced budget (population 50, 25 generations, the full 2 x 800 steps): the best
-    controller of each of two GA runs, re-evaluated on fresh noise, drives through at least 3 of the 6
-    zone-trials (3 zones x 2 trials) without one crash step, and its fitness is at least 0.5 (half a
-    zone's worth) above the best of the GA's random first generation. At the full budget our runs
-    reach 5 of 6 (table.md of experiment obstacle_avoidance_rbf; the maze is drawn, not the thesis')."""
+def test_the_evolved_e_puck_visits_every_zone_from_both_ends():
+    """Thesis 1.4.1 on a reduced budget (population 50, 25 generations, the full 2 x 800 steps, the
+    experiment's GA settings): the best controller of each of two GA runs, re-evaluated on fresh noise,
+    drives through all 6 zone-trials (3 zones x 2 trials) with a fitness of at least 6 (Fig. 1.6's
+    "successful walk", 600 on its scale), and the population's mean fitness has risen by at least 3
+    (so the tour is learnt, not one lucky draw of the first generation). Not crashing once, the rest of
+    the thesis' success, takes the remaining generations: see table.md of a full obstacle_avoidance_rbf run."""
+    import yaml
+
     from plugins.learners.ga import GAConfig, GeneticAlgorithm
 
+    experiment = yaml.safe_load((ROOT / "conf" / "experiment" / "obstacle_avoidance_rbf.yaml").read_text())
+    settings = {**dataclasses.asdict(GAConfig()), "mutation_probability": experiment["learner"]["mutation_probability"],
+                "population": 50, "generations": 25}
     task, controller = obstacle_avoidance(steps=800)
     for seed in (0, 1):
-        ga = GeneticAlgorithm(**{**dataclasses.asdict(GAConfig()), "population": 50, "generations": 25})
-        result = ga.fit(task, controller, np.random.default_rng(seed))
+        result = GeneticAlgorithm(**settings).fit(task, controller, np.random.default_rng(seed))
         controller.load(result.best_params[None])
         check = task.run(controller, np.random.default_rng(100 + seed))
-        assert check["zones"].sum() >= 3 and check["crash_steps"].sum() == 0, (seed, check["zones"], check["crash_steps"])
-        assert result.best_fitness > result.history[0]["best"] + 0.5, (seed, result.history[0], result.best_fitness)
+        assert (check["zones"] == 3).all() and check["fitness"][0] >= 6, (seed, check["zones"], check["fitness"])
+        assert result.history[-1]["mean"] >= result.history[0]["mean"] + 3, (seed, result.history[0], result.history[-1])

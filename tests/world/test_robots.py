@@ -226,8 +226,8 @@ def test_braitenberg_avoids_walls(registry):
     """8 seeds x 25 E-puck episodes from random poses in the training maze, 800 steps each, covering ground:
     under 5 % of the episodes ever touch a wall, and under 2.5 % of all steps are in contact.
 
-    Not zero: about 1 % of random starts drive head-on into the thin end of a wall (zero-thickness in the
-    arena), which slips between the rays of the two front sensors (2 cm apart) and pins the robot there.
+    Not zero: a few random starts drive head-on into a corner or the 2 cm end of a wall, which can slip
+    between the rays of the two front sensors (2 cm apart) and pin the robot there.
     """
     seeds, n = 8, 25
     touched, contact, travelled = [], [], []
