@@ -25,21 +25,32 @@ those hits into its own copy of the map, recomputes the field it follows and eve
 on it (inflated by the planner's clearance like any wall), and replans the task order from its estimated
 position and load (a ``grid_updates`` and a ``replans``). Hits close to a target are never burnt (the
 target's field starts in its cell), nor hits that would cut a target off the robot or each other (more
-likely a mapped wall seen from a wrong pose).
+likely a mapped wall seen from a wrong pose). Discovery pauses while the belief's position std exceeds
+``discovery_margin``: seen from a pose that uncertain, a mapped wall is no evidence of a new obstacle.
 
 Beyond the thesis (its future work): with ``uncertainty_bound`` set (m), when the belief's position
 standard deviation grows past it, the robot inserts a re-localization move: it drives towards the
 nearest place where a scan fixes the position best (``plugins.waste.localizability``) until the
-deviation is below half the bound, then replans from there. ``null``: uncertainty-blind.
+deviation is below half the bound, then replans from there (from an estimate no target can be reached
+from, a lost robot's, it goes on re-localizing). ``null``: uncertainty-blind.
+
+A controlled source of that uncertainty: ``dark_zones`` (rectangles ``[x, y, w, h]``, m) are parts of the
+building where the laser gives the localizer nothing (``plugins.waste.localizability.DarkZones``): while
+the robot truly is in one, its scans are withheld from the localizer, which then only predicts with the
+odometry (the map's walls still bound the particles), so the belief spreads with the motion model and
+drifts with the encoders' errors (``robot.sensors.odometry``). The reactive layer and obstacle discovery
+still get every scan. No re-localization place lies in a zone.
 
 Metrics (``metrics.json``): ``wastes_total``, ``wastes_collected``, ``failed_pickups`` (believed reached,
 truly farther than ``pickup_radius``), ``capacity``, ``max_load``, ``collisions_with_map`` (steps touching
 a mapped wall) and ``collisions`` (any), ``replans``, ``plan_switches``, ``relocalizations``, ``back_offs``,
-``grid_updates`` and ``obstacle_cells`` (cells burnt in),
-``distance_m`` (true path), ``planned_cost_m`` (the first plan's geodesic cost), ``localization_error_m_mean``
-(after localizing), ``completed``. Wall-clock times (replan latencies, waits for a background solve) go
-to ``timings.json``. Figures: ``figures/waste_collection.png`` (map, true and estimated trajectories,
-particles, wastes, collectors, the route driven: Fig. 2.10's map panel) and ``figures/waste_collection.gif``.
+``grid_updates`` and ``obstacle_cells`` (cells burnt in), ``dark_zone_time_s`` (time truly in a dark zone;
+with ``dark_zones`` only), ``distance_m`` (true path), ``planned_cost_m`` (the first plan's geodesic cost),
+``localization_error_m_mean`` (after localizing), ``completed``. Wall-clock times (replan latencies, waits
+for a background solve) go to ``timings.json``; ``mission.json`` holds the targets, the visits, the arrivals,
+the re-localization moves and the trajectories (true, estimated, the belief's position std). Figures:
+``figures/waste_collection.png`` (map, dark zones, true and estimated trajectories, particles, wastes,
+collectors, the route driven: Fig. 2.10's map panel) and ``figures/waste_collection.gif``.
 """
 
 from __future__ import annotations
@@ -62,7 +73,7 @@ from plugins.tasks.loop import SensorimotorLoop
 from plugins.waste.anytime import BackgroundSolve
 from plugins.waste.geodesic import GeodesicFields, state_instance
 from plugins.waste.known_map import map_of, map_world
-from plugins.waste.localizability import relocalization_spots
+from plugins.waste.localizability import DarkZones, relocalization_spots
 from plugins.waste.obstacles import DiscoveredObstacles, connected
 
 WHERE = "runner 'waste_collection'"
@@ -92,6 +103,7 @@ class WasteCollectionConfig:
     uncertainty_bound: float | None = None  # m: insert a re-localization move above it; null: blind
     spot_spacing: float = 1.0         # m: lattice of candidate re-localization places
     spot_share: float = 0.1           # the best share of them by scan information
+    dark_zones: list[Any] = field(default_factory=list)  # [[x, y, w, h], ...] m: no laser update for the localizer
     sensors: list[str] = field(default_factory=lambda: ["laser"])
     layers: list[Any] = field(default_factory=lambda: [
         dict(LASER_AVOIDANCE), {"plugin": "follow_plan", "reach": 0.3}, {"plugin": "halt"}])
@@ -137,8 +149,8 @@ class WasteCollection(Runner):
 
     def __init__(self, *, wastes, n_wastes, collectors, n_collectors, capacity, placement_radius, arrivals, steps,
                  pickup_radius, plan_time_limit, replan_time_limit, deterministic, known_start, localized_std,
-                 uncertainty_bound, spot_spacing, spot_share, sensors, layers, localize_layers, back_off_distance,
-                 back_off_steps, discover_obstacles, discovery_range, discovery_margin, discovery_min_hits,
+                 uncertainty_bound, spot_spacing, spot_share, dark_zones, sensors, layers, localize_layers,
+                 back_off_distance, back_off_steps, discover_obstacles, discovery_range, discovery_margin, discovery_min_hits,
                  stuck_back_offs, stuck_radius, figure, gif_frames, rng: np.random.Generator):
         if isinstance(capacity, bool) or not isinstance(capacity, int) or capacity < 1:
             raise ConfigError(f"{WHERE}: capacity is a whole number of wastes >= 1, got {capacity!r}")
@@ -169,6 +181,7 @@ class WasteCollection(Runner):
         self.known_start, self.localized_std = bool(known_start), float(localized_std)
         self.uncertainty_bound = None if uncertainty_bound is None else float(uncertainty_bound)
         self.spot_spacing, self.spot_share = float(spot_spacing), float(spot_share)
+        self.dark_zones = DarkZones(dark_zones, "runner.dark_zones")
         self.sensors, self.layers, self.localize_layers = list(sensors), list(layers), list(localize_layers)
         self.figure, self.gif_frames = bool(figure), int(gif_frames)
         self.rng = rng  # random placement of the targets
@@ -225,10 +238,16 @@ class WasteCollection(Runner):
         targets = {**{f"w{i}": p for i, p in enumerate(wastes)}, **{f"c{j}": p for j, p in enumerate(collectors)}}
         for name, xy in ctx.progress(targets.items(), total=len(targets), desc="geodesic fields"):
             fields.add(name, xy)
+
+        def passable(points) -> np.ndarray:
+            """Whether the robot can drive to each point on its planning grid now (the start's field is recomputed
+            with every grid update)."""
+            start_field = fields.fields["start"]
+            return np.isfinite([start_field.value_at(q) for q in points]).reshape(-1)
+
         spots = np.zeros((0, 2))
         if self.uncertainty_bound is not None:
-            start_field = fields.fields["start"]
-            spots = relocalization_spots(known.geometry, lambda p: np.isfinite([start_field.value_at(q) for q in p]),
+            spots = relocalization_spots(known.geometry, lambda p: passable(p) & ~self.dark_zones.contains(p),
                                          self.spot_spacing, self.spot_share)
 
         agent = build_agent(ctx, self.layers, "runner.layers", robot=robot, planner=motion_planner, grid=the_map)
@@ -248,11 +267,13 @@ class WasteCollection(Runner):
         mission = Mission(fields, {k: v for k, v in targets.items() if k[0] == "w"},
                           {k: v for k, v in targets.items() if k[0] == "c"}, self.capacity)
         counts = dict(replans=0, plan_switches=0, relocalizations=0, failed_pickups=0, collected=0, max_load=0,
-                      collisions=0, collisions_with_map=0, grid_updates=0)
+                      collisions=0, collisions_with_map=0, grid_updates=0, dark_steps=0)
         timing = dict(replan_latency_s=[], plan_wait_s=[], first_plan_s=None)
         background: tuple | None = None  # (StateInstance, BackgroundSolve) of what follows the target
         planned_cost, arrivals, arrival_log = None, list(self.arrivals), []
-        truth, estimates, errors, visits = [true_start], [localizer.estimate()[0]], [], []
+        belief, spread = localizer.estimate()
+        truth, estimates, stds, errors, visits = [true_start], [belief], [position_std(spread)], [], []
+        relocalization_log = []
         localized_at, relocalizing, clouds = None, False, {}
         dt = float(world.dt)
 
@@ -320,7 +341,9 @@ class WasteCollection(Runner):
 
         for t in ctx.progress(range(self.steps), total=self.steps, desc="waste collection"):
             readings = {n: robot.sensors[n].read(world)[0, 0] for n in names}
-            localizer.update({n: readings[n] for n in self.sensors})
+            dark = bool(self.dark_zones.contains(world.poses[0, 0, :2]))
+            counts["dark_steps"] += dark
+            localizer.update({n: readings[n] for n in self.sensors if not (dark and n == "laser")})
             mean, cov = localizer.estimate()
             std = position_std(cov)
             if localized_at is None and std < self.localized_std:
@@ -346,11 +369,17 @@ class WasteCollection(Runner):
                 if bound is not None and not relocalizing and std > bound:
                     relocalizing = True
                     counts["relocalizations"] += 1
-                    follower.plan_to(spots)
+                    relocalization_log.append({"t_s": round(t * dt, 3), "at": mean[:2].round(3).tolist(),
+                                               "std": round(std, 3)})
+                    follower.plan_to(spots[passable(spots)])
                 elif relocalizing and (std < bound / 2 or follower.at_goal(mean)):
-                    relocalizing = False
-                    replan_now(mean[:2], "relocalized")
-                if obstacles is not None and not relocalizing and mission.target is not None:
+                    try:
+                        replan_now(mean[:2], "relocalized")
+                        relocalizing = False
+                    except UserError:  # the estimate lies where no target is reachable from (lost): go on re-localizing
+                        follower.plan_to(spots[passable(spots)])
+                if obstacles is not None and not relocalizing and mission.target is not None and \
+                        std <= self.discovery_margin:
                     discover(mean, readings["laser"])
                 if not relocalizing and mission.target is not None and follower.at_goal(mean):
                     self._arrive(mission, world.poses[0, 0], counts, visits, t * dt)
@@ -381,7 +410,9 @@ class WasteCollection(Runner):
                 counts["collisions_with_map"] += int(self._touches_map(known, world.poses[0, 0], world.robot_radius))
             localizer.predict(np.asarray(odometry.read(world)[0, 0], dtype=np.float64))
             truth.append(world.poses[0, 0].copy())
-            estimates.append(localizer.estimate()[0])
+            estimate, cov = localizer.estimate()
+            estimates.append(estimate)
+            stds.append(position_std(cov))
             if localized_at is not None:
                 errors.append(float(np.hypot(*(truth[-1][:2] - estimates[-1][:2]))))
         if background is not None and not mission.done():
@@ -403,6 +434,7 @@ class WasteCollection(Runner):
             "back_offs": 0 if back_off is None else back_off.count,
             "grid_updates": counts["grid_updates"],
             "obstacle_cells": 0 if obstacles is None else obstacles.cells_burnt,
+            "dark_zone_time_s": round(counts["dark_steps"] * dt, 3) if len(self.dark_zones.boxes) else None,
             "distance_m": float(np.hypot(*np.diff(truth[:, :2], axis=0).T).sum()),
             "planned_cost_m": planned_cost,
             "localization_error_m_mean": float(np.mean(errors)) if errors else None,
@@ -415,12 +447,13 @@ class WasteCollection(Runner):
         ctx.write_json("timings.json", {**timing, "replan_latency_s_max": max(latencies) if latencies else None,
                                         "plan_wait_s_max": max(timing["plan_wait_s"], default=None)})
         ctx.write_json("mission.json", {"targets": {k: np.asarray(v).round(3).tolist() for k, v in targets.items()},
-                                        "visits": visits, "arrivals": arrival_log,
-                                        "trajectory": {"true": truth.round(3).tolist(), "estimate": estimates.round(3).tolist()}})
+                                        "visits": visits, "arrivals": arrival_log, "relocalizations": relocalization_log,
+                                        "trajectory": {"true": truth.round(3).tolist(), "estimate": estimates.round(3).tolist(),
+                                                       "position_std": np.round(stds, 3).tolist()}})
         if self.figure:
             found = np.zeros((0, 2)) if obstacles is None else obstacles.found()
-            figure = ctx.save_figure(self._figure(world, truth, estimates, clouds, targets, visits, spots, found, metrics),
-                                     "figures/waste_collection.png")
+            figure = ctx.save_figure(self._figure(world, self.dark_zones, truth, estimates, clouds, targets, visits, spots,
+                                                  found, metrics), "figures/waste_collection.png")
             ctx.log(f"figure: {figure}")
         if self.gif_frames > 0:
             from plugins.worlds.render import episode_gif
@@ -454,7 +487,7 @@ class WasteCollection(Runner):
         return bool(known.geometry.clearance(pose[None, :2])[0] < radius)
 
     @staticmethod
-    def _figure(world, truth, estimates, clouds, targets, visits, spots, found, metrics):
+    def _figure(world, dark_zones, truth, estimates, clouds, targets, visits, spots, found, metrics):
         from matplotlib.patches import Rectangle
 
         from plugins.worlds.render import trajectory_figure
@@ -463,6 +496,8 @@ class WasteCollection(Runner):
             f"{world.arena.name}: {metrics['wastes_collected']}/{metrics['wastes_total']} wastes, cap "
             f"{metrics['capacity']}, {metrics['distance_m']:.0f} m, {metrics['replans']} replans"))
         ax = fig.axes[0]
+        for i, (x, y, w, h) in enumerate(dark_zones.boxes):
+            ax.add_patch(Rectangle((x, y), w, h, color="tab:blue", alpha=0.2, label=None if i else "dark zones"))
         ax.plot(estimates[:, 0], estimates[:, 1], color="tab:red", linewidth=0.8, linestyle="--", label="estimate")
         if clouds.get("end") is not None:
             ax.plot(*clouds["end"].T, ",", color="tab:red", alpha=0.5)
@@ -491,8 +526,8 @@ class WasteCollection(Runner):
             if row["status"] == "COMPLETED":
                 key = "aware" if row["metrics"].get("uncertainty_aware") else "blind"
                 groups.setdefault(key, []).append(row["metrics"])
-        columns = ("wastes_collected", "wastes_total", "failed_pickups", "distance_m", "localization_error_m_mean",
-                   "relocalizations", "collisions", "time_s")
+        columns = ("wastes_collected", "wastes_total", "failed_pickups", "completed", "distance_m",
+                   "localization_error_m_mean", "relocalizations", "collisions", "dark_zone_time_s", "time_s")
         lines = ["# Uncertainty-aware against uncertainty-blind task planning", "",
                  "Means over the completed jobs (seeds) of each variant.", "",
                  "| variant | jobs | " + " | ".join(columns) + " |", "|---|---|" + "---|" * len(columns)]

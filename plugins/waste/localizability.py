@@ -10,13 +10,34 @@ a full turn of beams (the robot can turn on the spot) and keeps the best ``share
 
 Beams are traced on the map's distance transform (sphere tracing: step by the distance to the nearest
 wall until within a cell of it), the normals are the transform's gradient at the end points.
+
+``DarkZones`` are the opposite: rectangles of the building where a scan fixes nothing (glass walls the
+beams pass through, mirrors, a crowd: the returns match no wall of the map), so the localizer gets no
+laser update there and dead-reckons. No re-localization place lies in one.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from framework.errors import ConfigError
 from plugins.waste.known_map import GridGeometry
+
+
+class DarkZones:
+    """Axis-aligned rectangles ``[x, y, w, h]`` (m) where the laser gives the localizer nothing."""
+
+    def __init__(self, rectangles, where: str):
+        boxes = np.asarray(rectangles if len(rectangles) else np.zeros((0, 4)), dtype=np.float64)
+        if boxes.ndim != 2 or boxes.shape[1] != 4 or not np.isfinite(boxes).all() or (boxes[:, 2:] <= 0).any():
+            raise ConfigError(f"{where}: a list of [x, y, w, h] rectangles (m, w and h > 0), got {rectangles!r}")
+        self.boxes = boxes
+
+    def contains(self, points) -> np.ndarray:
+        """Whether each of ``points[..., 2]`` lies in a zone."""
+        p = np.asarray(points, dtype=np.float64)[..., None, :]
+        lower, size = self.boxes[:, :2], self.boxes[:, 2:]
+        return ((p >= lower) & (p <= lower + size)).all(-1).any(-1)
 
 
 def scan_information(geometry: GridGeometry, points: np.ndarray, beams: int, max_range: float) -> np.ndarray:

@@ -1,6 +1,6 @@
 """The waste-collection robot (plugins/runners/waste_collection.py and plugins/waste): the phantom-load
-instances, the background solve, the map-only distance queries, obstacle discovery, and reduced runs end
-to end."""
+instances, the background solve, the map-only distance queries, obstacle discovery, dark zones, and reduced
+runs end to end."""
 
 from __future__ import annotations
 
@@ -10,12 +10,14 @@ import numpy as np
 import pytest
 
 from framework.build import build
+from framework.errors import ConfigError
 from framework.registry import load_registry
 from framework.routing import check_plan
 from framework.world.grid import OccupancyGrid, write_map
 from plugins.waste.anytime import BackgroundSolve
 from plugins.waste.geodesic import GeodesicFields, state_instance
 from plugins.waste.known_map import GridGeometry
+from plugins.waste.localizability import DarkZones
 from plugins.waste.obstacles import DiscoveredObstacles, connected
 
 REGISTRY = load_registry([])
@@ -150,3 +152,45 @@ def test_obstacles_that_would_cut_a_target_off_are_refused():
     assert not connected(planner, obstacles.with_burnt(across_the_gap), sides)
     assert connected(planner, obstacles.with_burnt(across_the_gap[:5]), sides)  # the gap's top stays open
     assert (obstacles.values == grid.values).all()  # with_burnt changes nothing
+
+
+def test_dark_zones_are_rectangles():
+    zones = DarkZones([[1.0, 2.0, 3.0, 1.0]], "runner.dark_zones")
+    assert zones.contains(np.array([[1.0, 2.0], [4.0, 3.0], [2.5, 2.5], [4.1, 2.5], [2.5, 1.9]])).tolist() == \
+        [True, True, True, False, False]
+    assert not DarkZones([], "runner.dark_zones").contains(np.array([2.5, 2.5]))
+    with pytest.raises(ConfigError, match="runner.dark_zones"):
+        DarkZones([[1.0, 2.0, 0.0, 1.0]], "runner.dark_zones")
+
+
+def test_in_a_dark_zone_the_belief_spreads_and_only_the_aware_robot_relocalizes(cli, tmp_path):
+    map_yaml = write_map(office(), tmp_path / "office.yaml")
+    # the way from (1, 4) to the gap at the top of the wall at x = 6 crosses the dark zone (x 3 .. 5), which
+    # ends before the wall's end: the robot rounds it on the laser
+    zone = [3.0, 0.2, 2.0, 7.6]
+    runs = {}
+    for bound in ("null", "0.1"):
+        out = tmp_path / bound
+        result = cli("experiment=waste_collection", f"world.arena.map={map_yaml}", "world.arena.start_poses=[[1.0,4.0,0]]",
+                     "world.arena.boxes=[]", "runner.wastes=[[9.0,2.0]]", "runner.collectors=[[10.5,6.5]]",
+                     "runner.arrivals=[]", f"runner.dark_zones=[{zone}]", f"runner.uncertainty_bound={bound}",
+                     "runner.steps=800", "runner.gif_frames=0", "runner.figure=false", "localizer.particles=300",
+                     "localizer.min_particles=100", "localizer.init_sigma=[0.05,0.05,0.05]",  # below the bound at the start
+                     "runner.plan_time_limit=0.1", "runner.replan_time_limit=0.1", f"hydra.run.dir={out}", timeout=120)
+        assert result.returncode == 0, result.stderr[-2000:]
+        runs[bound] = (json.loads((out / "metrics.json").read_text()), json.loads((out / "mission.json").read_text()))
+    blind, blind_mission = runs["null"]
+    trajectory = blind_mission["trajectory"]
+    inside = DarkZones([zone], "zone").contains(np.array(trajectory["true"])[:, :2])
+    std = np.array(trajectory["position_std"])
+    entered = int(np.argmax(inside))
+    left = entered + int(np.argmin(inside[entered:]))  # the first step out of the zone again
+    assert blind["dark_zone_time_s"] > 0 and left > entered
+    assert std[left - 1] > 2 * std[entered] and std[left - 1] > 0.1  # no scan: the belief spreads with the odometry
+    assert std[left + 20] < std[left - 1] / 2  # scans again: the laser pulls it together
+    assert blind["relocalizations"] == 0 and not blind_mission["relocalizations"]
+    aware, aware_mission = runs["0.1"]
+    assert aware["relocalizations"] >= 1 and aware["uncertainty_aware"]
+    first, truth = aware_mission["relocalizations"][0], np.array(aware_mission["trajectory"]["true"])
+    step = int(round(first["t_s"] / (aware["time_s"] / (len(truth) - 1))))  # truth[t]: the pose at step t
+    assert first["std"] > 0.1 and DarkZones([zone], "zone").contains(truth[step, :2])
