@@ -7,14 +7,16 @@ learner, population 100) of experiment 1's task, the thesis' section 1.4.1: ``ob
 with its defaults (2 trials x 800 steps: B = 200 episodes of one E-puck), RBF 5 units, Table 1.1
 perceptions and pairing, motor quantisation, ``conf/world/epuck_training_maze.yaml``:
 
-- ``fused``: the task as the experiment builds it (``fused: true``, ``plugins.tasks.fused.FusedLoop``);
+- ``fused``: the task as the experiment builds it (``fused: true``, ``plugins.tasks.fused.FusedLoop``:
+  after the first step, the episodes run in compiled blocks of many steps, reward included);
 - ``generic``: the same task with ``fused: false`` (``SensorimotorLoop.step``), the same fitness;
 - ``box2d``: world engine box2d (the generic path; the fused one needs the batched engine), only
   ``--box2d-steps`` steps per trial (default 20) since it is slow;
 - ``exploration``: task ``exploration`` (Khepera, MLP 5, ``conf/world/khepera_exploration_maze.yaml``,
   4 trials: B = 400), ``--exploration-steps`` steps per trial (default 200), fused and generic.
 
-Then a profile of one fused generation by part (cProfile: its own cost lands in the Python glue). The
+Then a profile of one fused generation by part (cProfile for the compiled blocks and the glue, the
+blocks' parts timed apart; see ``profile``). The
 last two lines are ``GA robot-steps/s (fused, population 100): N`` and ``fused/generic speed
 ratio: X``. Run alone with ``.venv/bin/python bench/learning.py``; about 15 s (numba's
 cache warm). The speed of a shared machine varies from minute to minute: compare rates from one run,
@@ -82,32 +84,19 @@ def rate(task, net, population, repeats: int) -> tuple[float, np.ndarray]:
     return len(population) * task.trials * task.steps * task.n_robots / best, fitness
 
 
-# the parts of a fused step: (file name ending, function) pairs of cProfile entries; everything else is glue
-PARTS = {
-    "ray casts (the world's kernel)": {("kernels.py", "cast_rays"), ("batched.py", "cast_rays_flat"),
-                                       ("batched.py", "_ray_setup")},
-    "sensor model, preprocessing, controller layers (compiled)": {("fused.py", "_sense_rbf"),
-                                                                  ("fused.py", "_sense_dense"),
-                                                                  ("fused.py", "_next_layer")},
-    "controller outputs, motor stages, wheel speeds (compiled)": {("fused.py", "_drive"), ("fused.py", "_wheels")},
-    "world step (the world's kernel)": {("kernels.py", "step"), ("batched.py", "step_flat"), ("batched.py", "crashed")},
-    "reward: step_score, zone visits, sums (task.reward)": {("fused.py", "_step_scores"), ("fused.py", "step_scores"),
-                                                           ("fused.py", "_zone_entries"), ("fused.py", "update"),
-                                                           ("base.py", "step_score"), ("base.py", "update"),
-                                                           ("obstacle_avoidance.py", "reward")},
-}
-GLUE = "Python glue: the loops' code, EpisodeTask.run, the reward's numpy operations, cProfile itself"
-NOISE = "sensor noise draws (numpy, timed apart)"
-EXP = "RBF units' exp (numpy, timed apart)"
-
-
-def part_of(filename: str, name: str) -> str:
-    return next((part for part, functions in PARTS.items()
-                 if any(filename.endswith(suffix) and name == function for suffix, function in functions)), GLUE)
+# cProfile entries (file name ending, function) of the compiled episode blocks; the rest of the time is glue
+BLOCK_KERNEL = ("fused.py", "_rbf_steps")
+RAYS = "ray casts (the world's kernel)"
+STEP = "world step (the world's kernel)"
+EXP = "RBF units' exp"
+REST = "sensor model, preprocessing, RBF, motor stages, reward (the rest of the blocks)"
+NOISE = "sensor noise draws (numpy, a block at a time)"
+GLUE = "Python glue: EpisodeTask.run, block set-up, the first step (generic), cProfile itself"
 
 
 def timed_apart(call, times: int) -> float:
-    """Seconds ``times`` calls of ``call`` take (what cProfile cannot see: numpy's C methods and ufuncs)."""
+    """Seconds ``times`` calls of ``call`` take (parts of one compiled call, or numpy's C methods, which
+    cProfile books to their caller)."""
     call()
     started = time.perf_counter()
     for _ in range(times):
@@ -116,28 +105,34 @@ def timed_apart(call, times: int) -> float:
 
 
 def profile(task, net, population) -> dict[str, float]:
-    """Share of one fused generation's time per part: each function's own time in cProfile; the sensor
-    noise and the RBF's ``exp``, which cProfile books to their caller, timed apart on arrays of the
-    same shapes and taken out of the glue."""
+    """Share of one fused generation's time per part. cProfile gives the compiled blocks' time and the
+    rest; within the blocks, the world's kernels and the units' ``exp`` are timed apart (as many calls
+    as the blocks make, on the world as the generation left it; their call overhead is counted with
+    them), as are the sensor noise draws, which cProfile books to their caller."""
     net.load(population)
     profiler = cProfile.Profile()
     profiler.runcall(task.evaluate, net, np.random.default_rng(1))
     stats = pstats.Stats(profiler).stats
-    shares = dict.fromkeys([*PARTS, NOISE, EXP, GLUE], 0.0)
-    for (filename, _, name), entry in stats.items():
-        shares[part_of(filename, name)] += entry[2]
-    episodes, steps = len(population) * task.trials, task.steps
-    draws = np.empty(episodes * task.n_robots * task.robot.sensors[task.loop.proximity].spec.channels)
-    noise = np.random.default_rng(0)
-    shares[NOISE] = timed_apart(lambda: noise.standard_normal(out=draws), steps)
+    blocks = sum(entry[2] for (filename, _, name), entry in stats.items()
+                 if filename.endswith(BLOCK_KERNEL[0]) and name == BLOCK_KERNEL[1])   # the block kernel's own time
+    total = sum(entry[2] for entry in stats.values())
+    episodes, steps = len(population) * task.trials, task.steps - 1   # the first step is a generic one
+    world, sensor = task.world(episodes), task.robot.sensors[task.loop.proximity]
+    plan = task.loop._plan(world, net)
+    shares = {RAYS: timed_apart(lambda: world.cast_rays_flat(sensor.ray_angles, sensor.ray_offsets, sensor.max_range,
+                                                             group=sensor.n_rays), steps),
+              STEP: timed_apart(lambda: world.step_flat(plan.vl, plan.vr), steps)}
     net.load(np.repeat(population, task.trials * task.n_robots, axis=0))
     codes = np.random.default_rng(0).integers(0, 7, (len(net.params), net.n_inputs))   # Table 1.1 perceptions
     exponent = -((codes[:, None, :] - net.centres) ** 2).sum(-1) / (np.abs(net.widths) + 1e-6) ** 2
     phi = np.empty_like(exponent)
     shares[EXP] = timed_apart(lambda: np.exp(exponent, out=phi), steps)
-    shares[GLUE] = max(0.0, shares[GLUE] - shares[NOISE] - shares[EXP])
-    total = sum(shares.values())
-    return {part: seconds / total for part, seconds in shares.items()}
+    shares[REST] = max(0.0, blocks - sum(shares.values()))
+    draws = np.empty(steps * episodes * task.n_robots * sensor.spec.channels)
+    noise = np.random.default_rng(0)
+    shares[NOISE] = timed_apart(lambda: noise.standard_normal(out=draws), 1)
+    shares[GLUE] = max(0.0, total - blocks - shares[NOISE])
+    return {part: seconds / sum(shares.values()) for part, seconds in shares.items()}
 
 
 def main(argv=None) -> None:

@@ -92,6 +92,7 @@ class EpisodeTask(Task):
             loop_class = FusedLoop
         self.loop = loop_class(robot, inputs, preprocess, postprocess, proximity, self.extra_inputs, normalise,
                                where="task")
+        self.fused = bool(fused)
         self.n_inputs = self.loop.n_inputs
         self._worlds: dict[tuple, Any] = {}
 
@@ -161,7 +162,8 @@ class EpisodeTask(Task):
         ``[P, J, ...]``; with ``trace=e`` also ``trajectory[steps + 1, R, 3]``, ``crashed[steps + 1, R]``,
         ``zone_centres[Z, 2]``, the controller's ``inputs[steps, R, n_inputs]`` and the ``commands[steps,
         R, 2]`` sent (fractions of the maximum) of episode e (a traced run takes the generic path). ``world_overrides`` build the world differently (e.g.
-        the collective task's light-off test: ``mounted_lights=[]``)."""
+        the collective task's light-off test: ``mounted_lights=[]``). With ``fused``, the steps after the
+        first may run as compiled blocks (``FusedLoop.rewarded_steps``), with the same numbers."""
         params = getattr(controller, "params", None)
         if params is None:
             raise ComponentError(f"task '{self.name}': controller {type(controller).__name__} exposes no "
@@ -190,6 +192,9 @@ class EpisodeTask(Task):
         advance = self.loop.step if trace is None else partial(SensorimotorLoop.step, self.loop)
         try:
             for t in range(self.steps):
+                if t == 1 and trace is None and self.fused and self.loop.rewarded_steps(
+                        self, world, controller, episode, self.steps - 1, total, crash_steps):
+                    break   # the fused loop ran the remaining steps in compiled blocks
                 moving = alive if self.stop_on_crash else None
                 step = advance(world, controller, moving, extra, check=t == 0)
                 reward = np.asarray(self.reward(world, episode, step), dtype=np.float64)

@@ -44,11 +44,24 @@ order, then, once the commands passed their checks, the robot's ``uniform(-m, m,
 Elman's copy layer is left in the controller as its ``act`` leaves it, so fused and generic steps
 can be mixed.
 
+Episode blocks (``FusedLoop.rewarded_steps``, which ``EpisodeTask.run`` calls after the first step):
+for a task that is exactly an ``ObstacleAvoidance`` (experiment 1) with an RBF controller, all the
+remaining steps of its episodes run as ``_rbf_steps``, many steps per compiled call: the step above
+with the units' ``exp`` compiled too (numba's, taken only where it gives numpy's on this machine:
+``_compiled_exp_is_numpys``), then ``ObstacleAvoidance.reward`` and ``run``'s sums. Each block's
+sensor and motor draws are made up front from the same generators (``K`` steps' draws of ``n``
+values each are one draw of ``K * n``). A block calls the world's kernels inside its own compiled
+code; that they give the world's numbers there is checked once per plan
+(``_Plan._block_moves_as_the_world``), and the per-step path runs where it does not. ``tanh`` is
+numpy's SIMD one, which numba does not reproduce, so MLP and Elman controllers stay per step.
+
 ``step_scores`` and ``zone_entries`` are the compiled versions of ``plugins.tasks.base.step_score``
 and ``ZoneVisits.update`` (on a ``BatchedWorld``), which those use; same operations, same numbers.
 """
 
 from __future__ import annotations
+
+import functools
 
 import numpy as np
 from numba import njit
@@ -61,12 +74,16 @@ from plugins.controllers.rbf import RBF
 from plugins.robots.robot import DifferentialRobot
 from plugins.sensors.ir import IRProximity
 from plugins.sensors.preprocess import MotorQuantise, Pairing, Perception
+from plugins.tasks.base import ZoneVisits
 from plugins.tasks.loop import SensorimotorLoop, Step, checked
+from plugins.tasks.obstacle_avoidance import ObstacleAvoidance
+from plugins.worlds import kernels as world_kernels
 from plugins.worlds.batched import BatchedWorld
 
 PERCEPTION, PAIRING_MAX, PAIRING_MEAN = 0, 1, 2   # preprocessing stage kinds in ``stages``
 KIND_RBF, KIND_DENSE = 0, 1                       # controller first layers
 MAX_PAIRWISE = 128  # numpy's pairwise summation block: RBF inputs up to this need no recursion
+BLOCK_DRAWS = 1 << 17   # sensor noise values drawn at a time by ``rewarded_steps`` (1 MiB)
 
 
 # ------------------------------------------------------------------------ numpy's operations, one value
@@ -405,6 +422,66 @@ def _wheels(speeds, noise, moving, B, R, vl, vr):
             vr[r * B + b] = np.float32(right)
 
 
+# Not cached (so compiled once per process, some seconds): it calls the world's kernels, which numba
+# links into its code and optimises again there, fast-math operations included. A cached copy loaded
+# after plugins/worlds/kernels.py had been recompiled was seen to cast rays that differ from the world's
+# own kernel in the last bit; compiled in the process it matched on every build tried, and
+# ``_Plan._block_moves_as_the_world`` checks that once per plan.
+@njit(error_model="numpy")
+def _rbf_steps(n_steps, noise, motor_noise, world, geometry, rays, sensing, rbf, motors, reward):
+    """``n_steps`` whole steps of an RBF controller's episodes with the obstacle-avoidance reward, in
+    one call (``_Plan.rewarded_steps``): per step the world's ray kernel for every sensor, ``_sense_rbf``,
+    the units' ``exp``, ``_drive`` (and ``_wheels`` with motor noise), the world's step kernel, then
+    ``EpisodeTask.run``'s bookkeeping of ``ObstacleAvoidance.reward``. ``noise[t]``: step t's sensor
+    draws (as ``_observe`` takes them); ``motor_noise[t]``: its motor draws (no rows: no motor noise).
+    Returns ``n_steps``, or the step whose commands failed ``_drive``'s checks (not taken)."""
+    x, y, th, odo, crashed, R, B, dt, axle, radius, slide = world
+    ax, ay, ex, ey, sinv, ray_ax, ray_ay, ray_ex, ray_ey, cx, cy, cr, grid, gx0, gy0, res, use_grid = geometry
+    ray_cos, ray_sin, ray_ox, ray_oy, ray_bounds, dist_bounds, groups, max_ranges, dist = rays
+    (sensor_columns, sensor_values, tables, raw, proximity_columns, proximity_high, proximity, inputs,
+     input_scale, stages, upper, extra, work, obs) = sensing
+    params, units, input_divisor, exponent, phi = rbf
+    limit, levels, n_levels, metres_per_unit, out, commands, sent, speeds, nothing, vl, vr = motors
+    steps, score, first, centres, is_rect, rects, radii2, visited, entered, total, crash_steps = reward
+    finish = motor_noise.shape[0] == 0
+    for t in range(n_steps):
+        for s in range(groups.shape[0]):
+            a, b = ray_bounds[s], ray_bounds[s + 1]
+            world_kernels.cast_rays(x, y, th, R, B, ray_cos[a:b], ray_sin[a:b], ray_ox[a:b], ray_oy[a:b],
+                                    max_ranges[s], ray_ax, ray_ay, ray_ex, ray_ey, cx, cy, cr, radius,
+                                    dist[dist_bounds[s]:dist_bounds[s + 1]], grid, gx0, gy0, res, use_grid, groups[s])
+        _sense_rbf(dist, noise[t], sensor_columns, sensor_values, tables, B, R, raw, proximity_columns,
+                   proximity_high, proximity, inputs, input_scale, stages, upper, extra, work, obs,
+                   params, units, input_divisor, exponent)
+        for row in range(B * R):
+            for j in range(units):
+                phi[row, j] = np.exp(exponent[row, j])
+        if _drive(KIND_RBF, phi, params, units, B, R, limit, levels, n_levels, metres_per_unit, out, commands,
+                  sent, speeds, nothing, finish, nothing, vl, vr):
+            return t
+        if not finish:
+            _wheels(speeds, motor_noise[t], nothing, B, R, vl, vr)
+        world_kernels.step(x, y, th, vl, vr, odo, R, B, dt, axle, radius, slide, ax, ay, ex, ey, sinv,
+                           cx, cy, cr, crashed)
+        _zone_entries(x, y, first, centres, is_rect, rects, radii2, visited, entered)
+        for b in range(B):   # score = step_score(...) / steps; episode score += score; total += score + entered
+            value = _step_score(sent[b, 0, 0], sent[b, 0, 1], proximity[b * R]) / steps
+            score[b] += value
+            total[b] += value + entered[b]
+            hit = False
+            for r in range(R):
+                hit |= crashed[r * B + b]
+            crash_steps[b] += hit
+    return n_steps
+
+
+@njit(cache=True, error_model="numpy")
+def _probe_exp(values, out):
+    """numba's ``exp`` of every value (for ``_compiled_exp_is_numpys``)."""
+    for i in range(values.shape[0]):
+        out[i] = np.exp(values[i])
+
+
 @njit(cache=True, error_model="numpy")
 def _probe_dot(params, h):
     """``_dot`` of every row's first ``h.shape[1]`` params with ``h`` (for ``_numpy_orders_match``)."""
@@ -455,6 +532,19 @@ def _numpy_orders_match(dot_lengths: tuple[int, ...] = (), rbf: tuple[int, int] 
     return _ORDERS_CHECKED[key]
 
 
+@functools.cache
+def _compiled_exp_is_numpys() -> bool:
+    """Whether numba's ``exp`` gives numpy's on this machine, checked once per process on arguments like
+    the RBF units' (<= 0, over every scale). numpy's x86-64 builds without AVX-512 call libm's ``exp`` on
+    float64, as numba does; its AVX-512 version differs in the last bit."""
+    rng = np.random.default_rng(0)
+    values = np.concatenate([[0.0, -0.0, -745.2], rng.uniform(-746.0, 0.0, 20000),
+                             *[-rng.exponential(scale, 20000) for scale in (1e-6, 1e-2, 1.0, 10.0, 100.0)]])
+    mine = np.empty_like(values)
+    _probe_exp(values, mine)
+    return np.array_equal(mine, np.exp(values))
+
+
 class FusedLoop(SensorimotorLoop):
     """``SensorimotorLoop`` whose ``step`` takes the compiled path where it knows every part (see the
     module docstring); same numbers, same random draws."""
@@ -471,6 +561,15 @@ class FusedLoop(SensorimotorLoop):
             if step is not None:
                 return step
         return super().step(world, controller, moving, extra, check)
+
+    def rewarded_steps(self, task, world, controller, episode: dict, steps: int, total: np.ndarray,
+                       crash_steps: np.ndarray) -> bool:
+        """``steps`` more steps of ``task.run``'s episodes, their rewards added to ``total`` and their crash
+        steps to ``crash_steps`` as ``run`` adds them, in compiled blocks of many steps; False (nothing
+        done) unless the task is exactly an ``ObstacleAvoidance`` and its controller an RBF, with the
+        other parts the per-step fused path needs (see ``_Plan.rewarded_steps``)."""
+        plan = self._plan(world, controller)
+        return plan is not None and plan.rewarded_steps(task, episode, steps, total, crash_steps)
 
     def _plan(self, world, controller) -> _Plan | None:
         """The cached plan for this (world, controller), None where the generic path must run."""
@@ -545,7 +644,7 @@ class _Plan:
         self.who = f"controller {type(controller).__name__}"
         self.params_shape = (N, controller.n_params)
         # sensors, in loop.names order: their rays, columns of the raw readings, tables and noise
-        sensors = [robot.sensors[name] for name in loop.names]
+        self.sensors = sensors = [robot.sensors[name] for name in loop.names]
         widths = [sensor.spec.channels for sensor in sensors]
         self.casts = [(s.ray_angles, s.ray_offsets, s.max_range, s.n_rays, loop.columns[name])
                       for name, s in zip(loop.names, sensors)]
@@ -596,6 +695,8 @@ class _Plan:
         self.out, self.commands, self.speeds = np.zeros((N, 2)), np.zeros((N, 2)), np.zeros((N, 2))
         self.vl, self.vr = np.zeros(N, np.float32), np.zeros(N, np.float32)
         self.nothing = np.zeros(0)   # no moving mask, no motor noise
+        # rewarded_steps: its setup (made on first use), the zones entered per step, no motor draws
+        self._block, self.entered, self.no_motor_noise = None, np.zeros(B), np.zeros((0, 0))
 
     def step(self, moving, extra) -> Step | None:
         """One fused step, or None where this call needs the generic path (the controller loaded with
@@ -645,6 +746,105 @@ class _Plan:
             _wheels(self.speeds, noise.reshape(-1), moving, B, R, self.vl, self.vr)
         crashed = np.asarray(world.step_flat(self.vl, self.vr), dtype=bool)
         return Step(sent, proximity.reshape(B, R) if self.loop.proximity else None, crashed)
+
+    def rewarded_steps(self, task, episode: dict, steps: int, total: np.ndarray, crash_steps: np.ndarray) -> bool:
+        """``FusedLoop.rewarded_steps``: ``_rbf_steps`` on blocks of steps, each block's random numbers drawn
+        up front from the same generators in the same order (``K`` consecutive draws of ``n`` values are
+        one draw of ``K * n``). Where a block's commands fail their checks at some step, the generators
+        are set back to that step and the generic step raises its error there."""
+        world, controller, robot, N = self.world, self.controller, self.robot, self.N
+        zones = episode.get("zones")
+        if self.kind != KIND_RBF or type(task) is not ObstacleAvoidance or type(zones) is not ZoneVisits \
+                or zones.robot != 0 or zones._compiled[0] is not world or type(zones._compiled[1]) is not ZoneTest \
+                or controller.params.shape != self.params_shape or not controller.params.flags.c_contiguous \
+                or (self.motor_noise > 0 and robot._motor_rng is None) or not _compiled_exp_is_numpys():
+            return False
+        sensor_draws = [(i, sensor._rng(), N * sensor.spec.channels) for i, sensor in enumerate(self.sensors)
+                        if sensor.noise_scale > 0]
+        generators = [rng for _, rng, _ in sensor_draws] + ([robot._motor_rng] if self.motor_noise > 0 else [])
+        if len({id(rng) for rng in generators}) != len(generators):
+            return False    # a generator shared: the per-step order of its draws would interleave
+        if self._block is None:
+            setup = self._block_setup()
+            self._block = setup if self._block_moves_as_the_world(setup) else False
+        if not self._block:
+            return False
+        chunk, noise, fixed, motors = self._block
+        rbf = (controller.params, self.units, controller.input_scale, self.exponent, self.phi)
+        reward = (task.steps, episode["score"], *zones._compiled[1].arguments(zones.visited), self.entered,
+                  total, crash_steps)
+        done = 0
+        while done < steps:
+            k = min(chunk, steps - done)
+            started = [rng.bit_generator.state for rng in generators]
+            for i, rng, n in sensor_draws:
+                draws = noise[:k, i, :n]
+                if draws.flags.c_contiguous:
+                    rng.standard_normal(out=draws)
+                else:
+                    draws[...] = rng.standard_normal(draws.shape)
+            motor = robot._motor_rng.uniform(-self.motor_noise, self.motor_noise, (k, 2 * N)) \
+                if self.motor_noise > 0 else self.no_motor_noise
+            ran = _rbf_steps(k, noise, motor, *fixed, rbf, motors, reward)
+            if ran < k:
+                for rng, state in zip(generators, started):
+                    rng.bit_generator.state = state
+                for _, rng, n in sensor_draws:
+                    rng.standard_normal((ran, n))
+                if self.motor_noise > 0:
+                    robot._motor_rng.uniform(-self.motor_noise, self.motor_noise, (ran, 2 * N))
+                SensorimotorLoop.step(self.loop, world, controller)   # raises the generic path's error
+                raise RuntimeError("a fused step refused commands that the generic step took")
+            done += k
+        return True
+
+    def _block_moves_as_the_world(self, setup: tuple) -> bool:
+        """Whether one step of ``_rbf_steps`` casts the rays and moves the robots as the world's kernels
+        do when the world calls them, from the world's state now (on copies of it; no random draws).
+        ``_rbf_steps`` links those kernels into its own code, where numba optimises their fast-math
+        operations again: equal on every build tried, but a build that differed would change the numbers."""
+        world, controller, B = self.world, self.controller, self.B
+        _, noise, (state, geometry, rays, sensing), motors = setup
+        moved = tuple(a.copy() for a in state[:5])
+        rbf = (controller.params, self.units, controller.input_scale, self.exponent, self.phi)
+        zones = ZoneTest(world, 0).arguments(np.zeros((B, len(world.zone_names)), dtype=bool))
+        reward = (1, np.zeros(B), *zones, np.zeros(B), np.zeros(B), np.zeros(B, dtype=np.int64))
+        ran = _rbf_steps(1, np.zeros_like(noise), self.no_motor_noise, (*moved, *state[5:]), geometry, rays, sensing,
+                         rbf, motors, reward)
+        dist, bounds = rays[-1], rays[5]
+        for (angles, offsets, max_range, group, _), a, b in zip(self.casts, bounds[:-1], bounds[1:]):
+            if not np.array_equal(world.cast_rays_flat(angles, offsets, max_range, group=group), dist[a:b]):
+                return False
+        x, y, th, odo, crashed, R, _, dt, axle, radius, slide = state
+        stepped = tuple(a.copy() for a in (x, y, th, odo, crashed))
+        ax, ay, ex, ey, sinv, *_, cx, cy, cr = geometry[:12]
+        world_kernels.step(*stepped[:3], motors[-2], motors[-1], stepped[3], R, B, dt, axle, radius, slide,
+                           ax, ay, ex, ey, sinv, cx, cy, cr, stepped[4])
+        return ran == 0 or all(np.array_equal(a, b) for a, b in zip(moved, stepped))
+
+    def _block_setup(self) -> tuple:
+        """``(steps per block, the block's sensor noise buffer, _rbf_steps' arguments before the
+        controller's, its motor arguments)``."""
+        world, B, R, N = self.world, self.B, self.R, self.N
+        setups = [world._ray_setup(angles, offsets, group) for angles, offsets, _, group, _ in self.casts]
+        ray_bounds = np.cumsum([0, *[len(setup[0]) for setup in setups]])
+        dist_bounds = np.array([0, *[columns.stop for *_, columns in self.casts]], dtype=np.int64)
+        rays = (*[np.concatenate([setup[i] for setup in setups]) for i in range(4)], ray_bounds, dist_bounds,
+                np.array([group for _, _, _, group, _ in self.casts], dtype=np.int64),
+                np.array([max_range for _, _, max_range, _, _ in self.casts], dtype=np.float32),
+                np.zeros((self.raw.shape[1], N), np.float32))
+        f, g = world._f32, world.geometry
+        state = (world._x, world._y, world._th, world._odo, world._crashed, R, B, f["dt"], f["axle"], f["radius"],
+                 world.collision == "slide")
+        geometry = (g.ax, g.ay, g.ex, g.ey, g.sinv, *g.ray_walls, g.cx, g.cy, g.cr, g.grid, *g.grid_origin,
+                    g.grid_res, g.use_grid)
+        sensing = (self.sensor_columns, self.sensor_values, self.tables, self.raw, self.proximity_columns,
+                   self.proximity_high, np.empty(N, np.float32), self.inputs, self.input_scale, self.stages,
+                   self.upper, self.no_extra, self.work, self.obs)
+        motors = (self.limit, self.levels, self.n_levels, self.metres_per_unit, self.out, self.commands,
+                  np.empty((B, R, 2)), self.speeds, self.nothing, self.vl, self.vr)
+        chunk = max(1, BLOCK_DRAWS // (N * self.raw.shape[1]))
+        return chunk, np.zeros((chunk, *self.noise.shape)), (state, geometry, rays, sensing), motors
 
     def _controller(self, params: np.ndarray, sensing: tuple) -> np.ndarray:
         """Observations and the controller up to its outputs' ``tanh`` (dense) or its units' ``exp``
@@ -697,9 +897,14 @@ def step_scores(left: np.ndarray, right: np.ndarray, proximity: np.ndarray) -> n
 def _step_scores(left, right, proximity, out):
     # an output argument rather than a returned array: boxing a new array costs more than this loop
     for i in range(left.shape[0]):
-        v = (abs(left[i]) + abs(right[i])) / 2.0
-        dv = abs((left[i] / 2 + 0.5) - (right[i] / 2 + 0.5))
-        out[i] = v * (1.0 - np.sqrt(dv)) * (1.0 - np.float64(proximity[i]))
+        out[i] = _step_score(left[i], right[i], proximity[i])
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _step_score(left, right, proximity):
+    v = (abs(left) + abs(right)) / 2.0
+    dv = abs((left / 2 + 0.5) - (right / 2 + 0.5))
+    return v * (1.0 - np.sqrt(dv)) * (1.0 - np.float64(proximity))
 
 
 @njit(cache=True, error_model="numpy")
@@ -724,21 +929,32 @@ def _zone_entries(x, y, first, centres, is_rect, rects, radii2, visited, out):
         out[b] = entered
 
 
-def zone_entries(world, robot: int):
+class ZoneTest:
     """The compiled ``ZoneVisits.update(world)`` for robot ``robot`` of a BatchedWorld, as a function of
-    ``visited``; None for any other world (which goes through ``world.in_zones``)."""
-    if type(world) is not BatchedWorld or not 0 <= robot < world.n_robots:
-        return None
-    zones = world.arena.zones
-    is_rect = np.array([zone.rect is not None for zone in zones], dtype=np.bool_)
-    rects = np.array([zone.rect if zone.rect is not None else (0, 0, 0, 0) for zone in zones],
-                     dtype=np.float32).reshape(-1, 4)
-    radii2 = np.array([zone.radius ** 2 for zone in zones], dtype=np.float64)
-    first = robot * world.n_envs
+    ``visited``; ``zone_entries`` makes it."""
 
-    def update(visited: np.ndarray) -> np.ndarray:
+    def __init__(self, world: BatchedWorld, robot: int):
+        zones = world.arena.zones
+        self.world, self.first = world, robot * world.n_envs
+        self.is_rect = np.array([zone.rect is not None for zone in zones], dtype=np.bool_)
+        self.rects = np.array([zone.rect if zone.rect is not None else (0, 0, 0, 0) for zone in zones],
+                              dtype=np.float32).reshape(-1, 4)
+        self.radii2 = np.array([zone.radius ** 2 for zone in zones], dtype=np.float64)
+
+    def arguments(self, visited: np.ndarray) -> tuple:
+        """``_zone_entries``' arguments after the positions and before its output, for the world's zones
+        as they are now."""
+        return self.first, self.world.zone_centres, self.is_rect, self.rects, self.radii2, visited
+
+    def __call__(self, visited: np.ndarray) -> np.ndarray:
         out = np.empty(len(visited))
-        _zone_entries(world._x, world._y, first, world.zone_centres, is_rect, rects, radii2, visited, out)
+        _zone_entries(self.world._x, self.world._y, *self.arguments(visited), out)
         return out
 
-    return update
+
+def zone_entries(world, robot: int) -> ZoneTest | None:
+    """The compiled ``ZoneVisits.update`` (a ``ZoneTest``) for robot ``robot`` of a BatchedWorld; None for
+    any other world (which goes through ``world.in_zones``)."""
+    if type(world) is not BatchedWorld or not 0 <= robot < world.n_robots:
+        return None
+    return ZoneTest(world, robot)

@@ -112,29 +112,34 @@ def cast_rays(x, y, th, R, B, ray_cos, ray_sin, ray_ox, ray_oy, max_range,
     """
     K = ray_cos.shape[0]
     n_blocks = (B + BLOCK - 1) // BLOCK
+    px = np.empty(BLOCK, np.float32)
+    py = np.empty(BLOCK, np.float32)
+    dx = np.empty(BLOCK, np.float32)
+    dy = np.empty(BLOCK, np.float32)
+    best = np.empty(BLOCK, np.float32)
+    c = np.empty(BLOCK, np.float32)
+    s = np.empty(BLOCK, np.float32)
+    r2 = robot_radius * robot_radius
     for task in range(R * n_blocks):
         r = task // n_blocks
         b0 = (task % n_blocks) * BLOCK
         n = min(BLOCK, B - b0)
         i0 = r * B + b0
-        px = np.empty(n, np.float32)
-        py = np.empty(n, np.float32)
-        dx = np.empty(n, np.float32)
-        dy = np.empty(n, np.float32)
-        best = np.empty(n, np.float32)
-        c = np.empty(n, np.float32)
-        s = np.empty(n, np.float32)
+        # the block's robots as slices, taken once: indexing them inside the loops costs ~1.2x
+        xs = x[i0:i0 + n]
+        ys = y[i0:i0 + n]
+        ths = th[i0:i0 + n]
         for j in range(n):
-            c[j] = np.cos(th[i0 + j])
-            s[j] = np.sin(th[i0 + j])
+            c[j] = np.cos(ths[j])
+            s[j] = np.sin(ths[j])
         for k in range(K):
             ck = ray_cos[k]
             sk = ray_sin[k]
             ox = ray_ox[k]
             oy = ray_oy[k]
             for j in range(n):
-                px[j] = x[i0 + j] + ox * c[j] - oy * s[j]
-                py[j] = y[i0 + j] + ox * s[j] + oy * c[j]
+                px[j] = xs[j] + ox * c[j] - oy * s[j]
+                py[j] = ys[j] + ox * s[j] + oy * c[j]
                 dx[j] = ck * c[j] - sk * s[j]
                 dy[j] = sk * c[j] + ck * s[j]
                 best[j] = max_range
@@ -143,20 +148,20 @@ def cast_rays(x, y, th, R, B, ray_cos, ray_sin, ray_ox, ray_oy, max_range,
                 for j in range(n):
                     best[j] = min(best[j], _grid_ray(px[j], py[j], dx[j], dy[j], best[j], grid, gx0, gy0, res))
             # the other robots of the same episodes
-            r2 = robot_radius * robot_radius
             for q in range(R):
                 if q == r:
                     continue
-                q0 = q * B + b0
+                xq = x[q * B + b0:q * B + b0 + n]
+                yq = y[q * B + b0:q * B + b0 + n]
                 for j in range(n):
-                    best[j] = _circle_entry(px[j] - x[q0 + j], py[j] - y[q0 + j], dx[j], dy[j], r2, best[j])
-            g = k // group
+                    best[j] = _circle_entry(px[j] - xq[j], py[j] - yq[j], dx[j], dy[j], r2, best[j])
+            hits = out[k // group, i0:i0 + n]
             if k % group == 0:
                 for j in range(n):
-                    out[g, i0 + j] = best[j]
+                    hits[j] = best[j]
             else:
                 for j in range(n):
-                    out[g, i0 + j] = min(out[g, i0 + j], best[j])
+                    hits[j] = min(hits[j], best[j])
 
 
 @njit(cache=True, fastmath=FAST, error_model="numpy", inline="always")

@@ -12,7 +12,7 @@ from framework.interfaces import Preprocessor
 from framework.registry import load_registry
 from plugins.controllers.rbf import RBF
 from plugins.tasks.base import ZoneVisits, step_score
-from plugins.tasks.fused import FusedLoop
+from plugins.tasks.fused import FusedLoop, _compiled_exp_is_numpys
 from plugins.tasks.loop import SensorimotorLoop
 from tests.conftest import ROOT
 
@@ -120,8 +120,9 @@ def test_elman_copy_layer_stays_consistent_when_fused_and_generic_steps_mix():
 
 # ------------------------------------------------------------------------------------ whole runs
 def make_task(fused, task="obstacle_avoidance", controller="rbf", robot="epuck", world="epuck_training_maze",
-              motor_noise=0.0, **fields):
-    robot = build("robot", {"plugin": robot, "motor_noise": motor_noise}, registry=REGISTRY, seed=0)
+              motor_noise=0.0, sensors=None, **fields):
+    node = {"plugin": robot, "motor_noise": motor_noise, **({"sensors": sensors} if sensors else {})}
+    robot = build("robot", node, registry=REGISTRY, seed=0)
     node = world_node(world)
 
     def make_world(n, n_robots=1, **overrides):
@@ -154,9 +155,61 @@ def test_ga_run_of_experiment_1_is_the_same_on_the_fused_loop(motor_noise):
         result = ga.fit(recorder, controller, np.random.default_rng(11))
         runs.append((recorder.fitness, result.best_params, task, controller))
     (fitness, best, task, controller), (fitness_g, best_g, *_) = runs
-    assert isinstance(task.loop, FusedLoop) and task.loop._plan(task.world(20), controller) is not None
+    plan = task.loop._plan(task.world(20), controller)
+    assert isinstance(task.loop, FusedLoop) and plan is not None
+    assert bool(plan._block) == _compiled_exp_is_numpys()   # the episodes ran in compiled blocks
     np.testing.assert_array_equal(np.array(fitness), np.array(fitness_g))
     np.testing.assert_array_equal(best, best_g)
+
+
+def test_a_block_of_draws_is_the_draws_of_its_steps_one_after_another():
+    steps, shape = 7, (5, 1, 8)
+    block, one_by_one = np.random.default_rng(3), np.random.default_rng(3)
+    into = np.empty((steps, np.prod(shape)))
+    block.standard_normal(out=into)
+    np.testing.assert_array_equal(into, [one_by_one.standard_normal(shape).reshape(-1) for _ in range(steps)])
+    np.testing.assert_array_equal(block.uniform(-0.05, 0.05, (steps, 10)),
+                                  [one_by_one.uniform(-0.05, 0.05, (5, 1, 2)).reshape(-1) for _ in range(steps)])
+    assert block.random() == one_by_one.random()
+
+
+def test_commands_failing_in_the_middle_of_a_block_fail_as_the_generic_step_does():
+    # unit 0 at the perceptions of open space (all 0) with infinite weights and a width that makes its exp
+    # 0 (inf * 0: NaN) beyond a squared distance of 1: full speed ahead from the start poses (a wall at
+    # one side, perception 1) until more comes into view
+    outcomes = []
+    for fused in (True, False):
+        task, net = make_task(fused, motor_noise=0.05, steps=300)
+        units = np.zeros((net.units, net.block_size))
+        units[:, net.n_inputs] = 1.0
+        units[0, net.n_inputs:] = (np.sqrt(1 / 700) - 1e-6, np.inf, np.inf)
+        net.load(np.tile(np.concatenate([units.ravel(), [0.0, 0.0]]), (3, 1)))
+        with pytest.raises(ComponentError, match="NaN") as error:
+            task.run(net, np.random.default_rng(4))
+        world = task.world(6)
+        outcomes.append((str(error.value), world.poses, task.robot._motor_rng.random(),
+                         task.robot.sensors["ir"].rng.random()))
+    (message, poses, motor, sensor), generic = outcomes
+    assert (message, motor, sensor) == (generic[0], generic[2], generic[3])
+    np.testing.assert_array_equal(poses, generic[1])
+    start = np.asarray(task.world(6).arena.start_poses)[:2, :2]
+    assert not np.allclose(poses[:2, 0, :2], start, atol=0.01)   # it failed after many steps, not at the first
+
+
+def test_an_obstacle_avoidance_run_with_two_sensors_is_the_same_on_the_fused_loop():
+    # the controller sees the front pair alone (its own noise stream, drawn first), the reward the 8 IR
+    results, tasks = [], []
+    for fused in (True, False):
+        task, net = make_task(fused, motor_noise=0.05, sensors={"ir": {"plugin": "ir_proximity"}, "front": FRONT},
+                              inputs=["front"], preprocess=[], steps=100)
+        net.load(np.random.default_rng(2).uniform(-2, 2, (6, net.n_params)))
+        results.append(task.run(net, np.random.default_rng(4)))
+        tasks.append((task, net))
+    task, net = tasks[0]
+    assert task.loop.names == ["front", "ir"]
+    assert bool(task.loop._plan(task.world(12), net)._block) == _compiled_exp_is_numpys()
+    for key in ("fitness", "trial_fitness", "crash_steps", "score", "visited"):
+        np.testing.assert_array_equal(results[0][key], results[1][key])
 
 
 @pytest.mark.parametrize("controller", ["mlp", "elman"])
@@ -229,6 +282,7 @@ def test_a_nan_controller_fails_with_the_generic_error_before_the_motors_draw():
 def test_compiled_zone_visits_equal_the_worlds_in_zones():
     node = world_node("epuck_training_maze")
     node["arena"]["zones"].append({"name": "box", "rect": [10, 10, 40, 30]})
+    node["start"] = "random"   # robots all over the maze, wherever its zones are
     robot = make_robot("epuck", noisy=False)
     world = build("world", node, registry=REGISTRY, seed=0, body=robot.body, n_envs=64, n_robots=1)
     world.reset(np.random.default_rng(0))
@@ -242,7 +296,7 @@ def test_compiled_zone_visits_equal_the_worlds_in_zones():
         reference |= inside
         np.testing.assert_array_equal(zones.update(world), expected)
         np.testing.assert_array_equal(zones.visited, reference)
-    assert reference.any()
+    assert reference[:, :-1].any() and reference[:, -1].any()   # discs and the rectangle
 
 
 def test_compiled_step_score_equals_the_numpy_formula():
