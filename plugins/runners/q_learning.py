@@ -250,7 +250,11 @@ class QLearningRunner(Runner):
             f"episodes last {metrics['test_length_learned']:.0f} steps against {metrics['test_length_random']:.0f} "
             f"for a random policy, {100 * metrics['test_full_episodes_learned']:.0f} % of them the whole "
             f"{metrics['steps']}-step budget" + (" (agreeing)." if metrics['test_length_learned'] > metrics['test_length_random']
-                                                 else " (not agreeing: no better than random)."), "",
+                                                 else " (not agreeing: no better than random).")
+            + f" The training episodes, exploring epsilon-greedily, go from {metrics['episode_length_first10']:.0f} to "
+            f"{metrics['episode_length_last10']:.0f} steps" + (
+                " (agreeing: Fig. 1.7's rise too)." if metrics['episode_length_last10'] > metrics['episode_length_first10']
+                else " (not agreeing: Fig. 1.7's rise)."), "",
             f"## Table 1.3: 5 states with the biggest and smallest Q-values and their best actions",
             f"(ours: run {best}, the best greedy test, among the states it visited; actions in motor units; "
             "Q-values depend on the reward's scale, which the thesis does not give)", "",
