@@ -249,7 +249,7 @@ class QLearningRunner(Runner):
             "The thesis shows curves only (learned episodes grow to the 800-step budget); ours: greedy test "
             f"episodes last {metrics['test_length_learned']:.0f} steps against {metrics['test_length_random']:.0f} "
             f"for a random policy, {100 * metrics['test_full_episodes_learned']:.0f} % of them the whole "
-            f"{metrics['steps']}-step budget" + (" (agreeing)." if metrics['test_length_learned'] > metrics['test_length_random']
+            f"{self.test_steps}-step test budget" + (" (agreeing)." if metrics['test_length_learned'] > metrics['test_length_random']
                                                  else " (not agreeing: no better than random).")
             + f" The training episodes, exploring epsilon-greedily, go from {metrics['episode_length_first10']:.0f} to "
             f"{metrics['episode_length_last10']:.0f} steps" + (
