@@ -132,11 +132,11 @@ def lns_gap(sweep) -> None:
             gaps = np.array([[(_cost_at(a["solutions"], t) - _cost_at(b["solutions"], t)) / _cost_at(b["solutions"], t)
                               * 100 for t in grid] for a, b in pairs])
             ax.plot(grid, gaps.mean(0), label=f"{cp} vs {ls} (n={len(pairs)})")
-            for t in (1, 5, 10, 30, 60):
-                if t <= horizon:
-                    k = int(np.argmin(abs(grid - t)))
-                    rows.append([cp, ls, len(pairs), f"{grid[k]:.2g}", float(gaps[:, k].mean()),
-                                 int((gaps[:, k] > 0).sum()), int((gaps[:, k] < 0).sum())])
+            # the thesis' moments that the jobs reached; the last moment where every job ended within a second
+            for t in [t for t in (1, 5, 10, 30, 60) if t <= horizon] or [horizon]:
+                k = int(np.argmin(abs(grid - t)))
+                rows.append([cp, ls, len(pairs), f"{grid[k]:.2g}", float(gaps[:, k].mean()),
+                             int((gaps[:, k] > 0).sum()), int((gaps[:, k] < 0).sum())])
     ax.axhline(0, color="k", lw=0.5)
     ax.set_xscale("log")
     ax.set_xlabel("time (s)")

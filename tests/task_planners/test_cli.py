@@ -66,7 +66,7 @@ def test_convergence_lns_and_large_sweeps_write_their_figures(tmp_path):
     assert "cpsat_flow" in (tmp_path / "conv" / "table.md").read_text()
     assert (tmp_path / "conv" / "convergence.png").exists()
 
-    lns = ["task_planner=cpsat_flow,lns", "runner.instance_seed=0"]
+    lns = ["task_planner=cpsat_flow,lns", "runner.instance_seed=0,1"]
     result = run_cli("-m", "experiment=routing_lns", *lns, *small, f"hydra.sweep.dir={tmp_path / 'lns'}")
     assert result.returncode == 0, result
     assert (tmp_path / "lns" / "table.md").exists(), result
