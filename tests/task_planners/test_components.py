@@ -97,7 +97,12 @@ def test_reports_tell_planners_apart_by_what_they_say(tmp_path):
         rows.append(job(i, {**meta, "instance": f"i{i // 2}"}, {"seconds": 1.0, "solutions": sol}))
     sweep = SweepReport(tmp_path, rows, OmegaConf.create({}))
     routing_report.lns_gap(sweep)
-    assert "| alpha | beta | 2 |" in (tmp_path / "table.md").read_text()
+    assert "| alpha | beta | 2 | 1 |" in (tmp_path / "table.md").read_text()
+    for row in rows:  # every job ended within a second: one row, at the sweep's horizon
+        path = Path(row["dir"]) / "timings.json"
+        path.write_text(json.dumps({**json.loads(path.read_text()), "seconds": 0.6}))
+    routing_report.lns_gap(SweepReport(tmp_path, rows, OmegaConf.create({})))
+    assert "| alpha | beta | 2 | 0.6 |" in (tmp_path / "table.md").read_text()
 
     flow = {"planner": "one", "planner_formulation": "flow", "planner_backend": "cp-sat"}
     automaton = {"planner": "two", "planner_formulation": "automaton", "planner_backend": "cp-sat"}
