@@ -5,9 +5,12 @@ Layout: every per-robot quantity is a flat float32 array of length ``N = R * B``
 loops run over consecutive robots; that is what lets LLVM vectorise them. Static geometry is passed
 as separate coordinate arrays (segments ``ax, ay, ex, ey`` = start and direction; circles ``cx, cy, cr``).
 
-The kernels split the batch into blocks of ``BLOCK`` episodes; each block does all of its rays and
-segments while its robots are hot in cache. One thread: measured on the 2-core machine, the serial
-kernels reach ~10M robot-steps/s at B = 1000 (bench/world.py), far above the target, and a
+``step`` splits the batch into blocks of ``BLOCK`` episodes; each block does all of its segments while
+its robots are hot in cache. ``cast_rays`` goes robot by robot instead, its rays the vectorised loop,
+so that each robot tests only the walls within its rays' reach (measured on experiment 1's maze,
+B = 2000, 24 IR rays: 515 -> 299 us per call; 1928 -> 459 us in the 110 x 100 cm test maze).
+
+One thread: measured on the 2-core machine, the serial kernels reach ~10M robot-steps/s at B = 1000 (bench/world.py), far above the target, and a
 ``parallel=True`` version costs ~3x at B = 1 (thread launch per call), so there is no ``prange``.
 ``error_model="numpy"`` matters: Python's error model checks every division for zero, which stops
 LLVM from vectorising the inner loops (3M instead of 18M robots x 8 rays per second, measured).
@@ -24,6 +27,7 @@ from numba import njit
 BLOCK = 256
 # Reassociation, reciprocal and fused multiply-add are safe here; nnan/ninf are not (see above).
 FAST = {"nsz", "arcp", "contract", "afn", "reassoc"}
+CULL_MARGIN = 1e-3   # m added to a ray's reach when choosing the walls to test (float32 rounding is far below)
 
 
 @njit(cache=True, fastmath=FAST, error_model="numpy", inline="always")
@@ -109,59 +113,75 @@ def cast_rays(x, y, th, R, B, ray_cos, ray_sin, ray_ox, ray_oy, max_range,
     ``ray_ox, ray_oy [K]`` their origins in the robot frame. Other robots of the same episode are
     circles of ``robot_radius``. With ``use_grid`` the rays also stop at the blocked cells of ``grid``
     (a map's walls, traversed cell by cell instead of testing tens of thousands of segments).
+
+    One robot at a time, its K rays the vectorised loop: a robot is tested only against the walls whose
+    bounding box, grown by the farthest a ray reaches from its centre, holds the centre (short-range IR
+    sees one or two of a maze's walls). A wall left out could only be hit beyond ``max_range``, so the
+    distances are those of testing every wall.
     """
     K = ray_cos.shape[0]
-    n_blocks = (B + BLOCK - 1) // BLOCK
-    px = np.empty(BLOCK, np.float32)
-    py = np.empty(BLOCK, np.float32)
-    dx = np.empty(BLOCK, np.float32)
-    dy = np.empty(BLOCK, np.float32)
-    best = np.empty(BLOCK, np.float32)
-    c = np.empty(BLOCK, np.float32)
-    s = np.empty(BLOCK, np.float32)
+    S = sax.shape[0]
+    reach = 0.0
+    for k in range(K):
+        reach = max(reach, np.sqrt(np.float64(ray_ox[k]) ** 2 + np.float64(ray_oy[k]) ** 2))
+    reach += np.float64(max_range) + CULL_MARGIN
+    low_x = np.empty(S)
+    high_x = np.empty(S)
+    low_y = np.empty(S)
+    high_y = np.empty(S)
+    for s in range(S):
+        low_x[s] = min(sax[s], sax[s] + sex[s]) - reach
+        high_x[s] = max(sax[s], sax[s] + sex[s]) + reach
+        low_y[s] = min(say[s], say[s] + sey[s]) - reach
+        high_y[s] = max(say[s], say[s] + sey[s]) + reach
+    near_ax = np.empty(S, np.float32)
+    near_ay = np.empty(S, np.float32)
+    near_ex = np.empty(S, np.float32)
+    near_ey = np.empty(S, np.float32)
+    px = np.empty(K, np.float32)
+    py = np.empty(K, np.float32)
+    dx = np.empty(K, np.float32)
+    dy = np.empty(K, np.float32)
+    best = np.empty(K, np.float32)
     r2 = robot_radius * robot_radius
-    for task in range(R * n_blocks):
-        r = task // n_blocks
-        b0 = (task % n_blocks) * BLOCK
-        n = min(BLOCK, B - b0)
-        i0 = r * B + b0
-        # the block's robots as slices, taken once: indexing them inside the loops costs ~1.2x
-        xs = x[i0:i0 + n]
-        ys = y[i0:i0 + n]
-        ths = th[i0:i0 + n]
-        for j in range(n):
-            c[j] = np.cos(ths[j])
-            s[j] = np.sin(ths[j])
+    for i in range(R * B):
+        r = i // B
+        b = i - r * B
+        xi = x[i]
+        yi = y[i]
+        c = np.cos(th[i])
+        s = np.sin(th[i])
+        m = 0
+        for w in range(S):
+            if low_x[w] <= xi <= high_x[w] and low_y[w] <= yi <= high_y[w]:
+                near_ax[m] = sax[w]
+                near_ay[m] = say[w]
+                near_ex[m] = sex[w]
+                near_ey[m] = sey[w]
+                m += 1
         for k in range(K):
-            ck = ray_cos[k]
-            sk = ray_sin[k]
-            ox = ray_ox[k]
-            oy = ray_oy[k]
-            for j in range(n):
-                px[j] = xs[j] + ox * c[j] - oy * s[j]
-                py[j] = ys[j] + ox * s[j] + oy * c[j]
-                dx[j] = ck * c[j] - sk * s[j]
-                dy[j] = sk * c[j] + ck * s[j]
-                best[j] = max_range
-            _ray_block(px, py, dx, dy, best, n, sax, say, sex, sey, cx, cy, cr)
-            if use_grid:
-                for j in range(n):
-                    best[j] = min(best[j], _grid_ray(px[j], py[j], dx[j], dy[j], best[j], grid, gx0, gy0, res))
-            # the other robots of the same episodes
-            for q in range(R):
-                if q == r:
-                    continue
-                xq = x[q * B + b0:q * B + b0 + n]
-                yq = y[q * B + b0:q * B + b0 + n]
-                for j in range(n):
-                    best[j] = _circle_entry(px[j] - xq[j], py[j] - yq[j], dx[j], dy[j], r2, best[j])
-            hits = out[k // group, i0:i0 + n]
-            if k % group == 0:
-                for j in range(n):
-                    hits[j] = best[j]
-            else:
-                for j in range(n):
-                    hits[j] = min(hits[j], best[j])
+            px[k] = xi + ray_ox[k] * c - ray_oy[k] * s
+            py[k] = yi + ray_ox[k] * s + ray_oy[k] * c
+            dx[k] = ray_cos[k] * c - ray_sin[k] * s
+            dy[k] = ray_sin[k] * c + ray_cos[k] * s
+            best[k] = max_range
+        _ray_block(px, py, dx, dy, best, K, near_ax[:m], near_ay[:m], near_ex[:m], near_ey[:m], cx, cy, cr)
+        if use_grid:
+            for k in range(K):
+                best[k] = min(best[k], _grid_ray(px[k], py[k], dx[k], dy[k], best[k], grid, gx0, gy0, res))
+        # the other robots of the same episode
+        for q in range(R):
+            if q == r:
+                continue
+            xq = x[q * B + b]
+            yq = y[q * B + b]
+            for k in range(K):
+                best[k] = _circle_entry(px[k] - xq, py[k] - yq, dx[k], dy[k], r2, best[k])
+        for k in range(0, K, group):
+            nearest = best[k]
+            for g in range(k + 1, k + group):
+                nearest = min(nearest, best[g])
+            out[k // group, i] = nearest
 
 
 @njit(cache=True, fastmath=FAST, error_model="numpy", inline="always")
