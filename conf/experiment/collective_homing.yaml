@@ -13,6 +13,14 @@ defaults:
 name: collective_homing
 robot:
   light_bulb: [0]           # the team leader carries the bulb
+task:
+  # "The starting position of robots was randomly chosen": every robot uniform in the arena (the literal
+  # reading; both followers then start within the light's 20 cm in ~4 % of trials). task.group_start=0.2
+  # starts the followers within 20 cm of the leader instead (an easier reading, not the default).
+  group_start: null
+  # M = 1 - dist / 200 mm "in the interval <0, 1>": dist between the bodies, since two touching 70 mm
+  # Kheperas' centres are 70 mm apart (M <= 0.65, a parked team <= ~211 per trial, not the thesis' 400)
+  measure: surfaces
 controller:
   hidden: [5]               # the thesis does not give the network; an MLP 17-5-2 as in 1.4.4
 learner:

@@ -10,12 +10,23 @@ trial j:
                                                           Z = 1 while it is in the home area
     M_i = 1 - D(i, leader),  D = min(dist / follow_distance, 1)   (dist in m, 200 mm in the thesis)
 
+``dist`` is measured between the bodies (``measure: surfaces``, the default): the thesis puts M in
+[0, 1], which a distance between centres never gives (two 70 mm Kheperas touching are 70 mm apart,
+so M <= 0.65 and a team parked at home scores at most ~211 of the 1000 per trial, against the
+thesis' "above 400" for well-trained teams). ``measure: centres`` takes the centres' distance.
+
 ``S_j = sum_k T`` (0..1000 for 500 steps) and the fitness is ``sum_j S_j``. "As soon as any robot hits a
 wall or another robot, simulation was stopped": an episode adds nothing after its first collision.
 
 Inputs: the thesis' 17 = 8 IR + 8 light + 1 ground, each divided by its maximum ("17 values from
 the interval [0, 1]"). The robots cannot tell who leads (a robot does not see its own bulb); with
 ``leader_bit`` an 18th input is 1 for the leader and 0 for the others (not in the thesis).
+
+Start: every robot uniform in the free arena, as the world draws it ("the starting position of robots
+was randomly chosen"); with ``group_start`` (m) the followers are instead drawn in a disc of that
+radius around the leader, so that a trial starts with the team inside the 20 cm over which both the
+light and M reach (with uniform starts both followers are within 20 cm of the leader in about 4 % of
+the trials, and T is 0 until they find it).
 
 ``summarise`` gives each episode's mean distance from the followers to the leader over the steps
 before the first collision (``distance_to_leader``), what the light-off test compares: the
@@ -43,6 +54,8 @@ class CollectiveHomingConfig(EpisodeTaskConfig):
     follow_distance: float = 0.2     # m: D = 1 beyond 200 mm
     leader_bit: bool = False         # an 18th input, 1 for the leader (not in the thesis)
     zone: str = "home"               # the arena zone the leader should reach
+    group_start: float | None = None  # m: followers start within this of the leader (None: all uniform)
+    measure: str = "surfaces"        # dist between the bodies ("surfaces") or their centres ("centres")
 
 
 class CollectiveHoming(EpisodeTask):
@@ -51,7 +64,7 @@ class CollectiveHoming(EpisodeTask):
     name = "collective_homing"
     stop_on_crash = True
 
-    def __init__(self, *, robots, leader, follow_distance, leader_bit, zone, **common):
+    def __init__(self, *, robots, leader, follow_distance, leader_bit, zone, group_start, measure, **common):
         if int(robots) < 1 or not 0 <= int(leader) < int(robots):
             raise ConfigError(f"task 'collective_homing': needs robots >= 1 and leader in 0..robots-1, got "
                               f"{robots} and {leader}")
@@ -59,6 +72,12 @@ class CollectiveHoming(EpisodeTask):
             raise ConfigError(f"task 'collective_homing': follow_distance must be > 0 m, got {follow_distance}")
         self.n_robots, self.leader = int(robots), int(leader)
         self.follow_distance, self.zone = float(follow_distance), str(zone)
+        if group_start is not None and not group_start > 0:
+            raise ConfigError(f"task 'collective_homing': group_start must be > 0 m or null, got {group_start}")
+        self.group_start = None if group_start is None else float(group_start)
+        if measure not in ("surfaces", "centres"):
+            raise ConfigError(f"task 'collective_homing': measure must be 'surfaces' or 'centres', got {measure!r}")
+        self.measure = measure
         self.extra_inputs = 1 if leader_bit else 0
         super().__init__(**common)
         self.followers = [r for r in range(self.n_robots) if r != self.leader]
@@ -69,8 +88,30 @@ class CollectiveHoming(EpisodeTask):
 
     def start_poses(self, world, rng):
         """Random, as the thesis: ``[trials, R, 3]`` drawn by the world (``start: random``), one draw per
-        trial shared by every policy."""
-        return world.draw_start_poses(rng)[: self.trials]
+        trial shared by every policy. With ``group_start`` each follower is then moved to a point drawn
+        uniformly in the disc of that radius around the leader, clear of the walls and of the robots
+        placed before it."""
+        poses = world.draw_start_poses(rng)[: self.trials]
+        if self.group_start is None:
+            return poses
+        margin = world.robot_radius + world.clearance
+        for r in self.followers:
+            others = [q for q in range(self.n_robots) if q < r or q == self.leader]
+            todo = np.arange(len(poses))
+            for _ in range(200):
+                angle = rng.uniform(-np.pi, np.pi, len(todo))
+                reach = self.group_start * np.sqrt(rng.uniform(0.0, 1.0, len(todo)))
+                points = poses[todo, self.leader, :2] + reach[:, None] * np.stack([np.cos(angle), np.sin(angle)], -1)
+                ok = (world.geometry.clearance(points) >= margin) & ~world.geometry.inside_solid(points)
+                ok &= (np.linalg.norm(poses[todo][:, others, :2] - points[:, None], axis=-1) >= 2 * margin).all(axis=1)
+                poses[todo[ok], r, :2] = points[ok]
+                todo = todo[~ok]
+                if len(todo) == 0:
+                    break
+            else:
+                raise ConfigError(f"task 'collective_homing': found no free start within group_start "
+                                  f"{self.group_start} m of the leader in 200 tries")
+        return poses
 
     def begin(self, world, rng, policies):
         if self.zone not in world.zone_names:
@@ -99,7 +140,8 @@ class CollectiveHoming(EpisodeTask):
         episode["home"].update(world)
         leader_term = step_score(step.commands[:, lead, 0], step.commands[:, lead, 1], step.proximity[:, lead]) + in_home
         gaps = np.linalg.norm(poses[:, self.followers, :2] - poses[:, lead:lead + 1, :2], axis=-1)   # [B, F]
-        follow = 1.0 - np.minimum(gaps / self.follow_distance, 1.0)
+        dist = np.maximum(gaps - 2 * world.robot_radius, 0.0) if self.measure == "surfaces" else gaps
+        follow = 1.0 - np.minimum(dist / self.follow_distance, 1.0)
         alive = episode["alive"]
         episode["distance"] += np.where(alive, gaps.mean(axis=1), 0.0)
         episode["counted"] += alive

@@ -67,11 +67,13 @@ def collective(**changes):
     return make_task({**spec[0], "trials": 1, **changes}, spec[1], world, MLP)
 
 
-def test_collective_score_is_leader_term_times_the_followers_closeness():
-    task, make = collective()
+@pytest.mark.parametrize("measure, follow", [("centres", 1 - 8 / 20), ("surfaces", 1 - (8 - 2 * 3.5) / 20)])
+def test_collective_score_is_leader_term_times_the_followers_closeness(measure, follow):
+    task, make = collective(measure=measure)
     still = standing_still(task, make, [[0.40, 0.25, 0.0], [0.48, 0.25, 0.0], [0.32, 0.25, np.pi]])
-    # Leader at home (Z = 1) and still (V = 0): L = 1; both followers 8 cm away: M = 1 - 8/20 = 0.6 each.
-    assert still["fitness"][0] == pytest.approx(40 * 1.0 * 0.6 * 0.6)
+    # Leader at home (Z = 1) and still (V = 0): L = 1; both followers' centres 8 cm away, their bodies
+    # (Khepera radius 3.5 cm) 1 cm: M = 1 - 8/20 or 1 - 1/20 each.
+    assert still["fitness"][0] == pytest.approx(40 * 1.0 * follow * follow)
     assert still["home_found"].all() and still["distance_to_leader"][0, 0] == pytest.approx(0.08)
     alone = standing_still(task, make, [[0.40, 0.25, 0.0], [0.70, 0.40, 0.0], [0.10, 0.10, 0.0]])
     assert alone["fitness"][0] == 0.0                                  # followers beyond 20 cm: M = 0
