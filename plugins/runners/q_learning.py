@@ -13,7 +13,9 @@ Episodes: asynchronous restarts. A row's episode ends when it crashes (a termina
 bootstrap) or when it has run ``steps`` steps (not terminal: the budget is not part of the task); that
 row alone then restarts at one of its starts while the other rows go on, and a row that has done its
 ``episodes`` episodes stands still (masked out of every update) until all have. So row r's experience is
-a function of its own table, starts and random draws only, and early, short episodes cost little.
+a function of its own table, starts and random draws only, and early, short episodes cost little. A row's
+exploration rate follows its own progress (episodes done over ``episodes - 1``: the learner's
+``epsilon_final`` schedule).
 
 After learning, every run's greedy table (no exploration) and a uniformly random policy run one test
 episode from each of the run's starts (at most ``test_steps`` steps, ending on a crash); their lengths are
@@ -98,7 +100,7 @@ class QLearningRunner(Runner):
                                   f"'{cfg.controller.get('plugin')}' has no {attr}")
         self.controller.load(np.zeros((self.runs, self.controller.n_params)))
         self.learner = ctx.build("learner", cfg.learner, where="learner")
-        for attr in ("update", "explore", "reward"):
+        for attr in ("update", "greedy", "explore", "reward"):
             if not hasattr(self.learner, attr):
                 raise ConfigError(f"runner 'q_learning' needs an on-line learner (learner=qlearning); "
                                   f"'{cfg.learner.get('plugin')}' has no {attr}")
@@ -131,7 +133,7 @@ class QLearningRunner(Runner):
         bar = ctx.progress(total=E, desc="q-learning episodes")
         shown = 0
         while active.any():
-            a = learner.explore(ctrl.greedy(s), ctrl.n_actions)
+            a = learner.explore(learner.greedy(table[rows, s]), ctrl.n_actions, done_eps / max(E - 1, 1))
             commands, crashed = self.drive(a, active)
             obs2 = self.observe()
             s2 = ctrl.state_index(obs2)
@@ -257,7 +259,8 @@ class QLearningRunner(Runner):
                 else " (not agreeing: Fig. 1.7's rise)."), "",
             f"## Table 1.3: 5 states with the biggest and smallest Q-values and their best actions",
             f"(ours: run {best}, the best greedy test, among the states it visited; actions in motor units; "
-            "Q-values depend on the reward's scale, which the thesis does not give)", "",
+            "the learner's default reward is on the scale the thesis' Q-values imply: about the wheel-speed sum a step, "
+            "-4e4 a crash)", "",
             "| thesis state (left, front, right) | action | Q-value | our state | action | Q-value |",
             "|---|---|---|---|---|---|",
         ]

@@ -11,7 +11,9 @@ from tests.conftest import read_json, run_cli
 
 
 def learner(**kw):
-    params = dict(alpha=0.5, gamma=0.9, epsilon=0.0, crash_penalty=10.0, proximity=0.0, rng=np.random.default_rng(0))
+    params = dict(alpha=0.5, gamma=0.9, epsilon=0.0, epsilon_final=None, speed_unit=1000.0, crash_penalty=40000.0,
+                  proximity=0.0, random_ties=False,
+                  rng=np.random.default_rng(0))
     return QLearning(**{**params, **kw})
 
 
@@ -32,11 +34,13 @@ def test_update_rule_on_a_hand_made_transition():
     assert np.array_equal(q, before)
 
 
-def test_reward_pays_straight_forward_motion_and_punishes_a_crash():
-    r = learner().reward(np.array([[0.5, 0.5], [-0.5, -0.5], [0.5, -0.5], [0.5, 0.5]]),
-                         np.array([False, False, False, True]))
-    assert r[0] == pytest.approx(0.5) and r[1] == pytest.approx(-0.5) and r[2] == pytest.approx(0.0)
-    assert r[3] == -10.0
+def test_reward_pays_straight_forward_motion_in_motor_units_and_punishes_a_crash():
+    r = learner().reward(np.array([[0.3, 0.3], [-0.5, -0.5], [0.5, -0.5], [0.5, 0.3], [0.5, 0.5]]),
+                         np.array([False, False, False, False, True]))
+    # [300, 300] pays its speed sum 600; reversing pays negatively; spinning nothing
+    assert r[0] == pytest.approx(600.0) and r[1] == pytest.approx(-1000.0) and r[2] == pytest.approx(0.0)
+    assert r[3] == pytest.approx(800.0 * (1 - np.sqrt(0.1)))
+    assert r[4] == -40000.0
 
 
 def test_rows_learn_independently():
@@ -70,8 +74,33 @@ def test_explore_is_epsilon_greedy_and_seeded():
     assert np.array_equal(learner(epsilon=0.0).explore(greedy[:5] + 3, 25), greedy[:5] + 3)
 
 
+def test_epsilon_falls_linearly_with_each_row_s_progress():
+    greedy = np.zeros(20000, dtype=np.int64)
+    progress = np.repeat([0.0, 0.5, 1.0], [8000, 8000, 4000])
+    a = learner(epsilon=0.2, epsilon_final=0.0, rng=np.random.default_rng(4)).explore(greedy, 25, progress)
+    changed = a != 0  # a random action differs from the greedy one with probability 24/25
+    # 8000 draws give a standard deviation of about 0.004 on each rate
+    assert abs(changed[:8000].mean() - 0.2 * 24 / 25) < 0.015
+    assert abs(changed[8000:16000].mean() - 0.1 * 24 / 25) < 0.015
+    assert not changed[16000:].any()
+    constant = learner(epsilon=0.2, rng=np.random.default_rng(4)).explore(greedy, 25, progress)
+    assert abs((constant[16000:] != 0).mean() - 0.2 * 24 / 25) < 0.02
+
+
+def test_greedy_takes_the_best_action_and_breaks_ties_as_configured():
+    values = np.array([[0.0, 2.0, 2.0, 1.0], [-1.0, -3.0, -1.0, -1.0]])
+    assert learner(random_ties=False).greedy(values).tolist() == [1, 0]
+    many = np.tile(values, (2000, 1))
+    picks = learner(random_ties=True, rng=np.random.default_rng(2)).greedy(many)
+    assert np.array_equal(picks, learner(random_ties=True, rng=np.random.default_rng(2)).greedy(many))
+    top, low = picks[0::2], picks[1::2]
+    assert set(top.tolist()) == {1, 2} and set(low.tolist()) == {0, 2, 3}  # only best actions, each of them
+    # uniform among the ties: 2000 draws give a standard deviation of about 0.011 on each share
+    assert abs((top == 1).mean() - 0.5) < 0.05 and abs((low == 3).mean() - 1 / 3) < 0.05
+
+
 def test_bad_parameters_are_config_errors():
-    for kw in ({"alpha": 0.0}, {"gamma": 1.0}, {"epsilon": 1.5}):
+    for kw in ({"alpha": 0.0}, {"gamma": 1.0}, {"epsilon": 1.5}, {"epsilon_final": -0.1}):
         with pytest.raises(ConfigError):
             learner(**kw)
 
@@ -104,18 +133,17 @@ def test_reduced_cli_run_writes_its_files_and_is_deterministic(tmp_path):
 def test_learned_policy_outlives_a_random_one(tmp_path, seed):
     """Greedy test episodes after a short training are longer than a random policy's from the same starts.
 
-    Budget: 8 runs x 40 episodes of at most 150 steps (about 6000 steps per run); tests of 600 steps.
-    A random policy barely moves in 150 steps (mean command 0.08 of full speed), so it needs the longer
-    test budget to reach a wall; the learned one drives forward at up to full speed, and 40 episodes
-    with crashes from 5 starts are enough for its NEAR/VERYNEAR states to learn to turn. In trial runs
-    (runs=8, 60 x 400 and 150 x 200 steps, seeds 0, 1) the learned mean was 620-790 vs 390-470
-    steps of 800; averaged over 8 runs the gap is far above the spread between seeds.
+    Budget: 8 runs x 200 episodes of at most 200 steps, epsilon falling 0.1 -> 0; tests of 600 steps
+    (longer than training: a random policy barely moves, mean command 0.08 of full speed, and needs time
+    to reach a wall). Fig. 1.7's rise of the training episodes is not asserted here: it needs the long
+    budget (full run, 30 x 10000 x 800: 250 -> 692 steps, first vs last 10 %); at 8 x 200 x 200 it was
+    179 -> 189 and at 8 x 400 x 200 175 -> 197 (seed 0), too small against the spread between seeds.
     """
     out = tmp_path / "run"
-    result = run_cli("experiment=obstacle_avoidance_q", "runner.episodes=40", "runner.steps=150", "runner.runs=8",
+    result = run_cli("experiment=obstacle_avoidance_q", "runner.episodes=200", "runner.steps=200", "runner.runs=8",
                      "runner.test_steps=600", "runner.figure=false", f"seed={seed}", f"hydra.run.dir={out}",
                      timeout=300)
     assert result.returncode == 0, result
     m = read_json(out / "metrics.json")
     print(seed, m["test_length_learned"], m["test_length_random"])
-    assert m["test_length_learned"] > 1.1 * m["test_length_random"], m  # seeds 0, 1 gave ratios 1.24, 1.32
+    assert m["test_length_learned"] > 1.1 * m["test_length_random"], m  # seeds 0, 1 gave ratios 1.22, 1.32
