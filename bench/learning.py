@@ -90,8 +90,8 @@ RAYS = "ray casts (the world's kernel)"
 STEP = "world step (the world's kernel)"
 EXP = "RBF units' exp"
 REST = "sensor model, preprocessing, RBF, motor stages, reward (the rest of the blocks)"
-NOISE = "sensor noise draws (numpy, a block at a time)"
-GLUE = "Python glue: EpisodeTask.run, block set-up, the first step (generic), cProfile itself"
+NOISE = "sensor noise draws (numpy, a block at a time, on a second thread while the blocks run)"
+GLUE = "Python glue: EpisodeTask.run, block set-up, the first step (generic), waiting for draws, cProfile itself"
 
 
 def timed_apart(call, times: int) -> float:
@@ -105,10 +105,11 @@ def timed_apart(call, times: int) -> float:
 
 
 def profile(task, net, population) -> dict[str, float]:
-    """Share of one fused generation's time per part. cProfile gives the compiled blocks' time and the
-    rest; within the blocks, the world's kernels and the units' ``exp`` are timed apart (as many calls
-    as the blocks make, on the world as the generation left it; their call overhead is counted with
-    them), as are the sensor noise draws, which cProfile books to their caller."""
+    """Share of one fused generation's main-thread time per part, and the sensor noise draws' time as a
+    share of it (they run on a second thread, ahead of the blocks). cProfile gives the compiled blocks'
+    time and the rest; within the blocks, the world's kernels and the units' ``exp`` are timed apart (as
+    many calls as the blocks make, on the world as the generation left it; their call overhead is
+    counted with them), as are the noise draws."""
     net.load(population)
     profiler = cProfile.Profile()
     profiler.runcall(task.evaluate, net, np.random.default_rng(1))
@@ -128,11 +129,11 @@ def profile(task, net, population) -> dict[str, float]:
     phi = np.empty_like(exponent)
     shares[EXP] = timed_apart(lambda: np.exp(exponent, out=phi), steps)
     shares[REST] = max(0.0, blocks - sum(shares.values()))
+    shares[GLUE] = max(0.0, total - blocks)
+    main = {part: seconds / sum(shares.values()) for part, seconds in shares.items()}
     draws = np.empty(steps * episodes * task.n_robots * sensor.spec.channels)
     noise = np.random.default_rng(0)
-    shares[NOISE] = timed_apart(lambda: noise.standard_normal(out=draws), 1)
-    shares[GLUE] = max(0.0, total - blocks - shares[NOISE])
-    return {part: seconds / sum(shares.values()) for part, seconds in shares.items()}
+    return main, timed_apart(lambda: noise.standard_normal(out=draws), 1) / sum(shares.values())
 
 
 def main(argv=None) -> None:
@@ -149,7 +150,7 @@ def main(argv=None) -> None:
     population = generation(net)
     print(f"One GA generation of experiment 1: population {POPULATION}, {fused_task.trials} trials x "
           f"{fused_task.steps} steps (B = {POPULATION * fused_task.trials} episodes), {os.cpu_count()} CPUs, "
-          "one thread\n")
+          "numba on one thread (the fused path draws its noise on a second one)\n")
     fused, fitness = rate(fused_task, net, population, args.repeats)
     generic_task, generic_net = make_task(**experiment, fused=False)
     generic, generic_fitness = rate(generic_task, generic_net, population, max(1, args.repeats - 1))
@@ -173,9 +174,11 @@ def main(argv=None) -> None:
     same = np.array_equal(fitness, generic_fitness)
     print(f"\nfused and generic fitness identical: {'yes' if same else 'NO'}; fused/box2d: {fused / box2d:,.0f}x; "
           f"exploration fused/generic: {explore_rates['fused'] / explore_rates['generic']:.1f}x\n")
-    print("Where a fused generation's time goes (cProfile, experiment 1):")
-    for part, share in profile(fused_task, net, population).items():
+    print("Where a fused generation's time goes (cProfile, experiment 1), on the main thread:")
+    main, drawing = profile(fused_task, net, population)
+    for part, share in main.items():
         print(f"  {share:6.1%}  {part}")
+    print(f"and on the drawing thread, overlapped: {drawing:.1%} of that time, {NOISE}")
     print(f"\nGA robot-steps/s (fused, population {POPULATION}): {fused:,.0f}")
     print(f"fused/generic speed ratio: {fused / generic:.1f}")
 

@@ -50,7 +50,8 @@ remaining steps of its episodes run as ``_rbf_steps``, many steps per compiled c
 with the units' ``exp`` compiled too (numba's, taken only where it gives numpy's on this machine:
 ``_compiled_exp_is_numpys``), then ``ObstacleAvoidance.reward`` and ``run``'s sums. Each block's
 sensor and motor draws are made up front from the same generators (``K`` steps' draws of ``n``
-values each are one draw of ``K * n``). A block calls the world's kernels inside its own compiled
+values each are one draw of ``K * n``), on a second thread while the block before runs (numpy's
+generators and the block release the GIL; the draws and their order are the same). A block calls the world's kernels inside its own compiled
 code; that they give the world's numbers there is checked once per plan
 (``_Plan._block_moves_as_the_world``), and the per-step path runs where it does not. ``tanh`` is
 numpy's SIMD one, which numba does not reproduce, so MLP and Elman controllers stay per step.
@@ -61,6 +62,7 @@ and ``ZoneVisits.update`` (on a ``BatchedWorld``), which those use; same operati
 
 from __future__ import annotations
 
+import concurrent.futures
 import functools
 
 import numpy as np
@@ -427,7 +429,7 @@ def _wheels(speeds, noise, moving, B, R, vl, vr):
 # after plugins/worlds/kernels.py had been recompiled was seen to cast rays that differ from the world's
 # own kernel in the last bit; compiled in the process it matched on every build tried, and
 # ``_Plan._block_moves_as_the_world`` checks that once per plan.
-@njit(error_model="numpy")
+@njit(error_model="numpy", nogil=True)
 def _rbf_steps(n_steps, noise, motor_noise, world, geometry, rays, sensing, rbf, motors, reward):
     """``n_steps`` whole steps of an RBF controller's episodes with the obstacle-avoidance reward, in
     one call (``_Plan.rewarded_steps``): per step the world's ray kernel for every sensor, ``_sense_rbf``,
@@ -504,6 +506,12 @@ def _probe_rbf(squares, params, phi, units):
 
 # ------------------------------------------------------------------------------------ the Python side
 _ORDERS_CHECKED: dict[tuple, bool] = {}
+
+
+@functools.cache
+def _drawing_thread() -> concurrent.futures.ThreadPoolExecutor:
+    """The one thread that draws episode blocks' random numbers ahead (``_Plan.rewarded_steps``)."""
+    return concurrent.futures.ThreadPoolExecutor(max_workers=1, thread_name_prefix="fused-draws")
 
 
 def _numpy_orders_match(dot_lengths: tuple[int, ...] = (), rbf: tuple[int, int] | None = None) -> bool:
@@ -769,13 +777,15 @@ class _Plan:
             self._block = setup if self._block_moves_as_the_world(setup) else False
         if not self._block:
             return False
-        chunk, noise, fixed, motors = self._block
+        chunk, buffers, fixed, motors = self._block
         rbf = (controller.params, self.units, controller.input_scale, self.exponent, self.phi)
         reward = (task.steps, episode["score"], *zones._compiled[1].arguments(zones.visited), self.entered,
                   total, crash_steps)
-        done = 0
-        while done < steps:
-            k = min(chunk, steps - done)
+        sizes = [min(chunk, steps - done) for done in range(0, steps, chunk)]
+
+        def draw(block: int) -> tuple[list, np.ndarray]:
+            """Block ``block``'s draws into its buffer; the generators' states before them, its motor draws."""
+            k, noise = sizes[block], buffers[block % 2]
             started = [rng.bit_generator.state for rng in generators]
             for i, rng, n in sensor_draws:
                 draws = noise[:k, i, :n]
@@ -785,8 +795,19 @@ class _Plan:
                     draws[...] = rng.standard_normal(draws.shape)
             motor = robot._motor_rng.uniform(-self.motor_noise, self.motor_noise, (k, 2 * N)) \
                 if self.motor_noise > 0 else self.no_motor_noise
-            ran = _rbf_steps(k, noise, motor, *fixed, rbf, motors, reward)
+            return started, motor
+
+        # the next block's draws are made on a second thread while this block's compiled steps run
+        # (numpy's generators and ``_rbf_steps`` release the GIL): the same draws in the same order
+        drawn = _drawing_thread().submit(draw, 0)
+        for block, k in enumerate(sizes):
+            started, motor = drawn.result()
+            if block + 1 < len(sizes):
+                drawn = _drawing_thread().submit(draw, block + 1)
+            ran = _rbf_steps(k, buffers[block % 2], motor, *fixed, rbf, motors, reward)
             if ran < k:
+                if block + 1 < len(sizes):
+                    drawn.result()
                 for rng, state in zip(generators, started):
                     rng.bit_generator.state = state
                 for _, rng, n in sensor_draws:
@@ -795,7 +816,6 @@ class _Plan:
                     robot._motor_rng.uniform(-self.motor_noise, self.motor_noise, (ran, 2 * N))
                 SensorimotorLoop.step(self.loop, world, controller)   # raises the generic path's error
                 raise RuntimeError("a fused step refused commands that the generic step took")
-            done += k
         return True
 
     def _block_moves_as_the_world(self, setup: tuple) -> bool:
@@ -804,7 +824,7 @@ class _Plan:
         ``_rbf_steps`` links those kernels into its own code, where numba optimises their fast-math
         operations again: equal on every build tried, but a build that differed would change the numbers."""
         world, controller, B = self.world, self.controller, self.B
-        _, noise, (state, geometry, rays, sensing), motors = setup
+        _, (noise, _), (state, geometry, rays, sensing), motors = setup
         moved = tuple(a.copy() for a in state[:5])
         rbf = (controller.params, self.units, controller.input_scale, self.exponent, self.phi)
         zones = ZoneTest(world, 0).arguments(np.zeros((B, len(world.zone_names)), dtype=bool))
@@ -844,7 +864,8 @@ class _Plan:
         motors = (self.limit, self.levels, self.n_levels, self.metres_per_unit, self.out, self.commands,
                   np.empty((B, R, 2)), self.speeds, self.nothing, self.vl, self.vr)
         chunk = max(1, BLOCK_DRAWS // (N * self.raw.shape[1]))
-        return chunk, np.zeros((chunk, *self.noise.shape)), (state, geometry, rays, sensing), motors
+        buffers = tuple(np.zeros((chunk, *self.noise.shape)) for _ in range(2))   # one drawn while one is used
+        return chunk, buffers, (state, geometry, rays, sensing), motors
 
     def _controller(self, params: np.ndarray, sensing: tuple) -> np.ndarray:
         """Observations and the controller up to its outputs' ``tanh`` (dense) or its units' ``exp``

@@ -12,6 +12,7 @@ from framework.interfaces import Preprocessor
 from framework.registry import load_registry
 from plugins.controllers.rbf import RBF
 from plugins.tasks.base import ZoneVisits, step_score
+from plugins.tasks import fused as fused_module
 from plugins.tasks.fused import FusedLoop, _compiled_exp_is_numpys
 from plugins.tasks.loop import SensorimotorLoop
 from tests.conftest import ROOT
@@ -173,10 +174,14 @@ def test_a_block_of_draws_is_the_draws_of_its_steps_one_after_another():
     assert block.random() == one_by_one.random()
 
 
-def test_commands_failing_in_the_middle_of_a_block_fail_as_the_generic_step_does():
+@pytest.mark.parametrize("steps_per_block", [None, 16])
+def test_commands_failing_in_the_middle_of_a_block_fail_as_the_generic_step_does(steps_per_block, monkeypatch):
     # unit 0 at the perceptions of open space (all 0) with infinite weights and a width that makes its exp
     # 0 (inf * 0: NaN) beyond a squared distance of 1: full speed ahead from the start poses (a wall at
-    # one side, perception 1) until more comes into view
+    # one side, perception 1) until more comes into view. With 16 steps per block the failing block is a
+    # later one, whose successor's draws are being made on the drawing thread when it fails.
+    if steps_per_block:
+        monkeypatch.setattr(fused_module, "BLOCK_DRAWS", steps_per_block * 6 * 8)   # 6 episodes x 8 IR
     outcomes = []
     for fused in (True, False):
         task, net = make_task(fused, motor_noise=0.05, steps=300)
