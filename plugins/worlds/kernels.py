@@ -8,7 +8,9 @@ as separate coordinate arrays (segments ``ax, ay, ex, ey`` = start and direction
 ``step`` splits the batch into blocks of ``BLOCK`` episodes; each block does all of its segments while
 its robots are hot in cache. ``cast_rays`` goes robot by robot instead, its rays the vectorised loop,
 so that each robot tests only the walls within its rays' reach (measured on experiment 1's maze,
-B = 2000, 24 IR rays: 515 -> 299 us per call; 1928 -> 459 us in the 110 x 100 cm test maze).
+B = 2000, 24 IR rays: 515 -> 299 us per call; 1928 -> 459 us in the 110 x 100 cm test maze). ``step``
+likewise skips the walls whose grown bounding box does not hold a robot (16.5 -> 13.2 us a step at
+B = 200).
 
 One thread: measured on the 2-core machine, the serial kernels reach ~10M robot-steps/s at B = 1000 (bench/world.py), far above the target, and a
 ``parallel=True`` version costs ~3x at B = 1 (thread launch per call), so there is no ``prange``.
@@ -194,10 +196,13 @@ def _slide_off(px, py, qx, qy, d2, clearance):
 
 
 @njit(cache=True, fastmath=FAST, error_model="numpy", inline="always")
-def _push_out(px, py, radius, sax, say, sex, sey, sinv, cx, cy, cr, slide):
-    """Overlap of one disc with the static geometry: returns (hit, corrected x, corrected y)."""
+def _push_out(px, py, radius, sax, say, sex, sey, sinv, boxes, cx, cy, cr, slide):
+    """Overlap of one disc with the static geometry: returns (hit, corrected x, corrected y). ``boxes[s]``:
+    segment s's bounding box grown by more than ``radius`` (a disc centred outside it cannot touch s)."""
     hit = False
     for s in range(sax.shape[0]):
+        if not (boxes[s, 0] <= px <= boxes[s, 1] and boxes[s, 2] <= py <= boxes[s, 3]):
+            continue
         wx = px - sax[s]
         wy = py - say[s]
         u = (wx * sex[s] + wy * sey[s]) * sinv[s]
@@ -234,6 +239,13 @@ def step(x, y, th, vl, vr, odo, R, B, dt, axle, radius, slide,
     rotation still applies). Two robots that overlap are pushed apart by half the overlap each, in
     both modes.
     """
+    boxes = np.empty((sax.shape[0], 4))
+    for s in range(sax.shape[0]):
+        grown = np.float64(radius) + CULL_MARGIN
+        boxes[s, 0] = min(sax[s], sax[s] + sex[s]) - grown
+        boxes[s, 1] = max(sax[s], sax[s] + sex[s]) + grown
+        boxes[s, 2] = min(say[s], say[s] + sey[s]) - grown
+        boxes[s, 3] = max(say[s], say[s] + sey[s]) + grown
     n_blocks = (B + BLOCK - 1) // BLOCK
     for task in range(n_blocks):
         b0 = task * BLOCK
@@ -251,7 +263,7 @@ def step(x, y, th, vl, vr, odo, R, B, dt, axle, radius, slide,
                 h = th[i] + np.float32(0.5) * dth
                 nx = x[i] + ds * np.cos(h)
                 ny = y[i] + ds * np.sin(h)
-                hit, nx, ny = _push_out(nx, ny, radius, sax, say, sex, sey, sinv, cx, cy, cr, slide)
+                hit, nx, ny = _push_out(nx, ny, radius, sax, say, sex, sey, sinv, boxes, cx, cy, cr, slide)
                 crashed[i] = hit
                 if slide or not hit:
                     x[i] = nx
