@@ -11,7 +11,9 @@ one robot, batched and box2d side by side in this process, each for about ``SECO
 Also: a whole control loop at B = 1000 (sensor model, controller, step), memory of the batched engine at B = 10000 and the first-call time with an empty numba cache
 (measured in a child process). Run alone with ``.venv/bin/python bench/world.py``; a few minutes at most.
 ``--quick`` measures B = 1, 1000 and 10000 for ~0.3 s each (box2d at B = 1 only) and skips the child processes:
-about half a minute, for a check after touching the kernels (expect ~10M robot-steps/s at B = 1000).
+about half a minute, for a check after touching the kernels (expect 5-6M robot-steps/s at B = 1000 on
+the 2-core machine: the ray cast goes robot by robot since design note 21, which halves the time of the
+built-in sensors' 24 rays and costs these 8 single rays about 14 %).
 """
 
 from __future__ import annotations
