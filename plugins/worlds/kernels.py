@@ -1,8 +1,8 @@
 """The batched engine's hot loops, compiled with numba.
 
 Layout: every per-robot quantity is a flat float32 array of length ``N = R * B`` indexed
-``i = r * B + b`` (robot ``r`` of episode ``b``), so the batch index is contiguous and the innermost
-loops run over consecutive robots; that is what lets LLVM vectorise them. Static geometry is passed
+``i = r * B + b`` (robot ``r`` of episode ``b``), so the batch index is contiguous and ``step``'s
+innermost loops run over consecutive robots. Static geometry is passed
 as separate coordinate arrays (segments ``ax, ay, ex, ey`` = start and direction; circles ``cx, cy, cr``).
 
 ``step`` splits the batch into blocks of ``BLOCK`` episodes; each block does all of its segments while
@@ -12,8 +12,9 @@ B = 2000, 24 IR rays: 515 -> 299 us per call; 1928 -> 459 us in the 110 x 100 cm
 likewise skips the walls whose grown bounding box does not hold a robot (16.5 -> 13.2 us a step at
 B = 200).
 
-One thread: measured on the 2-core machine, the serial kernels reach ~10M robot-steps/s at B = 1000 (bench/world.py), far above the target, and a
-``parallel=True`` version costs ~3x at B = 1 (thread launch per call), so there is no ``prange``.
+One thread: measured on the 2-core machine, the serial kernels reach 5-6M robot-steps/s at B = 1000
+with ``bench/world.py``'s 8 rays, far above the target, and a ``parallel=True`` version costs ~3x at
+B = 1 (thread launch per call), so there is no ``prange``.
 ``error_model="numpy"`` matters: Python's error model checks every division for zero, which stops
 LLVM from vectorising the inner loops (3M instead of 18M robots x 8 rays per second, measured).
 
@@ -104,6 +105,19 @@ def _grid_ray(px, py, dx, dy, max_range, blocked, gx0, gy0, res):
     return max_range
 
 
+@njit(cache=True, fastmath=FAST, error_model="numpy", inline="always")
+def _grown_boxes(sax, say, sex, sey, grow):
+    """``[S, 4]`` float64: each segment's bounding box ``(x low, x high, y low, y high)`` grown by ``grow``
+    on every side (a point outside it is farther than ``grow`` from the segment)."""
+    boxes = np.empty((sax.shape[0], 4))
+    for s in range(sax.shape[0]):
+        boxes[s, 0] = min(sax[s], sax[s] + sex[s]) - grow
+        boxes[s, 1] = max(sax[s], sax[s] + sex[s]) + grow
+        boxes[s, 2] = min(say[s], say[s] + sey[s]) - grow
+        boxes[s, 3] = max(say[s], say[s] + sey[s]) + grow
+    return boxes
+
+
 @njit(cache=True, fastmath=FAST, error_model="numpy")
 def cast_rays(x, y, th, R, B, ray_cos, ray_sin, ray_ox, ray_oy, max_range,
               sax, say, sex, sey, cx, cy, cr, robot_radius, out,
@@ -127,15 +141,7 @@ def cast_rays(x, y, th, R, B, ray_cos, ray_sin, ray_ox, ray_oy, max_range,
     for k in range(K):
         reach = max(reach, np.sqrt(np.float64(ray_ox[k]) ** 2 + np.float64(ray_oy[k]) ** 2))
     reach += np.float64(max_range) + CULL_MARGIN
-    low_x = np.empty(S)
-    high_x = np.empty(S)
-    low_y = np.empty(S)
-    high_y = np.empty(S)
-    for s in range(S):
-        low_x[s] = min(sax[s], sax[s] + sex[s]) - reach
-        high_x[s] = max(sax[s], sax[s] + sex[s]) + reach
-        low_y[s] = min(say[s], say[s] + sey[s]) - reach
-        high_y[s] = max(say[s], say[s] + sey[s]) + reach
+    boxes = _grown_boxes(sax, say, sex, sey, reach)
     near_ax = np.empty(S, np.float32)
     near_ay = np.empty(S, np.float32)
     near_ex = np.empty(S, np.float32)
@@ -155,7 +161,7 @@ def cast_rays(x, y, th, R, B, ray_cos, ray_sin, ray_ox, ray_oy, max_range,
         s = np.sin(th[i])
         m = 0
         for w in range(S):
-            if low_x[w] <= xi <= high_x[w] and low_y[w] <= yi <= high_y[w]:
+            if boxes[w, 0] <= xi <= boxes[w, 1] and boxes[w, 2] <= yi <= boxes[w, 3]:
                 near_ax[m] = sax[w]
                 near_ay[m] = say[w]
                 near_ex[m] = sex[w]
@@ -239,13 +245,7 @@ def step(x, y, th, vl, vr, odo, R, B, dt, axle, radius, slide,
     rotation still applies). Two robots that overlap are pushed apart by half the overlap each, in
     both modes.
     """
-    boxes = np.empty((sax.shape[0], 4))
-    for s in range(sax.shape[0]):
-        grown = np.float64(radius) + CULL_MARGIN
-        boxes[s, 0] = min(sax[s], sax[s] + sex[s]) - grown
-        boxes[s, 1] = max(sax[s], sax[s] + sex[s]) + grown
-        boxes[s, 2] = min(say[s], say[s] + sey[s]) - grown
-        boxes[s, 3] = max(say[s], say[s] + sey[s]) + grown
+    boxes = _grown_boxes(sax, say, sex, sey, np.float64(radius) + CULL_MARGIN)
     n_blocks = (B + BLOCK - 1) // BLOCK
     for task in range(n_blocks):
         b0 = task * BLOCK
