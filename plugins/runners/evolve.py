@@ -11,6 +11,9 @@ Variants: ``controllers`` (label -> controller node) and ``learners`` (label -> 
 the experiment's controller or learner; with both, every pair runs (label ``<controller>+<learner>``).
 Every node is checked before the first generation; ``only`` keeps a subset (a reduced budget).
 
+Runs fit side by side in ``workers`` processes forked from this one (``framework.workers``; default one
+per core): every run draws from its own generator, so the numbers do not depend on the count.
+
 Checkpoints: after every generation ``checkpoints/[<v>/]run<r>.pkl`` holds ``{"run", "state"}`` (the
 learner's ``state_dict``), written atomically. On start every checkpoint found is loaded and its run
 continues from it (a finished run's final state is kept and not rerun), so a killed run resumed with
@@ -41,6 +44,7 @@ from framework.errors import ConfigError, UserError
 from framework.hookspecs import hookimpl
 from framework.interfaces import Runner
 from framework.results import atomic_write_bytes
+from framework.workers import available_cores, run_jobs
 from plugins.runners.evolve_report import figures, write_table
 
 
@@ -55,6 +59,8 @@ class EvolveConfig:
                                             # min, max}}, runs_successful, note}
     evaluate: Optional[str] = None          # a .npy/.json of saved parameters: score them instead of learning
     checkpoint: bool = True                 # checkpoints/run<r>.pkl after every generation; resume from them
+    workers: Optional[int] = None           # processes fitting runs side by side (same numbers for any count);
+                                            # null: one per CPU core this process may use, at most one per run
     figure: bool = True                     # figures/*.png
 
 
@@ -77,9 +83,13 @@ def _plain(node):
 class Evolve(Runner):
     """Independent learner runs on a task per variant, checkpointed per generation; reports."""
 
-    def __init__(self, *, runs, controllers, learners, only, test_world, reference, evaluate, checkpoint, figure):
+    def __init__(self, *, runs, controllers, learners, only, test_world, reference, evaluate, checkpoint, workers,
+                 figure):
         if int(runs) < 1:
             raise ConfigError(f"runner.runs must be >= 1, got {runs}")
+        if workers is not None and int(workers) < 1:
+            raise ConfigError(f"runner.workers must be >= 1 or null (one per core), got {workers}")
+        self.workers = None if workers is None else int(workers)
         self.runs, self.test_world = int(runs), _plain(test_world)
         self.controllers, self.learners = _plain(controllers), _plain(learners)
         for field, value in (("controllers", self.controllers), ("learners", self.learners)):
@@ -109,6 +119,21 @@ class Evolve(Runner):
                 raise ConfigError(f"runner.only: no variant {unknown}; the variants: {[label for label, _, _ in out]}")
             out = [v for v in out if v[0] in self.only]
         return out
+
+    def controller(self, ctx, task, label, c_node):
+        """Variant ``label``'s controller, built for ``task`` (its inputs and outputs)."""
+        where = f"runner.controllers.{label.split('+')[0]}" if self.controllers else "controller"
+        return task.make_controller(lambda **fixed: ctx.build("controller", c_node, where=where, **fixed))
+
+    @staticmethod
+    def warm_up(ctx, task, controllers) -> None:
+        """One policy of each controller evaluated once before the workers fork, so that what a task
+        compiles or builds on first use (the fused loop's kernel: seconds) is done once, here, and not in
+        every worker and again for the re-evaluation. Its own generator: the runs' numbers are unchanged."""
+        rng = ctx.rng("evolve.warm_up")
+        for controller in controllers:
+            controller.load(rng.uniform(-1.0, 1.0, (1, int(controller.n_params))))
+            task.evaluate(controller, rng)
 
     @staticmethod
     def load_checkpoint(path):
@@ -140,39 +165,60 @@ class Evolve(Runner):
                 if self.checkpoint and path.is_file():
                     states[label, r] = self.load_checkpoint(path)
 
+        controllers = {label: self.controller(ctx, task, label, c_node) for label, c_node, _ in variants}
+        learner_nodes = {label: l_node for label, _, l_node in variants}
+        jobs = [(label, r) for label, _, _ in variants for r in range(self.runs)]
+
+        def fit(job, send):
+            """Run ``job`` = (variant, r) to its last generation; in a worker process when workers > 1."""
+            label, r = job
+            learner = ctx.build("learner", learner_nodes[label], where="learner")
+            if job in states:
+                learner.load_state_dict(states[job])
+            send(("start", int(getattr(learner, "generations", 0)) or None,
+                  int(states[job]["generation"]) if job in states else 0))
+            path = ctx.path(f"checkpoints/{prefix[label]}run{r}.pkl")
+            robot_steps = int(getattr(learner, "population", 0)) * task.trials * task.steps * task.n_robots
+
+            def save(g, lrn):
+                atomic_write_bytes(path, pickle.dumps({"run": r, "state": lrn.state_dict()}))
+
+            result = learner.fit(task, controllers[label], ctx.rng(f"{prefix[label]}run{r}"),
+                                 callback=lambda g, stats: send(("generation", robot_steps, stats["best_ever"])),
+                                 checkpoint=save if self.checkpoint else None)
+            ctx.path(f"{prefix[label]}run{r}").mkdir(parents=True, exist_ok=True)
+            np.save(ctx.path(f"{prefix[label]}run{r}/best_params.npy"), np.asarray(result.best_params, np.float64))
+            send(("end",))
+            return result
+
+        bars, fitted = {}, [0]
+
+        def show(i, message):
+            if message[0] == "start":
+                label, r = jobs[i]
+                total, done = message[1:]
+                bars[i] = ctx.progress(total=total, desc=f"{label + ' ' if label else ''}run {r}")
+                bars[i].update(min(done, total or done))
+            elif message[0] == "generation":
+                fitted[0] += message[1]
+                bars[i].update(1)
+                bars[i].set_postfix(best=f"{message[2]:.3f}")
+            else:
+                bars.pop(i).close()
+
         started = time.perf_counter()
-        fitted = [0]
-        report: dict[str, dict[str, Any]] = {}
-        for label, c_node, l_node in variants:
-            where = f"runner.controllers.{label.split('+')[0]}" if self.controllers else "controller"
-            controller = task.make_controller(lambda **fixed: ctx.build("controller", c_node, where=where, **fixed))
-            results = []
-            for r in range(self.runs):
-                learner = ctx.build("learner", l_node, where="learner")
-                key = (label, r)
-                if key in states:
-                    learner.load_state_dict(states[key])
-                total = int(getattr(learner, "generations", 0)) or None
-                done = int(states[key]["generation"]) if key in states else 0
-                bar = ctx.progress(total=total, desc=f"{label + ' ' if label else ''}run {r}")
-                bar.update(min(done, total or done))
-                path = ctx.path(f"checkpoints/{prefix[label]}run{r}.pkl")
-
-                def callback(g, stats, bar=bar, pop=int(getattr(learner, "population", 0))):
-                    fitted[0] += pop * task.trials * task.steps * task.n_robots
-                    bar.update(1)
-                    bar.set_postfix(best=f"{stats['best_ever']:.3f}")
-
-                def save(g, lrn, path=path, r=r):
-                    atomic_write_bytes(path, pickle.dumps({"run": r, "state": lrn.state_dict()}))
-
-                result = learner.fit(task, controller, ctx.rng(f"{prefix[label]}run{r}"), callback=callback,
-                                     checkpoint=save if self.checkpoint else None)
+        workers = min(self.workers or available_cores(), len(jobs))
+        if workers > 1:
+            self.warm_up(ctx, task, controllers.values())
+        try:
+            fits = run_jobs(jobs, fit, workers=workers, on_message=show)
+        finally:
+            for bar in bars.values():
                 bar.close()
-                results.append(result)
-                ctx.path(f"{prefix[label]}run{r}").mkdir(parents=True, exist_ok=True)
-                np.save(ctx.path(f"{prefix[label]}run{r}/best_params.npy"), np.asarray(result.best_params, np.float64))
-            report[label] = self.evaluate_bests(ctx, label, task, test_task, controller, results)
+        report: dict[str, dict[str, Any]] = {}
+        for label, _, _ in variants:
+            results = [result for (job_label, _), result in zip(jobs, fits) if job_label == label]
+            report[label] = self.evaluate_bests(ctx, label, task, test_task, controllers[label], results)
         fit_seconds = time.perf_counter() - started
 
         metrics = self.metrics(report)
@@ -196,8 +242,7 @@ class Evolve(Runner):
             raise ConfigError(f"runner.evaluate: the experiment has {len(variants)} variants; name one with "
                               f"runner.only=[<label>] (labels: {[label for label, _, _ in variants]})")
         label, c_node, _ = variants[0]
-        where = f"runner.controllers.{label.split('+')[0]}" if self.controllers else "controller"
-        controller = task.make_controller(lambda **fixed: ctx.build("controller", c_node, where=where, **fixed))
+        controller = self.controller(ctx, task, label, c_node)
         n = int(controller.n_params)
         params = load_params(self.evaluate, n, "runner.evaluate")
         metrics: dict[str, Any] = {"policies": len(params)}

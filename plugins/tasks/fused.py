@@ -64,6 +64,7 @@ from __future__ import annotations
 
 import concurrent.futures
 import functools
+import os
 
 import numpy as np
 from numba import njit
@@ -512,6 +513,10 @@ _ORDERS_CHECKED: dict[tuple, bool] = {}
 def _drawing_thread() -> concurrent.futures.ThreadPoolExecutor:
     """The one thread that draws episode blocks' random numbers ahead (``_Plan.rewarded_steps``)."""
     return concurrent.futures.ThreadPoolExecutor(max_workers=1, thread_name_prefix="fused-draws")
+
+
+# a forked worker process (``framework.workers``) has no copy of the parent's thread: it starts its own
+os.register_at_fork(after_in_child=_drawing_thread.cache_clear)
 
 
 def _numpy_orders_match(dot_lengths: tuple[int, ...] = (), rbf: tuple[int, int] | None = None) -> bool:

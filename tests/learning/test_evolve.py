@@ -103,26 +103,73 @@ def test_reduced_experiment_end_to_end(tmp_path):
     assert broken.returncode == 2 and "runner.evaluate" in broken.stderr and len(broken.stderr.strip().splitlines()) == 1
 
 
-def test_killed_run_resumed_into_its_folder_ends_as_an_uninterrupted_one(tmp_path):
-    args = [a for a in REDUCED if not a.startswith(("learner.generations", "task.steps"))]
-    args += ["learner.generations=6", "task.steps=200", "runner.test_world=null"]
-    whole = tmp_path / "whole"
-    assert run_cli([*args, f"hydra.run.dir={whole}"], cwd=tmp_path, timeout=120).returncode == 0
-    cut = tmp_path / "cut"
+def children(pid):
+    """The live processes whose parent is ``pid`` (zombies excluded), from /proc."""
+    found = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid and fields[0] != "Z":
+            found.append(int(stat.parent.name))
+    return found
+
+
+def gone(pids, within=10.0):
+    deadline = time.time() + within
+    while time.time() < deadline:
+        if not any(Path(f"/proc/{pid}").exists() and "State:\tZ" not in Path(f"/proc/{pid}/status").read_text()
+                   for pid in pids if Path(f"/proc/{pid}").exists()):
+            return True
+        time.sleep(0.05)
+    return False
+
+
+def start_and_kill(args, out, sig):
+    """The CLI run of ``args`` into ``out``, sent ``sig`` once run 0 has checkpointed; its worker pids and rc."""
     env = {**os.environ, "EMBODIED_NO_PROGRESS": "1"}
-    proc = subprocess.Popen([*EMBODIED, *args, f"hydra.run.dir={cut}"], cwd=tmp_path, env=env,
+    proc = subprocess.Popen([*EMBODIED, *args, f"hydra.run.dir={out}"], cwd=out.parent, env=env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.time() + 60
-    while not (cut / "checkpoints" / "run0.pkl").exists() and proc.poll() is None and time.time() < deadline:
+    while not (out / "checkpoints" / "run0.pkl").exists() and proc.poll() is None and time.time() < deadline:
         time.sleep(0.02)
     killed = proc.poll() is None
-    proc.send_signal(signal.SIGKILL) if killed else None
-    proc.wait()
+    workers = children(proc.pid)
+    proc.send_signal(sig) if killed else None
+    rc = proc.wait()
     assert killed, "the run finished before it could be killed"
+    return workers, rc
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_killed_run_resumed_into_its_folder_ends_as_an_uninterrupted_one(tmp_path, workers):
+    """SIGKILL (no chance to clean up) in the middle of the runs, then the same command again; with two
+    worker processes, the workers die with the run instead of writing on into the folder."""
+    args = [a for a in REDUCED if not a.startswith(("learner.generations", "task.steps"))]
+    args += ["learner.generations=100", "task.steps=200", "runner.test_world=null", f"runner.workers={workers}"]
+    whole = tmp_path / "whole"
+    assert run_cli([*args, "runner.workers=1", f"hydra.run.dir={whole}"], cwd=tmp_path, timeout=120).returncode == 0
+    cut = tmp_path / "cut"
+    pids, _ = start_and_kill(args, cut, signal.SIGKILL)
+    assert len(pids) == (workers if workers > 1 else 0)
+    assert gone(pids), "a worker outlived the killed run"
     assert not (cut / "metrics.json").exists()
     again = run_cli([*args, f"hydra.run.dir={cut}"], cwd=tmp_path, timeout=120)
     assert again.returncode == 0, again.stderr
     assert (cut / "metrics.json").read_bytes() == (whole / "metrics.json").read_bytes()
+
+
+def test_ctrl_c_with_worker_processes_stops_them_and_is_recorded_as_interrupted(tmp_path):
+    import json
+
+    args = [a for a in REDUCED if not a.startswith("learner.generations")] + ["learner.generations=100",
+                                                                              "runner.workers=2"]
+    out = tmp_path / "run"
+    pids, rc = start_and_kill(args, out, signal.SIGINT)
+    assert rc == 130 and len(pids) == 2 and gone(pids)
+    assert json.loads((out / "status.json").read_text())["status"] == "INTERRUPTED"
+    assert not (out / "metrics.json").exists()
 
 
 def test_a_corrupt_checkpoint_is_one_line_and_exit_2(tmp_path):
