@@ -143,7 +143,8 @@ class CollectiveHoming(EpisodeTask):
         dist = np.maximum(gaps - 2 * world.robot_radius, 0.0) if self.measure == "surfaces" else gaps
         follow = 1.0 - np.minimum(dist / self.follow_distance, 1.0)
         alive = episode["alive"]
-        episode["distance"] += np.where(alive, gaps.mean(axis=1), 0.0)
+        if self.followers:   # a lone leader (robots: 1) has no distance to report
+            episode["distance"] += np.where(alive, gaps.mean(axis=1), 0.0)
         episode["counted"] += alive
         alive &= ~step.crashed.any(axis=1)
         return leader_term * follow.prod(axis=1)
