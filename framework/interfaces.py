@@ -360,11 +360,14 @@ class Task(ABC):
 
 @dataclass
 class LearnResult:
-    """What a Learner found: the best parameter vector, its fitness, and per-generation statistics."""
+    """What a Learner found: the best parameter vector, its fitness, and per-generation statistics;
+    a population-based learner adds its last evaluated population and that population's fitness."""
 
     best_params: np.ndarray
     best_fitness: float
     history: list[dict[str, float]] = field(default_factory=list)
+    final_population: np.ndarray | None = None
+    final_fitness: np.ndarray | None = None
 
 
 class Learner(ABC):

@@ -13,6 +13,9 @@ defaults:
 name: collective_homing
 robot:
   light_bulb: [0]           # the team leader carries the bulb
+  # The network's +-1 maps to the Khepera's full +-127 units (~1 m/s, 3.3 cm per 32 ms step). Halving it
+  # (max_wheel_speed=64) cut crashes (followers ramming the leader) from ~17 % to 2-6 % of trials, but the
+  # evolved leader then crept (12 cm/s) and found home in only 62-78 % of trials, so the full range stays.
 task:
   # "The starting position of robots was randomly chosen": every robot uniform in the arena (the literal
   # reading; both followers then start within the light's 20 cm in ~4 % of trials). task.group_start=0.2
@@ -26,8 +29,18 @@ controller:
 learner:
   generations: 500          # "The evolutionary algorithm was stopped after the 500th generation"
   population: 50            # not in the thesis (as experiments 3 and 5)
+  # Not in the thesis. Every individual meets fresh noise each generation, so an elite stays only while it
+  # keeps scoring in the top E; with 5 (not the GA's default 2) robust teams survive: the final population's
+  # 8 best, re-evaluated on 20 fresh trial sets, averaged ~2450 (elites 2: ~1690), one 500-generation run each.
+  elites: 5
 runner:
   runs: 1                   # the thesis shows "a typical EA run"
+  # Each individual meets fresh noise every generation, so the best-ever is the luckiest single evaluation
+  # (re-evaluated on 20 fresh trial sets its leader homed in all ten trials of 45-50 % of them; the final
+  # population's fittest, reselected on 5 sets, in 80-85 %). Not in the thesis, which shows training scores.
+  reselect: {candidates: 8, trial_sets: 5}
+  # "able to find the target area in all ten trials": judged on 20 fresh sets of ten trials, not on one draw
+  success_sets: 20
   reference:
     source: 1.5 and Fig. 1.13
     note: >-

@@ -11,7 +11,9 @@ All randomness comes from ``fit``'s ``rng`` (or, when that is None, the one inje
 construction); the generator's state is part of the learner's state, so ``load_state_dict`` + ``fit``
 continues bit for bit as an uninterrupted fit would. ``state_dict()`` holds ``generation``
 (populations evaluated), ``best_params``, ``best_fitness``, ``history``, ``rng`` (the bit generator's
-state dict) and the subclass' own keys (``extra_state``), all data a pickle can hold.
+state dict), ``last_population`` and ``last_fitness`` (the last generation evaluated: the result's
+``final_population`` and ``final_fitness``) and the subclass' own keys (``extra_state``), all data a
+pickle can hold.
 """
 
 from __future__ import annotations
@@ -49,6 +51,7 @@ class GenerationalLearner(Learner):
     population: int
     generations: int
     array_keys: tuple[str, ...] = ()   # the subclass' state keys holding arrays (restored as float arrays)
+    last_keys = ("last_population", "last_fitness")   # absent from checkpoints written before they were kept
 
     def __init__(self, rng: np.random.Generator | None, checkpoint: Callable[[int, Any], None] | None):
         self.rng, self.checkpoint = rng, checkpoint
@@ -72,7 +75,7 @@ class GenerationalLearner(Learner):
     # ---------------------------------------------------------------------------------- the loop
     def _fresh_state(self) -> dict[str, Any]:
         return {"generation": 0, "best_params": None, "best_fitness": -math.inf, "history": [], "rng": None,
-                **self.extra_state()}
+                **dict.fromkeys(self.last_keys), **self.extra_state()}
 
     def fit(self, task: Task, controller: Controller, rng: np.random.Generator | None = None,
             callback: Callable[[int, dict[str, float]], None] | None = None,
@@ -100,6 +103,7 @@ class GenerationalLearner(Learner):
                 raise ComponentError(f"task {type(task).__name__}: evaluate must return a finite "
                                      f"float[{self.population}], got {got}")
             self.learn(population, fitness, rng)
+            s["last_population"], s["last_fitness"] = population.copy(), fitness.copy()
             i = int(np.argmax(fitness))
             if fitness[i] > s["best_fitness"]:
                 s["best_params"], s["best_fitness"] = population[i].copy(), float(fitness[i])
@@ -115,19 +119,20 @@ class GenerationalLearner(Learner):
         if s["best_params"] is None:
             raise ValueError(f"learner '{self.name}': nothing evaluated (the state is already at its last "
                              "generation but holds no best)")
+        last = [None if s[key] is None else s[key].copy() for key in self.last_keys]
         return LearnResult(best_params=s["best_params"].copy(), best_fitness=s["best_fitness"],
-                           history=copy.deepcopy(s["history"]))
+                           history=copy.deepcopy(s["history"]), final_population=last[0], final_fitness=last[1])
 
     # ---------------------------------------------------------------------------------- checkpoints
     def state_dict(self) -> dict[str, Any]:
         return copy.deepcopy(self.state)
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        missing = set(self._fresh_state()) - set(state)
+        missing = set(self._fresh_state()) - set(state) - set(self.last_keys)
         if missing:
             raise ValueError(f"learner '{self.name}': state lacks {sorted(missing)}")
-        state = copy.deepcopy(dict(state))
-        for key in ("best_params", *self.array_keys):
+        state = {**dict.fromkeys(self.last_keys), **copy.deepcopy(dict(state))}
+        for key in ("best_params", *self.last_keys, *self.array_keys):
             if state[key] is not None:
                 state[key] = np.asarray(state[key], dtype=float)
         state["generation"], state["best_fitness"] = int(state["generation"]), float(state["best_fitness"])

@@ -26,11 +26,15 @@ Results: ``[<v>/]run<r>/best_params.npy`` (replay with ``simulate``: see table.m
 ``figures/test_run.png``), ``table.md`` (the thesis' numbers from ``reference`` beside ours, with a
 sentence on agreement), metrics (deterministic) and ``timings.json`` (wall clock). The best
 controller of every run is re-evaluated in the training world (``runs_successful``: the task's
-``success``), in ``test_world`` if given, and under the task's ``evaluations`` (e.g. the light-off test).
+``success``; with ``success_sets`` > 1 also ``success_rate``, the fraction of that many fresh trial sets
+it succeeds in), in ``test_world`` if given, and under the task's ``evaluations`` (e.g. the light-off
+test). With ``reselect``, a run's best is first chosen again, of its best-ever and its final
+population's fittest, by the mean over fresh trial sets (``reselected`` in the metrics).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import pickle
 import time
 from dataclasses import dataclass
@@ -61,6 +65,9 @@ class EvolveConfig:
     checkpoint: bool = True                 # checkpoints/run<r>.pkl after every generation; resume from them
     workers: Optional[int] = None           # processes fitting runs side by side (same numbers for any count);
                                             # null: one per CPU core this process may use, at most one per run
+    reselect: Optional[Any] = None          # {candidates: K, trial_sets: S}: a run's best is, of its best-ever and
+                                            # its final population's K fittest, the highest mean over S fresh sets
+    success_sets: int = 1                   # trial sets the bests' success is judged on (success_rate)
     figure: bool = True                     # figures/*.png
 
 
@@ -84,12 +91,21 @@ class Evolve(Runner):
     """Independent learner runs on a task per variant, checkpointed per generation; reports."""
 
     def __init__(self, *, runs, controllers, learners, only, test_world, reference, evaluate, checkpoint, workers,
-                 figure):
+                 reselect, success_sets, figure):
         if int(runs) < 1:
             raise ConfigError(f"runner.runs must be >= 1, got {runs}")
         if workers is not None and int(workers) < 1:
             raise ConfigError(f"runner.workers must be >= 1 or null (one per core), got {workers}")
         self.workers = None if workers is None else int(workers)
+        self.reselect = _plain(reselect)
+        if self.reselect is not None:
+            if not isinstance(self.reselect, dict) or set(self.reselect) != {"candidates", "trial_sets"} \
+                    or min(int(v) for v in self.reselect.values()) < 1:
+                raise ConfigError(f"runner.reselect: {{candidates: K >= 1, trial_sets: S >= 1}} or null, got {reselect!r}")
+            self.reselect = {k: int(v) for k, v in self.reselect.items()}
+        if int(success_sets) < 1:
+            raise ConfigError(f"runner.success_sets must be >= 1, got {success_sets}")
+        self.success_sets = int(success_sets)
         self.runs, self.test_world = int(runs), _plain(test_world)
         self.controllers, self.learners = _plain(controllers), _plain(learners)
         for field, value in (("controllers", self.controllers), ("learners", self.learners)):
@@ -134,6 +150,24 @@ class Evolve(Runner):
         for controller in controllers:
             controller.load(rng.uniform(-1.0, 1.0, (1, int(controller.n_params))))
             task.evaluate(controller, rng)
+
+    def reselect_best(self, task, controller, result, rng):
+        """``(result with the reselected best_params, what was compared)``: the best-ever and the final
+        population's ``candidates`` fittest (duplicates dropped), each scored by its mean over
+        ``trial_sets`` fresh evaluations of ``rng``; the highest mean wins. Fresh noise every generation
+        makes the best-ever the luckiest single evaluation, not the most robust controller."""
+        pool = [np.asarray(result.best_params, float)]
+        if result.final_population is not None:
+            fittest = np.argsort(-np.asarray(result.final_fitness), kind="stable")[: self.reselect["candidates"]]
+            pool += list(np.asarray(result.final_population, float)[fittest])
+        pool = np.stack(pool)
+        pool = pool[np.sort(np.unique(pool, axis=0, return_index=True)[1])]
+        controller.load(pool)
+        means = np.mean([task.evaluate(controller, rng) for _ in range(self.reselect["trial_sets"])], axis=0)
+        chosen = int(np.argmax(means))
+        return (dataclasses.replace(result, best_params=pool[chosen].copy()),
+                {"candidates": len(pool), "chosen": chosen, "chosen_mean": float(means[chosen]),
+                 "best_ever_mean": float(means[0])})
 
     @staticmethod
     def load_checkpoint(path):
@@ -186,10 +220,14 @@ class Evolve(Runner):
             result = learner.fit(task, controllers[label], ctx.rng(f"{prefix[label]}run{r}"),
                                  callback=lambda g, stats: send(("generation", robot_steps, stats["best_ever"])),
                                  checkpoint=save if self.checkpoint else None)
+            reselection = None
+            if self.reselect is not None:
+                result, reselection = self.reselect_best(task, controllers[label], result,
+                                                         ctx.rng(f"{prefix[label]}run{r}/reselect"))
             ctx.path(f"{prefix[label]}run{r}").mkdir(parents=True, exist_ok=True)
             np.save(ctx.path(f"{prefix[label]}run{r}/best_params.npy"), np.asarray(result.best_params, np.float64))
             send(("end",))
-            return result
+            return result, reselection
 
         bars, fitted = {}, [0]
 
@@ -217,8 +255,11 @@ class Evolve(Runner):
                 bar.close()
         report: dict[str, dict[str, Any]] = {}
         for label, _, _ in variants:
-            results = [result for (job_label, _), result in zip(jobs, fits) if job_label == label]
-            report[label] = self.evaluate_bests(ctx, label, task, test_task, controllers[label], results)
+            fitted_here = [fit for (job_label, _), fit in zip(jobs, fits) if job_label == label]
+            report[label] = self.evaluate_bests(ctx, label, task, test_task, controllers[label],
+                                                [result for result, _ in fitted_here])
+            if self.reselect is not None:
+                report[label]["reselection"] = [reselection for _, reselection in fitted_here]
         fit_seconds = time.perf_counter() - started
 
         metrics = self.metrics(report)
@@ -227,7 +268,7 @@ class Evolve(Runner):
             "robot_steps_per_s": fitted[0] / max(fit_seconds, 1e-9),
             "note": "resumed runs count only the generations fitted in this process; seconds include re-evaluation",
         })
-        write_table(ctx, metrics, report, self.reference, task)
+        write_table(ctx, metrics, report, self.reference, task, self.success_sets)
         if self.figure:
             figures(ctx, report, task, test_task, robot)
         return metrics
@@ -277,6 +318,12 @@ class Evolve(Runner):
             controller.load(best)
             entry["test"] = test_task.diagnostics(controller, ctx.rng(f"{key}evaluate.test"), episode=0)
             entry["test_success"] = test_task.success(entry["test"])
+        if self.success_sets > 1:
+            successes = [entry["success"]]
+            for s in range(1, self.success_sets):
+                controller.load(best)
+                successes.append(task.success(task.run(controller, ctx.rng(f"{key}evaluate.train{s}"))))
+            entry["success_rate"] = np.mean(successes, axis=0)
         entry["rules"] = self.rules(task, controller, train)
         entry["evaluations"] = {}
         for name, overrides in task.evaluations.items():
@@ -326,6 +373,12 @@ class Evolve(Runner):
             "train_fitness": train["fitness"].tolist(),
             "train_crash_steps": train["crash_steps"].tolist(),
         }
+        if "success_rate" in entry:
+            out["success_rate"] = entry["success_rate"].tolist()
+            out["success_rate_mean"] = float(entry["success_rate"].mean())
+        if "reselection" in entry:
+            out["reselected"] = {k: [sel[k] for sel in entry["reselection"]]
+                                 for k in ("candidates", "chosen", "chosen_mean", "best_ever_mean")}
         for key in ("zones", "distance_to_leader", "steps_near_cylinder"):
             if key in train:
                 out[f"train_{key}"] = train[key].tolist()

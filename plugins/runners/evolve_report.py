@@ -54,7 +54,12 @@ def agreement(metrics_by_label: dict[str, dict[str, Any]], reference: dict[str, 
     return " ".join(sentences)
 
 
-def write_table(ctx, metrics: dict[str, Any], report: dict[str, dict[str, Any]], reference: dict[str, Any], task) -> None:
+def _listed(values) -> str:
+    return ", ".join(f"{v:.4g}" for v in values)
+
+
+def write_table(ctx, metrics: dict[str, Any], report: dict[str, dict[str, Any]], reference: dict[str, Any], task,
+                success_sets: int = 1) -> None:
     by_label = {"": metrics} if list(report) == [""] else metrics["variants"]
     source = reference.get("source", "the thesis")
     runs = metrics["runs"]
@@ -81,6 +86,19 @@ def write_table(ctx, metrics: dict[str, Any], report: dict[str, dict[str, Any]],
     rule = " ".join((type(task).success.__doc__ or "").split())
     lines += ["", "Success: the task's own test on each run's best controller, re-evaluated on fresh noise"
               + (f" ({rule})" if rule else ".")]
+    for label, m in by_label.items():
+        name = f"{label}: " if label else ""
+        if "reselected" in m:
+            sel = m["reselected"]
+            lines += ["", f"{name}each run's best controller is reselected after its last generation: of the best-ever "
+                      f"and the final population's fittest ({', '.join(map(str, sel['candidates']))} candidates), the "
+                      f"highest mean fitness over fresh trial sets, {_listed(sel['chosen_mean'])} against the "
+                      f"best-ever's {_listed(sel['best_ever_mean'])} (run by run). \"best fitness\" below is the "
+                      "training best-ever; \"re-evaluated\" scores the reselected controller."]
+        if "success_rate" in m:
+            lines += ["", f"{name}over {success_sets} fresh trial sets the best controllers succeeded in "
+                      f"{100 * m['success_rate_mean']:.0f} % of them (run by run: "
+                      f"{', '.join(f'{100 * x:.0f} %' for x in m['success_rate'])})."]
     evaluations = [k[: -len("_means")] for k in next(iter(by_label.values())) if k.endswith("_means")]
     if len(evaluations) > 1:
         keys = sorted({k for m in by_label.values() for e in evaluations for k in m[f"{e}_means"]})

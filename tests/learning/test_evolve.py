@@ -206,3 +206,58 @@ def test_the_evolved_e_puck_visits_every_zone_from_both_ends():
         check = task.run(controller, np.random.default_rng(100 + seed))
         assert (check["zones"] == 3).all() and check["fitness"][0] >= 6, (seed, check["zones"], check["fitness"])
         assert result.history[-1]["mean"] >= result.history[0]["mean"] + 3, (seed, result.history[0], result.history[-1])
+
+
+# --------------------------------------------------------------------------------- reselecting bests
+class NoisyValue:
+    """A task whose policy b scores its first parameter plus N(0, 0.01) noise: its true value is known."""
+
+    def evaluate(self, controller, rng):
+        return controller.params[:, 0] + rng.normal(0.0, 0.01, len(controller.params))
+
+
+class Rows:
+    def load(self, params):
+        self.params = np.asarray(params, float)
+
+
+def test_reselection_picks_the_candidate_with_the_best_mean_over_fresh_trial_sets():
+    from framework.interfaces import LearnResult
+    from plugins.runners.evolve import Evolve
+
+    runner = Evolve(runs=1, controllers=None, learners=None, only=None, test_world=None, reference=None, evaluate=None,
+                    checkpoint=False, workers=1, reselect={"candidates": 2, "trial_sets": 3}, success_sets=1,
+                    figure=False)
+    # the best-ever scored 9 once (lucky) but is worth 0; the final population's two fittest by their
+    # last (noisy) fitness are worth 1 and 3, and the one worth 5 had an unlucky last evaluation
+    final = np.array([[1.0, 0.0], [5.0, 0.0], [3.0, 0.0], [0.0, 0.0]])
+    result = LearnResult(best_params=np.array([0.0, 0.0]), best_fitness=9.0, history=[],
+                         final_population=final, final_fitness=np.array([4.0, -1.0, 2.0, 8.0]))
+    chosen, info = runner.reselect_best(NoisyValue(), Rows(), result, np.random.default_rng(0))
+    # the fittest two by last fitness are rows 3 (a copy of the best-ever: dropped) and 0
+    assert info["candidates"] == 2 and chosen.best_params.tolist() == [1.0, 0.0]
+    assert info["chosen_mean"] == pytest.approx(1.0, abs=0.05) and info["best_ever_mean"] == pytest.approx(0.0, abs=0.05)
+    assert chosen.best_fitness == 9.0 and result.best_params.tolist() == [0.0, 0.0]   # the training record is kept
+    runner.reselect["candidates"] = 3
+    chosen, info = runner.reselect_best(NoisyValue(), Rows(), result, np.random.default_rng(0))
+    assert info["candidates"] == 3 and chosen.best_params.tolist() == [3.0, 0.0] and info["chosen"] == 2
+
+
+def test_collective_homing_reselects_and_judges_success_over_several_trial_sets(tmp_path):
+    import json
+
+    out = tmp_path / "run"
+    args = ["experiment=collective_homing", "learner.generations=2", "learner.population=6", "task.steps=40",
+            "task.trials=3", "runner.figure=false", "runner.success_sets=3", f"hydra.run.dir={out}"]
+    done = run_cli(args, cwd=tmp_path, timeout=120)
+    assert done.returncode == 0, done.stderr
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert len(metrics["success_rate"]) == 1 and metrics["success_rate"][0] in (0, 1 / 3, 2 / 3, 1)
+    reselected = metrics["reselected"]
+    assert 1 <= reselected["candidates"][0] <= 9 and 0 <= reselected["chosen"][0] < reselected["candidates"][0]
+    assert reselected["chosen_mean"][0] >= reselected["best_ever_mean"][0]
+    table = (out / "table.md").read_text()
+    assert "reselected" in table and "over 3 fresh trial sets" in table
+    bad = run_cli([*args[:-1], "runner.reselect={candidates: 0, trial_sets: 5}", f"hydra.run.dir={tmp_path}/bad"],
+                  cwd=tmp_path)
+    assert bad.returncode == 2 and "runner.reselect" in bad.stderr

@@ -274,6 +274,15 @@ def test_resume_from_state_dict_is_bit_identical():
     assert calls == [3, 4, 5]
     assert np.array_equal(result.best_params, straight.best_params)
     assert result.best_fitness == straight.best_fitness and result.history == straight.history
+    # the last generation evaluated (what the evolve runner reselects from) is restored as well
+    assert straight.final_population.shape == (9, 3) and straight.final_fitness.shape == (9,)
+    assert np.array_equal(result.final_population, straight.final_population)
+    assert np.array_equal(result.final_fitness, straight.final_fitness)
+    assert straight.final_fitness.max() == straight.history[-1]["best"]
+    finished = make(6)
+    finished.load_state_dict({k: v for k, v in pickle.loads(pickle.dumps(resumed.state_dict())).items()
+                              if k not in ("last_population", "last_fitness")})   # a checkpoint from before they were kept
+    assert finished.fit(task, ConstantController(), rng(0)).final_population is None
 
     # From an earlier checkpoint (after generation 1) too.
     again = make(6)
