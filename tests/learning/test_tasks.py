@@ -145,7 +145,8 @@ def test_exploration_comparison_writes_table_1_4(tmp_path):
 
 
 def test_collective_and_wall_cylinder_experiments_run_with_their_evaluations(tmp_path):
-    done = run_cli(["experiment=collective_homing", *TINY, "task.trials=2", f"hydra.run.dir={tmp_path}/c"], tmp_path)
+    done = run_cli(["experiment=collective_homing", *TINY, "task.trials=2", "learner.elites=2",   # TINY's population is 4
+                    f"hydra.run.dir={tmp_path}/c"], tmp_path)
     assert done.returncode == 0, done.stderr
     metrics = json.loads((tmp_path / "c" / "metrics.json").read_text())
     assert {"train_means", "light_off_means"} <= set(metrics)
