@@ -36,9 +36,10 @@ learner:
 runner:
   runs: 1                   # the thesis shows "a typical EA run"
   # Each individual meets fresh noise every generation, so the best-ever is the luckiest single evaluation
-  # (re-evaluated on 20 fresh trial sets its leader homed in all ten trials of 45-50 % of them; the final
-  # population's fittest, reselected on 5 sets, in 80-85 %). Not in the thesis, which shows training scores.
-  reselect: {candidates: 8, trial_sets: 5}
+  # (its leader homed in all ten trials of 35-45 % of 20 fresh trial sets). The final population's 8
+  # fittest are compared with it on 20 fresh sets by how often they succeed (by mean fitness, the
+  # luckiest of them won again: its leader misses home in 8 % of trials). Not in the thesis.
+  reselect: {candidates: 8, trial_sets: 20, by: success}
   # "able to find the target area in all ten trials": judged on 20 fresh sets of ten trials, not on one draw
   success_sets: 20
   reference:

@@ -65,8 +65,9 @@ class EvolveConfig:
     checkpoint: bool = True                 # checkpoints/run<r>.pkl after every generation; resume from them
     workers: Optional[int] = None           # processes fitting runs side by side (same numbers for any count);
                                             # null: one per CPU core this process may use, at most one per run
-    reselect: Optional[Any] = None          # {candidates: K, trial_sets: S}: a run's best is, of its best-ever and
-                                            # its final population's K fittest, the highest mean over S fresh sets
+    reselect: Optional[Any] = None          # {candidates: K, trial_sets: S, by: fitness|success}: a run's best is, of
+                                            # its best-ever and its final population's K fittest, the one with the
+                                            # highest mean fitness (or success rate, ties by fitness) over S fresh sets
     success_sets: int = 1                   # trial sets the bests' success is judged on (success_rate)
     figure: bool = True                     # figures/*.png
 
@@ -99,10 +100,13 @@ class Evolve(Runner):
         self.workers = None if workers is None else int(workers)
         self.reselect = _plain(reselect)
         if self.reselect is not None:
-            if not isinstance(self.reselect, dict) or set(self.reselect) != {"candidates", "trial_sets"} \
-                    or min(int(v) for v in self.reselect.values()) < 1:
-                raise ConfigError(f"runner.reselect: {{candidates: K >= 1, trial_sets: S >= 1}} or null, got {reselect!r}")
-            self.reselect = {k: int(v) for k, v in self.reselect.items()}
+            given = self.reselect if isinstance(self.reselect, dict) else {}
+            sizes = [given.get(k) for k in ("candidates", "trial_sets")]
+            if set(given) - {"candidates", "trial_sets", "by"} or not all(isinstance(n, int) and n >= 1 for n in sizes) \
+                    or given.get("by", "fitness") not in ("fitness", "success"):
+                raise ConfigError("runner.reselect: {candidates: K >= 1, trial_sets: S >= 1, by: fitness or success} "
+                                  f"or null, got {reselect!r}")
+            self.reselect = {"candidates": sizes[0], "trial_sets": sizes[1], "by": given.get("by", "fitness")}
         if int(success_sets) < 1:
             raise ConfigError(f"runner.success_sets must be >= 1, got {success_sets}")
         self.success_sets = int(success_sets)
@@ -153,9 +157,10 @@ class Evolve(Runner):
 
     def reselect_best(self, task, controller, result, rng):
         """``(result with the reselected best_params, what was compared)``: the best-ever and the final
-        population's ``candidates`` fittest (duplicates dropped), each scored by its mean over
-        ``trial_sets`` fresh evaluations of ``rng``; the highest mean wins. Fresh noise every generation
-        makes the best-ever the luckiest single evaluation, not the most robust controller."""
+        population's ``candidates`` fittest (duplicates dropped), each scored over ``trial_sets`` fresh
+        evaluations of ``rng`` by its mean fitness, or (``by: success``) by the fraction of them in which
+        the task's ``success`` holds, ties broken by mean fitness. Fresh noise every generation makes the
+        best-ever the luckiest single evaluation, not the most robust controller."""
         pool = [np.asarray(result.best_params, float)]
         if result.final_population is not None:
             fittest = np.argsort(-np.asarray(result.final_fitness), kind="stable")[: self.reselect["candidates"]]
@@ -163,11 +168,20 @@ class Evolve(Runner):
         pool = np.stack(pool)
         pool = pool[np.sort(np.unique(pool, axis=0, return_index=True)[1])]
         controller.load(pool)
-        means = np.mean([task.evaluate(controller, rng) for _ in range(self.reselect["trial_sets"])], axis=0)
-        chosen = int(np.argmax(means))
-        return (dataclasses.replace(result, best_params=pool[chosen].copy()),
-                {"candidates": len(pool), "chosen": chosen, "chosen_mean": float(means[chosen]),
-                 "best_ever_mean": float(means[0])})
+        sets = range(self.reselect["trial_sets"])
+        if self.reselect["by"] == "success":
+            runs = [task.run(controller, rng) for _ in sets]
+            means = np.mean([run["fitness"] for run in runs], axis=0)
+            rates = np.mean([task.success(run) for run in runs], axis=0)
+            chosen = int(np.lexsort((-means, -rates))[0])
+        else:
+            means = np.mean([task.evaluate(controller, rng) for _ in sets], axis=0)
+            rates, chosen = None, int(np.argmax(means))
+        shown = {"candidates": len(pool), "chosen": chosen, "chosen_mean": float(means[chosen]),
+                 "best_ever_mean": float(means[0])}
+        if rates is not None:
+            shown.update(chosen_success=float(rates[chosen]), best_ever_success=float(rates[0]))
+        return dataclasses.replace(result, best_params=pool[chosen].copy()), shown
 
     @staticmethod
     def load_checkpoint(path):
@@ -377,8 +391,7 @@ class Evolve(Runner):
             out["success_rate"] = entry["success_rate"].tolist()
             out["success_rate_mean"] = float(entry["success_rate"].mean())
         if "reselection" in entry:
-            out["reselected"] = {k: [sel[k] for sel in entry["reselection"]]
-                                 for k in ("candidates", "chosen", "chosen_mean", "best_ever_mean")}
+            out["reselected"] = {k: [sel[k] for sel in entry["reselection"]] for k in entry["reselection"][0]}
         for key in ("zones", "distance_to_leader", "steps_near_cylinder"):
             if key in train:
                 out[f"train_{key}"] = train[key].tolist()

@@ -90,9 +90,12 @@ def write_table(ctx, metrics: dict[str, Any], report: dict[str, dict[str, Any]],
         name = f"{label}: " if label else ""
         if "reselected" in m:
             sel = m["reselected"]
+            by = (f"the highest success rate ({_listed(sel['chosen_success'])} against the best-ever's "
+                  f"{_listed(sel['best_ever_success'])}), then mean fitness, " if "chosen_success" in sel
+                  else "the highest mean fitness ")
             lines += ["", f"{name}each run's best controller is reselected after its last generation: of the best-ever "
-                      f"and the final population's fittest ({', '.join(map(str, sel['candidates']))} candidates), the "
-                      f"highest mean fitness over fresh trial sets, {_listed(sel['chosen_mean'])} against the "
+                      f"and the final population's fittest ({', '.join(map(str, sel['candidates']))} candidates), "
+                      f"{by}over fresh trial sets; mean fitness {_listed(sel['chosen_mean'])} against the "
                       f"best-ever's {_listed(sel['best_ever_mean'])} (run by run). \"best fitness\" below is the "
                       "training best-ever; \"re-evaluated\" scores the reselected controller."]
         if "success_rate" in m:

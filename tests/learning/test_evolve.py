@@ -210,10 +210,18 @@ def test_the_evolved_e_puck_visits_every_zone_from_both_ends():
 
 # --------------------------------------------------------------------------------- reselecting bests
 class NoisyValue:
-    """A task whose policy b scores its first parameter plus N(0, 0.01) noise: its true value is known."""
+    """A task whose policy b scores its first parameter plus N(0, 0.01) noise: its true value is known;
+    it succeeds where its second parameter is positive."""
 
     def evaluate(self, controller, rng):
-        return controller.params[:, 0] + rng.normal(0.0, 0.01, len(controller.params))
+        return self.run(controller, rng)["fitness"]
+
+    def run(self, controller, rng):
+        return {"fitness": controller.params[:, 0] + rng.normal(0.0, 0.01, len(controller.params)),
+                "safe": controller.params[:, 1] > 0}
+
+    def success(self, result):
+        return result["safe"]
 
 
 class Rows:
@@ -241,6 +249,12 @@ def test_reselection_picks_the_candidate_with_the_best_mean_over_fresh_trial_set
     runner.reselect["candidates"] = 3
     chosen, info = runner.reselect_best(NoisyValue(), Rows(), result, np.random.default_rng(0))
     assert info["candidates"] == 3 and chosen.best_params.tolist() == [3.0, 0.0] and info["chosen"] == 2
+    # by success: of the candidates that succeed (second parameter > 0), the fittest
+    final[:, 1] = [1.0, 0.0, 1.0, 0.0]
+    runner.reselect.update(candidates=4, by="success")
+    chosen, info = runner.reselect_best(NoisyValue(), Rows(), result, np.random.default_rng(0))
+    assert chosen.best_params.tolist() == [3.0, 1.0] and info["chosen_success"] == 1.0
+    assert info["best_ever_success"] == 0.0 and info["chosen_mean"] == pytest.approx(3.0, abs=0.05)
 
 
 def test_collective_homing_reselects_and_judges_success_over_several_trial_sets(tmp_path):
@@ -255,7 +269,7 @@ def test_collective_homing_reselects_and_judges_success_over_several_trial_sets(
     assert len(metrics["success_rate"]) == 1 and metrics["success_rate"][0] in (0, 1 / 3, 2 / 3, 1)
     reselected = metrics["reselected"]
     assert 1 <= reselected["candidates"][0] <= 9 and 0 <= reselected["chosen"][0] < reselected["candidates"][0]
-    assert reselected["chosen_mean"][0] >= reselected["best_ever_mean"][0]
+    assert reselected["chosen_success"][0] >= reselected["best_ever_success"][0]   # the experiment reselects by success
     table = (out / "table.md").read_text()
     assert "reselected" in table and "over 3 fresh trial sets" in table
     bad = run_cli([*args[:-1], "runner.reselect={candidates: 0, trial_sets: 5}", f"hydra.run.dir={tmp_path}/bad"],
