@@ -54,6 +54,11 @@ def agreement(metrics_by_label: dict[str, dict[str, Any]], reference: dict[str, 
     return " ".join(sentences)
 
 
+def _sentence(label: str, text: str) -> str:
+    """``text`` about variant ``label``: after the label, or capitalised where there is none."""
+    return f"{label}: {text}" if label else text[0].upper() + text[1:]
+
+
 def _listed(values) -> str:
     return ", ".join(f"{v:.4g}" for v in values)
 
@@ -87,21 +92,21 @@ def write_table(ctx, metrics: dict[str, Any], report: dict[str, dict[str, Any]],
     lines += ["", "Success: the task's own test on each run's best controller, re-evaluated on fresh noise"
               + (f" ({rule})" if rule else ".")]
     for label, m in by_label.items():
-        name = f"{label}: " if label else ""
         if "reselected" in m:
             sel = m["reselected"]
             by = (f"the highest success rate ({_listed(sel['chosen_success'])} against the best-ever's "
                   f"{_listed(sel['best_ever_success'])}), then mean fitness, " if "chosen_success" in sel
                   else "the highest mean fitness ")
-            lines += ["", f"{name}each run's best controller is reselected after its last generation: of the best-ever "
-                      f"and the final population's fittest ({', '.join(map(str, sel['candidates']))} candidates), "
-                      f"{by}over fresh trial sets; mean fitness {_listed(sel['chosen_mean'])} against the "
-                      f"best-ever's {_listed(sel['best_ever_mean'])} (run by run). \"best fitness\" below is the "
-                      "training best-ever; \"re-evaluated\" scores the reselected controller."]
+            text = (f"each run's best controller is reselected after its last generation: of the best-ever and the "
+                    f"final population's fittest ({', '.join(map(str, sel['candidates']))} candidates), {by}over "
+                    f"fresh trial sets; mean fitness {_listed(sel['chosen_mean'])} against the best-ever's "
+                    f"{_listed(sel['best_ever_mean'])} (run by run). \"best fitness\" below is the training "
+                    "best-ever; \"re-evaluated\" scores the reselected controller.")
+            lines += ["", _sentence(label, text)]
         if "success_rate" in m:
-            lines += ["", f"{name}over {success_sets} fresh trial sets the best controllers succeeded in "
-                      f"{100 * m['success_rate_mean']:.0f} % of them (run by run: "
-                      f"{', '.join(f'{100 * x:.0f} %' for x in m['success_rate'])})."]
+            rates = ", ".join(f"{100 * x:.0f} %" for x in m["success_rate"])
+            lines += ["", _sentence(label, f"over {success_sets} fresh trial sets the best controllers succeeded in "
+                                           f"{100 * m['success_rate_mean']:.0f} % of them (run by run: {rates}).")]
     evaluations = [k[: -len("_means")] for k in next(iter(by_label.values())) if k.endswith("_means")]
     if len(evaluations) > 1:
         keys = sorted({k for m in by_label.values() for e in evaluations for k in m[f"{e}_means"]})

@@ -271,7 +271,7 @@ def test_collective_homing_reselects_and_judges_success_over_several_trial_sets(
     assert 1 <= reselected["candidates"][0] <= 9 and 0 <= reselected["chosen"][0] < reselected["candidates"][0]
     assert reselected["chosen_success"][0] >= reselected["best_ever_success"][0]   # the experiment reselects by success
     table = (out / "table.md").read_text()
-    assert "reselected" in table and "over 3 fresh trial sets" in table
+    assert "Each run's best controller is reselected" in table and "Over 3 fresh trial sets" in table
     bad = run_cli([*args[:-1], "runner.reselect={candidates: 0, trial_sets: 5}", f"hydra.run.dir={tmp_path}/bad"],
                   cwd=tmp_path)
     assert bad.returncode == 2 and "runner.reselect" in bad.stderr
