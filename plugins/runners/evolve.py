@@ -29,7 +29,8 @@ controller of every run is re-evaluated in the training world (``runs_successful
 ``success``; with ``success_sets`` > 1 also ``success_rate``, the fraction of that many fresh trial sets
 it succeeds in), in ``test_world`` if given, and under the task's ``evaluations`` (e.g. the light-off
 test). With ``reselect``, a run's best is first chosen again, of its best-ever and its final
-population's fittest, by the mean over fresh trial sets (``reselected`` in the metrics).
+population's fittest, by mean fitness or success rate over fresh trial sets (``reselected`` in the
+metrics).
 """
 
 from __future__ import annotations
