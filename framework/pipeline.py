@@ -126,9 +126,52 @@ def objective_value(cfg: DictConfig, metrics: Mapping[str, Any]) -> float | None
     return float(value)
 
 
+def hold_folder(out_dir: Path) -> Path:
+    """Claim ``out_dir`` for this process with ``.lock`` (created atomically, holding host and pid), or
+    a ``UserError`` while a live process holds it: two runs given the same ``hydra.run.dir`` never
+    write into it at once. A lock left by a process that died (SIGKILL) is taken over."""
+    lock = out_dir / ".lock"
+    out_dir.mkdir(parents=True, exist_ok=True)
+    for _ in range(3):
+        try:
+            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+        except FileExistsError:
+            host, _, pid = lock.read_text().partition(" ") if lock.exists() else ("", "", "")
+            if _alive(host, pid):
+                raise UserError(f"{out_dir} is in use by process {pid} on {host}; wait for it to end or choose another "
+                                f"hydra.run.dir (a stale lock: delete {lock})") from None
+            lock.unlink(missing_ok=True)
+            continue
+        with os.fdopen(fd, "w") as handle:
+            handle.write(f"{platform.node()} {os.getpid()}")
+        return lock
+    raise UserError(f"{out_dir}: could not take its lock {lock}")
+
+
+def _alive(host: str, pid: str) -> bool:
+    """Whether the process ``pid`` on ``host`` runs (one on another host is taken to)."""
+    if host != platform.node():
+        return bool(host)
+    try:
+        os.kill(int(pid), 0)
+    except (ValueError, ProcessLookupError):
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
 def execute(cfg: DictConfig, out_dir: Path) -> Mapping[str, Any]:
     """Check the config, run its experiment into ``out_dir``; record FAILED or INTERRUPTED before re-raising."""
     out_dir = Path(out_dir)
+    lock = hold_folder(out_dir)
+    try:
+        return _execute(cfg, out_dir)
+    finally:
+        lock.unlink(missing_ok=True)
+
+
+def _execute(cfg: DictConfig, out_dir: Path) -> Mapping[str, Any]:
     results.atomic_write_json(out_dir / "manifest.json", manifest(cfg))
     write_status(out_dir, RUNNING, pid=os.getpid(), host=platform.node())
     started = time.perf_counter()

@@ -275,3 +275,20 @@ def test_collective_homing_reselects_and_judges_success_over_several_trial_sets(
     bad = run_cli([*args[:-1], "runner.reselect={candidates: 0, trial_sets: 5}", f"hydra.run.dir={tmp_path}/bad"],
                   cwd=tmp_path)
     assert bad.returncode == 2 and "runner.reselect" in bad.stderr
+
+
+def test_a_second_run_into_a_folder_in_use_is_refused_and_the_first_is_untouched(tmp_path):
+    args = [a for a in REDUCED if not a.startswith(("learner.", "task.steps"))]
+    args += ["learner.generations=300", "learner.population=20", "task.steps=400"]   # long enough to overlap
+    out = tmp_path / "run"
+    env = {**os.environ, "EMBODIED_NO_PROGRESS": "1"}
+    first = subprocess.Popen([*EMBODIED, *args, f"hydra.run.dir={out}"], cwd=tmp_path, env=env,
+                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 60
+    while not (out / "checkpoints" / "run0.pkl").exists() and first.poll() is None and time.time() < deadline:
+        time.sleep(0.02)
+    second = run_cli([*args, f"hydra.run.dir={out}"], cwd=tmp_path, timeout=120)
+    assert first.poll() is None, "the first run ended before the second started"
+    assert second.returncode == 2 and "is in use by process" in second.stderr, second.stderr
+    assert first.wait(timeout=120) == 0, first.stderr.read()
+    assert (out / "metrics.json").is_file() and not (out / ".lock").exists()
