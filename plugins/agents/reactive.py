@@ -19,7 +19,7 @@ import numpy as np
 from framework.build import component_field
 from framework.errors import ConfigError
 from framework.interfaces import Layer, Preprocessor, Robot
-from plugins.runners.simulate import load_params
+from plugins.controllers.params import load_params
 from plugins.tasks.loop import checked
 
 

@@ -9,7 +9,7 @@ one-line errors naming the key) and is then composed with Hydra's compose API fr
 app. A composition is cached per experiment and overrides (read-only), because building an
 environment again (``SyncVectorEnv``, ``check_env``) is common and composing takes most of a second.
 
-Building: the task is built as the ``evolve`` runner builds it (``plugins.runners.evolve.build_task``),
+Building: the task is built as the ``evolve`` runner builds it (``plugins.tasks.building.build_task``),
 so the environment's task, with its world cache and sensorimotor loop, is the one a learner is
 scored on.
 """
@@ -84,7 +84,7 @@ def build_experiment(experiment: str, overrides: Sequence[str] = ()) -> Experime
     """Compose ``experiment`` with ``overrides`` (Hydra override strings) and build its robot and task."""
     from framework.config import registry_for
     from framework.pipeline import RunContext
-    from plugins.runners.evolve import build_task
+    from plugins.tasks.building import build_task
 
     if isinstance(overrides, str) or not all(isinstance(o, str) for o in overrides):
         raise ConfigError(f"overrides: a list of Hydra overrides such as ['task.steps=200'], got {overrides!r}")

@@ -51,6 +51,7 @@ from framework.interfaces import Runner
 from framework.results import atomic_write_bytes
 from framework.workers import available_cores, run_jobs
 from plugins.runners.evolve_report import figures, write_table
+from plugins.tasks.building import build_task
 
 
 @dataclass
@@ -75,14 +76,6 @@ class EvolveConfig:
 
 # Per-episode numbers whose mean over the runs' bests and trials goes into the metrics, where a task has them.
 SUMMARY_MEANS = ("fitness", "distance_to_leader", "steps_alive", "steps_near_cylinder", "zones")
-
-
-def build_task(ctx, robot, world_node, where: str):
-    """The run's task node built with ``robot`` and a ``make_world`` of ``world_node`` (config path ``where``)."""
-    def make_world(n_envs, **overrides):
-        deps = {"body": robot.body, "n_envs": n_envs, "n_robots": 1, "mounted_lights": robot.mounted_lights, **overrides}
-        return ctx.build("world", world_node, where=where, **deps)
-    return ctx.build("task", ctx.cfg.task, where="task", robot=robot, make_world=make_world)
 
 
 def _plain(node):
@@ -292,7 +285,7 @@ class Evolve(Runner):
         """``evaluate``: the saved parameters scored like the bests of a run (no learning); metrics
         ``fitness[P]``, ``trial_fitness``, ``crash_steps``, ``successful`` (and ``test_*``), and
         ``figures/best_run.png`` (``figures/test_run.png``)."""
-        from plugins.runners.simulate import load_params
+        from plugins.controllers.params import load_params
 
         if len(variants) != 1:
             raise ConfigError(f"runner.evaluate: the experiment has {len(variants)} variants; name one with "

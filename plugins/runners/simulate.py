@@ -21,10 +21,8 @@ breaks its contract is a ``ComponentError`` naming it (exit 1), not bad input.
 
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any, Optional
 
 import numpy as np
@@ -33,6 +31,7 @@ from framework.build import component_field
 from framework.errors import ComponentError, ConfigError, UserError
 from framework.hookspecs import hookimpl
 from framework.interfaces import Preprocessor, Runner
+from plugins.controllers.params import load_params
 from plugins.tasks.loop import SensorimotorLoop
 
 POLICIES = ("per_episode", "per_robot")
@@ -54,34 +53,6 @@ class SimulateConfig:
     gif: bool = False
     gif_every: int = 4                       # one GIF frame per this many steps
     episode: int = 0                         # which episode the pictures show
-
-
-def load_params(path: str, n_params: int, where: str = "runner.params", rows: str = "rows") -> np.ndarray:
-    """``float[rows, n_params]`` from a ``.npy`` or ``.json`` file of ``[n_params]`` or ``[rows, n_params]``;
-    a file that does not fit is a one-line ``UserError`` naming it."""
-    file = Path(path).expanduser()
-    if not file.is_file():
-        raise UserError(f"{where}: no file {file}")
-    try:
-        if file.suffix == ".npy":
-            values = np.load(file, allow_pickle=False)
-        elif file.suffix == ".json":
-            values = json.loads(file.read_text())
-        else:
-            raise UserError(f"{where}: {file} must be a .npy or .json file")
-        values = np.asarray(values, dtype=np.float64)
-    except UserError:
-        raise
-    except (OSError, ValueError, TypeError) as error:
-        raise UserError(f"{where}: cannot read parameters from {file}: {str(error).splitlines()[0]}") from None
-    if values.ndim == 1:
-        values = values[None, :]
-    if values.ndim != 2 or values.shape[1] != n_params:
-        raise UserError(f"{where}: {file} holds parameters of shape {list(values.shape)}; the controller takes "
-                        f"{n_params} per policy ([{n_params}] or [{rows}, {n_params}])")
-    if not np.isfinite(values).all():
-        raise UserError(f"{where}: {file} holds NaN or infinite parameters")
-    return values
 
 
 def read_params(path: str, n_params: int, policies: int, where: str = "runner.params") -> np.ndarray:
