@@ -8,6 +8,7 @@ plans), each file atomically.
 
 from __future__ import annotations
 
+import json
 import os
 import platform
 import subprocess
@@ -23,7 +24,7 @@ from typing import Any
 import numpy as np
 from omegaconf import DictConfig
 
-from framework import results
+from framework import locks, results
 from framework.build import build as build_component
 from framework.config import check_run_config, registry_for
 from framework.errors import ConfigError, UserError
@@ -126,54 +127,68 @@ def objective_value(cfg: DictConfig, metrics: Mapping[str, Any]) -> float | None
     return float(value)
 
 
-def hold_folder(out_dir: Path) -> Path:
-    """Claim ``out_dir`` for this process with ``.lock`` (created atomically, holding host and pid), or
-    a ``UserError`` while a live process holds it: two runs given the same ``hydra.run.dir`` never
-    write into it at once. A lock left by a process that died (SIGKILL) is taken over."""
-    lock = out_dir / ".lock"
-    out_dir.mkdir(parents=True, exist_ok=True)
-    for _ in range(3):
-        try:
-            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
-        except FileExistsError:
-            host, _, pid = lock.read_text().partition(" ") if lock.exists() else ("", "", "")
-            if _alive(host, pid):
-                raise UserError(f"{out_dir} is in use by process {pid} on {host}; wait for it to end or choose another "
-                                f"hydra.run.dir (a stale lock: delete {lock})") from None
-            lock.unlink(missing_ok=True)
-            continue
-        with os.fdopen(fd, "w") as handle:
-            handle.write(f"{platform.node()} {os.getpid()}")
-        return lock
-    raise UserError(f"{out_dir}: could not take its lock {lock}")
-
-
-def _alive(host: str, pid: str) -> bool:
-    """Whether the process ``pid`` on ``host`` runs (one on another host is taken to)."""
-    if host != platform.node():
-        return bool(host)
+def hold_folder(out_dir: Path) -> locks.FolderLock:
+    """Hold ``out_dir`` for this process with an OS lock on ``.lock`` (``framework.locks``), for the run's
+    life, or a ``UserError`` while another live process holds it: two runs given the same
+    ``hydra.run.dir`` never write into it at once. The kernel frees the lock when its holder ends, SIGKILL
+    included, so a lock left by a killed run is taken over and a live one never is."""
     try:
-        os.kill(int(pid), 0)
-    except (ValueError, ProcessLookupError):
-        return False
-    except PermissionError:
-        return True
-    return True
+        return locks.hold(out_dir)
+    except OSError as error:
+        raise results.OutputError(f"{out_dir}: {results.describe_os_error(error)}") from None
+
+
+def _record(out_dir: Path, lock: locks.FolderLock, status: str, **extra: Any) -> str:
+    """Write ``status`` to ``status.json``; "" when it is there in full, else what ``status.json`` holds
+    now, in words. A full disk still gets the status (without its traceback) in the file's own blocks;
+    a file that cannot be written is reported, never claimed."""
+    if lock.gone():
+        return f"{out_dir} was deleted during the run, so no status is recorded (it is not recreated)"
+    try:
+        write_status(out_dir, status, **extra)
+        return ""
+    except OSError as error:
+        first = error
+    path = out_dir / "status.json"
+    compact = {"status": status, **{k: v for k, v in extra.items() if k != "traceback"}}
+    try:
+        results.overwrite_in_place(path, (json.dumps(compact, sort_keys=True) + "\n").encode())
+        return f"status.json says {status}, without the traceback ({first.strerror})"
+    except (OSError, TypeError, ValueError):
+        pass
+    try:
+        said = results.read_json(path, {}).get("status")
+    except (UserError, OSError, AttributeError):
+        said = None
+    try:
+        path.unlink()
+        return f"status.json could not record {status} ({first.strerror}) and was removed"
+    except FileNotFoundError:
+        return f"status.json could not be written ({first.strerror})"
+    except OSError:
+        return f"status.json could not record {status} ({first.strerror}) and still says {said or 'nothing'}"
 
 
 def execute(cfg: DictConfig, out_dir: Path) -> Mapping[str, Any]:
-    """Check the config, run its experiment into ``out_dir``; record FAILED or INTERRUPTED before re-raising."""
+    """Check the config, run its experiment into ``out_dir``; record FAILED or INTERRUPTED before re-raising.
+
+    Results that cannot be written (a read-only or full file system, an immutable ``status.json``, the
+    folder deleted during the run) end in ``results.OutputError``, whose one line says what
+    ``status.json`` holds: it never says RUNNING or COMPLETED for a run that is not."""
     out_dir = Path(out_dir)
     lock = hold_folder(out_dir)
     try:
-        return _execute(cfg, out_dir)
+        return _execute(cfg, out_dir, lock)
     finally:
-        lock.unlink(missing_ok=True)
+        lock.release()
 
 
-def _execute(cfg: DictConfig, out_dir: Path) -> Mapping[str, Any]:
-    results.atomic_write_json(out_dir / "manifest.json", manifest(cfg))
-    write_status(out_dir, RUNNING, pid=os.getpid(), host=platform.node())
+def _execute(cfg: DictConfig, out_dir: Path, lock: locks.FolderLock) -> Mapping[str, Any]:
+    try:
+        results.atomic_write_json(out_dir / "manifest.json", manifest(cfg))
+        write_status(out_dir, RUNNING, pid=os.getpid(), host=platform.node())
+    except OSError as error:
+        raise results.OutputError(f"{out_dir}: the run cannot start: {results.describe_os_error(error)}") from None
     started = time.perf_counter()
     try:
         check_run_config(cfg)
@@ -182,16 +197,30 @@ def _execute(cfg: DictConfig, out_dir: Path) -> Mapping[str, Any]:
         metrics = dict(runner.run(ctx) or {})
         objective_value(cfg, metrics)
         results.atomic_write_json(out_dir / "metrics.json", metrics)
+        lock.check()
     except KeyboardInterrupt as error:  # Ctrl-C, or SIGTERM raised as framework.errors.Terminated
-        write_status(out_dir, INTERRUPTED, error=f"interrupted ({type(error).__name__})",
-                     seconds=round(time.perf_counter() - started, 3))
+        note = _record(out_dir, lock, INTERRUPTED, error=f"interrupted ({type(error).__name__})",
+                       seconds=round(time.perf_counter() - started, 3))
+        if note:
+            print(f"{out_dir}: {note}", file=sys.stderr)
         raise
     except BaseException as error:
-        write_status(
-            out_dir, FAILED, error=f"{type(error).__name__}: {error}",
+        note = _record(
+            out_dir, lock, FAILED, error=f"{type(error).__name__}: {error}",
             user_error=isinstance(error, UserError), traceback=traceback.format_exc(),
             seconds=round(time.perf_counter() - started, 3),
         )
+        if isinstance(error, locks.FolderGone):
+            raise
+        if results.is_filesystem_error(error):
+            raise results.OutputError(f"{results.describe_os_error(error, out_dir)}; "
+                                      f"{note or 'status.json says FAILED'}") from error
+        if note and not isinstance(error, UserError):  # "the traceback is in status.json" would be untrue
+            raise results.OutputError(f"{type(error).__name__}: {error}; {note}") from error
+        if note:
+            raise results.OutputError(f"{error}; {note}") from error
         raise
-    write_status(out_dir, COMPLETED, seconds=round(time.perf_counter() - started, 3))
+    note = _record(out_dir, lock, COMPLETED, seconds=round(time.perf_counter() - started, 3))
+    if note:
+        raise results.OutputError(f"{out_dir}: the run finished, but {note}")
     return metrics

@@ -2,20 +2,45 @@
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import io
 import json
 import math
 import os
+import sys
 import tempfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from framework import locks
 from framework.errors import ComponentError, UserError
 
 _UMASK = os.umask(0)
 os.umask(_UMASK)
+
+
+class OutputError(UserError):
+    """Results cannot be written (a read-only or full file system, an immutable file, a run folder deleted
+    during the run): one line that says what was written and what ``status.json`` holds."""
+
+
+# What a file system says when it cannot take a result (rather than a path a runner got wrong).
+_FILESYSTEM_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EFBIG, errno.EPERM, errno.EACCES, errno.EIO}
+
+
+def is_filesystem_error(error: BaseException) -> bool:
+    return isinstance(error, OSError) and error.errno in _FILESYSTEM_ERRNOS
+
+
+def describe_os_error(error: OSError, where: str | os.PathLike | None = None) -> str:
+    """``cannot write PATH: No space left on device``: the file the error names (a rename's target), else
+    ``where``."""
+    path = error.filename2 or error.filename or where
+    return f"cannot write{f' {path}' if path else ''}: {error.strerror or error}"
+
 
 class NonFiniteError(ComponentError, ValueError):
     """A result would hold NaN or Infinity, which is not JSON: the component that produced it has a bug
@@ -46,6 +71,7 @@ def _jsonable(value: Any, where: str) -> Any:
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
     """Write to a temporary file beside ``path`` and rename it into place."""
     path = Path(path)
+    locks.check_writable(path)  # a held run folder that was deleted is not silently recreated
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
@@ -59,6 +85,20 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+def overwrite_in_place(path: str | os.PathLike, data: bytes) -> Path:
+    """Rewrite the existing file ``path`` in its own blocks (no temporary file): the last resort when the
+    file system is full and a small file (a status) must still say the truth. Not atomic."""
+    fd = os.open(path, os.O_WRONLY)
+    try:
+        os.ftruncate(fd, 0)
+        if os.pwrite(fd, data, 0) != len(data):
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+    return Path(path)
 
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
@@ -132,3 +172,58 @@ class ResultFolder:
         buffer = io.BytesIO()
         np.save(buffer, np.asarray(array), allow_pickle=False)
         return atomic_write_bytes(self.path(relpath), buffer.getvalue())
+
+
+def _reportable(error: BaseException) -> str | None:
+    """The one line for an error Hydra met before the run started: a ``UserError`` or a file system
+    error anywhere in its chain (an interpolation such as ``unique_dir`` wraps it); None for others."""
+    seen = set()
+    while error is not None and id(error) not in seen:
+        seen.add(id(error))
+        if isinstance(error, UserError):
+            return str(error)
+        if is_filesystem_error(error):
+            return f"the run's folder: {describe_os_error(error)}"
+        error = error.__cause__ or error.__context__
+    return None
+
+
+def _hydra_output_dir(error: BaseException) -> str:
+    """The folder Hydra's ``run_job`` was preparing when ``error`` rose (from its frame)."""
+    tb = error.__traceback__
+    while tb is not None:
+        if tb.tb_frame.f_code.co_name == "run_job" and "output_dir" in tb.tb_frame.f_locals:
+            return os.path.abspath(str(tb.tb_frame.f_locals["output_dir"]))
+        tb = tb.tb_next
+    return "its folder"
+
+
+@contextlib.contextmanager
+def hydra_errors_in_one_line():
+    """Within it, an output folder Hydra cannot create or write (read-only, full) before the run starts,
+    or a ``UserError`` from a resolver, is one line ``error: ...`` and Hydra's exit 1 (the CLI's 2),
+    instead of a traceback (or "An error occurred during Hydra's exception formatting").
+    HYDRA_FULL_ERROR=1 still shows the traceback."""
+    import hydra._internal.utils as hydra_utils
+
+    original = hydra_utils.run_and_report
+
+    def run_and_report(func):
+        def guarded():
+            try:
+                return func()
+            except Exception as error:
+                line = _reportable(error)
+                if line is None or os.environ.get("HYDRA_FULL_ERROR") == "1":
+                    raise
+                if " cannot write:" in line:  # the error names no file: name the folder
+                    line = line.replace(" cannot write:", f" cannot write {_hydra_output_dir(error)}:")
+                print(f"error: {line}", file=sys.stderr)
+                sys.exit(1)  # not an Exception: Hydra adds no "Set the environment variable ..." line
+        return original(guarded)
+
+    hydra_utils.run_and_report = run_and_report
+    try:
+        yield
+    finally:
+        hydra_utils.run_and_report = original
