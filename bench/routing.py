@@ -29,11 +29,11 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from framework.build import build  # noqa: E402
-from framework.routing import (  # noqa: E402
-    RoutingInstance, check_route, generate_instance, integer_distances, load_instance, plan_notes, route_cost,
-)
+from framework.routing import RoutingInstance, check_route, plan_notes, route_cost  # noqa: E402
+from plugins.task_planners.anytime import integer_distances  # noqa: E402
 from plugins.task_planners.common import greedy_route  # noqa: E402
 from plugins.task_planners.dp import dp_route  # noqa: E402
+from plugins.task_planners.instances import generate_instance, load_instance  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -14,9 +14,12 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:  # framework.routing imports Plan from here; the annotation is a string at run time
+    from framework.routing import RoutingInstance
 
 
 # --------------------------------------------------------------------------------------- bodies and senses
@@ -491,7 +494,7 @@ class TaskPlanner(ABC):
     @abstractmethod
     def solve(
         self,
-        instance: Any,
+        instance: RoutingInstance,
         time_limit: float,
         on_solution: Callable[[Plan], None] | None = None,
     ) -> Plan: ...

@@ -14,7 +14,8 @@ import numpy as np
 
 from framework.errors import ConfigError, UserError
 from framework.interfaces import Plan, TaskPlanner
-from framework.routing import AnytimeRecorder, RoutingInstance
+from framework.routing import RoutingInstance
+from plugins.task_planners.anytime import AnytimeRecorder
 
 END = -1  # the dummy destination D of an arc (c, END): the route ends at collector c
 

@@ -27,7 +27,8 @@ import numpy as np
 
 from framework.errors import ComponentError
 from framework.imports import lazy_module
-from framework.routing import AnytimeRecorder, RoutingInstance, integer_distances
+from framework.routing import RoutingInstance
+from plugins.task_planners.anytime import AnytimeRecorder, integer_distances
 from plugins.task_planners.common import (
     END,
     AnytimePlanner,

@@ -16,7 +16,8 @@ import numba
 import numpy as np
 
 from framework.errors import ConfigError, UserError
-from framework.routing import AnytimeRecorder, RoutingInstance
+from framework.routing import RoutingInstance
+from plugins.task_planners.anytime import AnytimeRecorder
 from plugins.task_planners.common import AnytimePlanner
 from plugins.task_planners.local_search import reload_tables
 

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from framework.routing import AnytimeRecorder, RoutingInstance
+from framework.routing import RoutingInstance
+from plugins.task_planners.anytime import AnytimeRecorder
 from plugins.task_planners.common import AnytimePlanner
 
 

@@ -18,7 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from framework.errors import ConfigError
-from framework.routing import AnytimeRecorder, RoutingInstance
+from framework.routing import RoutingInstance
+from plugins.task_planners.anytime import AnytimeRecorder
 from plugins.task_planners.common import AnytimePlanner, check_resolution
 from plugins.task_planners.cpsat_circuit import CircuitPlanner
 from plugins.task_planners.dp import ALLOC_SECONDS_PER_STATE, DpTimeout, dp_route

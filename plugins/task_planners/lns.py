@@ -25,7 +25,8 @@ import numpy as np
 
 from framework.build import component_field
 from framework.errors import ConfigError
-from framework.routing import AnytimeRecorder, RoutingInstance, route_cost
+from framework.routing import RoutingInstance, route_cost
+from plugins.task_planners.anytime import AnytimeRecorder
 from plugins.task_planners.common import AnytimePlanner, solve_seed
 from plugins.task_planners.cpsat_base import CpSatPlanner, ModelTimeout, Neighbourhood
 

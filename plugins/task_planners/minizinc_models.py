@@ -24,7 +24,8 @@ from pathlib import Path
 import numpy as np
 
 from framework.errors import UserError
-from framework.routing import AnytimeRecorder, RoutingInstance, integer_distances
+from framework.routing import RoutingInstance
+from plugins.task_planners.anytime import AnytimeRecorder, integer_distances
 from plugins.task_planners.common import END, AnytimePlanner, check_resolution, require_symmetric_wastes
 from plugins.task_planners.cpsat_automaton import capa_table, link_table, min_path_length
 from plugins.task_planners.cpsat_flow import flow_loops, flow_route

@@ -12,11 +12,11 @@ from embodied_hello.plugin import Oscillator
 from framework.build import build
 from framework.errors import ConfigError
 from framework.registry import default_registry
-from framework.routing import generate_instance
 from framework.testing import (
     ConformanceError, check_controller, check_learner, check_localizer, check_planner, check_robot, check_sensor,
     check_task_planner, check_world, probe_arena, probe_hardware, probe_world,
 )
+from plugins.task_planners.instances import generate_instance
 from tests.fixtures import conformance_toys as toys
 from tests.fixtures.plugins.toy import LinearController
 

@@ -4,7 +4,7 @@ import shutil
 
 import pytest
 
-from framework.routing import generate_instance, instance_from_dict
+from plugins.task_planners.instances import generate_instance, instance_from_dict
 
 # (wastes, collectors, cap, seed): every exact planner meets the DP oracle on each of these.
 SMALL = [(1, 1, 1, 0), (2, 3, 1, 1), (4, 2, 2, 2), (5, 1, 3, 3), (6, 3, 2, 4), (6, 2, 6, 5)]

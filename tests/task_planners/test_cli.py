@@ -4,7 +4,8 @@ import json
 
 import pytest
 
-from framework.routing import check_plan, load_instance, plan_from_dict
+from framework.routing import check_plan, plan_from_dict
+from plugins.task_planners.instances import load_instance
 from tests.conftest import ROOT, read_json, run_cli
 
 FIG = ROOT / "conf" / "instances" / "fig3_1.json"

@@ -13,7 +13,7 @@ from framework.build import build
 from framework.errors import ConfigError
 from framework.interfaces import TaskPlanner
 from framework.registry import default_registry
-from framework.routing import generate_instance
+from plugins.task_planners.instances import generate_instance
 from tests.conftest import ROOT, run_cli
 
 ROUTING_RUNNERS = ["route", "routing_scaling", "routing_convergence", "routing_lns", "routing_large"]

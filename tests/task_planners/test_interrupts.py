@@ -89,7 +89,7 @@ def test_ctrl_c_during_a_minizinc_run_interrupts_it_and_its_solver(tmp_path):
 
 SOLVE_20_S = """
 from framework.build import build
-from framework.routing import load_instance
+from plugins.task_planners.instances import load_instance
 print("solving", flush=True)
 build("task_planner", {"plugin": "minizinc_flow"}, seed=0).solve(load_instance(%r), 20)
 print("RETURNED", flush=True)

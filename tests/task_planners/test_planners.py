@@ -8,11 +8,12 @@ import pytest
 
 from framework.build import build
 from framework.errors import UserError
-from framework.routing import check_route, generate_instance, instance_from_dict, instance_to_dict, route_cost
+from framework.routing import check_route, route_cost
 from framework.testing import check_task_planner
 from plugins.task_planners import minizinc_models
 from plugins.task_planners.common import greedy_route
 from plugins.task_planners.dp import DpPlanner, dp_route
+from plugins.task_planners.instances import generate_instance, instance_from_dict, instance_to_dict
 from tests.task_planners.conftest import MEDIUM, SMALL, geodesic_instance, make, needs_minizinc
 
 # Integer solvers round each arc to 1/scale with the longest arc = 1e5 units: a route of n <= 25 arcs

@@ -10,11 +10,11 @@ import pytest
 
 from framework.build import build
 from framework.errors import ComponentError, UserError
-from framework.routing import (
-    MAX_FILE_BYTES, RoutingInstance, check_route, generate_instance, instance_from_dict, instance_to_dict,
-    load_instance, plan_notes, route_cost,
-)
+from framework.routing import RoutingInstance, check_route, plan_notes, route_cost
 from plugins.task_planners.common import greedy_route
+from plugins.task_planners.instances import (
+    MAX_FILE_BYTES, generate_instance, instance_from_dict, instance_to_dict, load_instance,
+)
 from tests.conftest import ROOT, run_cli
 from tests.task_planners.conftest import needs_minizinc
 
@@ -65,7 +65,7 @@ def test_absurd_numbers_are_refused_in_one_line(change, message):
 
 
 def test_a_million_wastes_are_refused_before_anything_is_allocated(monkeypatch):
-    import framework.routing as routing
+    import plugins.task_planners.instances as routing
 
     def no_allocation(*args, **kwargs):
         raise AssertionError("the points were converted before their count was checked")

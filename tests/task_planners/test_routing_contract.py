@@ -8,10 +8,9 @@ import pytest
 
 from framework.errors import UserError
 from framework.interfaces import Plan, Solution
-from framework.routing import (
-    AnytimeRecorder, PlanError, check_plan, generate_instance, instance_from_dict, instance_to_dict,
-    load_instance, plan_from_dict, plan_to_dict, route_cost,
-)
+from framework.routing import PlanError, check_plan, plan_from_dict, plan_to_dict, route_cost
+from plugins.task_planners.anytime import AnytimeRecorder
+from plugins.task_planners.instances import generate_instance, instance_from_dict, instance_to_dict, load_instance
 
 GOOD = {"name": "t", "arena": [10, 10], "start": [0, 0], "wastes": [[1, 0], [2, 0], [3, 0]],
         "collectors": [[4, 0]], "cap": 2}
