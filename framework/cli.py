@@ -112,7 +112,10 @@ def _hydra_main(argv: list[str]) -> int:
     SweepSummary.reset()
     previous = signal.signal(signal.SIGTERM, _raise_terminated)
     try:
-        app()
+        from framework.results import hydra_errors_in_one_line
+
+        with hydra_errors_in_one_line():  # an output folder Hydra cannot write: one line, not a traceback
+            app()
     except SystemExit as exit_:
         # Hydra exits with 1 on errors of its own that the preflight did not see: bad input too.
         if exit_.code not in (0, None):
