@@ -17,31 +17,11 @@ from typing import Any
 from framework.errors import ConfigError
 from framework.hookspecs import hookimpl
 from framework.interfaces import Plan, Runner, TaskPlanner
-from framework.routing import (
-    RoutingInstance, check_plan, generate_instance, instance_to_dict, load_instance, plan_notes, plan_to_dict,
-    route_cost,
-)
+from framework.routing import RoutingInstance, check_plan, plan_notes, plan_to_dict, route_cost
 from plugins.runners import routing_report
 from plugins.task_planners.common import check_time_limit, greedy_route
-
-#: The planner of a routing run whose config names none (the route experiment names hybrid itself).
-DEFAULT_PLANNER = {"plugin": "hybrid"}
-
-
-def build_planner(ctx) -> TaskPlanner:
-    node = ctx.cfg.get("task_planner") or DEFAULT_PLANNER
-    planner = ctx.build("task_planner", node, where="task_planner")
-    if not isinstance(planner, TaskPlanner):
-        raise ConfigError(f"task_planner: '{node['plugin']}' is a {type(planner).__name__}, not a TaskPlanner")
-    return planner
-
-
-def planner_metrics(planner: TaskPlanner) -> dict[str, Any]:
-    """What the planner says it is, as flat metrics (``planner`` is its label in every table)."""
-    info = planner.describe()
-    return {"planner": info["label"], "planner_family": info.get("family"),
-            "planner_formulation": info.get("formulation"), "planner_backend": info.get("backend"),
-            "planner_exact": bool(info.get("exact"))}
+from plugins.task_planners.instances import generate_instance, instance_to_dict, load_instance
+from plugins.task_planners.runs import build_planner, planner_metrics
 
 
 def solve_timed(planner: TaskPlanner, instance: RoutingInstance, time_limit: float) -> tuple[Plan, dict[str, Any]]:
