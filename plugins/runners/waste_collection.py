@@ -66,22 +66,15 @@ from framework.errors import ConfigError, UserError
 from framework.hookspecs import hookimpl
 from framework.interfaces import Runner
 from framework.routing import check_plan
-from plugins.agents.stack import build_agent
-from plugins.runners.navigate import LASER_AVOIDANCE, Navigate, back_off_for, check_back_off, one_robot, position_std
-from plugins.runners.routing import build_planner, planner_metrics
-from plugins.tasks.loop import SensorimotorLoop
+from plugins.navigation import LASER_AVOIDANCE, NavigationStack, check_back_off, one_robot, particles
+from plugins.navigation.stack import Discovery
+from plugins.task_planners.runs import build_planner, planner_metrics
 from plugins.waste.anytime import BackgroundSolve
 from plugins.waste.geodesic import GeodesicFields, state_instance
 from plugins.waste.known_map import map_of, map_world
 from plugins.waste.localizability import DarkZones, relocalization_spots
-from plugins.waste.obstacles import DiscoveredObstacles, connected
 
 WHERE = "runner 'waste_collection'"
-
-
-def nearest(points: np.ndarray, others: np.ndarray) -> np.ndarray:
-    """Distance (m) from each of ``points[N, 2]`` to the nearest of ``others[M, 2]`` (M >= 1)."""
-    return np.hypot(*(points[:, None, :] - others[None, :, :]).transpose(2, 0, 1)).min(axis=1)
 
 
 @dataclass
@@ -108,7 +101,7 @@ class WasteCollectionConfig:
     layers: list[Any] = field(default_factory=lambda: [
         dict(LASER_AVOIDANCE), {"plugin": "follow_plan", "reach": 0.3}, {"plugin": "halt"}])
     localize_layers: list[Any] = field(default_factory=lambda: [{**LASER_AVOIDANCE, "threshold": 0.0}])
-    back_off_distance: float = 0.1    # m ahead of the bumper: reverse when the laser sees this close (navigate.BackOff)
+    back_off_distance: float = 0.1    # m ahead of the bumper: reverse when the laser sees this close (plugins.navigation.BackOff)
     back_off_steps: int = 8           # steps of reversing (0: no back-off)
     discover_obstacles: bool = True   # burn laser hits the map does not explain into the planning grid, replan
     discovery_range: float = 2.0      # m: hits this close count, and the planned path this far ahead is checked
@@ -218,19 +211,19 @@ class WasteCollection(Runner):
                         "map; give runner.wastes/collectors or a larger placement_radius")
 
     def run(self, ctx) -> dict[str, Any]:
-        cfg = ctx.cfg
         robot, world = one_robot(ctx, "waste_collection", self.sensors)
         the_map = map_of(world.arena, "world.arena")
-        known = map_world(world, "world.arena")
-        localizer = ctx.build("localizer", cfg.localizer, where="localizer", world=known, robot=robot)
-        motion_planner = ctx.build("planner", cfg.planner, where="planner")
+        known = map_world(world, "world.arena")  # what the localizer and the map checks see: the map only
+        discovery = Discovery(self.discovery_range, self.discovery_margin, self.discovery_min_hits, self.stuck_back_offs,
+                              self.stuck_radius) if self.discover_obstacles else None
+        nav = NavigationStack.build(ctx, robot, world, sensors=self.sensors, layers=self.layers,
+                                    localize_layers=self.localize_layers, back_off_distance=self.back_off_distance,
+                                    back_off_steps=self.back_off_steps, localizer_world=known, grid=the_map,
+                                    mapped=known.geometry, discovery=discovery)
         task_planner = build_planner(ctx)
-        world.reset(ctx.rng("world"))
-        robot.reset(ctx.rng("robot"))
-        true_start = world.poses[0, 0].copy()
-        localizer.reset(ctx.rng("localizer"), pose=true_start.copy() if self.known_start else None)
+        true_start = nav.reset(ctx, known_start=self.known_start)
 
-        fields = GeodesicFields(motion_planner, the_map)
+        fields = GeodesicFields(nav.planner, the_map)
         fields.add("start", true_start[:2])
         wastes = self.wastes if len(self.wastes) else self.place(fields, true_start[:2], self.n_wastes, [])
         collectors = self.collectors if len(self.collectors) else \
@@ -238,192 +231,35 @@ class WasteCollection(Runner):
         targets = {**{f"w{i}": p for i, p in enumerate(wastes)}, **{f"c{j}": p for j, p in enumerate(collectors)}}
         for name, xy in ctx.progress(targets.items(), total=len(targets), desc="geodesic fields"):
             fields.add(name, xy)
+        run = Collection(self, nav, task_planner, fields, targets, true_start[:2], known.geometry)
 
-        def passable(points) -> np.ndarray:
-            """Whether the robot can drive to each point on its planning grid now (the start's field is recomputed
-            with every grid update)."""
-            start_field = fields.fields["start"]
-            return np.isfinite([start_field.value_at(q) for q in points]).reshape(-1)
-
-        spots = np.zeros((0, 2))
-        if self.uncertainty_bound is not None:
-            spots = relocalization_spots(known.geometry, lambda p: passable(p) & ~self.dark_zones.contains(p),
-                                         self.spot_spacing, self.spot_share)
-
-        agent = build_agent(ctx, self.layers, "runner.layers", robot=robot, planner=motion_planner, grid=the_map)
-        wander = build_agent(ctx, self.localize_layers, "runner.localize_layers", robot=robot)
-        follower = next((layer for layer in agent.layers if hasattr(layer, "plan_to")), None)
-        if follower is None:
-            raise ConfigError("runner.layers: no layer plans (add {plugin: follow_plan})")
-        loop = SensorimotorLoop(robot, self.sensors, [], [], where="runner")
-        odometry = robot.sensors["odometry"]
-        odometry.read(world)
-        back_off = back_off_for(robot, world, self.back_off_distance, self.back_off_steps)
-        obstacles = DiscoveredObstacles(the_map, known.geometry, robot.sensors["laser"], self.discovery_range,
-                                        self.discovery_margin) if self.discover_obstacles and "laser" in robot.sensors else None
-        names = list(dict.fromkeys([*self.sensors, *(s for layer in agent.layers for s in [getattr(layer, "sensor", None)] if s),
-                                    *(["laser"] if back_off is not None or obstacles is not None else [])]))
-
-        mission = Mission(fields, {k: v for k, v in targets.items() if k[0] == "w"},
-                          {k: v for k, v in targets.items() if k[0] == "c"}, self.capacity)
-        counts = dict(replans=0, plan_switches=0, relocalizations=0, failed_pickups=0, collected=0, max_load=0,
-                      collisions=0, collisions_with_map=0, grid_updates=0, dark_steps=0)
-        timing = dict(replan_latency_s=[], plan_wait_s=[], first_plan_s=None)
-        background: tuple | None = None  # (StateInstance, BackgroundSolve) of what follows the target
-        planned_cost, arrivals, arrival_log = None, list(self.arrivals), []
-        belief, spread = localizer.estimate()
-        truth, estimates, stds, errors, visits = [true_start], [belief], [position_std(spread)], [], []
-        relocalization_log = []
-        localized_at, relocalizing, clouds = None, False, {}
         dt = float(world.dt)
-
-        def commit(plan_remainder: list[str]) -> None:
-            """Head for the plan's first target; start planning what follows it in the background."""
-            nonlocal background
-            mission.target, mission.rest = plan_remainder[0], list(plan_remainder[1:])
-            follower.plan_to(mission.position(mission.target)[None, :])
-            xy, load, left = mission.after_target()
-            background = None
-            if left or load:
-                state = mission.instance(xy, load, left, f"after-{mission.target}")
-                background = (state, BackgroundSolve(task_planner, state.instance, self.plan_time_limit))
-
-        # a hit this close to the path ahead blocks it: the planner keeps the robot's centre this far from walls
-        blocking = max(float(getattr(motion_planner, "clearance", 0.0)), float(world.robot_radius))
-        ahead_cells = max(1, int(self.discovery_range / the_map.resolution))
-        back_offs_at: list[np.ndarray] = []  # estimated positions of the back-offs since the last grid update
-
-        def discover(pose, ranges) -> None:
-            """When what the laser sees off the map blocks the path ahead, or the robot is stuck (``stuck_back_offs``
-            back-offs within ``stuck_radius``), burn it into the grid, recompute the fields and replan from here."""
-            hits = obstacles.unexplained(pose, ranges)
-            recent = np.array(back_offs_at[-self.stuck_back_offs:]).reshape(-1, 2)
-            stuck = self.stuck_back_offs > 0 and len(recent) == self.stuck_back_offs and \
-                float(np.hypot(*(recent - recent.mean(0)).T).max()) <= self.stuck_radius
-            if len(hits) < (1 if stuck else self.discovery_min_hits):
-                return
-            if not stuck:
-                ahead = follower.values.path(pose[:2], max_points=ahead_cells)
-                if len(ahead) == 0 or np.count_nonzero(nearest(hits, ahead) < blocking) < self.discovery_min_hits:
-                    return
-            keep = {"start": true_start[:2], **mission.wastes, **mission.collectors}
-            # a target's own cell must stay passable: its field starts there
-            hits = hits[nearest(hits, np.array(list(keep.values()))) > blocking + the_map.resolution]
-            back_offs_at.clear()
-            if len(hits) == 0:
-                return
-            if not connected(motion_planner, obstacles.with_burnt(hits), np.array([pose[:2], *keep.values()])):
-                obstacles.ignore(hits)
-                return
-            previous, grid = obstacles.grid, obstacles.with_burnt(hits)
-            fields.rebuild(grid, keep)
-            follower.grid, follower.values = grid, None  # the next plan_to plans afresh on the updated grid
-            try:
-                replan_now(pose[:2], "blocked")
-            except UserError:  # a target unreachable from the estimated pose (a lost robot): keep the old grid
-                fields.rebuild(previous, keep)
-                follower.grid, follower.values = previous, None
-                follower.plan_to(mission.position(mission.target)[None, :])
-                obstacles.ignore(hits)
-                return
-            obstacles.burn(hits)
-            counts["grid_updates"] += 1
-
-        def replan_now(xy, why: str) -> None:
-            """Plan from here at once within replan_time_limit (an event), then commit to its first target."""
-            started = time.perf_counter()
-            state = mission.instance(xy, mission.load, mission.wastes, f"replan-{why}")
-            plan = task_planner.solve(state.instance, self.replan_time_limit)
-            check_plan(state.instance, plan)
-            timing["replan_latency_s"].append(time.perf_counter() - started)
-            counts["replans"] += 1
-            commit(state.remainder(plan.route))
-
+        errors, localized_at, clouds = [], None, {}
         for t in ctx.progress(range(self.steps), total=self.steps, desc="waste collection"):
-            readings = {n: robot.sensors[n].read(world)[0, 0] for n in names}
-            dark = bool(self.dark_zones.contains(world.poses[0, 0, :2]))
-            counts["dark_steps"] += dark
-            localizer.update({n: readings[n] for n in self.sensors if not (dark and n == "laser")})
-            mean, cov = localizer.estimate()
-            std = position_std(cov)
-            if localized_at is None and std < self.localized_std:
+            dark = bool(self.dark_zones.contains(nav.true_pose[:2]))
+            run.counts["dark_steps"] += dark
+            nav.sense(withhold=("laser",) if dark else ())  # in a dark zone the localizer gets no scan
+            if localized_at is None and nav.std < self.localized_std:
                 localized_at = t
-                clouds["localized"] = Navigate._particles(localizer)
-                started = time.perf_counter()
-                first = mission.instance(mean[:2], 0, mission.wastes, "start")
-                plan = task_planner.solve(first.instance, 0.0)  # the greedy plan, at once: the robot sets out on it
-                check_plan(first.instance, plan)
-                timing["first_plan_s"] = time.perf_counter() - started
-                planned_cost = first.real_cost(plan.route)
-                commit(first.remainder(plan.route))
+                clouds["localized"] = particles(nav.localizer)
+                run.set_out()
+            if localized_at is not None and run.step(t * dt):
+                break
+            if nav.step(localized=localized_at is not None):
+                run.counts["collisions"] += 1
+                run.counts["collisions_with_map"] += int(self._touches_map(known, nav.true_pose, world.robot_radius))
             if localized_at is not None:
-                while arrivals and arrivals[0][0] <= t * dt:
-                    _, at = arrivals.pop(0)
-                    name = f"w{len(targets)}"
-                    at = at if at is not None else self.place(fields, true_start[:2], 1, list(targets.values()))[0]
-                    targets[name] = mission.wastes[name] = at
-                    fields.add(name, at)
-                    arrival_log.append({"t_s": round(t * dt, 3), "waste": name, "at": at.round(3).tolist()})
-                    replan_now(mean[:2], name)
-                bound = self.uncertainty_bound
-                if bound is not None and not relocalizing and std > bound:
-                    relocalizing = True
-                    counts["relocalizations"] += 1
-                    relocalization_log.append({"t_s": round(t * dt, 3), "at": mean[:2].round(3).tolist(),
-                                               "std": round(std, 3)})
-                    follower.plan_to(spots[passable(spots)])
-                elif relocalizing and (std < bound / 2 or follower.at_goal(mean)):
-                    try:
-                        replan_now(mean[:2], "relocalized")
-                        relocalizing = False
-                    except UserError:  # the estimate lies where no target is reachable from (lost): go on re-localizing
-                        follower.plan_to(spots[passable(spots)])
-                if obstacles is not None and not relocalizing and mission.target is not None and \
-                        std <= self.discovery_margin:
-                    discover(mean, readings["laser"])
-                if not relocalizing and mission.target is not None and follower.at_goal(mean):
-                    self._arrive(mission, world.poses[0, 0], counts, visits, t * dt)
-                    if mission.done():
-                        break
-                    remainder = mission.rest
-                    if background is not None:
-                        state, solve = background
-                        plan, waited = solve.result(wait=self.deterministic)
-                        timing["plan_wait_s"].append(waited)
-                        if plan is not None:
-                            check_plan(state.instance, plan)
-                            better = state.remainder(plan.route)
-                            if state.real_cost(plan.route) < state.real_cost(state.route_of(remainder)) - 1e-9:
-                                remainder = better
-                                counts["plan_switches"] += 1
-                    commit(remainder)
-            observation = {"pose": mean, **readings}
-            command = np.asarray((agent if localized_at is not None else wander).act(observation), dtype=np.float64)
-            if back_off is not None:
-                before = back_off.count
-                command = back_off.command(readings["laser"], command.reshape(2))
-                if back_off.count > before:
-                    back_offs_at.append(mean[:2].copy())
-            _, crashed = loop.drive(world, np.asarray(command, dtype=np.float64).reshape(1, 2))
-            if crashed.any():
-                counts["collisions"] += 1
-                counts["collisions_with_map"] += int(self._touches_map(known, world.poses[0, 0], world.robot_radius))
-            localizer.predict(np.asarray(odometry.read(world)[0, 0], dtype=np.float64))
-            truth.append(world.poses[0, 0].copy())
-            estimate, cov = localizer.estimate()
-            estimates.append(estimate)
-            stds.append(position_std(cov))
-            if localized_at is not None:
-                errors.append(float(np.hypot(*(truth[-1][:2] - estimates[-1][:2]))))
-        if background is not None and not mission.done():
-            background[1].result(wait=True)  # no thread outlives the run
-        truth, estimates = np.array(truth), np.array(estimates)
-        clouds["end"] = Navigate._particles(localizer)
+                truth, estimate = nav.trajectory.true[-1], nav.trajectory.estimate[-1]
+                errors.append(float(np.hypot(*(truth[:2] - estimate[:2]))))
+        run.finish()
+        truth, estimates = np.array(nav.trajectory.true), np.array(nav.trajectory.estimate)
+        clouds["end"] = particles(nav.localizer)
+        counts = run.counts
         metrics = {
             "wastes_total": len([k for k in targets if k[0] == "w"]),
             "wastes_collected": counts["collected"],
             "failed_pickups": counts["failed_pickups"],
-            "completed": mission.done(),
+            "completed": run.mission.done(),
             "capacity": self.capacity,
             "max_load": counts["max_load"],
             "collisions_with_map": counts["collisions_with_map"],
@@ -431,29 +267,30 @@ class WasteCollection(Runner):
             "replans": counts["replans"],
             "plan_switches": counts["plan_switches"],
             "relocalizations": counts["relocalizations"],
-            "back_offs": 0 if back_off is None else back_off.count,
-            "grid_updates": counts["grid_updates"],
-            "obstacle_cells": 0 if obstacles is None else obstacles.cells_burnt,
+            "back_offs": nav.back_offs,
+            "grid_updates": nav.grid_updates,
+            "obstacle_cells": nav.obstacle_cells,
             "dark_zone_time_s": round(counts["dark_steps"] * dt, 3) if len(self.dark_zones.boxes) else None,
             "distance_m": float(np.hypot(*np.diff(truth[:, :2], axis=0).T).sum()),
-            "planned_cost_m": planned_cost,
+            "planned_cost_m": run.planned_cost,
             "localization_error_m_mean": float(np.mean(errors)) if errors else None,
             "localized_after_s": None if localized_at is None else round(localized_at * dt, 3),
             "time_s": round((len(truth) - 1) * dt, 3),
             "uncertainty_aware": self.uncertainty_bound is not None,
             **planner_metrics(task_planner),
         }
+        timing = run.timing
         latencies = timing["replan_latency_s"]
         ctx.write_json("timings.json", {**timing, "replan_latency_s_max": max(latencies) if latencies else None,
                                         "plan_wait_s_max": max(timing["plan_wait_s"], default=None)})
         ctx.write_json("mission.json", {"targets": {k: np.asarray(v).round(3).tolist() for k, v in targets.items()},
-                                        "visits": visits, "arrivals": arrival_log, "relocalizations": relocalization_log,
+                                        "visits": run.visits, "arrivals": run.arrival_log,
+                                        "relocalizations": run.relocalization_log,
                                         "trajectory": {"true": truth.round(3).tolist(), "estimate": estimates.round(3).tolist(),
-                                                       "position_std": np.round(stds, 3).tolist()}})
+                                                       "position_std": np.round(nav.trajectory.std, 3).tolist()}})
         if self.figure:
-            found = np.zeros((0, 2)) if obstacles is None else obstacles.found()
-            figure = ctx.save_figure(self._figure(world, self.dark_zones, truth, estimates, clouds, targets, visits, spots,
-                                                  found, metrics), "figures/waste_collection.png")
+            figure = ctx.save_figure(self._figure(world, self.dark_zones, truth, estimates, clouds, targets, run.visits,
+                                                  run.spots, nav.obstacles_found(), metrics), "figures/waste_collection.png")
             ctx.log(f"figure: {figure}")
         if self.gif_frames > 0:
             from plugins.worlds.render import episode_gif
@@ -462,25 +299,6 @@ class WasteCollection(Runner):
                               every=max(1, len(truth) // self.gif_frames), fps=8)
             ctx.log(f"animation: {gif}")
         return {k: v for k, v in metrics.items() if v is not None}
-
-    def _arrive(self, mission: Mission, true_pose, counts, visits, t_s: float) -> None:
-        """Pick up or empty at the current target; a pickup counts only where the robot truly is."""
-        name = mission.target
-        at = mission.position(name)
-        if name in mission.wastes:
-            mission.load += 1
-            if mission.load > mission.cap:  # the plans are checked: this is a bug, never a result
-                raise AssertionError(f"load {mission.load} exceeds the capacity {mission.cap} at {name}")
-            counts["max_load"] = max(counts["max_load"], mission.load)
-            truly = float(np.hypot(*(true_pose[:2] - at)))
-            if truly <= self.pickup_radius:
-                counts["collected"] += 1
-            else:
-                counts["failed_pickups"] += 1
-            del mission.wastes[name]
-        else:
-            mission.load = 0
-        visits.append({"target": name, "t_s": round(t_s, 3), "load": mission.load})
 
     @staticmethod
     def _touches_map(known, pose, radius: float) -> bool:
@@ -535,6 +353,172 @@ class WasteCollection(Runner):
             means = [np.mean([float(r[c]) for r in rows if r.get(c) is not None] or [np.nan]) for c in columns]
             lines.append(f"| {key} | {len(rows)} | " + " | ".join(f"{m:.3g}" for m in means) + " |")
         sweep.write_text("comparison.md", "\n".join(lines) + "\n")
+
+
+class Collection:
+    """One run's mission on top of its navigation stack: the task layer's state (``Mission``), the plan followed
+    and the one being solved in the background, re-localization moves, and what the run counts and logs."""
+
+    def __init__(self, runner: WasteCollection, nav: NavigationStack, task_planner, fields: GeodesicFields,
+                 targets: dict, start_xy: np.ndarray, mapped):
+        self.runner, self.nav, self.task_planner, self.fields = runner, nav, task_planner, fields
+        self.targets, self.start_xy = targets, start_xy
+        self.mission = Mission(fields, {k: v for k, v in targets.items() if k[0] == "w"},
+                               {k: v for k, v in targets.items() if k[0] == "c"}, runner.capacity)
+        self.counts = dict(replans=0, plan_switches=0, relocalizations=0, failed_pickups=0, collected=0, max_load=0,
+                           collisions=0, collisions_with_map=0, dark_steps=0)
+        self.timing = dict(replan_latency_s=[], plan_wait_s=[], first_plan_s=None)
+        self.background: tuple | None = None  # (StateInstance, BackgroundSolve) of what follows the target
+        self.planned_cost = None
+        self.arrivals, self.arrival_log = list(runner.arrivals), []
+        self.visits, self.relocalization_log = [], []
+        self.relocalizing = False
+        self.spots = np.zeros((0, 2))
+        if runner.uncertainty_bound is not None:
+            self.spots = relocalization_spots(mapped, lambda p: self.passable(p) & ~runner.dark_zones.contains(p),
+                                              runner.spot_spacing, runner.spot_share)
+
+    def passable(self, points) -> np.ndarray:
+        """Whether the robot can drive to each point on its planning grid now (the start's field is recomputed
+        with every grid update)."""
+        start_field = self.fields.fields["start"]
+        return np.isfinite([start_field.value_at(q) for q in points]).reshape(-1)
+
+    # ------------------------------------------------------------------------------------------ plans
+    def set_out(self) -> None:
+        """Localized: set out on the task planner's first plan (the greedy one, at once)."""
+        mission = self.mission
+        started = time.perf_counter()
+        first = mission.instance(self.nav.pose[:2], 0, mission.wastes, "start")
+        plan = self.task_planner.solve(first.instance, 0.0)
+        check_plan(first.instance, plan)
+        self.timing["first_plan_s"] = time.perf_counter() - started
+        self.planned_cost = first.real_cost(plan.route)
+        self.commit(first.remainder(plan.route))
+
+    def commit(self, plan_remainder: list[str]) -> None:
+        """Head for the plan's first target; start planning what follows it in the background."""
+        mission = self.mission
+        mission.target, mission.rest = plan_remainder[0], list(plan_remainder[1:])
+        self.nav.go_to(mission.position(mission.target)[None, :])
+        xy, load, left = mission.after_target()
+        self.background = None
+        if left or load:
+            state = mission.instance(xy, load, left, f"after-{mission.target}")
+            self.background = (state, BackgroundSolve(self.task_planner, state.instance, self.runner.plan_time_limit))
+
+    def replan(self, xy, why: str) -> None:
+        """Plan from here at once within replan_time_limit (an event), then commit to its first target."""
+        mission = self.mission
+        started = time.perf_counter()
+        state = mission.instance(xy, mission.load, mission.wastes, f"replan-{why}")
+        plan = self.task_planner.solve(state.instance, self.runner.replan_time_limit)
+        check_plan(state.instance, plan)
+        self.timing["replan_latency_s"].append(time.perf_counter() - started)
+        self.counts["replans"] += 1
+        self.commit(state.remainder(plan.route))
+
+    # ------------------------------------------------------------------------------------ one step
+    def step(self, t_s: float) -> bool:
+        """The mission's part of a step once localized (before the robot acts); True when every waste is delivered."""
+        mission = self.mission
+        self.take_arrivals(t_s)
+        self.watch_uncertainty(t_s)
+        if not self.relocalizing and mission.target is not None:
+            self.discover()
+        if not self.relocalizing and mission.target is not None and self.nav.arrived():
+            return self.at_target(t_s)
+        return False
+
+    def take_arrivals(self, t_s: float) -> None:
+        """Wastes that appeared by ``t_s``: add them and replan at once."""
+        while self.arrivals and self.arrivals[0][0] <= t_s:
+            _, at = self.arrivals.pop(0)
+            name = f"w{len(self.targets)}"
+            at = at if at is not None else self.runner.place(self.fields, self.start_xy, 1, list(self.targets.values()))[0]
+            self.targets[name] = self.mission.wastes[name] = at
+            self.fields.add(name, at)
+            self.arrival_log.append({"t_s": round(t_s, 3), "waste": name, "at": at.round(3).tolist()})
+            self.replan(self.nav.pose[:2], name)
+
+    def watch_uncertainty(self, t_s: float) -> None:
+        """Past ``uncertainty_bound``: drive to a re-localization place until the std is below half the bound."""
+        bound, nav = self.runner.uncertainty_bound, self.nav
+        std = nav.std
+        if bound is not None and not self.relocalizing and std > bound:
+            self.relocalizing = True
+            self.counts["relocalizations"] += 1
+            self.relocalization_log.append({"t_s": round(t_s, 3), "at": nav.pose[:2].round(3).tolist(),
+                                            "std": round(std, 3)})
+            nav.go_to(self.spots[self.passable(self.spots)])
+        elif self.relocalizing and (std < bound / 2 or nav.arrived()):
+            try:
+                self.replan(nav.pose[:2], "relocalized")
+                self.relocalizing = False
+            except UserError:  # the estimate lies where no target is reachable from (lost): go on re-localizing
+                nav.go_to(self.spots[self.passable(self.spots)])
+
+    def discover(self) -> None:
+        """What the laser sees off the map blocks the path ahead, or the robot is stuck: burn it into the grid,
+        recompute every target's field on it and replan from here (``plugins.navigation.map_updates``)."""
+        keep = {"start": self.start_xy, **self.mission.wastes, **self.mission.collectors}
+        hits = self.nav.obstacles_in_the_way(np.array(list(keep.values())))
+        if len(hits) == 0:
+            return
+
+        def replan(grid) -> None:
+            self.fields.rebuild(grid, keep)
+            try:
+                self.replan(self.nav.pose[:2], "blocked")
+            except UserError:  # a target unreachable from the estimated pose (a lost robot): keep the old grid
+                self.fields.rebuild(self.nav.planning_map, keep)
+                raise
+
+        self.nav.add_obstacles(hits, replan)
+
+    def at_target(self, t_s: float) -> bool:
+        """Pick up or empty here, then go on: the better of the rest of the plan and the background one."""
+        mission = self.mission
+        self.arrive(t_s)
+        if mission.done():
+            return True
+        remainder = mission.rest
+        if self.background is not None:
+            state, solve = self.background
+            plan, waited = solve.result(wait=self.runner.deterministic)
+            self.timing["plan_wait_s"].append(waited)
+            if plan is not None:
+                check_plan(state.instance, plan)
+                better = state.remainder(plan.route)
+                if state.real_cost(plan.route) < state.real_cost(state.route_of(remainder)) - 1e-9:
+                    remainder = better
+                    self.counts["plan_switches"] += 1
+        self.commit(remainder)
+        return False
+
+    def arrive(self, t_s: float) -> None:
+        """Pick up or empty at the current target; a pickup counts only where the robot truly is."""
+        mission, counts = self.mission, self.counts
+        name = mission.target
+        at = mission.position(name)
+        if name in mission.wastes:
+            mission.load += 1
+            if mission.load > mission.cap:  # the plans are checked: this is a bug, never a result
+                raise AssertionError(f"load {mission.load} exceeds the capacity {mission.cap} at {name}")
+            counts["max_load"] = max(counts["max_load"], mission.load)
+            truly = float(np.hypot(*(self.nav.true_pose[:2] - at)))
+            if truly <= self.runner.pickup_radius:
+                counts["collected"] += 1
+            else:
+                counts["failed_pickups"] += 1
+            del mission.wastes[name]
+        else:
+            mission.load = 0
+        self.visits.append({"target": name, "t_s": round(t_s, 3), "load": mission.load})
+
+    def finish(self) -> None:
+        if self.background is not None and not self.mission.done():
+            self.background[1].result(wait=True)  # no thread outlives the run
 
 
 @hookimpl

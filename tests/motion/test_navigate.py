@@ -9,7 +9,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from framework.world.grid import OccupancyGrid, write_map
-from plugins.runners.navigate import BackOff
+from plugins.navigation import BackOff
 
 RADIUS = 0.219  # the Pioneer's (plugins/robots/hardware.py)
 
