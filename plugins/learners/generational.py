@@ -12,8 +12,10 @@ construction); the generator's state is part of the learner's state, so ``load_s
 continues bit for bit as an uninterrupted fit would. ``state_dict()`` holds ``generation``
 (populations evaluated), ``best_params``, ``best_fitness``, ``history``, ``rng`` (the bit generator's
 state dict), ``last_population`` and ``last_fitness`` (the last generation evaluated: the result's
-``final_population`` and ``final_fitness``) and the subclass' own keys (``extra_state``), all data a
-pickle can hold.
+``final_population`` and ``final_fitness``) and the subclass' own keys (``extra_state``): numbers,
+strings, numpy arrays and lists and dicts of them, what ``framework.checkpoints`` stores (no pickles).
+``check_state(n_params)`` says, before a fit, whether a loaded state fits this learner and a controller
+of ``n_params`` parameters (a ``ValueError`` naming what does not).
 """
 
 from __future__ import annotations
@@ -26,12 +28,18 @@ from typing import Any
 import numpy as np
 
 from framework.errors import ComponentError, ConfigError
-from framework.interfaces import Controller, Learner, LearnResult, Task
+from framework.interfaces import Controller, EpisodicLearner, LearnResult, Task
+
+
+BIT_GENERATORS = ("PCG64", "PCG64DXSM", "MT19937", "Philox", "SFC64")   # numpy's; a state names one of them
 
 
 def generator_from_state(state: dict[str, Any]) -> np.random.Generator:
     """A generator continuing exactly where the one whose ``bit_generator.state`` this is stopped."""
-    bit_generator = getattr(np.random, state["bit_generator"])()
+    name = state.get("bit_generator") if isinstance(state, dict) else None
+    if name not in BIT_GENERATORS:
+        raise ValueError(f"a generator state names bit generator {name!r}, not one of numpy's {list(BIT_GENERATORS)}")
+    bit_generator = getattr(np.random, name)()
     bit_generator.state = copy.deepcopy(state)
     return np.random.Generator(bit_generator)
 
@@ -43,7 +51,7 @@ def check_budget(name: str, population: Any, generations: Any, smallest_populati
         raise ConfigError(f"learner '{name}': generations must be >= 1, got {generations}")
 
 
-class GenerationalLearner(Learner):
+class GenerationalLearner(EpisodicLearner):
     """The generation loop; subclasses set ``name``, ``population``, ``generations`` and implement
     ``start``, ``propose`` and ``learn`` (see the module docstring)."""
 
@@ -137,3 +145,29 @@ class GenerationalLearner(Learner):
                 state[key] = np.asarray(state[key], dtype=float)
         state["generation"], state["best_fitness"] = int(state["generation"]), float(state["best_fitness"])
         self.state = state
+
+    def check_state(self, n_params: int) -> None:
+        """A ``ValueError`` naming what of the loaded state does not fit this learner (its budget and
+        population) and a controller of ``n_params`` parameters; nothing when it fits."""
+        s, n, p = self.state, int(n_params), self.population
+        g = s["generation"]
+        if not 0 <= g <= self.generations:
+            raise ValueError(f"learner '{self.name}': the state is at generation {g}, this learner runs {self.generations}")
+        if not isinstance(s["history"], list) or len(s["history"]) != g:
+            raise ValueError(f"learner '{self.name}': the state's history does not have its {g} generations")
+        shapes = {"best_params": (n,), "last_population": (p, n), "last_fitness": (p,)}
+        for key in self.array_keys:
+            shapes.setdefault(key, {"population": (p, n), "fitness": (p,)}.get(key))
+        for key, shape in shapes.items():
+            value = s.get(key)
+            if value is None:
+                if g > 0 and key == "best_params":
+                    raise ValueError(f"learner '{self.name}': the state is at generation {g} but holds no {key}")
+                continue
+            if shape is not None and value.shape != shape:
+                raise ValueError(f"learner '{self.name}': the state's {key} has shape {list(value.shape)}, expected "
+                                 f"{list(shape)} (population {p}, the controller's n_params {n})")
+            if not np.all(np.isfinite(value)):
+                raise ValueError(f"learner '{self.name}': the state's {key} holds non-finite values")
+        if g > 0:
+            generator_from_state(s["rng"])

@@ -6,11 +6,11 @@ from __future__ import annotations
 
 import dataclasses
 import inspect
-import pickle
 
 import numpy as np
 import pytest
 
+from framework import checkpoints
 from framework.build import build
 from framework.errors import ConfigError
 from framework.testing import check_learner
@@ -185,17 +185,17 @@ def test_state_is_plain_data(make):
 
 
 @LEARNERS
-def test_interrupted_fit_resumed_from_a_pickled_state_is_bit_identical(make):
+def test_interrupted_fit_resumed_from_a_checkpoint_file_is_bit_identical(make):
     task = TargetTask(noise=0.05)  # the noise comes from the generator handed to evaluate: it must continue too
     straight_controller = RecordingController()
     straight = make(generations=7).fit(task, straight_controller, rng(7))
 
     saved = []
     make(generations=4).fit(task, ConstantController(), rng(7),
-                            checkpoint=lambda g, learner: saved.append(pickle.dumps(learner.state_dict())))
+                            checkpoint=lambda g, learner: saved.append(checkpoints.dumps(learner.state_dict(), {})))
     for g in (1, 4):                      # killed after generation 1, and after the last one of a shorter run
         resumed, controller = make(generations=7), RecordingController()
-        resumed.load_state_dict(pickle.loads(saved[g - 1]))
+        resumed.load_state_dict(checkpoints.loads(saved[g - 1])[1])   # no pickle: arrays and JSON
         calls = []
         # The generator given is ignored: the state's generator continues where it stopped.
         result = resumed.fit(task, controller, rng(999), callback=lambda g, s, calls=calls: calls.append(g))
