@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from framework.errors import ConfigError
+from framework.schema import bounded
 from framework.hookspecs import hookimpl
 from framework.interfaces import Controller
 from plugins.controllers.networks import check_params, check_row, check_sizes, sigmoid, to_command, torch_module
@@ -23,24 +23,19 @@ from plugins.controllers.networks import check_params, check_row, check_sizes, s
 
 @dataclass
 class ElmanConfig:
-    hidden: int = 5             # hidden units (and copy-layer units)
-    steepness: float = 1.0      # t of eq. 1.2
-    input_scale: float = 1.0    # inputs are divided by this (raw E-puck IR: 4095)
-    n_inputs: int = 3           # fixed by the runner
-    n_outputs: int = 2          # fixed by the runner
+    hidden: int = bounded(5, ge=1)            # hidden units (and copy-layer units)
+    steepness: float = bounded(1.0, gt=0)     # t of eq. 1.2
+    input_scale: float = bounded(1.0, gt=0)   # inputs are divided by this (raw E-puck IR: 4095)
 
 
 class Elman(Controller):
     """Elman recurrent network (thesis 1.1.2): a sigmoid hidden layer fed back through a copy layer per row."""
 
-    def __init__(self, *, hidden, steepness, input_scale, n_inputs, n_outputs):
-        check_sizes("elman", int(n_inputs), int(n_outputs), float(steepness))
-        if int(hidden) < 1:
-            raise ConfigError(f"controller 'elman': hidden must be positive, got {hidden}")
-        if not input_scale > 0:
-            raise ConfigError(f"controller 'elman': input_scale must be positive, got {input_scale}")
-        self.n_inputs, self.n_outputs, self.hidden = int(n_inputs), int(n_outputs), int(hidden)
-        self.steepness, self.input_scale = float(steepness), float(input_scale)
+    def __init__(self, config: ElmanConfig, *, n_inputs: int, n_outputs: int):
+        """``n_inputs``, ``n_outputs``: the task's sizes (``Task.make_controller``), not configurable."""
+        check_sizes("elman", int(n_inputs), int(n_outputs))
+        self.n_inputs, self.n_outputs, self.hidden = int(n_inputs), int(n_outputs), int(config.hidden)
+        self.steepness, self.input_scale = float(config.steepness), float(config.input_scale)
         n, h, m = self.n_inputs, self.hidden, self.n_outputs
         sizes = {"w_in": (h, n), "w_ctx": (h, h), "b_h": (h,), "w_out": (m, h), "b_out": (m,)}
         self.layout, at = {}, 0

@@ -12,37 +12,32 @@ for each layer in order, its weights ``W[n_out, n_in]`` row-major, then its bias
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
-from framework.errors import ConfigError
 from framework.hookspecs import hookimpl
 from framework.interfaces import Controller
+from framework.schema import bounded
 from plugins.controllers.networks import check_params, check_row, check_sizes, dense_layout, sigmoid, to_command, torch_module
 
 
 @dataclass
 class MLPConfig:
-    hidden: list[int] = field(default_factory=lambda: [5])  # hidden layer sizes ([] : a single layer)
-    steepness: float = 1.0      # t of eq. 1.2
-    input_scale: float = 1.0    # inputs are divided by this (raw E-puck IR: 4095)
-    n_inputs: int = 3           # fixed by the runner (the controller's input width)
-    n_outputs: int = 2          # fixed by the runner (two wheels)
+    hidden: list[int] = bounded(factory=lambda: [5], ge=1)  # hidden layer sizes ([] : a single layer)
+    steepness: float = bounded(1.0, gt=0)     # t of eq. 1.2
+    input_scale: float = bounded(1.0, gt=0)   # inputs are divided by this (raw E-puck IR: 4095)
 
 
 class MLP(Controller):
     """Multilayer perceptron (thesis eq. 1.1-1.2): sigmoid hidden layers, outputs 2*sigmoid-1 in [-1, 1]."""
 
-    def __init__(self, *, hidden, steepness, input_scale, n_inputs, n_outputs):
-        check_sizes("mlp", int(n_inputs), int(n_outputs), float(steepness))
-        if any(int(h) < 1 for h in hidden):
-            raise ConfigError(f"controller 'mlp': hidden layer sizes must be positive, got {list(hidden)}")
-        if not input_scale > 0:
-            raise ConfigError(f"controller 'mlp': input_scale must be positive, got {input_scale}")
+    def __init__(self, config: MLPConfig, *, n_inputs: int, n_outputs: int):
+        """``n_inputs``, ``n_outputs``: the task's sizes (``Task.make_controller``), not configurable."""
+        check_sizes("mlp", int(n_inputs), int(n_outputs))
         self.n_inputs, self.n_outputs = int(n_inputs), int(n_outputs)
-        self.hidden = [int(h) for h in hidden]
-        self.steepness, self.input_scale = float(steepness), float(input_scale)
+        self.hidden = [int(h) for h in config.hidden]
+        self.steepness, self.input_scale = float(config.steepness), float(config.input_scale)
         self.sizes = [self.n_inputs, *self.hidden, self.n_outputs]
         self.layout, self._n_params = dense_layout(self.sizes)
         self.load(np.zeros((1, self._n_params)))

@@ -47,14 +47,11 @@ def check_params(params: np.ndarray, n_params: int, who: str) -> np.ndarray:
     return params
 
 
-def check_sizes(who: str, n_inputs: int, n_outputs: int, steepness: float | None = None) -> None:
+def check_sizes(who: str, n_inputs: int, n_outputs: int) -> None:
+    """The task's sizes: a runner whose sensors give no input is a configuration the user can fix."""
     if n_inputs < 1 or n_outputs < 1:
         raise ConfigError(f"controller '{who}': needs at least one input and one output, got n_inputs={n_inputs}, "
                           f"n_outputs={n_outputs}")
-    if steepness is not None and not steepness > 0:
-        raise ConfigError(f"controller '{who}': steepness must be positive, got {steepness}")
-    if not 1 <= n_outputs:
-        raise ConfigError(f"controller '{who}': n_outputs must be positive")
 
 
 def check_row(row: int, batch: int, who: str) -> int:

@@ -19,13 +19,14 @@ action 0 until learned).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from framework.errors import ConfigError
 from framework.hookspecs import hookimpl
-from framework.interfaces import Controller
+from framework.interfaces import TabularController
+from framework.schema import bounded
 from plugins.controllers.networks import check_params, check_row, torch_module
 
 MAX_STATES = 1_000_000  # a larger table means the inputs are not perception codes
@@ -33,26 +34,26 @@ MAX_STATES = 1_000_000  # a larger table means the inputs are not perception cod
 
 @dataclass
 class QTableConfig:
-    levels: list[float] = field(default_factory=lambda: [-0.5, -0.1, 0.2, 0.3, 0.5])  # wheel commands per wheel
-    n_levels: int = 7           # perception codes per input (Table 1.1: NOWHERE .. CRASHED)
-    epsilon: float = 0.0        # exploration: probability of a random action per row and step
-    n_inputs: int = 3           # fixed by the runner (thesis: left, front, right pairs)
-    n_outputs: int = 2          # fixed by the runner (two wheels)
+    levels: list[float] = bounded(factory=lambda: [-0.5, -0.1, 0.2, 0.3, 0.5], ge=-1, le=1)  # wheel commands per wheel
+    n_levels: int = bounded(7, ge=1)          # perception codes per input (Table 1.1: NOWHERE .. CRASHED)
+    epsilon: float = bounded(0.0, ge=0, le=1)  # exploration: probability of a random action per row and step
+
+    def __post_init__(self):
+        if not self.levels:
+            raise ConfigError("levels: needs at least one wheel command")
 
 
-class QTable(Controller):
+class QTable(TabularController):
     """Q-table policy (thesis 1.2, 1.4.2): perception-code states, wheel-level pairs as actions, (epsilon-)greedy."""
 
-    def __init__(self, *, levels, n_levels, epsilon, n_inputs, n_outputs, rng):
-        levels = np.asarray(levels, dtype=np.float64)
-        if levels.ndim != 1 or len(levels) == 0 or np.any(np.abs(levels) > 1):
-            raise ConfigError(f"controller 'qtable': levels must be a non-empty list within [-1, 1], got {list(levels)}")
+    def __init__(self, config: QTableConfig, *, n_inputs: int, n_outputs: int, rng):
+        """``n_inputs``, ``n_outputs``: the task's sizes (``Task.make_controller``), not configurable."""
+        levels = np.asarray(config.levels, dtype=np.float64)
         if int(n_outputs) != 2:
             raise ConfigError(f"controller 'qtable' drives two wheels; the task asks for {n_outputs} outputs")
-        if int(n_levels) < 1 or int(n_inputs) < 1:
-            raise ConfigError(f"controller 'qtable': n_levels and n_inputs must be positive, got {n_levels}, {n_inputs}")
-        if not 0.0 <= epsilon <= 1.0:
-            raise ConfigError(f"controller 'qtable': epsilon must be in [0, 1], got {epsilon}")
+        if int(n_inputs) < 1:
+            raise ConfigError(f"controller 'qtable': needs at least one input, got n_inputs={n_inputs}")
+        n_levels, epsilon = config.n_levels, config.epsilon
         self.n_inputs, self.n_outputs, self.n_levels = int(n_inputs), 2, int(n_levels)
         self.n_states = self.n_levels ** self.n_inputs
         if self.n_states > MAX_STATES:

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from framework.errors import ConfigError
+from framework.schema import bounded
 from framework.hookspecs import hookimpl
 from framework.interfaces import Controller
 from plugins.controllers.networks import WIDTH_EPS, check_params, check_row, check_sizes, torch_module
@@ -29,23 +29,18 @@ from plugins.controllers.networks import WIDTH_EPS, check_params, check_row, che
 
 @dataclass
 class RBFConfig:
-    units: int = 5              # hidden Gaussian units (thesis 1.4.1: 5)
-    input_scale: float = 1.0    # inputs are divided by this (1: Table 1.1's perception codes as they come)
-    n_inputs: int = 3           # fixed by the runner (thesis 1.4.1: three paired sensors)
-    n_outputs: int = 2          # fixed by the runner
+    units: int = bounded(5, ge=1)             # hidden Gaussian units (thesis 1.4.1: 5)
+    input_scale: float = bounded(1.0, gt=0)   # inputs are divided by this (1: Table 1.1's perception codes as they come)
 
 
 class RBF(Controller):
     """RBF network (thesis eq. 1.3-1.5): Gaussian units, linear outputs plus bias clipped to [-1, 1]."""
 
-    def __init__(self, *, units, input_scale, n_inputs, n_outputs):
+    def __init__(self, config: RBFConfig, *, n_inputs: int, n_outputs: int):
+        """``n_inputs``, ``n_outputs``: the task's sizes (``Task.make_controller``), not configurable."""
         check_sizes("rbf", int(n_inputs), int(n_outputs))
-        if int(units) < 1:
-            raise ConfigError(f"controller 'rbf': units must be positive, got {units}")
-        if not input_scale > 0:
-            raise ConfigError(f"controller 'rbf': input_scale must be positive, got {input_scale}")
-        self.n_inputs, self.n_outputs, self.units = int(n_inputs), int(n_outputs), int(units)
-        self.input_scale = float(input_scale)
+        self.n_inputs, self.n_outputs, self.units = int(n_inputs), int(n_outputs), int(config.units)
+        self.input_scale = float(config.input_scale)
         self.block_size = self.n_inputs + 1 + self.n_outputs
         self._n_params = self.units * self.block_size + self.n_outputs
         self.load(self.initial_params()[None, :])

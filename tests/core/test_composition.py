@@ -54,14 +54,15 @@ def test_the_app_introduces_itself_as_embodied(cli):
 
 # --------------------------------------------------------------------------------------- nesting
 def test_nested_nodes_are_built_through_the_runs_registry(registry):
-    pair = build("controller", {"plugin": "toy_pair", "second": {"plugin": "toy_linear", "n_inputs": 3}},
+    pair = build("controller", {"plugin": "toy_pair", "second": {"plugin": "toy_linear", "gain": 2.0}},
                  registry=registry, seed=0)
     assert type(pair.first).__name__ == type(pair.second).__name__ == "LinearController"
+    assert (pair.first.gain, pair.second.gain) == (1.0, 2.0)
 
 
 def test_a_nested_typo_is_caught_up_front_with_its_path(registry):
-    with pytest.raises(ConfigError, match=r"controller.second \(controller 'toy_linear'\): unknown parameter 'n_input'"):
-        build("controller", {"plugin": "toy_pair", "second": {"plugin": "toy_linear", "n_input": 3}},
+    with pytest.raises(ConfigError, match=r"controller.second \(controller 'toy_linear'\): unknown parameter 'gian'"):
+        build("controller", {"plugin": "toy_pair", "second": {"plugin": "toy_linear", "gian": 3}},
               registry=registry, seed=0)
 
 

@@ -9,17 +9,18 @@ import torch
 
 from framework.build import build
 from framework.testing import check_controller
-from plugins.controllers.elman import Elman
-from plugins.controllers.mlp import MLP
+from plugins.controllers.elman import Elman, ElmanConfig
+from plugins.controllers.mlp import MLP, MLPConfig
 from plugins.controllers.networks import sigmoid
-from plugins.controllers.qtable import QTable
-from plugins.controllers.rbf import RBF, cover_widths, kmeans, three_step
+from plugins.controllers.qtable import QTable, QTableConfig
+from plugins.controllers.rbf import RBF, RBFConfig, cover_widths, kmeans, three_step
 from tests.conftest import run_cli
 
 
-def make(name, **params):
-    """Built through the registry as a run builds it: schema defaults, then ``params``."""
-    return build("controller", {"plugin": name, **params}, seed=0)
+def make(name, n_inputs=3, n_outputs=2, **params):
+    """Built through the registry as a run builds it: schema defaults, then ``params``; the sizes are the
+    task's (constructor dependencies, not schema fields)."""
+    return build("controller", {"plugin": name, **params}, seed=0, n_inputs=n_inputs, n_outputs=n_outputs)
 
 
 FACTORIES = {
@@ -28,7 +29,7 @@ FACTORIES = {
     "elman": lambda: make("elman", n_inputs=4, hidden=3),
     "rbf": lambda: make("rbf", n_inputs=3, units=4),
     "qtable": lambda: make("qtable"),
-    "qtable-epsilon-fixed-rng": lambda: QTable(levels=[-0.5, 0.5], n_levels=3, epsilon=0.3, n_inputs=2, n_outputs=2,
+    "qtable-epsilon-fixed-rng": lambda: QTable(QTableConfig(levels=[-0.5, 0.5], n_levels=3, epsilon=0.3), n_inputs=2, n_outputs=2,
                                                rng=np.random.default_rng(1)),
 }
 
@@ -46,7 +47,7 @@ def test_check_controller(name):
 
 
 def test_mlp_flat_layout():
-    c = MLP(hidden=[2], steepness=2.0, input_scale=1.0, n_inputs=3, n_outputs=2)
+    c = MLP(MLPConfig(hidden=[2], steepness=2.0), n_inputs=3, n_outputs=2)
     assert c.n_params == 3 * 2 + 2 + 2 * 2 + 2
     p = np.arange(c.n_params, dtype=float)[None] / 10
     c.load(p)
@@ -60,7 +61,7 @@ def test_mlp_flat_layout():
 
 
 def test_elman_state_per_row_and_reset_mask():
-    c = Elman(hidden=3, steepness=1.0, input_scale=1.0, n_inputs=2, n_outputs=2)
+    c = Elman(ElmanConfig(hidden=3), n_inputs=2, n_outputs=2)
     assert c.n_params == 3 * 2 + 3 * 3 + 3 + 2 * 3 + 2
     rng = np.random.default_rng(0)
     row = rng.normal(size=c.n_params)
@@ -78,7 +79,7 @@ def test_elman_state_per_row_and_reset_mask():
 
 
 def test_rbf_blocks_cover_the_vector_and_hold_one_unit_each():
-    c = RBF(units=4, input_scale=1.0, n_inputs=3, n_outputs=2)
+    c = RBF(RBFConfig(units=4), n_inputs=3, n_outputs=2)
     covered = np.concatenate([np.arange(c.n_params)[s] for s in c.blocks])
     assert np.array_equal(covered, np.arange(c.n_params))
     assert len(c.unit_blocks) == 4 and all(s.stop - s.start == 3 + 1 + 2 for s in c.unit_blocks)
@@ -108,7 +109,7 @@ def test_rbf_three_step_kmeans_finds_clusters():
         assert np.min(np.linalg.norm(centres - t, axis=1)) < 0.1
     widths = cover_widths(truth, 1.0)
     assert np.allclose(widths, [6.0, np.hypot(5, 1), np.hypot(5, 1)])
-    c = RBF(units=3, input_scale=1.0, n_inputs=2, n_outputs=2)
+    c = RBF(RBFConfig(units=3), n_inputs=2, n_outputs=2)
     p = three_step(c, samples, np.random.default_rng(1))
     assert p.shape == (c.n_params,) and np.allclose(p[c.output_indices], 0)
     c.load(p[None])
@@ -116,7 +117,7 @@ def test_rbf_three_step_kmeans_finds_clusters():
 
 
 def test_qtable_greedy_picks_the_argmax():
-    c = QTable(levels=[-0.5, -0.1, 0.2, 0.3, 0.5], n_levels=7, epsilon=0.0, n_inputs=3, n_outputs=2,
+    c = QTable(QTableConfig(), n_inputs=3, n_outputs=2,
                rng=np.random.default_rng(0))
     assert c.n_states == 343 and c.n_actions == 25 and c.n_params == 343 * 25
     table = np.random.default_rng(0).normal(size=(2, 343, 25))
@@ -129,7 +130,7 @@ def test_qtable_greedy_picks_the_argmax():
         a = table[b, states[b]].argmax()
         assert np.allclose(out[b], c.actions[a]) and c.last_actions[b] == a
     assert np.allclose(c.actions[8], [-0.1, 0.3])          # a = i_left * 5 + i_right
-    explorer = QTable(levels=[-0.5, 0.5], n_levels=3, epsilon=1.0, n_inputs=1, n_outputs=2,
+    explorer = QTable(QTableConfig(levels=[-0.5, 0.5], n_levels=3, epsilon=1.0), n_inputs=1, n_outputs=2,
                       rng=np.random.default_rng(0))
     explorer.load(np.tile([10.0, 0, 0, 0], (1, 3)).reshape(1, -1))
     chosen = {tuple(explorer.act(np.zeros((1, 1)))[0]) for _ in range(50)}

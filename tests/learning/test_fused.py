@@ -10,7 +10,7 @@ from framework.build import build
 from framework.errors import ComponentError
 from framework.interfaces import Preprocessor
 from framework.registry import load_registry
-from plugins.controllers.rbf import RBF
+from plugins.controllers.rbf import RBF, RBFConfig
 from plugins.tasks.base import ZoneVisits, step_score
 from plugins.tasks import fused as fused_module
 from plugins.tasks.fused import FusedLoop, _compiled_exp_is_numpys
@@ -250,7 +250,7 @@ class Halve(Preprocessor):
 
 def test_unknown_parts_take_the_generic_path_and_still_work():
     (fused, world, controller), (generic, world_g, controller_g) = make_pair("rbf_epuck", noisy=True)
-    traced = TracedRBF(units=5, input_scale=1.0, n_inputs=fused.n_inputs, n_outputs=2)
+    traced = TracedRBF(RBFConfig(), n_inputs=fused.n_inputs, n_outputs=2)
     traced.load(controller.params)
     for t in range(5):
         a = fused.step(world, traced, check=t == 0)

@@ -292,7 +292,7 @@ def test_resume_from_state_dict_is_bit_identical():
 
 def test_block_operators_with_the_rbf_controller():
     rbf = pytest.importorskip("plugins.controllers.rbf")
-    controller = rbf.RBF(units=3, input_scale=1.0, n_inputs=2, n_outputs=2)
+    controller = rbf.RBF(rbf.RBFConfig(units=3), n_inputs=2, n_outputs=2)
     ga = make_ga(population=8, elites=0, crossover_probability=1.0, mutation_probability=0.0)
     blocks = ga.blocks_of(controller)
     assert blocks[:3] == controller.unit_blocks

@@ -9,24 +9,22 @@ import numpy as np
 
 from framework.hookspecs import hookimpl
 from framework.interfaces import Controller
+from framework.schema import bounded
 
 
 @dataclass
 class OscillatorConfig:
-    amplitude: float = 0.8   # command amplitude, in the controller's output units ([-1, 1])
-    frequency: float = 0.5   # Hz
-    dt: float = 0.1          # seconds per act() call
-    n_inputs: int = 8
-    n_outputs: int = 2
+    amplitude: float = bounded(0.8, ge=0.0, le=1.0)  # command amplitude, in the controller's output units ([-1, 1])
+    frequency: float = bounded(0.5, gt=0.0)         # Hz
+    dt: float = bounded(0.1, gt=0.0)                # seconds per act() call
 
 
 class Oscillator(Controller):
     """Sine-wave wheel commands; parameters are a phase and an offset per output."""
 
-    def __init__(self, amplitude: float, frequency: float, dt: float, n_inputs: int, n_outputs: int):
-        if frequency <= 0 or dt <= 0:
-            raise ValueError("frequency and dt must be positive")
-        self.amplitude, self.frequency, self.dt = amplitude, frequency, dt
+    def __init__(self, config: OscillatorConfig, *, n_inputs: int, n_outputs: int):
+        """``config``: the validated schema; ``n_inputs``, ``n_outputs``: the task's sizes, from the runner."""
+        self.amplitude, self.frequency, self.dt = config.amplitude, config.frequency, config.dt
         self.n_inputs, self.n_outputs = n_inputs, n_outputs
         self.load(np.zeros((1, self.n_params)))
 
