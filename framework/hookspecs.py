@@ -11,6 +11,16 @@ hookimpl = pluggy.HookimplMarker("embodied")
 
 
 @hookspec
+def register_kinds(register):
+    """Declare component kinds beyond the framework's roles: ``register(kind, base)``.
+
+    ``base`` is the kind's abstract class; every component registered under ``kind`` must subclass it
+    (or be a factory function returning one). The roles of ``framework.interfaces.ROLES`` are declared
+    by the framework itself.
+    """
+
+
+@hookspec
 def register_components(register):
     """Contribute components: ``register(kind, name, cls, schema=None, description=None)``.
 

@@ -345,6 +345,26 @@ class Controller(ABC):
         """``obs[B, n_inputs]`` -> ``commands[B, n_outputs]`` (float)."""
 
 
+class TabularController(Controller):
+    """A controller whose parameters are a value table over discrete states and actions (thesis 1.2):
+    what an ``OnlineLearner`` updates in place (runner ``q_learning``).
+
+    ``table[B, n_states, n_actions]`` holds row b's values; ``actions[n_actions, n_outputs]`` the
+    command of each action; ``state_index(obs[B, n_inputs]) -> int[B]`` the state of each row.
+    """
+
+    table: np.ndarray
+    actions: np.ndarray
+
+    @abstractmethod
+    def state_index(self, obs: np.ndarray) -> np.ndarray:
+        """``int[B]``: the state of each row's observation."""
+
+    @abstractmethod
+    def greedy(self, states: np.ndarray) -> np.ndarray:
+        """``int[B]``: each row's best action in ``states[B]`` (ties broken as the controller defines)."""
+
+
 class Task(ABC):
     """An arena, robots, trials, steps and a fitness: the Problem a Learner searches.
 
@@ -374,11 +394,29 @@ class LearnResult:
 
 
 class Learner(ABC):
-    """Searches controller parameters for a task.
+    """Anything that learns controller parameters, and can stop and continue: the state needed to
+    continue is ``state_dict()`` (numbers, strings, arrays and lists or mappings of them) and is
+    restored by ``load_state_dict``. A learner is one of the two kinds below; a runner says which it needs."""
 
-    ``fit`` calls ``callback(generation, stats)`` after every generation (or episode block); the state
-    needed to continue a search is ``state_dict()`` and is restored by ``load_state_dict``.
+    @abstractmethod
+    def state_dict(self) -> dict[str, Any]: ...
+
+    @abstractmethod
+    def load_state_dict(self, state: dict[str, Any]) -> None: ...
+
+
+class EpisodicLearner(Learner):
+    """Searches parameters by scoring whole episodes (``task.evaluate``): a GA, CMA-ES, random search
+    (runner ``evolve``).
+
+    ``fit`` calls ``callback(generation, stats)`` after every generation and, when given,
+    ``checkpoint(generation, learner)`` once the learner's state for continuing after that generation is
+    in place (the runner saves ``learner.state_dict()`` there). ``generations`` is the number of
+    generations a fit runs, ``population`` the policies evaluated per generation (for progress and rates).
     """
+
+    generations: int
+    population: int
 
     @abstractmethod
     def fit(
@@ -387,13 +425,31 @@ class Learner(ABC):
         controller: Controller,
         rng: np.random.Generator,
         callback: Callable[[int, dict[str, float]], None] | None = None,
+        checkpoint: Callable[[int, EpisodicLearner], None] | None = None,
     ) -> LearnResult: ...
 
-    @abstractmethod
-    def state_dict(self) -> dict[str, Any]: ...
+
+class OnlineLearner(Learner):
+    """Learns step by step from rewards, updating a ``TabularController``'s table in place: Q-learning
+    (thesis Algorithm 7; runner ``q_learning``, which owns the episode loop)."""
 
     @abstractmethod
-    def load_state_dict(self, state: dict[str, Any]) -> None: ...
+    def update(self, table: np.ndarray, states: np.ndarray, actions: np.ndarray, rewards: np.ndarray,
+               next_states: np.ndarray, done: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
+        """``table[B, S, A]`` after one update per row (rows where ``mask`` is false unchanged)."""
+
+    @abstractmethod
+    def greedy(self, values: np.ndarray) -> np.ndarray:
+        """``int[B]``: the best action of each row's action values ``values[B, A]``."""
+
+    @abstractmethod
+    def explore(self, greedy: np.ndarray, n_actions: int, progress: np.ndarray | None = None) -> np.ndarray:
+        """``int[B]``: the actions taken, given the greedy ones and each row's progress through the run."""
+
+    @abstractmethod
+    def reward(self, commands: np.ndarray, crashed: np.ndarray, obs: np.ndarray | None = None,
+               n_levels: int = 7) -> np.ndarray:
+        """``float[B]``: the reward of one step's ``commands[B, 2]`` and ``crashed[B]``."""
 
 
 # --------------------------------------------------------------------------------- localization, planning
@@ -540,3 +596,12 @@ class Runner(ABC):
 
     @abstractmethod
     def run(self, ctx: Any) -> Mapping[str, Any]: ...
+
+
+# The framework's roles: the registry kind each is registered under, and the class it must subclass.
+# Plugins declare further kinds with their own bases through the ``register_kinds`` hook.
+ROLES: dict[str, type] = {
+    "robot": Robot, "sensor": Sensor, "world": World, "controller": Controller, "learner": Learner,
+    "task": Task, "localizer": Localizer, "planner": Planner, "task_planner": TaskPlanner, "runner": Runner,
+    "layer": Layer, "preprocessor": Preprocessor,
+}

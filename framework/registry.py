@@ -31,6 +31,7 @@ import pluggy
 
 from framework import hookspecs
 from framework.errors import PluginError, UserError
+from framework.interfaces import ROLES
 
 ENTRY_POINT_GROUP = "embodied.plugins"
 BUILTIN_DISTRIBUTION = "embodied-agents"
@@ -76,11 +77,30 @@ def suggest(name: str, choices: Iterable[str]) -> str:
 class Registry:
     """Components by ``(kind, name)``, filled through the ``register_components`` hook."""
 
-    def __init__(self) -> None:
+    def __init__(self, bases: dict[str, type] | None = None) -> None:
         self._components: dict[tuple[str, str], Component] = {}
+        self.bases: dict[str, type] = dict(ROLES if bases is None else bases)  # kind -> the class it subclasses
         self.failed: list[tuple[str, str, str]] = []  # (plugin, distribution, error)
 
+    def add_kind(self, kind: str, base: type, module: str = "") -> None:
+        if not isinstance(base, type):
+            raise PluginError(f"kind '{kind}' ({module}): its base must be a class, got {base!r}")
+        if kind in self.bases and self.bases[kind] is not base:
+            raise PluginError(f"kind '{kind}' is declared twice: with {self.bases[kind].__qualname__} and with "
+                              f"{base.__qualname__} ({module})")
+        self.bases[kind] = base
+
     def add(self, component: Component) -> None:
+        base = self.bases.get(component.kind)
+        where = f"{component.kind} '{component.name}' ({component.module}, {component.distribution})"
+        if base is None:
+            raise PluginError(f"{where}: no kind '{component.kind}'; kinds: {', '.join(sorted(self.bases))} (a new kind "
+                              f"is declared with the register_kinds hook).{suggest(component.kind, self.bases)}")
+        if isinstance(component.cls, type) and not issubclass(component.cls, base):
+            raise PluginError(f"{where}: {component.cls.__qualname__} does not subclass {base.__module__}.{base.__qualname__}, "
+                              f"the base of every {component.kind}")
+        if not callable(component.cls):
+            raise PluginError(f"{where}: registered {component.cls!r}, which is neither a class nor a factory")
         key = (component.kind, component.name)
         if key in self._components:
             other = self._components[key]
@@ -182,6 +202,15 @@ def load_registry(paths: Sequence[str | os.PathLike] = (), strict: bool = False)
             distributions[str(path)] = f"local: {folder}"
 
     loaded = [plugin for _, plugin in pm.list_name_plugin()]  # in registration order
+    for plugin in loaded:
+        plugin_name = pm.get_name(plugin)
+        call = pm.subset_hook_caller("register_kinds", remove_plugins=[p for p in loaded if p is not plugin])
+        try:
+            call(register=lambda kind, base, _module=plugin_name: registry.add_kind(kind, base, _module))
+        except PluginError:
+            raise
+        except Exception as error:
+            failed(plugin_name, distributions.get(plugin_name, "?"), error)
     for plugin in loaded:
         plugin_name = pm.get_name(plugin)
         # One call per plugin, through pluggy (so tracing sees it), to know who registered what.

@@ -27,7 +27,7 @@ import numpy as np
 
 from framework.errors import ComponentError, UserError
 from framework.interfaces import (
-    Controller, LearnResult, Learner, Localizer, Plan, Planner, Robot, RobotBody, Sensor, SensorSpec, Task,
+    Controller, EpisodicLearner, LearnResult, Localizer, Plan, Planner, Robot, RobotBody, Sensor, SensorSpec, Task,
     TaskPlanner, ValueFunction, World,
 )
 
@@ -513,11 +513,14 @@ def check_learner(make: Callable[[], Learner], task: Task, make_controller: Call
 
     def fit():
         learner = _call("the learner factory", make)
-        _require(isinstance(learner, Learner), f"{type(learner).__name__} is not a Learner")
+        _require(isinstance(learner, EpisodicLearner), f"{type(learner).__name__} is not an EpisodicLearner")
         controller = _call("make_controller", make_controller)
         calls: list[tuple[Any, Any]] = []
+        saved: list[tuple[Any, Any]] = []
         result = _call("fit", learner.fit, task, controller, np.random.default_rng(seed),
-                       callback=lambda g, s: calls.append((g, s)))
+                       callback=lambda g, s: calls.append((g, s)), checkpoint=lambda g, lrn: saved.append((g, lrn)))
+        _require(len(saved) > 0 and all(lrn is learner for _, lrn in saved),
+                 "fit never called checkpoint(generation, learner) with itself (runner 'evolve' saves its state there)")
         return learner, controller, result, calls
 
     learner, controller, first, calls = fit()

@@ -5,9 +5,14 @@ the runner comparing them (``infomax``)."""
 from framework.hookspecs import hookimpl
 from plugins.infomax.dp import DPConfig, DynamicProgramming
 from plugins.infomax.nac import NACConfig, NaturalActorCritic
-from plugins.infomax.policies import GreedyPolicy, RandomPolicy
-from plugins.infomax.room import SocialRoom, SocialRoomConfig
-from plugins.infomax.runner import InfomaxConfig, InfomaxRunner
+from plugins.infomax.policies import GreedyPolicy, HeadPolicy, RandomPolicy
+from plugins.infomax.room import Room, SocialRoom, SocialRoomConfig
+
+
+@hookimpl
+def register_kinds(register):
+    register("room", Room)
+    register("head_policy", HeadPolicy)
 
 
 @hookimpl
@@ -20,5 +25,3 @@ def register_components(register):
              "exact finite-horizon dynamic programming on the belief MDP; refuses rooms beyond max_beliefs")
     register("head_policy", "nac", NaturalActorCritic, NACConfig,
              "natural actor-critic policy gradient (Peters & Schaal 2008), linear softmax on the belief map, in torch")
-    register("runner", "infomax", InfomaxRunner, InfomaxConfig,
-             "fit and compare head policies in the social room: entropy, behaviours, DP scaling, figures and a GIF")

@@ -18,6 +18,7 @@ shapes every step, so a seeded episode is the same every time.
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
@@ -73,7 +74,29 @@ def _rate(name: str, value: float) -> float:
     return float(value)
 
 
-class SocialRoom:
+class Room(ABC):
+    """A room the head watches (thesis 1.5): ``reset`` draws rooms, ``step`` turns the heads and reports
+    what the sensors see. Policies read its sizes (``locations``, ``fov``, ``turns``, ``n_actions``) and
+    ``turn``; the runner ``describe`` and ``step_seconds``."""
+
+    locations: int
+    fov: int
+    step_seconds: float
+
+    @abstractmethod
+    def describe(self) -> str:
+        """One line for tables: the room's sizes."""
+
+    @abstractmethod
+    def reset(self, n_rooms: int, rng: np.random.Generator) -> RoomState:
+        """``n_rooms`` rooms, heads at their start."""
+
+    @abstractmethod
+    def step(self, state: RoomState, action: np.ndarray, rng: np.random.Generator) -> Observation:
+        """Turn the heads by ``action`` (indexes of the turns), let people act, observe."""
+
+
+class SocialRoom(Room):
     """People entering, moving, leaving and changing expression around a head with a camera and microphones."""
 
     def __init__(self, *, locations: int, fov: int, max_turn: int, expressions: int, arrival_rate: float,

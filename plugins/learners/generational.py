@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from framework.errors import ComponentError, ConfigError
-from framework.interfaces import Controller, Learner, LearnResult, Task
+from framework.interfaces import Controller, EpisodicLearner, LearnResult, Task
 
 
 BIT_GENERATORS = ("PCG64", "PCG64DXSM", "MT19937", "Philox", "SFC64")   # numpy's; a state names one of them
@@ -51,7 +51,7 @@ def check_budget(name: str, population: Any, generations: Any, smallest_populati
         raise ConfigError(f"learner '{name}': generations must be >= 1, got {generations}")
 
 
-class GenerationalLearner(Learner):
+class GenerationalLearner(EpisodicLearner):
     """The generation loop; subclasses set ``name``, ``population``, ``generations`` and implement
     ``start``, ``propose`` and ``learn`` (see the module docstring)."""
 

@@ -39,7 +39,7 @@ from typing import Any, Optional
 import numpy as np
 
 from framework.errors import ConfigError
-from framework.interfaces import Learner
+from framework.interfaces import OnlineLearner
 
 
 @dataclass
@@ -54,7 +54,7 @@ class QLearningConfig:
     random_ties: bool = True     # greedy picks uniformly among equal best Q-values (False: the first)
 
 
-class QLearning(Learner):
+class QLearning(OnlineLearner):
     """Tabular Q-learning (thesis Alg. 7): epsilon-greedy, batched over independent tables (one per run)."""
 
     def __init__(self, *, alpha, gamma, epsilon, epsilon_final, speed_unit, crash_penalty, proximity,
@@ -125,10 +125,6 @@ class QLearning(Learner):
         return np.where(np.asarray(crashed, dtype=bool), -self.crash_penalty, r)
 
     # ------------------------------------------------------------------------------ Learner contract
-    def fit(self, task, controller, rng, callback=None):
-        raise ConfigError("learner 'qlearning' learns on-line: run it with runner=q_learning "
-                          "(e.g. experiment=obstacle_avoidance_q), not through a task's fit")
-
     def state_dict(self) -> dict[str, Any]:
         return {"alpha": self.alpha, "gamma": self.gamma, "epsilon": self.epsilon, "updates": self.updates,
                 "rng": self.rng.bit_generator.state}

@@ -12,8 +12,13 @@ from plugins.localizers.measurement import (
     LandmarkBearingsConfig,
     LaserFieldConfig,
     LaserLikelihoodField,
+    MeasurementModel,
 )
-from plugins.runners.localization import Localization, LocalizationConfig
+
+
+@hookimpl
+def register_kinds(register):
+    register("measurement", MeasurementModel)
 
 
 @hookimpl
@@ -29,5 +34,3 @@ def register_components(register):
              "IR proximity sensors as bumpers against the map's distance field")
     register("measurement", "laser_field", LaserLikelihoodField, LaserFieldConfig,
              "laser likelihood field: beam end points scored by their distance to the nearest wall")
-    register("runner", "localization", Localization, LocalizationConfig,
-             "thesis Table 2.1: dead reckoning, MCL and EKF errors over runs along a route")

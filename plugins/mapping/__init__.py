@@ -4,16 +4,15 @@ that builds and saves a map; Figs. 2.6 left, 2.8, 2.9 left) and the ``dead_recko
 drift of odometry over scripted squares, Fig. 2.2)."""
 
 from framework.hookspecs import hookimpl
-from plugins.mapping.occupancy import OccupancyMapper, OccupancyMapperConfig
-from plugins.runners.build_map import BuildMap, BuildMapConfig
-from plugins.runners.dead_reckoning import DeadReckoning, DeadReckoningConfig
+from plugins.mapping.occupancy import Mapper, OccupancyMapper, OccupancyMapperConfig
+
+
+@hookimpl
+def register_kinds(register):
+    register("mapper", Mapper)
 
 
 @hookimpl
 def register_components(register):
     register("mapper", "occupancy", OccupancyMapper, OccupancyMapperConfig,
              "log-odds occupancy grid of one range sensor (IR or laser) at known poses (thesis 2.2)")
-    register("runner", "build_map", BuildMap, BuildMapConfig,
-             "occupancy-grid mapping at known poses from a random walk (thesis 2.2, Figs. 2.6 left, 2.8, 2.9 left)")
-    register("runner", "dead_reckoning", DeadReckoning, DeadReckoningConfig,
-             "open-loop squares with wheel odometry: true vs dead-reckoned path (thesis 2.3, Fig. 2.2)")

@@ -24,6 +24,7 @@ side-clearance post-processing of Fig. 2.9 (left).
 from __future__ import annotations
 
 import math
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import Optional
 
@@ -168,7 +169,23 @@ class OccupancyMapperConfig:
     fused: bool = True                  # the compiled kernel; false: the plain numpy path (same numbers)
 
 
-class OccupancyMapper:
+class Mapper(ABC):
+    """Builds a map from one range sensor's readings at known poses (thesis 2.2; runner ``build_map``)."""
+
+    @abstractmethod
+    def start(self, bounds: tuple[float, float, float, float], sensor) -> None:
+        """A fresh, unknown map over ``bounds`` (m: x0, y0, x1, y1) for ``sensor``'s readings."""
+
+    @abstractmethod
+    def update(self, poses: np.ndarray, reading: np.ndarray) -> None:
+        """Integrate ``reading [B, R, C]`` of every episode, taken at the true ``poses [B, R, 3]``."""
+
+    @abstractmethod
+    def occupancy_grid(self) -> OccupancyGrid:
+        """The map so far."""
+
+
+class OccupancyMapper(Mapper):
     """Log-odds occupancy mapping of one range sensor's readings at known poses (module docstring)."""
 
     def __init__(self, *, resolution, p_hit, p_miss, limit, useful_range, margin, fused):

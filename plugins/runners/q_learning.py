@@ -34,10 +34,10 @@ from typing import Any, Optional
 
 import numpy as np
 
-from framework.build import component_field
+from framework.build import component_field, require_kind
 from framework.errors import ConfigError
 from framework.hookspecs import hookimpl
-from framework.interfaces import Runner
+from framework.interfaces import OnlineLearner, Runner, TabularController
 from framework.results import atomic_write_bytes
 from plugins.tasks.loop import SensorimotorLoop
 
@@ -94,16 +94,10 @@ class QLearningRunner(Runner):
         self.loop = SensorimotorLoop(self.robot, self.inputs, self.preprocess, self.postprocess, where="runner")
         self.controller = ctx.build("controller", cfg.controller, where="controller", n_inputs=self.loop.n_inputs,
                                     n_outputs=2)
-        for attr in ("table", "state_index", "greedy", "actions"):
-            if not hasattr(self.controller, attr):
-                raise ConfigError(f"runner 'q_learning' needs a tabular controller (controller=qtable); "
-                                  f"'{cfg.controller.get('plugin')}' has no {attr}")
+        require_kind(self.controller, TabularController, "controller", "controller", "runner 'q_learning'", ctx.registry)
         self.controller.load(np.zeros((self.runs, self.controller.n_params)))
         self.learner = ctx.build("learner", cfg.learner, where="learner")
-        for attr in ("update", "greedy", "explore", "reward"):
-            if not hasattr(self.learner, attr):
-                raise ConfigError(f"runner 'q_learning' needs an on-line learner (learner=qlearning); "
-                                  f"'{cfg.learner.get('plugin')}' has no {attr}")
+        require_kind(self.learner, OnlineLearner, "learner", "learner", "runner 'q_learning'", ctx.registry)
 
     def observe(self) -> np.ndarray:
         return np.asarray(self.loop.observe(self.world)[0], dtype=np.float64)

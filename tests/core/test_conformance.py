@@ -8,7 +8,7 @@ the one reason the variant was broken for, with a ``ConformanceError`` naming it
 import numpy as np
 import pytest
 
-from embodied_hello.plugin import Oscillator
+from embodied_hello.plugin import Oscillator, OscillatorConfig
 from framework.build import build
 from framework.errors import ConfigError
 from framework.registry import default_registry
@@ -28,8 +28,8 @@ def registry():
 
 # ------------------------------------------------------------------------------------------ controller
 @pytest.mark.parametrize("make", [
-    lambda: LinearController(n_inputs=3, n_outputs=2),
-    lambda: Oscillator(amplitude=0.8, frequency=0.5, dt=0.1, n_inputs=8, n_outputs=2),
+    lambda: LinearController(gain=1.0, n_inputs=3, n_outputs=2),
+    lambda: Oscillator(OscillatorConfig(), n_inputs=8, n_outputs=2),
     lambda: toys.AffineController(3, 2),
     lambda: toys.LeakyController(3, 2),
     lambda: toys.ConstantController(1, 3),
@@ -221,6 +221,7 @@ def test_toy_learner_conforms_and_learns():
 
 @pytest.mark.parametrize("cls, message", [
     (toys.UnseededRandomSearch, r"^best_params: not deterministic"),
+    (toys.CheckpointlessRandomSearch, r"^fit raised TypeError.*unexpected keyword argument 'checkpoint'"),
     (toys.ForgetfulRandomSearch, r"^load_state_dict\(state_dict\(\)\) lost keys: \['best_fitness', 'generation', 'sigma'\]"),
 ])
 def test_broken_learners_are_caught(cls, message):
