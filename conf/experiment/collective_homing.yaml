@@ -6,8 +6,8 @@
 defaults:
   - override /robot: khepera
   - override /world: collective_arena
-  - override /controller: mlp
-  - override /learner: ga
+  - override /controller: mlp   # the thesis does not give the network; an MLP 17-5-2 (the schema's hidden [5]) as in 1.4.4
+  - override /learner: ga_collective_homing   # conf/learner/ga_collective_homing.yaml: any learner=... swaps it
   - override /task: collective_homing
   - override /runner: evolve
 name: collective_homing
@@ -24,15 +24,6 @@ task:
   # M = 1 - dist / 200 mm "in the interval <0, 1>": dist between the bodies, since two touching 70 mm
   # Kheperas' centres are 70 mm apart (M <= 0.65, a parked team <= ~211 per trial, not the thesis' 400)
   measure: surfaces
-controller:
-  hidden: [5]               # the thesis does not give the network; an MLP 17-5-2 as in 1.4.4
-learner:
-  generations: 500          # "The evolutionary algorithm was stopped after the 500th generation"
-  population: 50            # not in the thesis (as experiments 3 and 5)
-  # Not in the thesis. Every individual meets fresh noise each generation, so an elite stays only while it
-  # keeps scoring in the top E; with 5 (not the GA's default 2) robust teams survive: the final population's
-  # 8 best, re-evaluated on 20 fresh trial sets, averaged ~2450 (elites 2: ~1690), one 500-generation run each.
-  elites: 5
 runner:
   runs: 1                   # the thesis shows "a typical EA run"
   # Each individual meets fresh noise every generation, so the best-ever is the luckiest single evaluation

@@ -8,16 +8,10 @@ defaults:
   - override /robot: khepera
   - override /world: khepera_exploration_maze
   - override /controller: mlp
-  - override /learner: ga
+  - override /learner: ga_exploration   # conf/learner/ga_exploration.yaml: any learner=... swaps it
   - override /task: exploration
   - override /runner: evolve
 name: exploration_nn_comparison
-learner:
-  # The thesis refers to its [71] for the EA's parameters ("different parameters of evolutionary
-  # algorithm were used") and says only that every case ran until learning plateaued; 100 generations
-  # of 50 reach the plateau of Fig. 1.10-1.11 here (most of the gain within the first 30).
-  generations: 100
-  population: 50
 runner:
   runs: 10                 # "ten different EA runs"
   controllers:             # Table 1.4's six networks

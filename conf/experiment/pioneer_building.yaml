@@ -8,11 +8,9 @@ defaults:
   - override /robot: pioneer2
   - override /world: building
   - override /localizer: mcl_laser
-  - override /planner: value_iteration
+  - override /planner: value_iteration_pioneer
   - override /runner: navigate
 name: pioneer_building
-planner:
-  clearance: 0.3      # the Pioneer's radius (0.219 m) plus a margin: Fig. 2.9's side clearance
 runner:
   goals: [[39.2, 18.1], [46.3, 33.8]]
   steps: 3000

@@ -6,7 +6,7 @@ defaults:
   - override /robot: khepera
   - override /world: wall_cylinder_arena
   - override /controller: mlp
-  - override /learner: ga
+  - override /learner: ga_wall_cylinder   # conf/learner/ga_wall_cylinder.yaml: any learner=... swaps it
   - override /task: wall_cylinder
   - override /runner: evolve
 name: wall_cylinder
@@ -16,10 +16,6 @@ robot:
       channels: [0, 1, 2, 3, 4, 5]   # "only six frontal infrared sensors"
     light: null
     ground: null
-learner:
-  # Not in the thesis (it refers to its [101]); as experiment 3: 100 generations of 50.
-  generations: 100
-  population: 50
 runner:
   runs: 10
   controllers:

@@ -10,8 +10,8 @@
 defaults:
   - override /robot: pioneer2
   - override /world: building
-  - override /localizer: mcl_laser
-  - override /planner: value_iteration
+  - override /localizer: mcl_laser_tracking   # any localizer=... swaps it
+  - override /planner: value_iteration_pioneer
   - override /task_planner: hybrid
   - override /runner: waste_collection
 name: waste_collection
@@ -19,15 +19,6 @@ world:
   arena:
     # two 0.5 m boxes [x, y, w, h] in the 2 m corridor (y 16.4..18.45, x 26..34) east of the start, not on the map
     boxes: [[27.0, 17.7, 0.5, 0.5], [33.0, 16.4, 0.5, 0.5]]
-planner:
-  clearance: 0.3      # the Pioneer's radius (0.219 m) plus a margin: Fig. 2.9's side clearance
-localizer:
-  particles: 1000
-  # a belief around the start (known_start): tracking. A global start works (experiment=pioneer_building:
-  # 30000 particles, localized after ~45 s of wandering) but would spend that before the first waste
-  init_sigma: [0.2, 0.2, 0.1]
-  alpha_slow: 0                 # no uniform injection: 1000 particles over a building cannot re-find the robot
-  alpha_fast: 0
 runner:
   known_start: true
   n_wastes: 6
