@@ -9,9 +9,12 @@ same queries through ``ArenaWorld.geometry_class`` (the built-in engines use num
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
-from framework.world.arena import Arena
+if TYPE_CHECKING:  # only the annotation: arena.py -> grid.py -> geometry.py must not lead back to arena.py
+    from framework.world.arena import Arena
 
 _CHUNK = 1 << 20  # point x segment pairs per numpy block
 

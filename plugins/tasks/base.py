@@ -40,6 +40,7 @@ from framework.build import component_field
 from framework.errors import ComponentError, ConfigError
 from framework.interfaces import Controller, Task
 from plugins.tasks.loop import SensorimotorLoop, Step
+from plugins.tasks.zones import ZoneVisits  # noqa: F401 (the tasks import it from here)
 
 
 @dataclass
@@ -61,7 +62,7 @@ def step_score(left: np.ndarray, right: np.ndarray, proximity: np.ndarray) -> np
     ``V = (|l| + |r|) / 2`` and ``dV = |(l/2 + 0.5) - (r/2 + 0.5)|`` (each speed shifted into [0, 1])."""
     left, right, proximity = np.asarray(left, np.float64), np.asarray(right, np.float64), np.asarray(proximity)
     if left.ndim == 1 and left.shape == right.shape == proximity.shape and proximity.dtype.char in "fd":
-        from plugins.tasks.fused import step_scores   # compiled, the same operations in the same order
+        from plugins.tasks.kernels import step_scores   # compiled, the same operations in the same order
 
         return step_scores(left, right, proximity)
     v = (np.abs(left) + np.abs(right)) / 2.0
@@ -226,24 +227,3 @@ class EpisodeTask(Task):
                     world_overrides: dict[str, Any] | None = None) -> dict[str, Any]:
         """``run`` with the trajectory of ``episode`` (policy ``episode // trials``, trial ``episode % trials``)."""
         return self.run(controller, rng, trace=episode, world_overrides=world_overrides)
-
-
-class ZoneVisits:
-    """Per-episode bookkeeping of the arena's zones: ``update(world)``, called after each step, returns
-    the number of zones each episode's robot ``robot`` is in for the first time (``float[B]``; a zone
-    the robot starts in counts after the first step); ``visited[B, Z]`` is what it has seen."""
-
-    def __init__(self, world, robot: int = 0):
-        from plugins.tasks.fused import zone_entries
-
-        self.robot = robot
-        self.visited = np.zeros((world.n_envs, len(world.zone_names)), dtype=bool)
-        self._compiled = (world, zone_entries(world, robot))   # the same test compiled, for a BatchedWorld
-
-    def update(self, world) -> np.ndarray:
-        if self._compiled[1] is not None and self._compiled[0] is world:
-            return self._compiled[1](self.visited)
-        inside = world.in_zones()[:, self.robot, :]
-        new = inside & ~self.visited
-        self.visited |= inside
-        return new.sum(axis=1).astype(np.float64)

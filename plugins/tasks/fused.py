@@ -56,8 +56,9 @@ code; that they give the world's numbers there is checked once per plan
 (``_Plan._block_moves_as_the_world``), and the per-step path runs where it does not. ``tanh`` is
 numpy's SIMD one, which numba does not reproduce, so MLP and Elman controllers stay per step.
 
-``step_scores`` and ``zone_entries`` are the compiled versions of ``plugins.tasks.base.step_score``
-and ``ZoneVisits.update`` (on a ``BatchedWorld``), which those use; same operations, same numbers.
+``plugins.tasks.kernels``' ``step_scores`` and ``zone_entries`` are the compiled versions of
+``plugins.tasks.base.step_score`` and ``ZoneVisits.update`` (on a ``BatchedWorld``), which those use and
+this loop inlines; same operations, same numbers.
 """
 
 from __future__ import annotations
@@ -77,9 +78,9 @@ from plugins.controllers.rbf import RBF
 from plugins.robots.robot import DifferentialRobot
 from plugins.sensors.ir import IRProximity
 from plugins.sensors.preprocess import MotorQuantise, Pairing, Perception
-from plugins.tasks.base import ZoneVisits
+from plugins.tasks.kernels import ZoneTest, _step_score, _zone_entries
 from plugins.tasks.loop import SensorimotorLoop, Step, checked
-from plugins.tasks.obstacle_avoidance import ObstacleAvoidance
+from plugins.tasks.zones import ZoneVisits
 from plugins.worlds import kernels as world_kernels
 from plugins.worlds.batched import BatchedWorld
 
@@ -767,7 +768,9 @@ class _Plan:
         are set back to that step and the generic step raises its error there."""
         world, controller, robot, N = self.world, self.controller, self.robot, self.N
         zones = episode.get("zones")
-        if self.kind != KIND_RBF or type(task) is not ObstacleAvoidance or type(zones) is not ZoneVisits \
+        # the reward compiled is ObstacleAvoidance's own: a class declares it itself (a subclass does not inherit it)
+        if self.kind != KIND_RBF or vars(type(task)).get("fused_reward") != "obstacle_avoidance" \
+                or type(zones) is not ZoneVisits \
                 or zones.robot != 0 or zones._compiled[0] is not world or type(zones._compiled[1]) is not ZoneTest \
                 or controller.params.shape != self.params_shape or not controller.params.flags.c_contiguous \
                 or (self.motor_noise > 0 and robot._motor_rng is None) or not _compiled_exp_is_numpys():
@@ -909,78 +912,3 @@ def _pack_stages(stages) -> tuple[np.ndarray, np.ndarray]:
             for g, group in enumerate(stage.groups):
                 packed[j, 3 + g * stride:3 + g * stride + len(group)] = group
     return packed, upper
-
-
-# ------------------------------------------------------------------------ the tasks' per-step reward
-def step_scores(left: np.ndarray, right: np.ndarray, proximity: np.ndarray) -> np.ndarray:
-    """``plugins.tasks.base.step_score`` of 1-D float arrays of one length, in its order of operations."""
-    out = np.empty(left.shape[0])
-    _step_scores(left, right, proximity, out)
-    return out
-
-
-@njit(cache=True, error_model="numpy")
-def _step_scores(left, right, proximity, out):
-    # an output argument rather than a returned array: boxing a new array costs more than this loop
-    for i in range(left.shape[0]):
-        out[i] = _step_score(left[i], right[i], proximity[i])
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _step_score(left, right, proximity):
-    v = (abs(left) + abs(right)) / 2.0
-    dv = abs((left / 2 + 0.5) - (right / 2 + 0.5))
-    return v * (1.0 - np.sqrt(dv)) * (1.0 - np.float64(proximity))
-
-
-@njit(cache=True, error_model="numpy")
-def _zone_entries(x, y, first, centres, is_rect, rects, radii2, visited, out):
-    """``ZoneVisits.update`` on a BatchedWorld: robot ``first + b`` of the world's float32 positions
-    against each zone as ``ArenaWorld._inside`` tests it (a disc in float64, a rectangle in float32),
-    ``visited`` updated in place; ``out[b]``: the number of zones entered for the first time."""
-    B, Z = visited.shape
-    for b in range(B):
-        px, py = x[first + b], y[first + b]
-        entered = 0
-        for z in range(Z):
-            if is_rect[z]:
-                inside = (px >= rects[z, 0]) & (px <= rects[z, 2]) & (py >= rects[z, 1]) & (py <= rects[z, 3])
-            else:
-                dx = np.float64(px) - centres[b, z, 0]
-                dy = np.float64(py) - centres[b, z, 1]
-                inside = dx * dx + dy * dy <= radii2[z]
-            if inside and not visited[b, z]:
-                entered += 1
-                visited[b, z] = True
-        out[b] = entered
-
-
-class ZoneTest:
-    """The compiled ``ZoneVisits.update(world)`` for robot ``robot`` of a BatchedWorld, as a function of
-    ``visited``; ``zone_entries`` makes it."""
-
-    def __init__(self, world: BatchedWorld, robot: int):
-        zones = world.arena.zones
-        self.world, self.first = world, robot * world.n_envs
-        self.is_rect = np.array([zone.rect is not None for zone in zones], dtype=np.bool_)
-        self.rects = np.array([zone.rect if zone.rect is not None else (0, 0, 0, 0) for zone in zones],
-                              dtype=np.float32).reshape(-1, 4)
-        self.radii2 = np.array([zone.radius ** 2 for zone in zones], dtype=np.float64)
-
-    def arguments(self, visited: np.ndarray) -> tuple:
-        """``_zone_entries``' arguments after the positions and before its output, for the world's zones
-        as they are now."""
-        return self.first, self.world.zone_centres, self.is_rect, self.rects, self.radii2, visited
-
-    def __call__(self, visited: np.ndarray) -> np.ndarray:
-        out = np.empty(len(visited))
-        _zone_entries(self.world._x, self.world._y, *self.arguments(visited), out)
-        return out
-
-
-def zone_entries(world, robot: int) -> ZoneTest | None:
-    """The compiled ``ZoneVisits.update`` (a ``ZoneTest``) for robot ``robot`` of a BatchedWorld; None for
-    any other world (which goes through ``world.in_zones``)."""
-    if type(world) is not BatchedWorld or not 0 <= robot < world.n_robots:
-        return None
-    return ZoneTest(world, robot)

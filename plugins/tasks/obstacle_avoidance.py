@@ -38,6 +38,8 @@ class ObstacleAvoidance(EpisodeTask):
     """Thesis 1.4.1: E-puck maze, fitness sum over trials of mean V(1-sqrt dV)(1-i) + zones visited."""
 
     name = "obstacle_avoidance"
+    #: the reward ``plugins.tasks.fused`` compiles; read from this class itself, so a subclass is not fused
+    fused_reward = "obstacle_avoidance"
 
     def begin(self, world, rng, policies):
         super().begin(world, rng, policies)
