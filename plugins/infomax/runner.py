@@ -25,6 +25,7 @@ import numpy as np
 
 from framework.build import component_field
 from framework.errors import ConfigError
+from framework.hookspecs import hookimpl
 from framework.interfaces import Runner
 from plugins.infomax.dp import DPConfig, DPInfeasible, DynamicProgramming, scaling_table
 from plugins.infomax.episode import Episode, behaviours, rollout
@@ -194,3 +195,9 @@ def _scaling_markdown(dp: DynamicProgramming, table: list[dict]) -> str:
         lines.append(f"| {row['locations']} | {row['fov']} | {row['expressions']} | {row['sectors']} | "
                      f"{row['observations']} | {row['belief_states']:.3g} | {row['deepest_mib']:.3g} | {measured} |")
     return "\n".join(lines) + "\n"
+
+
+@hookimpl
+def register_components(register):
+    register("runner", "infomax", InfomaxRunner, InfomaxConfig,
+             "fit and compare head policies in the social room: entropy, behaviours, DP scaling, figures and a GIF")

@@ -8,7 +8,6 @@ numba sweep, ``value_iteration.py`` the planner and its value function; the runn
 
 from framework.hookspecs import hookimpl
 from plugins.planners.value_iteration import ValueIterationConfig, ValueIterationPlanner
-from plugins.runners.plan import PlanConfig, PlanRunner
 
 
 @hookimpl
@@ -16,5 +15,3 @@ def register_components(register):
     register("planner", "value_iteration", ValueIterationPlanner, ValueIterationConfig,
              "value iteration (thesis Alg. 6) on an 8-connected occupancy grid: metres x (1 + w P(occupied)), "
              "clearance by inflation; numba Gauss-Seidel sweeps or plain numpy, anytime")
-    register("runner", "plan", PlanRunner, PlanConfig,
-             "plan from the world's start pose to goal=[x,y]; writes grid.npy, values.npy, path.json, figures/plan.png")

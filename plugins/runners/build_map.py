@@ -24,6 +24,7 @@ import numpy as np
 
 from framework.build import component_field
 from framework.errors import ConfigError
+from framework.hookspecs import hookimpl
 from framework.interfaces import Preprocessor, Runner
 from framework.world.grid import write_map
 from plugins.mapping.occupancy import OccupancyMapper, agreement, true_grid, with_clearance
@@ -134,3 +135,8 @@ def map_figure(grid, trajectory: np.ndarray | None, title: str):
     ax.set_title(title, fontsize=9)
     return fig
 
+
+@hookimpl
+def register_components(register):
+    register("runner", "build_map", BuildMap, BuildMapConfig,
+             "occupancy-grid mapping at known poses from a random walk (thesis 2.2, Figs. 2.6 left, 2.8, 2.9 left)")

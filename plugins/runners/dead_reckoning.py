@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from framework.errors import ConfigError, UserError
+from framework.hookspecs import hookimpl
 from framework.interfaces import Runner
 
 TURNS = {"left": 1.0, "right": -1.0}
@@ -131,3 +132,9 @@ class DeadReckoning(Runner):
                      f"{metrics['final_position_error_cm']:.1f} cm, {metrics['final_heading_error_deg']:.1f} deg",
                      fontsize=9)
         return fig
+
+
+@hookimpl
+def register_components(register):
+    register("runner", "dead_reckoning", DeadReckoning, DeadReckoningConfig,
+             "open-loop squares with wheel odometry: true vs dead-reckoned path (thesis 2.3, Fig. 2.2)")

@@ -37,6 +37,7 @@ import numpy as np
 from omegaconf import OmegaConf
 
 from framework.errors import ConfigError, UserError
+from framework.hookspecs import hookimpl
 from framework.interfaces import Runner
 
 # Thesis Table 2.1, "Average of a localization error from 30 runs" (cm).
@@ -309,3 +310,9 @@ def particle_figure(panels: list):
         ax.set_title(title, fontsize=9)
     fig.tight_layout()
     return fig
+
+
+@hookimpl
+def register_components(register):
+    register("runner", "localization", Localization, LocalizationConfig,
+             "thesis Table 2.1: dead reckoning, MCL and EKF errors over runs along a route")

@@ -23,6 +23,7 @@ from typing import Any, Optional
 import numpy as np
 
 from framework.errors import ConfigError, UserError
+from framework.hookspecs import hookimpl
 from framework.interfaces import Planner, Runner
 from plugins.planners.value_iteration import path_length
 
@@ -130,3 +131,9 @@ class PlanRunner(Runner):
                 "cost_to_go_m": float(values[value_function.entry_cell(start)]), "sweeps": value_function.sweeps,
                 "converged": value_function.converged, "reachable_cells": reachable,
                 "reachable_fraction": reachable / passable}
+
+
+@hookimpl
+def register_components(register):
+    register("runner", "plan", PlanRunner, PlanConfig,
+             "plan from the world's start pose to goal=[x,y]; writes grid.npy, values.npy, path.json, figures/plan.png")
