@@ -5,8 +5,14 @@ the runner comparing them (``infomax``)."""
 from framework.hookspecs import hookimpl
 from plugins.infomax.dp import DPConfig, DynamicProgramming
 from plugins.infomax.nac import NACConfig, NaturalActorCritic
-from plugins.infomax.policies import GreedyPolicy, RandomPolicy
-from plugins.infomax.room import SocialRoom, SocialRoomConfig
+from plugins.infomax.policies import GreedyPolicy, HeadPolicy, RandomPolicy
+from plugins.infomax.room import Room, SocialRoom, SocialRoomConfig
+
+
+@hookimpl
+def register_kinds(register):
+    register("room", Room)
+    register("head_policy", HeadPolicy)
 
 
 @hookimpl

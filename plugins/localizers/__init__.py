@@ -12,7 +12,13 @@ from plugins.localizers.measurement import (
     LandmarkBearingsConfig,
     LaserFieldConfig,
     LaserLikelihoodField,
+    MeasurementModel,
 )
+
+
+@hookimpl
+def register_kinds(register):
+    register("measurement", MeasurementModel)
 
 
 @hookimpl

@@ -4,7 +4,12 @@ that builds and saves a map; Figs. 2.6 left, 2.8, 2.9 left) and the ``dead_recko
 drift of odometry over scripted squares, Fig. 2.2)."""
 
 from framework.hookspecs import hookimpl
-from plugins.mapping.occupancy import OccupancyMapper, OccupancyMapperConfig
+from plugins.mapping.occupancy import Mapper, OccupancyMapper, OccupancyMapperConfig
+
+
+@hookimpl
+def register_kinds(register):
+    register("mapper", Mapper)
 
 
 @hookimpl
