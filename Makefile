@@ -18,6 +18,8 @@ $(STAMP): pyproject.toml examples/embodied-hello/pyproject.toml
 	$(PIP) install -q -e '.[dev,bench]'
 	$(PIP) install -q -e examples/embodied-hello
 	@$(MAKE) --no-print-directory minizinc
+	@# numba compiles its kernels on first use: fill its cache now, not inside the first run's budget.
+	$(PY) -m framework.warm
 	@touch $(STAMP)
 
 .PHONY: minizinc

@@ -24,7 +24,30 @@ from plugins.task_planners.instances import generate_instance, instance_to_dict,
 from plugins.task_planners.runs import build_planner, planner_metrics
 
 
+_KERNELS_WARM = False
+
+
+def warm_kernels() -> None:
+    """Load the routing planners' numba kernels (``dp``, ``local_search``) into this process, compiling
+    them where numba's cache is cold, by one tiny solve each: ``solve_timed`` calls it before its clock
+    starts, so a time limit is spent solving, not compiling (``python -m framework.warm`` fills the cache
+    at ``make setup``). Once per process."""
+    global _KERNELS_WARM
+    if _KERNELS_WARM:
+        return
+    import numpy as np
+
+    from plugins.task_planners.dp import dp_route
+    from plugins.task_planners.local_search import iterated_local_search
+
+    tiny = generate_instance(4, 2, 2, seed=0)
+    route = dp_route(tiny, max_states=1e6)
+    iterated_local_search(tiny, route, time.perf_counter() + 0.005, lambda _: None, np.random.default_rng(0))
+    _KERNELS_WARM = True
+
+
 def solve_timed(planner: TaskPlanner, instance: RoutingInstance, time_limit: float) -> tuple[Plan, dict[str, Any]]:
+    warm_kernels()  # not on the clock: compiling is not solving
     started = time.perf_counter()
     plan = planner.solve(instance, time_limit)
     seconds = time.perf_counter() - started
