@@ -20,6 +20,7 @@ import sys
 import warnings
 from pathlib import Path
 
+from framework import interrupts
 from framework.errors import UserError
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
@@ -40,7 +41,6 @@ def report_error(error: BaseException, out_dir: Path | None = None) -> None:
 
 # --------------------------------------------------------------------------------------------- Hydra app
 CONF_DIR = Path(__file__).resolve().parents[1] / "conf"
-EXIT_INTERRUPTED = {"KeyboardInterrupt": 130, "Terminated": 143}  # 128 + SIGINT / SIGTERM
 
 
 class _Outcome:
@@ -69,11 +69,18 @@ def run_job(cfg):
         watch_launcher(out_dir)
     try:
         metrics = execute(cfg, out_dir)
-    except KeyboardInterrupt:
+        interrupts.check()  # a signal whose exception something swallowed (numba, a __del__): not COMPLETED
+    except KeyboardInterrupt as error:
+        _record_interrupted(out_dir, error)
         print(f"{'job ' + str(hydra_cfg.job.num) + ': ' if in_sweep else ''}interrupted: {out_dir} is recorded "
               "as INTERRUPTED", file=sys.stderr)
         raise
     except Exception as error:
+        if interrupts.requested() is not None:  # a failure the interruption caused: the run was interrupted
+            interruption = interrupts.exception_for(interrupts.requested())
+            _record_interrupted(out_dir, interruption)
+            print(f"interrupted: {out_dir} is recorded as INTERRUPTED", file=sys.stderr)
+            raise interruption from error
         if _full_errors() and not in_sweep:
             raise
         prefix = f"job {hydra_cfg.job.num}: " if in_sweep else ""
@@ -88,15 +95,21 @@ def run_job(cfg):
     return objective_value(cfg, metrics)
 
 
-def _raise_terminated(signum, frame):
-    from framework.errors import Terminated
+def _record_interrupted(out_dir: Path, error: BaseException) -> None:
+    """``status.json`` INTERRUPTED unless ``execute`` recorded it so already, without a stale result."""
+    from framework import results
+    from framework.pipeline import INTERRUPTED, write_status
 
-    raise Terminated(f"signal {signum}")
+    try:
+        status = results.read_json(out_dir / "status.json", {}).get("status")
+    except Exception:  # noqa: BLE001 - a corrupt status is replaced
+        status = None
+    if status != INTERRUPTED and out_dir.is_dir():
+        (out_dir / "metrics.json").unlink(missing_ok=True)
+        write_status(out_dir, INTERRUPTED, error=f"interrupted ({type(error).__name__})")
 
 
 def _hydra_main(argv: list[str]) -> int:
-    import signal
-
     import hydra
 
     from framework.preflight import preflight
@@ -110,7 +123,6 @@ def _hydra_main(argv: list[str]) -> int:
     sys.argv = [sys.argv[0], *argv]
     _Outcome.code = EXIT_OK
     SweepSummary.reset()
-    previous = signal.signal(signal.SIGTERM, _raise_terminated)
     try:
         from framework.results import hydra_errors_in_one_line
 
@@ -123,11 +135,10 @@ def _hydra_main(argv: list[str]) -> int:
     except KeyboardInterrupt as interruption:
         stop_sweep_workers()
         summary = SweepSummary.interrupted()
+        interrupts.acknowledge()
         print(f"interrupted ({type(interruption).__name__}){'; summary of what finished: ' + str(summary) if summary else ''}",
               file=sys.stderr)
-        return EXIT_INTERRUPTED.get(type(interruption).__name__, 130)
-    finally:
-        signal.signal(signal.SIGTERM, previous)
+        return interrupts.exit_code(interruption)
     if SweepSummary.last_failures:
         print(f"{SweepSummary.last_failures} job(s) did not complete; see {SweepSummary.last_summary}", file=sys.stderr)
         return EXIT_FAILED
@@ -191,6 +202,26 @@ def _format_warning(message, category, filename, lineno, line=None, _default=war
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The command; every Ctrl-C or SIGTERM, at any moment, ends it with 130 or 143
+    (``framework.interrupts`` turns them into exceptions raised where that is safe)."""
+    interrupts.install()
+    try:
+        code = _main(argv)
+    except KeyboardInterrupt as interruption:  # before a run started (imports, composition) or after it
+        interrupts.acknowledge()
+        print(f"interrupted ({type(interruption).__name__})", file=sys.stderr)
+        code = interrupts.exit_code(interruption)
+    finally:
+        interrupts.uninstall()
+    if interrupts.native_running():
+        # A native search that would not stop in time: the interpreter's exit would abort under it.
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    return code
+
+
+def _main(argv: list[str] | None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     warnings.formatwarning = _format_warning
     if argv and argv[0] in SUBCOMMANDS:
@@ -202,9 +233,10 @@ def main(argv: list[str] | None = None) -> int:
                 raise
             report_error(error)
             return EXIT_USAGE
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as interruption:
+            interrupts.acknowledge()
             print(f"{argv[0]} interrupted", file=sys.stderr)
-            return EXIT_INTERRUPTED["KeyboardInterrupt"]
+            return interrupts.exit_code(interruption)
     return _hydra_main(argv)
 
 

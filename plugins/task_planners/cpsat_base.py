@@ -9,9 +9,9 @@ solution decoded, checked and offered, until the time limit or a proof of optima
 Time: a model is built against the same deadline as the search (``BuiltModel.on_time`` in its loops
 raises ``ModelTimeout``), so a model too large to build in time leaves the incumbent and a note in
 the plan instead of overrunning the limit. Interrupts: every solver is created with
-``catch_sigint_signal = False`` and runs in a worker thread while the calling thread waits, so a
-Ctrl-C (or any exception a signal handler raises) reaches the caller promptly and stops the search;
-CP-SAT never turns it into a normal, cut-short result.
+``catch_sigint_signal = False`` and runs in a worker thread while the calling thread waits
+(``run_solver``); a Ctrl-C or SIGTERM stops the search, which ends before the interrupt is raised in
+the caller, so CP-SAT never turns it into a normal, cut-short result and never runs on at exit.
 """
 
 from __future__ import annotations
@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from framework import interrupts
 from framework.errors import ComponentError
 from framework.imports import lazy_module
 from framework.routing import RoutingInstance
@@ -76,30 +77,45 @@ def run_solver(solver: cp_model.CpSolver, model: cp_model.CpModel,
     """``solver.Solve(model, callback)`` in a worker thread, the caller waiting interruptibly.
 
     CP-SAT holds the calling thread inside C++ for the whole search, where Python cannot raise
-    ``KeyboardInterrupt``. Here the caller waits in short ``join``s instead; on any exception there
-    (Ctrl-C, a SIGTERM turned into an exception) the search is stopped and the exception re-raised.
+    ``KeyboardInterrupt``. Here the caller waits on an event instead. Under the ``embodied`` command
+    (``framework.interrupts``) a signal stops the search (``StopSearch``) from the handler and is
+    raised once ``Solve`` has returned; elsewhere an exception raised while waiting (the default
+    Ctrl-C handler) stops the search the same way before it is re-raised. Either way the search has
+    ended before the caller goes on: a process that exits while CP-SAT still runs in its thread is
+    aborted by C++ ("terminate called without an active exception"). (Not ``Thread.join``: an
+    exception interrupting it marks the live thread as stopped.)
     """
     outcome: dict[str, object] = {}
+    done = threading.Event()
 
     def target() -> None:
         try:
-            outcome["status"] = solver.Solve(model, callback)
+            with interrupts.native_call():
+                outcome["status"] = solver.Solve(model, callback)
         except BaseException as error:  # re-raised in the caller
             outcome["error"] = error
+        finally:
+            done.set()
+
+    def stop(_signum: int = 0) -> None:
+        solver.StopSearch()
 
     worker = threading.Thread(target=target, name="cp-sat", daemon=True)
-    worker.start()
-    try:
-        while worker.is_alive():
-            worker.join(0.05)
-    except BaseException:
-        # StopSearch before Solve started is lost: repeat until it ends. A phase CP-SAT cannot leave
-        # (loading a huge table) is not waited for beyond a grace period: the interrupt comes first.
-        grace = time.monotonic() + STOP_GRACE_S
-        while worker.is_alive() and time.monotonic() < grace:
-            solver.StopSearch()
-            worker.join(0.05)
-        raise
+    with interrupts.stoppable(stop), interrupts.deferred():
+        try:
+            worker.start()
+            asked: float | None = None
+            while not done.wait(0.05):
+                if interrupts.requested() is not None:  # a StopSearch before Solve started is lost: repeat
+                    asked = asked or time.monotonic()
+                    if time.monotonic() - asked > STOP_GRACE_S:
+                        break  # a phase CP-SAT cannot leave (loading a huge table): the interrupt comes first
+                    stop()
+        except BaseException:  # an exception raised while waiting (no framework.interrupts handler)
+            grace = time.monotonic() + STOP_GRACE_S
+            while not done.wait(0.05) and time.monotonic() < grace:
+                stop()
+            raise
     if "error" in outcome:
         raise outcome["error"]  # type: ignore[misc]
     return outcome["status"]  # type: ignore[return-value]
@@ -205,6 +221,9 @@ def _callback_class() -> type:
             self.error: BaseException | None = None
 
         def on_solution_callback(self) -> None:
+            if interrupts.requested() is not None:  # the run is being interrupted: no more routes
+                self.StopSearch()
+                return
             try:
                 route = self.built.decode(self.Value)
                 if route is None:
