@@ -124,11 +124,17 @@ class Registry:
             return self._components[(kind, name)]
         except KeyError:
             pass
+        # A plugin that failed to load may be the one that would have registered it: say so, with its error.
+        failed = "".join(f" Plugin {plugin} ({distribution}) failed to load: {error}."
+                         for plugin, distribution, error in self.failed[:3])
+        if len(self.failed) > 3:
+            failed += f" ({len(self.failed) - 3} more plugins failed to load.)"
         if kind not in self.kinds():
-            raise UserError(f"no component kind '{kind}'; kinds: {', '.join(self.kinds())}.{suggest(kind, self.kinds())}")
+            raise UserError(f"no component kind '{kind}'; kinds: {', '.join(self.kinds())}."
+                            f"{suggest(kind, self.kinds())}{failed}")
         names = self.names(kind)
         raise UserError(
-            f"unknown {kind} '{name}'; available: {', '.join(names)}.{suggest(name, names)}"
+            f"unknown {kind} '{name}'; available: {', '.join(names)}.{suggest(name, names)}{failed}"
         )
 
 
