@@ -65,6 +65,7 @@ def run_job(cfg):
     hydra_cfg = HydraConfig.get()
     out_dir = Path(hydra_cfg.runtime.output_dir)
     in_sweep = hydra_cfg.mode == RunMode.MULTIRUN
+    cfg = _resumed_config(cfg, out_dir)
     if in_sweep:
         watch_launcher(out_dir)
     try:
@@ -93,6 +94,36 @@ def run_job(cfg):
                           for k, v in metrics.items() if isinstance(v, (int, float, str)))
         print(f"completed: {out_dir}\n  {shown}", file=sys.stderr)
     return objective_value(cfg, metrics)
+
+
+def _changed_keys(old, new, prefix: str = "") -> list[str]:
+    if isinstance(old, dict) and isinstance(new, dict):
+        return [key for k in sorted(set(old) | set(new), key=str)
+                for key in _changed_keys(old.get(k), new.get(k), f"{prefix}{k}.")]
+    return [] if old == new else [prefix.rstrip(".")]
+
+
+def _resumed_config(cfg, out_dir: Path):
+    """Under ``embodied resume``: the config the run first ran with (``framework.sweep.RESUME_CONFIG``),
+    also written back as its ``.hydra/config.yaml``. What the current files would change is reported,
+    not applied: a resumed run goes on as it started."""
+    from omegaconf import OmegaConf
+
+    from framework import results
+    from framework.sweep import RESUME_CONFIG
+
+    path = os.environ.pop(RESUME_CONFIG, None)
+    if not path or not Path(path).is_file():
+        return cfg
+    saved = OmegaConf.load(path)
+    changed = _changed_keys(OmegaConf.to_container(saved, resolve=False), OmegaConf.to_container(cfg, resolve=False))
+    if changed:
+        shown = ", ".join(f"{k} ({OmegaConf.select(saved, k, default=None)!r} -> {OmegaConf.select(cfg, k, default=None)!r})"
+                          for k in changed[:8]) + (f" and {len(changed) - 8} more" if len(changed) > 8 else "")
+        print(f"note: the config files changed since {out_dir} started: {shown}; the resume keeps the run's "
+              f"own config", file=sys.stderr)
+    results.atomic_write_text(out_dir / ".hydra" / "config.yaml", OmegaConf.to_yaml(saved))
+    return saved
 
 
 def _record_interrupted(out_dir: Path, error: BaseException) -> None:
@@ -175,7 +206,7 @@ def cmd_plugins(args: argparse.Namespace) -> int:
 def cmd_resume(args: argparse.Namespace) -> int:
     from framework.sweep import resume
 
-    return EXIT_OK if resume(Path(args.sweep_dir)) else EXIT_FAILED
+    return resume(Path(args.sweep_dir))
 
 
 def _subcommand_parser() -> argparse.ArgumentParser:

@@ -28,13 +28,18 @@ from typing import Any
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
-from framework import results
+from framework import interrupts, results
 from framework.errors import UserError
 from framework.pipeline import COMPLETED, FAILED, INTERRUPTED, RUNNING, write_status
 from framework.progress import progress
 
 MISSING = "MISSING"
 LOCK = ".sweep.pid"
+#: Set for a resumed job: the config it was first run with, which the resume keeps (``cli.run_job``).
+RESUME_CONFIG = "EMBODIED_RESUME_CONFIG"
+SAVED_CONFIG = "resume-config.yaml"  # in the job's .hydra folder: its config when it first ran
+#: What a resumed job's folder keeps: the runner's checkpoints to continue from, and the config.
+KEEP_ON_RESUME = ("checkpoints", ".hydra")
 LAUNCHER_PID = "EMBODIED_SWEEP_PID"  # set for the job processes: the launching process to watch
 
 
@@ -353,9 +358,63 @@ def _check_not_running(sweep_dir: Path, rows: list[dict[str, Any]], grace: float
             raise UserError(f"job {row['job']} of {sweep_dir} is still running (process {row['pid']})")
 
 
-def resume_run(run_dir: Path) -> bool:
-    """Rerun one run that did not complete into its own folder, with its overrides, from its working
-    directory. Its files stay: a runner that checkpoints (``evolve``) continues from them."""
+def _die_with_parent() -> None:
+    """In a resumed run's process, before it starts: SIGTERM when ``resume`` dies (SIGKILL), so that
+    no run goes on as an orphan beside the next resume."""
+    import ctypes
+    import signal
+
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # 1: PR_SET_PDEATHSIG
+    except (OSError, AttributeError):  # no prctl (macOS)
+        pass
+
+
+def _run_child(command: list[str], cwd: str | None, env: dict[str, str]) -> int:
+    """Run ``command`` to its end and return its exit code (130/143 where it was interrupted).
+
+    A Ctrl-C or SIGTERM that reaches this process is forwarded to the child, which records its run
+    as INTERRUPTED, and this process waits for it: the child is never killed under its own handler.
+    """
+    process = subprocess.Popen(command, cwd=cwd, env=env, preexec_fn=_die_with_parent)
+
+    def forward(signum: int) -> None:
+        if process.poll() is None:
+            try:
+                process.send_signal(signum)
+            except ProcessLookupError:
+                pass
+
+    with interrupts.stoppable(forward), interrupts.deferred(raise_after=False):
+        while True:
+            try:
+                return process.wait()
+            except KeyboardInterrupt as interruption:  # no interrupts handler (a library caller)
+                forward(2 if type(interruption) is KeyboardInterrupt else 15)
+
+
+def _saved_config(run_dir: Path) -> Path | None:
+    """The config the run first ran with, kept aside as ``.hydra/resume-config.yaml`` (Hydra rewrites
+    ``config.yaml`` when the run starts again); None for a run that never started."""
+    saved, config = run_dir / ".hydra" / SAVED_CONFIG, run_dir / ".hydra" / "config.yaml"
+    if not saved.exists() and config.exists():
+        results.atomic_write_text(saved, config.read_text())
+    return saved if saved.exists() else None
+
+
+def _child_env(run_dir: Path) -> dict[str, str]:
+    env = dict(os.environ)
+    env.pop(RESUME_CONFIG, None)
+    saved = _saved_config(run_dir)
+    if saved is not None:
+        env[RESUME_CONFIG] = str(saved)
+    return env
+
+
+def resume_run(run_dir: Path) -> int:
+    """Rerun one run that did not complete into its own folder, with the config it first ran with
+    (a source file changed since is reported, not applied), from its working directory; its exit
+    code. Its files stay: a runner that checkpoints (``evolve``) continues from them."""
     hydra_file = run_dir / ".hydra" / "hydra.yaml"
     try:
         hydra_cfg = OmegaConf.load(hydra_file).hydra
@@ -370,22 +429,35 @@ def resume_run(run_dir: Path) -> bool:
         status = None
     if status == COMPLETED:
         print(f"{run_dir} has already completed; nothing to resume", file=sys.stderr)
-        return True
+        return 0
     pid = results.read_json(run_dir / "status.json", {}).get("pid") if status == RUNNING else None
     if pid is not None and _alive(int(pid)) and int(pid) != os.getpid():
         raise UserError(f"{run_dir} is still running (process {pid})")
     print(f"resuming {run_dir}: {' '.join(overrides)}", file=sys.stderr)
     command = [sys.executable, "-m", "framework.cli", *extra, *overrides, f"hydra.run.dir={_quote(str(run_dir))}"]
-    completed = subprocess.run(command, check=False, cwd=cwd if cwd and Path(cwd).is_dir() else None)
-    if completed.returncode in (130, 143):
-        raise KeyboardInterrupt
-    return completed.returncode == 0
+    return _run_child(command, cwd if cwd and Path(cwd).is_dir() else None, _child_env(run_dir))
 
 
-def resume(sweep_dir: Path) -> bool:
+def _clear_for_resume(job_dir: Path) -> None:
+    """Old results out of the way (no stale plan or metrics beside the new status), the runner's
+    checkpoints and the job's saved config kept for it to continue from."""
+    if not job_dir.exists():
+        return
+    _saved_config(job_dir)
+    for path in job_dir.iterdir():
+        if path.name in KEEP_ON_RESUME:
+            continue
+        if path.is_dir() and not path.is_symlink():
+            shutil.rmtree(path)
+        else:
+            path.unlink()
+
+
+def resume(sweep_dir: Path) -> int:
     """Rerun every failed, interrupted or missing job into its own folder of the same sweep, from the
-    sweep's own working directory and with its old results cleared; True if all completed. A single
-    run's folder is resumed in place (``resume_run``)."""
+    sweep's own working directory, with the config it first ran with and its old results cleared
+    (its checkpoints kept); the exit code: 0 when all completed, 1 when some did not, 130/143 when
+    interrupted. A single run's folder is resumed in place (``resume_run``)."""
     sweep_dir = Path(sweep_dir).resolve()
     cfg = _load_multirun(sweep_dir)
     if cfg is None and (sweep_dir / ".hydra" / "hydra.yaml").exists():
@@ -406,20 +478,17 @@ def resume(sweep_dir: Path) -> bool:
     cwd = OmegaConf.select(cfg, "hydra.runtime.cwd", default=None)
     cwd = cwd if cwd and Path(cwd).is_dir() else None
     print(f"resuming {len(todo)} job(s) in {sweep_dir}", file=sys.stderr)
-    try:
-        for row in progress(todo, desc="resume"):
-            if row["dir"].exists():
-                shutil.rmtree(row["dir"])  # no stale plan or metrics beside the new status
-            command = [sys.executable, "-m", "framework.cli", *hydra_overrides, *row["override_list"],
-                       f"hydra.run.dir={_quote(str(row['dir']))}"]
-            print(f"job {row['job']}: {' '.join(row['override_list'])}", file=sys.stderr)
-            completed = subprocess.run(command, check=False, cwd=cwd)
-            if completed.returncode in (130, 143):
-                raise KeyboardInterrupt
-    except KeyboardInterrupt:
-        write_summary(sweep_dir)  # what finished stays counted; the interrupted job reruns next time
-        raise
+    for row in progress(todo, desc="resume"):
+        _clear_for_resume(row["dir"])
+        command = [sys.executable, "-m", "framework.cli", *hydra_overrides, *row["override_list"],
+                   f"hydra.run.dir={_quote(str(row['dir']))}"]
+        print(f"job {row['job']}: {' '.join(row['override_list'])}", file=sys.stderr)
+        code = _run_child(command, cwd, _child_env(row["dir"]))
+        if code in (130, 143) or interrupts.requested() is not None:
+            write_summary(sweep_dir)  # what finished stays counted; the interrupted job reruns next time
+            print(f"resume interrupted; summary of what finished: {sweep_dir / 'summary.md'}", file=sys.stderr)
+            return code if code in (130, 143) else interrupts.CODES.get(interrupts.requested(), 130)
     rows = write_summary(sweep_dir)
     failed = [r["job"] for r in rows if r["status"] != COMPLETED]
     print(f"{len(rows) - len(failed)} of {len(rows)} jobs completed; summary: {sweep_dir / 'summary.md'}", file=sys.stderr)
-    return not failed
+    return 1 if failed else 0
