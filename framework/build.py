@@ -93,8 +93,8 @@ def schema_instance(component: Component, params: Mapping[str, Any], where: str)
         merged = OmegaConf.structured(component.schema)
         _replace_mappings(merged, params)
         merged = OmegaConf.merge(merged, params)
+        check_bounds(component.schema, OmegaConf.to_container(merged, resolve=True))
         instance = OmegaConf.to_object(merged)
-        check_bounds(instance)
     except ConfigError as error:  # a range or a schema's __post_init__: "<field>: ..."
         raise ConfigError(f"{where}.{error} ({kind_name})") from None
     except MissingMandatoryValue as error:

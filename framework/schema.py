@@ -53,13 +53,14 @@ def _values(value: Any) -> list[Any]:
     return [value]
 
 
-def check_bounds(instance: Any) -> None:
-    """``ConfigError("<field>: ...")`` for the first field outside its ``bounded`` range (nested schemas too)."""
-    for f in dataclasses.fields(instance):
-        value = getattr(instance, f.name)
-        if dataclasses.is_dataclass(value) and not isinstance(value, type):
+def check_bounds(schema: type, values: Mapping[str, Any]) -> None:
+    """``ConfigError("<field>: ...")`` for the first of ``values`` outside its field's ``bounded`` range
+    (nested schemas too). Run before the schema is instantiated, so ``__post_init__`` sees values in range."""
+    for f in dataclasses.fields(schema):
+        value = values.get(f.name)
+        if isinstance(f.type, type) and dataclasses.is_dataclass(f.type) and isinstance(value, Mapping):
             try:
-                check_bounds(value)
+                check_bounds(f.type, value)
             except ConfigError as error:
                 raise ConfigError(f"{f.name}.{error}") from None
         for name, limit in f.metadata.get(BOUNDS, {}).items():

@@ -43,9 +43,9 @@ from typing import Any
 
 import numpy as np
 
-from framework.errors import ConfigError
 from framework.interfaces import Controller
-from plugins.learners.generational import GenerationalLearner, check_budget
+from framework.schema import bounded
+from plugins.learners.generational import GenerationalLearner
 
 
 @dataclass
@@ -54,13 +54,13 @@ class CMAESConfig:
     # number of evaluations, so curves and results compare generation by generation. 50 is well above
     # cma's default popsize for the RBF controller's 32 parameters (4 + 3 ln 32 = 14), which also
     # averages out more of the noise in the fitness.
-    population: int = 50
-    generations: int = 200
+    population: int = bounded(50, ge=2)     # CMA-ES ranks its samples: at least two
+    generations: int = bounded(200, ge=1)
     # Initial step size, the half-width of the GA's initial range (init_scale 1.0). Motor commands are
     # quantised, so small weights leave the robot standing still: on obstacle_avoidance (RBF, 32
     # parameters, 100-800 steps, 120-1000 evaluations, 3-5 seeds) 1.0 found controllers about as good
     # as 0.5 did or better at every budget tried.
-    sigma0: float = 1.0
+    sigma0: float = bounded(1.0, gt=0, lt=math.inf)
 
 
 class GeneratorNormal:
@@ -85,9 +85,6 @@ class CMAES(GenerationalLearner):
     def __init__(self, *, population: int, generations: int, sigma0: float,
                  rng: np.random.Generator | None = None,
                  checkpoint: Callable[[int, CMAES], None] | None = None):
-        check_budget("cmaes", population, generations, smallest_population=2)   # CMA-ES ranks its samples
-        if not (math.isfinite(float(sigma0)) and float(sigma0) > 0):
-            raise ConfigError(f"learner 'cmaes': sigma0 must be finite and > 0, got {sigma0}")
         self.population, self.generations, self.sigma0 = int(population), int(generations), float(sigma0)
         self._strategy: Any = None
         self._solutions: list | None = None

@@ -41,7 +41,8 @@ import numpy as np
 
 from framework.errors import ConfigError
 from framework.interfaces import Controller
-from plugins.learners.generational import GenerationalLearner, check_budget
+from framework.schema import bounded
+from plugins.learners.generational import GenerationalLearner
 
 SELECTIONS = ("roulette", "tournament")
 
@@ -49,16 +50,24 @@ SELECTIONS = ("roulette", "tournament")
 @dataclass
 class GAConfig:
     # The thesis names N, E and G_max but gives no N, E or probabilities in its text; ours:
-    population: int = 50                 # N: a common size for weight evolution; cheap with batched evaluation
-    elites: int = 2                      # E: keeps the best two (the best ever survives noise-free tasks)
-    generations: int = 200               # G_max: the thesis' RBF exploration runs lasted 200 generations
-    crossover_probability: float = 0.8   # per pair: the usual 0.6-0.9 range of GA practice
-    mutation_probability: float = 0.1    # per gene (Alg. 3); per individual with block operators (Alg. 4)
-    mutation_scale: float = 1.0          # half-width s of delta ~ U(-s, s): Alg. 4's random(-1.0, 1.0)
-    init_scale: float = 1.0              # initial genes: initial_params() + U(-init_scale, init_scale)
-    selection: str = "roulette"          # roulette (the thesis) | tournament
-    tournament_size: int = 3             # only for selection=tournament
-    block_operators: bool = True         # Algorithms 4-5 when the controller exposes `blocks`
+    population: int = bounded(50, ge=1)     # N: a common size for weight evolution; cheap with batched evaluation
+    elites: int = bounded(2, ge=0)          # E: keeps the best two (the best ever survives noise-free tasks)
+    generations: int = bounded(200, ge=1)   # G_max: the thesis' RBF exploration runs lasted 200 generations
+    crossover_probability: float = bounded(0.8, ge=0, le=1)   # per pair: the usual 0.6-0.9 range of GA practice
+    mutation_probability: float = bounded(0.1, ge=0, le=1)    # per gene (Alg. 3); per individual with block
+                                                               # operators (Alg. 4)
+    mutation_scale: float = bounded(1.0, ge=0, lt=math.inf)   # half-width s of delta ~ U(-s, s): Alg. 4's
+                                                               # random(-1.0, 1.0)
+    init_scale: float = bounded(1.0, ge=0, lt=math.inf)       # initial genes: initial_params() + U(-s, s)
+    selection: str = "roulette"             # roulette (the thesis) | tournament
+    tournament_size: int = bounded(3, ge=1)  # only for selection=tournament
+    block_operators: bool = True            # Algorithms 4-5 when the controller exposes `blocks`
+
+    def __post_init__(self):
+        if self.elites > self.population:
+            raise ConfigError(f"elites: must be at most population ({self.population}), got {self.elites}")
+        if self.selection not in SELECTIONS:
+            raise ConfigError(f"selection: one of {', '.join(SELECTIONS)}, got '{self.selection}'")
 
 
 # ------------------------------------------------------------------------------------------ selection
@@ -192,20 +201,6 @@ class GeneticAlgorithm(GenerationalLearner):
                  mutation_probability: float, mutation_scale: float, init_scale: float, selection: str,
                  tournament_size: int, block_operators: bool, rng: np.random.Generator | None = None,
                  checkpoint: Callable[[int, "GeneticAlgorithm"], None] | None = None):
-        where = "learner 'ga'"
-        check_budget("ga", population, generations)
-        if not 0 <= int(elites) <= int(population):
-            raise ConfigError(f"{where}: elites must be in 0..population ({population}), got {elites}")
-        for name, p in (("crossover_probability", crossover_probability), ("mutation_probability", mutation_probability)):
-            if not 0.0 <= float(p) <= 1.0:
-                raise ConfigError(f"{where}: {name} must be in [0, 1], got {p}")
-        for name, s in (("mutation_scale", mutation_scale), ("init_scale", init_scale)):
-            if not (math.isfinite(float(s)) and float(s) >= 0):
-                raise ConfigError(f"{where}: {name} must be finite and >= 0, got {s}")
-        if selection not in SELECTIONS:
-            raise ConfigError(f"{where}: selection must be one of {', '.join(SELECTIONS)}, got '{selection}'")
-        if int(tournament_size) < 1:
-            raise ConfigError(f"{where}: tournament_size must be >= 1, got {tournament_size}")
         self.population, self.elites, self.generations = int(population), int(elites), int(generations)
         self.crossover_probability = float(crossover_probability)
         self.mutation_probability, self.mutation_scale = float(mutation_probability), float(mutation_scale)

@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from framework.errors import ComponentError, ConfigError
+from framework.errors import ComponentError
 from framework.interfaces import Controller, EpisodicLearner, LearnResult, Task
 
 
@@ -42,13 +42,6 @@ def generator_from_state(state: dict[str, Any]) -> np.random.Generator:
     bit_generator = getattr(np.random, name)()
     bit_generator.state = copy.deepcopy(state)
     return np.random.Generator(bit_generator)
-
-
-def check_budget(name: str, population: Any, generations: Any, smallest_population: int = 1) -> None:
-    if int(population) < smallest_population:
-        raise ConfigError(f"learner '{name}': population must be >= {smallest_population}, got {population}")
-    if int(generations) < 1:
-        raise ConfigError(f"learner '{name}': generations must be >= 1, got {generations}")
 
 
 class GenerationalLearner(EpisodicLearner):

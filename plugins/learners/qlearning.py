@@ -38,16 +38,17 @@ from typing import Any, Optional
 
 import numpy as np
 
-from framework.errors import ConfigError
 from framework.interfaces import OnlineLearner
+from framework.schema import bounded
 
 
 @dataclass
 class QLearningConfig:
-    alpha: float = 0.1           # learning rate (thesis: "a small constant value is used")
-    gamma: float = 0.9           # discount factor
-    epsilon: float = 0.1         # exploration: probability of a random action per row and step
-    epsilon_final: Optional[float] = 0.0   # epsilon of a row's last episode, linear from epsilon (None: constant)
+    alpha: float = bounded(0.1, gt=0, le=1)     # learning rate (thesis: "a small constant value is used")
+    gamma: float = bounded(0.9, ge=0, lt=1)     # discount factor
+    epsilon: float = bounded(0.1, ge=0, le=1)   # exploration: probability of a random action per row and step
+    epsilon_final: Optional[float] = bounded(0.0, ge=0, le=1)  # epsilon of a row's last episode, linear from
+                                                                 # epsilon (None: constant)
     speed_unit: float = 1000.0   # motor units of a wheel command of 1 (E-puck: effectors take -1000 .. 1000)
     crash_penalty: float = 40000.0  # reward of the step that crashes (negated); ends the episode
     proximity: float = 0.0       # weight of the nearest-obstacle term (1.4.1's i) in the reward
@@ -59,14 +60,6 @@ class QLearning(OnlineLearner):
 
     def __init__(self, *, alpha, gamma, epsilon, epsilon_final, speed_unit, crash_penalty, proximity,
                  random_ties, rng):
-        if not 0.0 < alpha <= 1.0:
-            raise ConfigError(f"learner 'qlearning': alpha must be in (0, 1], got {alpha}")
-        if not 0.0 <= gamma < 1.0:
-            raise ConfigError(f"learner 'qlearning': gamma must be in [0, 1), got {gamma}")
-        if not 0.0 <= epsilon <= 1.0:
-            raise ConfigError(f"learner 'qlearning': epsilon must be in [0, 1], got {epsilon}")
-        if epsilon_final is not None and not 0.0 <= epsilon_final <= 1.0:
-            raise ConfigError(f"learner 'qlearning': epsilon_final must be in [0, 1] or null, got {epsilon_final}")
         self.alpha, self.gamma, self.epsilon = float(alpha), float(gamma), float(epsilon)
         self.epsilon_final = None if epsilon_final is None else float(epsilon_final)
         self.speed_unit, self.crash_penalty, self.proximity = float(speed_unit), float(crash_penalty), float(proximity)

@@ -17,16 +17,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from framework.errors import ConfigError
 from framework.interfaces import Controller
-from plugins.learners.generational import GenerationalLearner, check_budget
+from framework.schema import bounded
+from plugins.learners.generational import GenerationalLearner
 
 
 @dataclass
 class RandomSearchConfig:
-    population: int = 50      # the GA's: equal generations are then equal evaluations
-    generations: int = 200    # the GA's
-    init_scale: float = 1.0   # the GA's initial genes: initial_params() + U(-init_scale, init_scale)
+    population: int = bounded(50, ge=1)     # the GA's: equal generations are then equal evaluations
+    generations: int = bounded(200, ge=1)   # the GA's
+    init_scale: float = bounded(1.0, ge=0, lt=math.inf)  # the GA's initial genes: initial_params() + U(-s, s)
 
 
 class RandomSearch(GenerationalLearner):
@@ -37,9 +37,6 @@ class RandomSearch(GenerationalLearner):
     def __init__(self, *, population: int, generations: int, init_scale: float,
                  rng: np.random.Generator | None = None,
                  checkpoint: Callable[[int, RandomSearch], None] | None = None):
-        check_budget("random_search", population, generations)
-        if not (math.isfinite(float(init_scale)) and float(init_scale) >= 0):
-            raise ConfigError(f"learner 'random_search': init_scale must be finite and >= 0, got {init_scale}")
         self.population, self.generations, self.init_scale = int(population), int(generations), float(init_scale)
         self._centre: np.ndarray | None = None
         super().__init__(rng, checkpoint)

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from framework import checkpoints
-from framework.build import build
+from framework.build import build, resolve
 from framework.errors import ConfigError
 from framework.testing import check_learner
 from plugins.learners.cmaes import CMAES, CMAESConfig
@@ -121,17 +121,18 @@ def test_built_from_their_configs_with_an_injected_generator():
 
 
 # ------------------------------------------------------------------------------------ configuration
-@pytest.mark.parametrize("make, field, value", [
-    (cmaes, "sigma0", 0.0), (cmaes, "sigma0", -0.5), (cmaes, "sigma0", float("nan")), (cmaes, "sigma0", float("inf")),
-    (cmaes, "population", 1), (cmaes, "generations", 0),
-    (random_search, "init_scale", -1.0), (random_search, "init_scale", float("nan")),
-    (random_search, "population", 0), (random_search, "generations", 0),
+@pytest.mark.parametrize("plugin, field, value", [
+    ("cmaes", "sigma0", 0.0), ("cmaes", "sigma0", -0.5), ("cmaes", "sigma0", float("nan")),
+    ("cmaes", "sigma0", float("inf")), ("cmaes", "population", 1), ("cmaes", "generations", 0),
+    ("random_search", "init_scale", -1.0), ("random_search", "init_scale", float("nan")),
+    ("random_search", "population", 0), ("random_search", "generations", 0),
 ])
-def test_bad_parameters_are_one_line_config_errors(make, field, value):
+def test_bad_parameters_are_one_line_config_errors(plugin, field, value):
+    """Refused by the schema, when the config is checked: before any run folder or learner exists."""
     with pytest.raises(ConfigError) as error:
-        make(**{field: value})
+        resolve("learner", {"plugin": plugin, field: value})
     message = str(error.value)
-    assert "\n" not in message and field in message and str(value) in message
+    assert "\n" not in message and message.startswith(f"learner.{field}: must be") and str(value) in message
 
 
 def test_bad_parameters_from_a_config_node():

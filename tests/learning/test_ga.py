@@ -207,10 +207,10 @@ def test_built_from_its_config_with_an_injected_generator():
     result = ga.fit(TargetTask(), ConstantController(), None)
     again = build("learner", {"plugin": "ga", "population": 8, "generations": 3}, seed=0)
     assert np.array_equal(result.best_params, again.fit(TargetTask(), ConstantController(), None).best_params)
-    with pytest.raises(ConfigError):
-        make_ga(population=4, elites=5)
-    with pytest.raises(ConfigError):
-        make_ga(selection="rank")
+    with pytest.raises(ConfigError, match=r"^learner.elites: must be at most population \(4\), got 5"):
+        build("learner", {"plugin": "ga", "population": 4, "elites": 5}, seed=0)
+    with pytest.raises(ConfigError, match=r"^learner.selection: one of roulette, tournament, got 'rank'"):
+        build("learner", {"plugin": "ga", "selection": "rank"}, seed=0)
 
 
 def test_one_evaluation_per_generation_callback_and_elites():

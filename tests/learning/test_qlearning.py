@@ -5,6 +5,7 @@ import json
 import numpy as np
 import pytest
 
+from framework.build import resolve
 from framework.errors import ConfigError
 from plugins.learners.qlearning import QLearning
 from tests.conftest import read_json, run_cli
@@ -101,8 +102,8 @@ def test_greedy_takes_the_best_action_and_breaks_ties_as_configured():
 
 def test_bad_parameters_are_config_errors():
     for kw in ({"alpha": 0.0}, {"gamma": 1.0}, {"epsilon": 1.5}, {"epsilon_final": -0.1}):
-        with pytest.raises(ConfigError):
-            learner(**kw)
+        with pytest.raises(ConfigError, match=rf"^learner.{next(iter(kw))}: must be"):
+            resolve("learner", {"plugin": "qlearning", **kw})
 
 
 TINY = ["experiment=obstacle_avoidance_q", "runner.episodes=5", "runner.steps=40", "runner.runs=2",
