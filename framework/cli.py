@@ -59,18 +59,34 @@ def run_job(cfg):
     from hydra.core.hydra_config import HydraConfig
     from hydra.types import RunMode
 
-    from framework.pipeline import execute, objective_value
-    from framework.sweep import watch_launcher
+    from framework.pipeline import FAILED, execute, objective_value, write_status
+    from framework.sweep import LAUNCHER_PID, watch_launcher
+    from framework.workers import ProcessDied, call_in_child
 
     hydra_cfg = HydraConfig.get()
     out_dir = Path(hydra_cfg.runtime.output_dir)
     in_sweep = hydra_cfg.mode == RunMode.MULTIRUN
     cfg = _resumed_config(cfg, out_dir)
-    if in_sweep:
-        watch_launcher(out_dir)
-    try:
+
+    def job():
+        if in_sweep:
+            watch_launcher(out_dir)
         metrics = execute(cfg, out_dir)
         interrupts.check()  # a signal whose exception something swallowed (numba, a __del__): not COMPLETED
+        return metrics
+
+    try:
+        if in_sweep and os.environ.get(LAUNCHER_PID, str(os.getpid())) != str(os.getpid()):
+            # A joblib job process: the run in a child of its own, so that a run SIGKILLed or taken by
+            # the OOM killer is one failed job, not a broken executor that aborts the whole sweep.
+            metrics = call_in_child(job)
+        else:
+            metrics = job()
+    except ProcessDied as died:
+        write_status(out_dir, FAILED, error=str(died))
+        print(f"job {hydra_cfg.job.num}: error: {died}", file=sys.stderr)
+        _Outcome.code = EXIT_FAILED
+        return None
     except KeyboardInterrupt as error:
         _record_interrupted(out_dir, error)
         print(f"{'job ' + str(hydra_cfg.job.num) + ': ' if in_sweep else ''}interrupted: {out_dir} is recorded "

@@ -23,6 +23,7 @@ import os
 import pickle
 import queue
 import signal
+import sys
 import traceback
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -122,3 +123,66 @@ def _pickled_error(error: BaseException) -> bytes:
         return data
     except Exception:  # noqa: BLE001 - an exception that does not survive pickling
         return pickle.dumps(RuntimeError(f"in a worker process:\n{text}"))
+
+
+class ProcessDied(RuntimeError):
+    """A child process ended without a word: killed (SIGKILL, the OOM killer) or ``os._exit``."""
+
+
+def call_in_child(fn: Callable[[], Any]) -> Any:
+    """``fn()`` in a process forked from this one: its result, or its exception raised here (where it
+    pickles); ``ProcessDied`` when the child dies without either. This process survives its child's
+    death, e.g. a sweep's job process whose run was SIGKILLed or taken by the OOM killer (which picks
+    the child, the one holding the memory). Without fork (macOS, Windows) ``fn()`` runs here."""
+    if not can_fork():
+        return fn()
+    parent = os.getpid()
+    read_end, write_end = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: never returns into the caller's stack
+        code = 0
+        try:
+            os.close(read_end)
+            _die_with(parent)
+            try:
+                payload = pickle.dumps(("result", fn()))
+            except BaseException as error:  # noqa: BLE001 - every outcome goes back to the parent
+                payload = pickle.dumps(("error", _pickled_error(error)))
+            with os.fdopen(write_end, "wb") as out:
+                out.write(payload)
+        except BaseException:  # noqa: BLE001
+            code = 1
+        finally:
+            for stream in (sys.stdout, sys.stderr):
+                try:
+                    stream.flush()
+                except Exception:  # noqa: BLE001
+                    pass
+            os._exit(code)
+    os.close(write_end)
+    try:
+        with os.fdopen(read_end, "rb") as source:
+            data = source.read()
+    except BaseException:
+        _end_child(pid)
+        raise
+    _, status = os.waitpid(pid, 0)
+    if not data:
+        if os.WIFSIGNALED(status):
+            how = f"was killed by {signal.Signals(os.WTERMSIG(status)).name} (killed, or out of memory?)"
+        else:
+            how = f"ended with exit code {os.waitstatus_to_exitcode(status)} before it reported"
+        raise ProcessDied(f"its process {pid} {how}")
+    kind, payload = pickle.loads(data)
+    if kind == "error":
+        raise pickle.loads(payload)
+    return payload
+
+
+def _end_child(pid: int) -> None:
+    """The parent is interrupted while its child runs: the child gets the same chance (SIGTERM), then goes."""
+    try:
+        os.kill(pid, signal.SIGTERM)
+        os.waitpid(pid, 0)
+    except (ProcessLookupError, ChildProcessError):
+        pass
