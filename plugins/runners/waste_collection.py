@@ -230,7 +230,12 @@ class WasteCollection(Runner):
             self.place(fields, true_start[:2], self.n_collectors, list(wastes))
         targets = {**{f"w{i}": p for i, p in enumerate(wastes)}, **{f"c{j}": p for j, p in enumerate(collectors)}}
         for name, xy in ctx.progress(targets.items(), total=len(targets), desc="geodesic fields"):
-            fields.add(name, xy)
+            try:
+                fields.add(name, xy)
+            except UserError as error:  # name the config entry, not the planner's "goal [x, y]"
+                given = len(self.wastes) if name[0] == "w" else len(self.collectors)
+                key = f"runner.{'wastes' if name[0] == 'w' else 'collectors'}[{name[1:]}]" if given else name
+                raise UserError(f"{key}: {error}") from None
         run = Collection(self, nav, task_planner, fields, targets, true_start[:2], known.geometry)
 
         dt = float(world.dt)
