@@ -291,6 +291,9 @@ def arena_from_mapping(data: Any, source: str = "arena", base: Path | None = Non
     boxes = rd.rows(data, "boxes", "llpp")
     walls = [rd.rows(data, "walls", "llll"), _box_walls(boxes)]
     unknown_blocked = True
+    if data.get("map") is not None and data.get("size") is not None:  # the map's extent would silently win
+        raise _fail(source, f"both 'map' ({short(str(data['map']))}) and 'size' ({short(data['size'])}) are given: "
+                            "a map sets the arena's extent, so give one of map and size")
     if data.get("map") is not None:
         from framework.world.grid import read_map
 
