@@ -74,6 +74,11 @@ class InfomaxRunner(Runner):
         self.room, self.tiny_room, self.policies = room, tiny_room, policies
         self.rooms, self.steps, self.tiny_rooms, self.tiny_steps = rooms, steps, tiny_rooms, tiny_steps
         self.dp_sizes, self.gif_frames = [list(size) for size in dp_sizes], gif_frames
+        for i, size in enumerate(self.dp_sizes):  # refused now, not after the whole comparison ran
+            try:
+                self._sized(*size)
+            except (ConfigError, TypeError, ValueError) as error:
+                raise ConfigError(f"runner.dp_sizes[{i}]={size}: {error}") from None
 
     def compare(self, ctx, room: SocialRoom, n_rooms: int, steps: int, label: str):
         """Fit and run every policy in ``room`` (the same seeded rooms for each); ``(episodes, actors,
