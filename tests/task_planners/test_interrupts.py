@@ -133,3 +133,33 @@ def test_the_solver_parameters_leave_sigint_to_python():
     for name in ("cpsat_flow", "cpsat_circuit", "cpsat_automaton"):
         solver = build("task_planner", {"plugin": name}, seed=0).make_solver(1.0)
         assert solver.parameters.catch_sigint_signal is False
+
+
+INTERRUPT_SOLVES = """
+import os, signal, sys, threading
+from framework.build import build
+try:
+    from plugins.task_planners.instances import load_instance
+except ImportError:
+    from framework.routing import load_instance
+planner = build("task_planner", {"plugin": "lns"}, seed=0)
+instance = load_instance(%r)
+planner.solve(instance, 0.5)  # compiled and warm: the moments below fall in model building and in CP-SAT
+for delay in (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0):
+    threading.Timer(delay, os.kill, (os.getpid(), signal.SIGINT)).start()
+    try:
+        planner.solve(instance, 20)
+    except KeyboardInterrupt:
+        print("interrupted", flush=True)
+print("exiting", flush=True)
+"""
+
+
+def test_ctrl_c_in_cp_sat_never_leaves_its_search_running_at_exit():
+    # Ctrl-C inside Thread.join marked the live CP-SAT thread stopped: the search ran on, and the exit
+    # aborted ("terminate called without an active exception", exit 134) in about half the tries.
+    script = INTERRUPT_SOLVES % str(INSTANCES / "w40_c3_cap7.json")
+    done = subprocess.run([sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True, timeout=120,
+                          preexec_fn=_default_sigint)
+    assert done.returncode == 0 and "terminate called" not in done.stderr, done.stderr[-2000:]
+    assert done.stdout.count("interrupted") == 10, done.stdout
