@@ -177,12 +177,12 @@ def read_checkpoint(path: str | Path, binding: dict[str, Any] | None = None) -> 
     except Exception as error:  # noqa: BLE001 - whatever is wrong with the bytes, it is the same refusal
         detail = str(error).splitlines()[0] if str(error) else type(error).__name__
         raise CheckpointError(f"corrupt checkpoint {path} ({detail}); {fix}") from None
-    for key, expected in (binding or {}).items():
+    for key, expected in sorted((binding or {}).items(), key=lambda item: item[0] == "config"):   # the hash last
         if stored.get(key) != expected:
-            raise CheckpointError(
-                f"checkpoint {path} belongs to another run: its {key} is {stored.get(key)!r}, this run's {expected!r} "
-                f"(nothing was changed; rerun with the config it was written for, choose another hydra.run.dir, or "
-                f"{fix})")
+            what = (f"it was written under another config (hash {str(stored.get(key))[:12]}, this run's {str(expected)[:12]})"
+                    if key == "config" else f"its {key} is {stored.get(key)!r}, this run's {expected!r}")
+            raise CheckpointError(f"checkpoint {path} belongs to another run: {what}; nothing was changed: rerun with "
+                                  f"the config it was written for, choose another hydra.run.dir, or {fix}")
     return state
 
 

@@ -14,11 +14,18 @@ Every node is checked before the first generation; ``only`` keeps a subset (a re
 Runs fit side by side in ``workers`` processes forked from this one (``framework.workers``; default one
 per core): every run draws from its own generator, so the numbers do not depend on the count.
 
-Checkpoints: after every generation ``checkpoints/[<v>/]run<r>.pkl`` holds ``{"run", "state"}`` (the
-learner's ``state_dict``), written atomically. On start every checkpoint found is loaded and its run
-continues from it (a finished run's final state is kept and not rerun), so a killed run resumed with
-``embodied resume <run folder>`` ends with the metrics of an uninterrupted one. A checkpoint that
-cannot be read is a one-line ``UserError`` naming the file; nothing is overwritten.
+Checkpoints: after every generation ``checkpoints/[<v>/]run<r>.npz`` holds the learner's ``state_dict``
+(``framework.checkpoints``: arrays and JSON, never a pickle) with what it belongs to: the hash of the
+run's config (less ``hydra``, ``runner.workers`` and ``runner.figure``), the seed, the variant, the
+run index, the learner plugin, the population and the number of parameters, and a checksum; written
+atomically (temporary ``.run<r>.npz.*.tmp`` files left by a kill are removed on start). On start every
+checkpoint found is loaded and its run continues from it (a finished run's final state is kept and not
+rerun), so a killed run resumed with ``embodied resume <run folder>`` ends with the metrics of an
+uninterrupted one. A checkpoint that cannot be read, was changed after it was written, does not fit
+the learner, or belongs to another run (another seed or config, another run's file copied over it) is
+a one-line ``UserError`` naming the file, and so is a ``run<r>.pkl`` of older versions (a pickle is
+never loaded: loading one can run code); nothing is overwritten. Variant labels become folder names
+and are checked like ``name=``.
 
 Results: ``[<v>/]run<r>/best_params.npy`` (replay with ``simulate``: see table.md),
 ``figures/fitness[_<v>].png`` (best, mean and worst per generation: thesis Fig. 1.6, 1.10, 1.11,
@@ -36,7 +43,6 @@ metrics).
 from __future__ import annotations
 
 import dataclasses
-import pickle
 import time
 from dataclasses import dataclass
 from typing import Any, Optional
@@ -44,11 +50,13 @@ from typing import Any, Optional
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from framework.build import resolve
+from framework.build import component_field, require_kind, resolve
+from framework.checkpoints import CheckpointError, check_old_pickle, clean_stale, config_hash, read_checkpoint, \
+    write_checkpoint
+from framework.config import NAME_PATTERN
 from framework.errors import ConfigError, UserError
 from framework.hookspecs import hookimpl
 from framework.interfaces import Runner
-from framework.results import atomic_write_bytes
 from framework.workers import available_cores, run_jobs
 from plugins.runners.evolve_report import figures, write_table
 from plugins.tasks.building import build_task
@@ -57,10 +65,13 @@ from plugins.tasks.building import build_task
 @dataclass
 class EvolveConfig:
     runs: int = 10                          # thesis 1.4.1: "repeated 10 times"
-    controllers: Optional[Any] = None       # label -> controller node: one variant each (Table 1.4)
-    learners: Optional[Any] = None          # label -> learner node: one variant each (GA vs CMA-ES)
+    controllers: Optional[Any] = component_field("controller", built=False, default=None)  # label -> controller
+                                            # node: one variant each (Table 1.4)
+    learners: Optional[Any] = component_field("learner", built=False, default=None)  # label -> learner node: one
+                                            # variant each (GA vs CMA-ES)
     only: Optional[list[str]] = None        # run just these variant labels (e.g. [mlp5, rbf5])
-    test_world: Optional[Any] = None        # a world node: the best controllers re-evaluated there too
+    test_world: Optional[Any] = component_field("world", built=False, default=None)  # a world node: the best
+                                            # controllers re-evaluated there too
     reference: Optional[Any] = None         # the thesis' numbers for table.md: {source, fitness: {label: {mean, std,
                                             # min, max}}, runs_successful, note}
     evaluate: Optional[str] = None          # a .npy/.json of saved parameters: score them instead of learning
@@ -178,21 +189,54 @@ class Evolve(Runner):
         return dataclasses.replace(result, best_params=pool[chosen].copy()), shown
 
     @staticmethod
-    def load_checkpoint(path):
+    def load_checkpoint(path, binding, learner, n_params):
+        """The learner state in checkpoint ``path``, bound to ``binding`` and fitting ``learner`` (a fresh
+        one, loaded with it) and ``n_params``; otherwise a one-line ``UserError`` naming the file."""
         try:
-            data = pickle.loads(path.read_bytes())
-            state = data["state"]
-            int(state["generation"])
-        except Exception as error:  # noqa: BLE001 - any unreadable file is the same user-facing problem
+            state = read_checkpoint(path, binding)
+        except CheckpointError as error:
+            raise UserError(f"runner 'evolve': {error}") from None
+        try:
+            learner.load_state_dict(state)
+            if hasattr(learner, "check_state"):
+                learner.check_state(n_params)
+        except Exception as error:  # noqa: BLE001 - a state that does not fit is the same user-facing problem
             detail = str(error).splitlines()[0] if str(error) else type(error).__name__
             raise UserError(f"runner 'evolve': corrupt checkpoint {path} ({detail}); delete it to rerun that run "
                             "from the start") from None
         return state
 
+    def check_labels(self) -> None:
+        """Every variant label, a folder name (``checkpoints/<label>/``, ``<label>/run<r>/``), checked like
+        ``name=``: a ``ConfigError`` naming the key, before anything is built."""
+        for field, labels in (("controllers", self.controllers), ("learners", self.learners)):
+            for label in labels or {}:
+                text = str(label)
+                if not NAME_PATTERN.fullmatch(text) or ".." in text or "+" in text:
+                    raise ConfigError(f"runner.{field}: the label {text!r} is not a name: use up to 100 letters, "
+                                      "digits and . _ - = , @ (no '/', no '..', no '+', not starting with '.'); it "
+                                      "names the variant's folders")
+        for c_label in self.controllers or {"": None}:
+            for l_label in self.learners or {"": None}:
+                label = "+".join(x for x in (str(c_label), str(l_label)) if x)
+                if label and not NAME_PATTERN.fullmatch(label):
+                    raise ConfigError(f"runner: the variant label {label!r} (runner.controllers key + runner.learners "
+                                      "key) is longer than 100 characters; it names the variant's folders")
+
+    @staticmethod
+    def binding(cfg, digest, label, r, learner, node, controller) -> dict[str, Any]:
+        """What run ``r`` of variant ``label`` is (``digest``: ``config_hash(cfg)``): its checkpoint is
+        refused by any run that differs in one of these."""
+        plugin = node.get("plugin") if hasattr(node, "get") else None
+        return {"seed": int(cfg.seed), "variant": label, "run": int(r), "config": digest,
+                "learner": None if plugin is None else str(plugin),
+                "population": int(getattr(learner, "population", 0)) or None, "n_params": int(controller.n_params)}
+
     # ------------------------------------------------------------------------------------------ run
     def run(self, ctx):
         cfg = ctx.cfg
         ctx.require("evolve", "robot", "world", "controller", "learner", "task")
+        self.check_labels()
         robot = ctx.build("robot", cfg.robot, where="robot")
         task = build_task(ctx, robot, cfg.world, "world")
         test_task = build_task(ctx, robot, self.test_world, "runner.test_world") if self.test_world else None
@@ -200,16 +244,30 @@ class Evolve(Runner):
         if self.evaluate is not None:
             return self.score_saved(ctx, task, test_task, robot, variants)
         prefix = {label: f"{label}/" if label else "" for label, _, _ in variants}
-        states = {}
-        for label, _, _ in variants:
-            for r in range(self.runs):
-                path = ctx.path(f"checkpoints/{prefix[label]}run{r}.pkl")
-                if self.checkpoint and path.is_file():
-                    states[label, r] = self.load_checkpoint(path)
-
         controllers = {label: self.controller(ctx, task, label, c_node) for label, c_node, _ in variants}
         learner_nodes = {label: l_node for label, _, l_node in variants}
         jobs = [(label, r) for label, _, _ in variants for r in range(self.runs)]
+        bindings, states, digest = {}, {}, config_hash(cfg)
+        if self.checkpoint:
+            folder = ctx.path("checkpoints")
+            if folder.exists() and not folder.is_dir():
+                raise UserError(f"runner 'evolve': {folder} is not a folder; move it away to run into this folder")
+            clean_stale(folder)   # left by a kill during a write (the run holds its folder: nothing else writes)
+        for label, r in jobs:
+            fresh = ctx.build("learner", learner_nodes[label], where="learner")
+            bindings[label, r] = self.binding(cfg, digest, label, r, fresh, learner_nodes[label], controllers[label])
+            path = ctx.path(f"checkpoints/{prefix[label]}run{r}.npz")
+            if self.checkpoint:
+                try:
+                    check_old_pickle(path.with_suffix(".pkl"))
+                except CheckpointError as error:
+                    raise UserError(f"runner 'evolve': {error}") from None
+                if path.exists() and not path.is_file():
+                    raise UserError(f"runner 'evolve': checkpoint {path} is not a file; move it away to rerun that "
+                                    "run from the start")
+                if path.is_file():
+                    states[label, r] = self.load_checkpoint(path, bindings[label, r], fresh,
+                                                            int(controllers[label].n_params))
 
         def fit(job, send):
             """Run ``job`` = (variant, r) to its last generation; in a worker process when workers > 1."""
@@ -217,13 +275,13 @@ class Evolve(Runner):
             learner = ctx.build("learner", learner_nodes[label], where="learner")
             if job in states:
                 learner.load_state_dict(states[job])
-            send(("start", int(getattr(learner, "generations", 0)) or None,
+            send(("start", int(learner.generations) or None,
                   int(states[job]["generation"]) if job in states else 0))
-            path = ctx.path(f"checkpoints/{prefix[label]}run{r}.pkl")
-            robot_steps = int(getattr(learner, "population", 0)) * task.trials * task.steps * task.n_robots
+            path = ctx.path(f"checkpoints/{prefix[label]}run{r}.npz")
+            robot_steps = int(learner.population) * task.trials * task.steps * task.n_robots
 
             def save(g, lrn):
-                atomic_write_bytes(path, pickle.dumps({"run": r, "state": lrn.state_dict()}))
+                write_checkpoint(path, lrn.state_dict(), bindings[job])
 
             result = learner.fit(task, controllers[label], ctx.rng(f"{prefix[label]}run{r}"),
                                  callback=lambda g, stats: send(("generation", robot_steps, stats["best_ever"])),
@@ -232,8 +290,7 @@ class Evolve(Runner):
             if self.reselect is not None:
                 result, reselection = self.reselect_best(task, controllers[label], result,
                                                          ctx.rng(f"{prefix[label]}run{r}/reselect"))
-            ctx.path(f"{prefix[label]}run{r}").mkdir(parents=True, exist_ok=True)
-            np.save(ctx.path(f"{prefix[label]}run{r}/best_params.npy"), np.asarray(result.best_params, np.float64))
+            ctx.write_npy(f"{prefix[label]}run{r}/best_params.npy", np.asarray(result.best_params, np.float64))
             send(("end",))
             return result, reselection
 

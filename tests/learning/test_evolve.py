@@ -87,7 +87,7 @@ def test_reduced_experiment_end_to_end(tmp_path):
         assert key in metrics
     assert metrics["runs"] == 2 and len(metrics["fitness_best"]) == 2
     for f in ("run0/best_params.npy", "run1/best_params.npy", "figures/fitness.png", "table.md",
-              "timings.json", "checkpoints/run0.pkl"):
+              "timings.json", "checkpoints/run0.npz"):
         assert (out / f).is_file(), f
     assert np.load(out / "run0/best_params.npy").shape == (32,)  # 5 units x (3 centre + width + 2 weights) + 2 biases
     assert "seconds" not in json.dumps(metrics)
@@ -132,7 +132,7 @@ def start_and_kill(args, out, sig):
     proc = subprocess.Popen([*EMBODIED, *args, f"hydra.run.dir={out}"], cwd=out.parent, env=env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.time() + 60
-    while not (out / "checkpoints" / "run0.pkl").exists() and proc.poll() is None and time.time() < deadline:
+    while not (out / "checkpoints" / "run0.npz").exists() and proc.poll() is None and time.time() < deadline:
         time.sleep(0.02)
     killed = proc.poll() is None
     workers = children(proc.pid)
@@ -174,14 +174,14 @@ def test_ctrl_c_with_worker_processes_stops_them_and_is_recorded_as_interrupted(
 
 def test_a_corrupt_checkpoint_is_one_line_and_exit_2(tmp_path):
     out = tmp_path / "run"
-    bad = out / "checkpoints" / "run1.pkl"
+    bad = out / "checkpoints" / "run1.npz"
     bad.parent.mkdir(parents=True)
     bad.write_bytes(b"not a pickle")
     done = run_cli([*REDUCED, f"hydra.run.dir={out}"], cwd=tmp_path, timeout=120)
     assert done.returncode == 2
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and "corrupt checkpoint" in lines[0] and str(bad) in lines[0], done.stderr
-    assert bad.read_bytes() == b"not a pickle" and not (out / "checkpoints" / "run0.pkl").exists()
+    assert bad.read_bytes() == b"not a pickle" and not (out / "checkpoints" / "run0.npz").exists()
 
 
 @pytest.mark.slow
@@ -285,7 +285,7 @@ def test_a_second_run_into_a_folder_in_use_is_refused_and_the_first_is_untouched
     first = subprocess.Popen([*EMBODIED, *args, f"hydra.run.dir={out}"], cwd=tmp_path, env=env,
                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 60
-    while not (out / "checkpoints" / "run0.pkl").exists() and first.poll() is None and time.time() < deadline:
+    while not (out / "checkpoints" / "run0.npz").exists() and first.poll() is None and time.time() < deadline:
         time.sleep(0.02)
     second = run_cli([*args, f"hydra.run.dir={out}"], cwd=tmp_path, timeout=120)
     assert first.poll() is None, "the first run ended before the second started"
