@@ -59,7 +59,7 @@ def run_job(cfg):
     from hydra.core.hydra_config import HydraConfig
     from hydra.types import RunMode
 
-    from framework.pipeline import FAILED, execute, objective_value, write_status
+    from framework.pipeline import FAILED, RUNNING, execute, objective_value, write_status
     from framework.sweep import LAUNCHER_PID, watch_launcher
     from framework.workers import ProcessDied, call_in_child
 
@@ -83,7 +83,10 @@ def run_job(cfg):
         else:
             metrics = job()
     except ProcessDied as died:
-        write_status(out_dir, FAILED, error=str(died))
+        from framework.results import read_json
+
+        if read_json(out_dir / "status.json", {}).get("status") in (RUNNING, None):  # not what the run recorded itself
+            write_status(out_dir, FAILED, error=str(died))
         print(f"job {hydra_cfg.job.num}: error: {died}", file=sys.stderr)
         _Outcome.code = EXIT_FAILED
         return None

@@ -388,9 +388,13 @@ def _run_child(command: list[str], cwd: str | None, env: dict[str, str]) -> int:
     with interrupts.stoppable(forward), interrupts.deferred(raise_after=False):
         while True:
             try:
-                return process.wait()
+                code = process.wait()
+                break
             except KeyboardInterrupt as interruption:  # no interrupts handler (a library caller)
                 forward(2 if type(interruption) is KeyboardInterrupt else 15)
+    if interrupts.requested() is not None:
+        interrupts.acknowledge()  # the child acted on it; the caller stops (``requested()``), no exception
+    return code
 
 
 def _saved_config(run_dir: Path) -> Path | None:
