@@ -6,6 +6,7 @@ are run; every ``$ embodied`` line of a ``console`` block is run from that folde
 it (if any) must appear in its output, in order (``...`` skips lines, ``<...>`` stands for any text,
 whitespace is not significant). A trailing ``# exit N`` is the exit code the command must end with
 (default 0); ``# Ctrl-C while job N runs`` sends SIGINT once job N of the sweep has started.
+``<project>`` in a command stands for the project's folder.
 
 The sections "A sensor" and "A robot" are run by tests/world/test_mount_docs.py.
 """
@@ -111,7 +112,7 @@ def folders(cwd: Path, kind: str) -> set[Path]:
 def run(command: Command, cwd: Path, env: dict | None = None):
     """Run one guide command; return (result, new run folders, new sweep folders)."""
     runs, sweeps = folders(cwd, "runs"), folders(cwd, "sweeps")
-    result = run_cli(*command.args, cwd=cwd, env=env)
+    result = run_cli(*(arg.replace("<project>", str(ROOT)) for arg in command.args), cwd=cwd, env=env)
     assert result.returncode == command.exit, (command.line, result)
     assert_shows(command.shows, result.stdout + result.stderr)
     return result, new_folders(cwd, runs, "runs"), new_folders(cwd, sweeps, "sweeps")
@@ -145,7 +146,9 @@ def guide(tmp_path) -> Path:
 # ------------------------------------------------------------------------------------------ the guide
 def test_every_command_and_block_is_run_here_or_in_the_mount_docs():
     tested_here = {"A controller", "The config convention", "Seeds", "An arena", "A runner", "A task", "A layer",
-                   "Conformance checks", "Shipping config groups", "Exit codes and errors"}
+                   "A learner", "A localizer", "A motion planner", "A task planner", "A world", "A mapper",
+                   "Conformance checks", "Shipping config groups", "Exit codes and errors",
+                   "The mistakes a plugin author makes"}
     for title, text in sections().items():
         if title in RUN_ELSEWHERE:
             continue
@@ -156,11 +159,19 @@ def test_every_command_and_block_is_run_here_or_in_the_mount_docs():
 
 
 def test_the_guides_own_tests_pass(guide, monkeypatch):
-    ran = run_guide_tests(guide, monkeypatch, ["Seeds", "An arena", "A task", "A layer", "Conformance checks"])
+    ran = run_guide_tests(guide, monkeypatch, ["Seeds", "An arena", "A task", "A layer", "A learner", "A localizer",
+                                               "A motion planner", "A task planner", "A world", "A mapper",
+                                               "Conformance checks"])
     assert ran == ["test_the_random_turns_follow_the_seed", "test_a_component_that_draws_needs_a_seed",
                    "test_the_lab_in_metres", "test_a_map_is_found_in_the_engines_map_folder",
                    "test_the_dock_task_meets_the_task_contract", "test_standing_still_in_the_dock_earns_one_per_step",
                    "test_go_home_under_obstacle_avoidance_reaches_home_without_a_crash",
+                   "test_the_hill_climber_meets_the_learner_contract",
+                   "test_odometry_only_meets_the_localizer_contract",
+                   "test_dijkstra_meets_the_planner_contract_and_agrees_with_value_iteration",
+                   "test_restarts_meets_the_task_planner_contract_and_beats_greedy",
+                   "test_boxes_meets_the_world_contract_and_follows_the_seed",
+                   "test_the_counting_mapper_sees_the_wall_in_front",
                    "test_wander_meets_the_controller_contract",
                    "test_random_turns_for_the_whole_batch_make_rows_depend_on_each_other",
                    "test_the_compass_meets_the_sensor_contract_on_two_robots"]
@@ -221,6 +232,84 @@ def test_a_runner_run_a_sweep_and_an_optuna_search(guide):
     best = OmegaConf.load(folder / "optimization_results.yaml")
     found = [read_json(folder / str(i) / "metrics.json")["coverage"] for i in range(2)]
     assert best.best_value == max(found) and 0 <= best.best_params["controller.noise"] <= 0.5
+    # an Optuna sweep is a sweep like the others: multirun.yaml, the best job named, the runner's report
+    assert (folder / "multirun.yaml").is_file() and (folder / "coverage.md").is_file()
+    assert "Best coverage" in (folder / "summary.md").read_text()
+
+
+# ------------------------------------------------------------------------------------------ the roles
+@pytest.mark.slow
+def test_a_learner_swapped_into_experiment_1(guide):
+    (command,) = commands("A learner")
+    _, runs, _ = run(command, guide)
+    config = OmegaConf.load(runs[0] / ".hydra" / "config.yaml")
+    assert config.learner.plugin == "hill_climb" and config.controller.plugin == "rbf"   # experiment 1's controller
+    assert read_json(runs[0] / "metrics.json")["generations"] == [3]
+    assert (runs[0] / "checkpoints" / "run0.npz").is_file()   # its state_dict, stored without pickles
+
+
+@pytest.mark.slow
+def test_a_localizer_added_to_table_2_1(guide):
+    (command,) = commands("A localizer")
+    _, runs, _ = run(command, guide)
+    errors = read_json(runs[0] / "metrics.json")["error_cm"]
+    assert {"dead_reckoning", "odometry_only", "mcl_landmarks"} <= set(errors)
+    assert 0 <= errors["odometry_only"] < 100
+    assert "| odometry_only | known |" in (runs[0] / "table.md").read_text()
+
+
+@pytest.mark.slow
+def test_a_motion_planner_in_plan(guide):
+    dijkstra, reference = commands("A motion planner")
+    _, (mine,), _ = run(dijkstra, guide)
+    _, (theirs,), _ = run(reference, guide)
+    assert OmegaConf.load(mine / ".hydra" / "config.yaml").planner.plugin == "dijkstra"
+    mine, theirs = read_json(mine / "metrics.json"), read_json(theirs / "metrics.json")
+    assert mine["sweeps"] == 1 and mine["path_length_m"] == pytest.approx(theirs["path_length_m"])
+
+
+def test_a_task_planner_in_route(guide):
+    (command,) = commands("A task planner")
+    _, runs, _ = run(command, guide)
+    metrics = read_json(runs[0] / "metrics.json")
+    assert (metrics["planner"], metrics["planner_family"], metrics["instance"]) == ("restarts", "heuristic", "w7_c3")
+    assert read_json(runs[0] / "plan.json")["cost"] <= metrics["greedy_cost"]
+
+
+def test_a_world_by_config(guide):
+    (command,) = commands("A world")
+    _, runs, _ = run(command, guide)
+    metrics = read_json(runs[0] / "metrics.json")
+    assert metrics["arena"] == "boxes_3" and metrics["steps"] == 20
+
+
+def test_a_mapper_in_build_map(guide):
+    (command,) = commands("A mapper")
+    _, runs, _ = run(command, guide)
+    metrics = read_json(runs[0] / "metrics.json")
+    assert OmegaConf.load(runs[0] / ".hydra" / "config.yaml").runner.mapper.plugin == "counting"
+    assert metrics["resolution"] == 0.01 and metrics["cells_occupied"] > 0 and metrics["free_correct"] > 0.9
+    assert (runs[0] / "map.yaml").is_file()
+
+
+def test_the_mistakes_a_plugin_author_makes_are_one_line(guide):
+    wrong_type, broken, optuna = commands("The mistakes a plugin author makes")
+    lines = {}
+    for name, command in (("wrong_type", wrong_type), ("broken", broken)):
+        result, runs, _ = run(command, guide)
+        errors = [line for line in result.stderr.splitlines() if line.startswith("error:")]
+        assert len(errors) == 1 and result.stderr.strip().splitlines()[-1] == errors[0] and not runs, result
+        lines[name] = errors[0]
+    assert lines["wrong_type"].startswith("error: controller.hidden: ")
+    assert "needs_gpu.py (local folder) failed to load: ModuleNotFoundError: No module named 'pycuda'" in lines["broken"]
+
+
+@pytest.mark.slow
+def test_an_optuna_search_over_a_key_a_variant_mapping_lacks(guide):
+    *_, optuna = commands("The mistakes a plugin author makes")
+    _, _, (folder,) = run(optuna, guide)
+    best = OmegaConf.load(folder / "optimization_results.yaml")
+    assert 0.1 <= best.best_params["+runner.learners.ga.mutation_probability"] <= 0.9
 
 
 # ------------------------------------------------------------------------------------------ packaged
@@ -276,8 +365,10 @@ def _default_sigint():
 
 def test_exit_codes_and_resume(installed):
     user, env = installed
-    bad_value, bug, interrupted, resume = commands("Exit codes and errors")
-    _, runs, _ = run(bad_value, user, env)
+    bad_value, run_value, bug, interrupted, resume = commands("Exit codes and errors")
+    result, runs, _ = run(bad_value, user, env)
+    assert not runs and len(result.stderr.strip().splitlines()) == 1   # the schema's range: before any folder
+    _, runs, _ = run(run_value, user, env)
     assert read_json(runs[0] / "status.json")["user_error"] is True
     _, runs, _ = run(bug, user, env)
     status = read_json(runs[0] / "status.json")
