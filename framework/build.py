@@ -39,20 +39,26 @@ from framework.seeding import component_rng
 COMPONENT = "component"  # the dataclass field metadata key that marks a nested component
 
 
-def component_field(kind: str, **field_kwargs: Any) -> Any:
-    """A schema field holding nested ``kind`` node(s), built by ``build`` before the constructor runs.
+UNBUILT = "unbuilt"  # ... and the key marking nested nodes that are checked with their parent but built by it
+
+
+def component_field(kind: str, *, built: bool = True, **field_kwargs: Any) -> Any:
+    """A schema field holding nested ``kind`` node(s), checked with its parent and built by ``build``
+    before the constructor runs; with ``built=False`` only checked, and handed to the constructor as
+    plain nodes (a runner that builds them itself, per run and with run-time dependencies).
 
     ``sensors: dict[str, Any] = component_field("sensor", default_factory=lambda: {"ir": {"plugin": "ir"}})``
     """
-    metadata = {**field_kwargs.pop("metadata", {}), COMPONENT: kind}
+    metadata = {**field_kwargs.pop("metadata", {}), COMPONENT: kind, UNBUILT: not built}
     return dataclasses.field(metadata=metadata, **field_kwargs)
 
 
-def nested_components(schema: type | None) -> dict[str, str]:
-    """``field name -> kind`` of the schema's nested component fields."""
+def nested_components(schema: type | None, built_only: bool = False) -> dict[str, str]:
+    """``field name -> kind`` of the schema's nested component fields (``built_only``: those ``build`` builds)."""
     if schema is None:
         return {}
-    return {f.name: f.metadata[COMPONENT] for f in dataclasses.fields(schema) if COMPONENT in f.metadata}
+    return {f.name: f.metadata[COMPONENT] for f in dataclasses.fields(schema)
+            if COMPONENT in f.metadata and not (built_only and f.metadata.get(UNBUILT))}
 
 
 def _plain(node: Any, where: str) -> dict[str, Any]:
@@ -190,7 +196,7 @@ def build(kind: str, node: Any, registry: Registry | None = None, where: str | N
                           f"the schema ({component.module})")
     config = component.schema(**params) if _takes_config(component.cls) else None
     nested: dict[str, Any] = {}
-    for field_name, nested_kind in nested_components(component.schema).items():
+    for field_name, nested_kind in nested_components(component.schema, built_only=True).items():
         value = params[field_name]
         built = {path: build(nested_kind, node, registry, path, seed)
                  for path, node in _nested_nodes(value, f"{where}.{field_name}")}

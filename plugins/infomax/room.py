@@ -24,26 +24,38 @@ from dataclasses import dataclass
 import numpy as np
 
 from framework.errors import ConfigError
+from framework.schema import bounded, check_bounds, require_memory
 
 
 @dataclass
 class SocialRoomConfig:
-    locations: int = 8               # discrete places in the head's panorama (Fig. 1.16, right)
-    fov: int = 3                     # places the camera sees at once
-    max_turn: int = 1                # orientations the head turns at most per step
-    expressions: int = 2             # facial expressions a detected face is classified into
-    arrival_rate: float = 0.02       # P(someone enters an empty place) per step
-    leave_rate: float = 0.02         # P(a person leaves) per step
-    move_rate: float = 0.1           # P(a person steps to a neighbouring place, if free) per step
-    expression_rate: float = 0.05    # P(a person's expression changes) per step
-    miss_rate: float = 0.2           # face detector: P(no detection | a face in view)
-    false_alarm_rate: float = 0.05   # face detector: P(a detection | an empty place in view)
-    expression_accuracy: float = 0.8  # P(the right expression | a detected face)
-    turn_blur: float = 0.5           # P(the camera's frame is blurred and useless | the head turned this step)
-    speech_rate: float = 0.05        # P(a present person makes a sound) per step
-    mic_sector: int = 2              # places per microphone-array sector (its coarse localisation)
-    mic_false_alarm: float = 0.01    # P(a sound heard from a silent sector) per step
-    step_seconds: float = 0.5        # duration of one step, for the behaviour numbers in seconds
+    locations: int = bounded(8, ge=2)               # discrete places in the head's panorama (Fig. 1.16, right)
+    fov: int = bounded(3, ge=1)                     # places the camera sees at once
+    max_turn: int = bounded(1, ge=1)                # orientations the head turns at most per step
+    expressions: int = bounded(2, ge=1)             # facial expressions a detected face is classified into
+    arrival_rate: float = bounded(0.02, ge=0, le=1)  # P(someone enters an empty place) per step
+    leave_rate: float = bounded(0.02, ge=0, le=1)  # P(a person leaves) per step
+    move_rate: float = bounded(0.1, ge=0, le=1)  # P(a person steps to a neighbouring place, if free) per step
+    expression_rate: float = bounded(0.05, ge=0, le=1)  # P(a person's expression changes) per step
+    miss_rate: float = bounded(0.2, ge=0, le=1)  # face detector: P(no detection | a face in view)
+    false_alarm_rate: float = bounded(0.05, ge=0, le=1)  # face detector: P(a detection | an empty place in view)
+    expression_accuracy: float = bounded(0.8, ge=0, le=1)  # P(the right expression | a detected face)
+    turn_blur: float = bounded(0.5, ge=0, le=1)  # P(the camera's frame is blurred and useless | the head turned this step)
+    speech_rate: float = bounded(0.05, ge=0, lt=1)        # P(a present person makes a sound) per step
+    mic_sector: int = bounded(2, ge=1)              # places per microphone-array sector (its coarse localisation)
+    mic_false_alarm: float = bounded(0.01, ge=0, le=1)  # P(a sound heard from a silent sector) per step
+    step_seconds: float = bounded(0.5, gt=0)        # duration of one step, for the behaviour numbers in seconds
+
+    def __post_init__(self):
+        check_bounds(type(self), vars(self))  # a room sized by the runner (dp_sizes) is checked too
+        if self.fov > self.locations:
+            raise ConfigError(f"fov: at most locations ({self.locations}), got {self.fov}")
+        if self.arrival_rate + self.leave_rate == 0:
+            raise ConfigError("arrival_rate: arrival_rate and leave_rate are both 0, so the room has no stationary "
+                              "occupancy")
+        # the largest table a room holds: which of its places lie in which microphone sector
+        sectors = -(-self.locations // self.mic_sector)
+        require_memory("locations", self.locations, sectors * (sectors + self.locations), "the place-by-sector table")
 
 
 @dataclass
@@ -66,12 +78,6 @@ class Observation:
     camera: np.ndarray
     blurred: np.ndarray
     sound: np.ndarray
-
-
-def _rate(name: str, value: float) -> float:
-    if not 0.0 <= value <= 1.0:
-        raise ConfigError(f"room.{name} is a probability per step: it must be within 0..1, got {value!r}")
-    return float(value)
 
 
 class Room(ABC):
@@ -99,28 +105,16 @@ class Room(ABC):
 class SocialRoom(Room):
     """People entering, moving, leaving and changing expression around a head with a camera and microphones."""
 
-    def __init__(self, *, locations: int, fov: int, max_turn: int, expressions: int, arrival_rate: float,
-                 leave_rate: float, move_rate: float, expression_rate: float, miss_rate: float,
-                 false_alarm_rate: float, expression_accuracy: float, turn_blur: float, speech_rate: float,
-                 mic_sector: int, mic_false_alarm: float, step_seconds: float):
-        if locations < 2 or not 1 <= fov <= locations:
-            raise ConfigError(f"room: need locations >= 2 and 1 <= fov <= locations, got locations={locations}, fov={fov}")
-        if max_turn < 1 or expressions < 1 or mic_sector < 1 or step_seconds <= 0:
-            raise ConfigError(f"room: max_turn, expressions and mic_sector must be >= 1 and step_seconds > 0, got "
-                              f"{max_turn}, {expressions}, {mic_sector} and {step_seconds}")
-        self.locations, self.fov, self.max_turn, self.expressions = locations, fov, max_turn, expressions
-        self.arrival_rate, self.leave_rate = _rate("arrival_rate", arrival_rate), _rate("leave_rate", leave_rate)
-        self.move_rate, self.expression_rate = _rate("move_rate", move_rate), _rate("expression_rate", expression_rate)
-        self.miss_rate, self.false_alarm_rate = _rate("miss_rate", miss_rate), _rate("false_alarm_rate", false_alarm_rate)
-        self.expression_accuracy = _rate("expression_accuracy", expression_accuracy)
-        self.turn_blur = _rate("turn_blur", turn_blur)
-        self.speech_rate, self.mic_false_alarm = _rate("speech_rate", speech_rate), _rate("mic_false_alarm", mic_false_alarm)
-        if speech_rate >= 1:
-            raise ConfigError(f"room.speech_rate must be below 1 (a sound would then prove a sector's every place "
-                              f"occupied), got {speech_rate!r}")
-        if arrival_rate + leave_rate == 0:
-            raise ConfigError("room: arrival_rate and leave_rate are both 0, so the room has no stationary occupancy")
-        self.mic_sector, self.step_seconds = mic_sector, float(step_seconds)
+    def __init__(self, config: SocialRoomConfig):
+        c = config
+        self.locations, self.fov, self.max_turn, self.expressions = c.locations, c.fov, c.max_turn, c.expressions
+        self.arrival_rate, self.leave_rate = float(c.arrival_rate), float(c.leave_rate)
+        self.move_rate, self.expression_rate = float(c.move_rate), float(c.expression_rate)
+        self.miss_rate, self.false_alarm_rate = float(c.miss_rate), float(c.false_alarm_rate)
+        self.expression_accuracy, self.turn_blur = float(c.expression_accuracy), float(c.turn_blur)
+        self.speech_rate, self.mic_false_alarm = float(c.speech_rate), float(c.mic_false_alarm)
+        self.mic_sector, self.step_seconds = c.mic_sector, float(c.step_seconds)
+        locations, fov, mic_sector, max_turn, expressions = c.locations, c.fov, c.mic_sector, c.max_turn, c.expressions
         self.orientations = locations - fov + 1
         self.sectors = -(-locations // mic_sector)
         self.turns = np.arange(-max_turn, max_turn + 1)  # action i turns the head by turns[i] (clipped at the ends)

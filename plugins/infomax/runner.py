@@ -128,7 +128,7 @@ class InfomaxRunner(Runner):
 
     def _sized(self, locations: int, fov: int, expressions: int) -> SocialRoom:
         settings = {f.name: getattr(self.tiny_room, f.name) for f in dataclasses.fields(SocialRoomConfig)}
-        return SocialRoom(**{**settings, "locations": locations, "fov": fov, "expressions": expressions})
+        return SocialRoom(SocialRoomConfig(**{**settings, "locations": locations, "fov": fov, "expressions": expressions}))
 
     def _pictures(self, ctx, episodes: dict[str, Episode], tiny: dict[str, Episode], actors: dict) -> None:
         from plugins.infomax import render

@@ -41,7 +41,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -49,6 +49,7 @@ import numpy as np
 from framework.build import component_field
 from framework.errors import ComponentError, ConfigError, UserError
 from framework.interfaces import Localizer
+from framework.schema import bounded, require_memory
 from plugins.localizers import kernels
 from plugins.localizers.distance_field import DistanceField, shared
 from plugins.localizers.measurement import MeasurementModel
@@ -56,9 +57,14 @@ from plugins.localizers.motion_model import OdometryMotionModel, wrap
 from plugins.localizers.resampling import effective_size, kld_count, low_variance
 
 
+# Memory a particle takes at its largest: its pose, weight and log-likelihood, the resampling copies and
+# a scan's per-beam likelihoods (30 beams) in float64, with numpy's temporaries: about 100 floats.
+BYTES_PER_PARTICLE = 800
+
+
 @dataclass
 class MCLConfig:
-    particles: int = 2000               # thesis 2.5: "MCL algorithm worked with 2000 particles"
+    particles: int = bounded(2000, ge=1)  # thesis 2.5: "MCL algorithm worked with 2000 particles"
     # Motion noise (Probabilistic Robotics 5.4), sized for the E-puck's odometry errors of thesis Fig. 2.2
     # (conf/robot/epuck_measured_odometry.yaml: 1 % axle, 0.1 % wheel mismatch) at ~2 mm per 32-ms step:
     # a random walk of n small steps grows as sqrt(n), so it must be sqrt(n) ~ 30 times the per-step
@@ -69,18 +75,31 @@ class MCLConfig:
     alpha4: float = 0.0001              # translation noise from rotation (m^2 / rad^2)
     measurements: dict[str, Any] = component_field("measurement", default_factory=lambda: {
         "camera": {"plugin": "landmark_bearings"}, "ir": {"plugin": "ir_bumpers"}})
-    field_resolution: float = 0.005     # m: cell of the distance field the models look up
-    wall_weight: float = 0.01           # likelihood factor of a particle whose body overlaps a wall (1: off)
-    init_sigma: list[float] = field(default_factory=lambda: [0.005, 0.005, 0.02])  # m, m, rad around a known pose
-    resample_threshold: float = 0.5     # resample when the effective sample size < this * M
+    field_resolution: float = bounded(0.005, gt=0)  # m: cell of the distance field the models look up
+    wall_weight: float = bounded(0.01, gt=0, le=1)  # likelihood factor of a particle whose body overlaps a wall (1: off)
+    init_sigma: list[float] = bounded(factory=lambda: [0.005, 0.005, 0.02], ge=0)  # m, m, rad around a known pose
+    resample_threshold: float = bounded(0.5, ge=0, le=1)  # resample when the effective sample size < this * M
     alpha_slow: float = 0.0             # augmented MCL: long-term likelihood average rate (0: off; Thrun: 0.001)
     alpha_fast: float = 0.0             # short-term rate (Thrun: 0.1)
-    kld_epsilon: float = 0.0            # KLD-sampling bound (0: fixed sample size; Fox: 0.05)
-    kld_delta: float = 0.01             # ... with probability 1 - kld_delta
-    kld_bins: list[float] = field(default_factory=lambda: [0.02, 0.02, 0.1])  # m, m, rad
-    min_particles: int = 100            # KLD-sampling's lower bound
-    min_ess: float = 0.0                # tempering: an update keeps the effective sample size >= this * M (0: off)
+    kld_epsilon: float = bounded(0.0, ge=0)       # KLD-sampling bound (0: fixed sample size; Fox: 0.05)
+    kld_delta: float = bounded(0.01, gt=0, lt=1)  # ... with probability 1 - kld_delta
+    kld_bins: list[float] = bounded(factory=lambda: [0.02, 0.02, 0.1], gt=0)  # m, m, rad
+    min_particles: int = bounded(100, ge=1)       # KLD-sampling's lower bound
+    min_ess: float = bounded(0.0, ge=0, lt=1)     # tempering: an update keeps the effective sample size >= this * M
+                                                   # (0: off)
     compiled: bool = True               # numba kernels (false: the numpy path, same numbers)
+
+    def __post_init__(self):
+        if self.min_particles > self.particles:
+            raise ConfigError(f"min_particles: at most particles ({self.particles}), got {self.min_particles}")
+        if not (0 <= self.alpha_slow < 1 and 0 <= self.alpha_fast < 1 and (self.alpha_slow == 0) == (self.alpha_fast == 0)
+                and self.alpha_slow <= self.alpha_fast):
+            raise ConfigError(f"alpha_slow: augmented MCL needs 0 < alpha_slow <= alpha_fast < 1 (both 0: off), got "
+                              f"{self.alpha_slow} and {self.alpha_fast}")
+        for name in ("init_sigma", "kld_bins"):
+            if len(getattr(self, name)) != 3:
+                raise ConfigError(f"{name}: three values (m, m, rad), got {getattr(self, name)}")
+        require_memory("particles", self.particles, self.particles * BYTES_PER_PARTICLE, "the particle arrays")
 
 
 class MonteCarloLocalizer(Localizer):
@@ -90,23 +109,7 @@ class MonteCarloLocalizer(Localizer):
                  field_resolution, wall_weight, init_sigma, resample_threshold, alpha_slow, alpha_fast, kld_epsilon,
                  kld_delta, kld_bins, min_particles, min_ess, compiled, world, robot, rng: np.random.Generator):
         where = "localizer 'mcl'"
-        if particles < 1 or not 1 <= min_particles <= particles:
-            raise ConfigError(f"{where}: particles >= 1 and 1 <= min_particles <= particles, got {particles} and "
-                              f"{min_particles}")
-        if not 0 < wall_weight <= 1 or not 0 <= resample_threshold <= 1:
-            raise ConfigError(f"{where}: wall_weight in (0, 1] and resample_threshold in [0, 1], got {wall_weight} "
-                              f"and {resample_threshold}")
-        if not (0 <= alpha_slow < 1 and 0 <= alpha_fast < 1 and (alpha_slow == 0) == (alpha_fast == 0)
-                and alpha_slow <= alpha_fast):
-            raise ConfigError(f"{where}: augmented MCL needs 0 < alpha_slow <= alpha_fast < 1 (both 0: off), got "
-                              f"{alpha_slow} and {alpha_fast}")
-        if kld_epsilon < 0 or not 0 < kld_delta < 1 or len(kld_bins) != 3 or min(kld_bins) <= 0:
-            raise ConfigError(f"{where}: kld_epsilon >= 0, kld_delta in (0, 1) and three positive kld_bins (m, m, rad)")
-        if not 0 <= min_ess < 1:
-            raise ConfigError(f"{where}: min_ess is a share of the particles in [0, 1) (0: no tempering), got {min_ess}")
         self.min_ess = float(min_ess)
-        if len(init_sigma) != 3 or min(init_sigma) < 0:
-            raise ConfigError(f"{where}: init_sigma is three non-negative sigmas (m, m, rad), got {init_sigma}")
         self.max_particles, self.min_particles = int(particles), int(min_particles)
         self.motion = OdometryMotionModel(alpha1, alpha2, alpha3, alpha4, where)
         self.field = shared(world, ("distance", float(field_resolution)), lambda: DistanceField(world, field_resolution))

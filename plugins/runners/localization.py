@@ -36,6 +36,7 @@ from typing import Any, Optional
 import numpy as np
 from omegaconf import OmegaConf
 
+from framework.build import component_field
 from framework.errors import ConfigError, UserError
 from framework.hookspecs import hookimpl
 from framework.interfaces import Runner
@@ -52,7 +53,7 @@ class LocalizationConfig:
     runs: int = 30                 # thesis 2.5: "put into the arena 30 times"
     max_steps: int = 3000          # a run that has not reached its last waypoint by then stops
     settle_steps: int = 50         # steps before the error counts (the global belief's convergence)
-    localizers: dict[str, Any] = field(default_factory=lambda: {
+    localizers: dict[str, Any] = component_field("localizer", built=False, default_factory=lambda: {
         "mcl_no_landmarks": {"plugin": "mcl", "measurements": {"camera": None}},
         "mcl_landmarks": {"plugin": "mcl"},
         "ekf": {"plugin": "ekf"}})

@@ -31,7 +31,7 @@ def test_impossible_dp_sizes_are_refused_before_the_comparison_runs(tmp_path):
                      cwd=tmp_path)
     assert result.returncode == 2, result
     line = one_error_line(result.stderr)
-    assert line.startswith("error: runner.dp_sizes[1]=[0, 0, 0]: room: need locations >= 2"), line
+    assert line.startswith("error: runner.dp_sizes[1]=[0, 0, 0]: locations: must be >= 2, got 0"), line
     assert "mean entropy" not in result.stderr  # no policy was fitted nor run
 
 

@@ -38,5 +38,5 @@ def test_the_sweep_writes_each_jobs_outputs_and_the_behaviours_per_job(tmp_path)
 
 def test_a_bad_room_setting_in_the_runner_node_is_one_config_error():
     node = {"plugin": "infomax", "room": {"plugin": "social_room", "miss_rate": 2.0}}
-    with pytest.raises(ConfigError, match="room.miss_rate is a probability"):
+    with pytest.raises(ConfigError, match=r"^runner.room.miss_rate: must be <= 1, got 2.0"):
         build("runner", node, registry=registry_for(None), seed=0)

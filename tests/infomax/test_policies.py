@@ -18,7 +18,7 @@ TINY = {"locations": 3, "fov": 1, "expressions": 1, "mic_sector": 3}
 
 
 def make_room(**changes) -> SocialRoom:
-    return SocialRoom(**{**dataclasses.asdict(SocialRoomConfig()), **changes})
+    return SocialRoom(SocialRoomConfig(**changes))
 
 
 def visited_beliefs(room, steps=12, n=6, seed=0):

@@ -12,7 +12,7 @@ from plugins.infomax.room import Observation, RoomState, SocialRoom, SocialRoomC
 
 
 def make_room(**changes) -> SocialRoom:
-    return SocialRoom(**{**dataclasses.asdict(SocialRoomConfig()), **changes})
+    return SocialRoom(SocialRoomConfig(**changes))
 
 
 def test_the_prior_is_stationary_under_the_dynamics_without_moves():
@@ -104,9 +104,9 @@ def test_the_room_is_seeded_and_a_blurred_frame_teaches_nothing():
 
 
 @pytest.mark.parametrize("changes, message", [
-    ({"miss_rate": 1.5}, "room.miss_rate is a probability"),
-    ({"fov": 9}, "fov <= locations"),
-    ({"speech_rate": 1.0}, "speech_rate must be below 1"),
+    ({"miss_rate": 1.5}, r"^miss_rate: must be <= 1, got 1.5"),
+    ({"fov": 9}, r"^fov: at most locations \(8\), got 9"),
+    ({"speech_rate": 1.0}, r"^speech_rate: must be < 1, got 1.0"),
 ])
 def test_bad_room_settings_are_one_clear_error(changes, message):
     with pytest.raises(ConfigError, match=message):

@@ -18,7 +18,14 @@ ROBOTS = ["epuck", "khepera", "pioneer2"]
 OPEN = {"size": [4.0, 4.0]}
 
 
-def robot_of(registry, name="epuck", **params):
+def robot_of(registry, name="epuck", *, sensors=None, **params):
+    """The robot as a run builds it: ``sensors`` entries merged over the schema's, as Hydra composes them
+    (``None`` drops one), unless ``sensors`` is ``{}``, which mounts none."""
+    if sensors:
+        defaults = dict(next(d for n, _, d in registry.get("robot", name).parameters() if n == "sensors"))
+        params["sensors"] = {**defaults, **sensors}
+    elif sensors is not None:
+        params["sensors"] = sensors
     return build("robot", {"plugin": name, **params}, registry=registry)
 
 

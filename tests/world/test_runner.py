@@ -97,7 +97,8 @@ def test_collective_three_khepera_with_leader_bulb(tmp_path, registry, monkeypat
     cfg = config("collective_arena", "khepera", "braitenberg_khepera", steps=300, n_robots=3, n_envs=8,
                  figure=False)
     cfg.robot.light_bulb = [0]
-    cfg.robot.sensors = {"light": {"plugin": "light", "noise": 0.0}}
+    sensors = dict(next(d for n, _, d in registry.get("robot", "khepera").parameters() if n == "sensors"))
+    cfg.robot.sensors = {**sensors, "light": {"plugin": "light", "noise": 0.0}}  # the schema's, light noise off
     record = Recorder(monkeypatch)
     metrics = run(cfg, tmp_path, registry)
     assert metrics["robots"] == 3 and metrics["zones"] == ["home"]
