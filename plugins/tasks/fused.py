@@ -72,9 +72,9 @@ from numba import njit
 
 from framework.interfaces import Robot
 from plugins.controllers.elman import Elman
-from plugins.controllers.mlp import MLP
+from plugins.controllers.mlp import MLP, MLPConfig
 from plugins.controllers.networks import WIDTH_EPS
-from plugins.controllers.rbf import RBF
+from plugins.controllers.rbf import RBF, RBFConfig
 from plugins.robots.robot import DifferentialRobot
 from plugins.sensors.ir import IRProximity
 from plugins.sensors.preprocess import MotorQuantise, Pairing, Perception
@@ -529,13 +529,13 @@ def _numpy_orders_match(dot_lengths: tuple[int, ...] = (), rbf: tuple[int, int] 
         rng = np.random.default_rng(0)
         rows, ok = 64, True
         for n in dot_lengths:
-            mlp = MLP(hidden=[], steepness=1.0, input_scale=1.0, n_inputs=n, n_outputs=2)
+            mlp = MLP(MLPConfig(hidden=[]), n_inputs=n, n_outputs=2)
             mlp.load(rng.normal(size=(rows, mlp.n_params)))
             h = rng.normal(size=(rows, n))
             ok &= np.array_equal(_probe_dot(mlp.params, h), np.einsum("boi,bi->bo", mlp.weights[0], h)[:, 0])
         if rbf is not None:
             units, n_inputs = rbf
-            net = RBF(units=units, input_scale=1.0, n_inputs=n_inputs, n_outputs=2)
+            net = RBF(RBFConfig(units=units), n_inputs=n_inputs, n_outputs=2)
             net.load(rng.normal(size=(rows, net.n_params)))
             phi = rng.uniform(0.0, 1.0, (rows, units))
             squares = rng.uniform(0.0, 3.0, (rows, units, n_inputs)) ** 2
