@@ -66,7 +66,8 @@ from framework.errors import ConfigError, UserError
 from framework.hookspecs import hookimpl
 from framework.interfaces import Runner
 from framework.routing import check_plan
-from plugins.navigation import LASER_AVOIDANCE, NavigationStack, check_back_off, one_robot, particles
+from framework.schema import bounded
+from plugins.navigation import LASER_AVOIDANCE, NavigationStack, one_robot, particles
 from plugins.navigation.stack import Discovery
 from plugins.task_planners.runs import build_planner, planner_metrics
 from plugins.waste.anytime import BackgroundSolve
@@ -77,40 +78,66 @@ from plugins.waste.localizability import DarkZones, relocalization_spots
 WHERE = "runner 'waste_collection'"
 
 
+def points(value, what: str) -> np.ndarray:
+    """``float[N, 2]`` of a list of ``[x, y]`` points, or ``ConfigError("<what>: ...")``."""
+    array = np.asarray(value if len(value) else np.zeros((0, 2)), dtype=np.float64)
+    if array.ndim != 2 or array.shape[1] != 2 or not np.isfinite(array).all():
+        raise ConfigError(f"{what}: a list of [x, y] points (m), got {value!r}")
+    return array
+
+
+def arrival(entry) -> tuple[float, np.ndarray | None]:
+    """``(t_s, [x, y] or None)`` of an ``arrivals`` entry, or ``ConfigError("arrivals: ...")``."""
+    values = list(entry) if isinstance(entry, (list, tuple)) or hasattr(entry, "__len__") else [entry]
+    if len(values) not in (1, 3) or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in values) \
+            or values[0] < 0:
+        raise ConfigError(f"arrivals: each entry is [t_s] or [t_s, x, y] with t_s >= 0, got {entry!r}")
+    return float(values[0]), None if len(values) == 1 else np.array(values[1:], dtype=np.float64)
+
+
 @dataclass
 class WasteCollectionConfig:
-    wastes: list[Any] = field(default_factory=list)      # [[x, y], ...] m; empty: n_wastes random free places
-    n_wastes: int = 6
+    wastes: list[Any] = field(default_factory=list)   # [[x, y], ...] m; empty: n_wastes random free places
+    n_wastes: int = bounded(6, ge=0)
     collectors: list[Any] = field(default_factory=list)  # [[x, y], ...] m; empty: n_collectors random
-    n_collectors: int = 2
-    capacity: int = 2                 # wastes the robot holds at most (thesis 3.1's cap)
-    placement_radius: float = 15.0    # m: random targets lie within this geodesic distance of the start
-    arrivals: list[Any] = field(default_factory=list)    # wastes appearing: [t_s] (random place) or [t_s, x, y]
-    steps: int = 6000                 # step budget of the run (world.dt each)
-    pickup_radius: float = 0.5        # m: a pickup counts only if the true position is this close
-    plan_time_limit: float = 1.0      # s: each background solve of what follows the current target
-    replan_time_limit: float = 0.5    # s: a replan after an event, while the robot waits
-    deterministic: bool = True        # switch to a background plan only once its solve has finished
-    known_start: bool = False         # true: the localizer starts around the true pose (localizer.init_sigma)
-    localized_std: float = 0.3        # m: the mission starts once the belief's position std is below this
-    uncertainty_bound: float | None = None  # m: insert a re-localization move above it; null: blind
-    spot_spacing: float = 1.0         # m: lattice of candidate re-localization places
-    spot_share: float = 0.1           # the best share of them by scan information
+    n_collectors: int = bounded(2, ge=0)
+    capacity: int = bounded(2, ge=1)                  # wastes the robot holds at most (thesis 3.1's cap)
+    placement_radius: float = bounded(15.0, gt=0)     # m: random targets lie within this geodesic distance of the start
+    arrivals: list[Any] = field(default_factory=list)  # wastes appearing: [t_s] (random place) or [t_s, x, y]
+    steps: int = bounded(6000, ge=1)                  # step budget of the run (world.dt each)
+    pickup_radius: float = bounded(0.5, gt=0)         # m: a pickup counts only if the true position is this close
+    plan_time_limit: float = bounded(1.0, ge=0)       # s: each background solve of what follows the current target
+    replan_time_limit: float = bounded(0.5, ge=0)     # s: a replan after an event, while the robot waits
+    deterministic: bool = True                        # switch to a background plan only once its solve has finished
+    known_start: bool = False                         # true: the localizer starts around the true pose (localizer.init_sigma)
+    localized_std: float = bounded(0.3, gt=0)         # m: the mission starts once the belief's position std is below this
+    uncertainty_bound: float | None = bounded(None, gt=0)  # m: insert a re-localization move above it; null: blind
+    spot_spacing: float = bounded(1.0, gt=0)          # m: lattice of candidate re-localization places
+    spot_share: float = bounded(0.1, gt=0, le=1)      # the best share of them by scan information
     dark_zones: list[Any] = field(default_factory=list)  # [[x, y, w, h], ...] m: no laser update for the localizer
     sensors: list[str] = field(default_factory=lambda: ["laser"])
     layers: list[Any] = field(default_factory=lambda: [
         dict(LASER_AVOIDANCE), {"plugin": "follow_plan", "reach": 0.3}, {"plugin": "halt"}])
     localize_layers: list[Any] = field(default_factory=lambda: [{**LASER_AVOIDANCE, "threshold": 0.0}])
-    back_off_distance: float = 0.1    # m ahead of the bumper: reverse when the laser sees this close (plugins.navigation.BackOff)
-    back_off_steps: int = 8           # steps of reversing (0: no back-off)
-    discover_obstacles: bool = True   # burn laser hits the map does not explain into the planning grid, replan
-    discovery_range: float = 2.0      # m: hits this close count, and the planned path this far ahead is checked
-    discovery_margin: float = 0.2     # m: a hit this close to a mapped wall is that wall (localization error, noise)
-    discovery_min_hits: int = 3       # unexplained beams near the path that make it blocked (fewer: noise)
-    stuck_back_offs: int = 3          # this many back-offs within stuck_radius burn what the laser sees (0: never)
-    stuck_radius: float = 0.5         # m
+    back_off_distance: float = bounded(0.1, gt=0)     # m ahead of the bumper: reverse when the laser sees this close (plugins.navigation.BackOff)
+    back_off_steps: int = bounded(8, ge=0)            # steps of reversing (0: no back-off)
+    discover_obstacles: bool = True                   # burn laser hits the map does not explain into the planning grid, replan
+    discovery_range: float = bounded(2.0, gt=0)       # m: hits this close count, and the planned path this far ahead is checked
+    discovery_margin: float = bounded(0.2, ge=0)      # m: a hit this close to a mapped wall is that wall (localization error, noise)
+    discovery_min_hits: int = bounded(3, ge=1)        # unexplained beams near the path that make it blocked (fewer: noise)
+    stuck_back_offs: int = bounded(3, ge=0)           # this many back-offs within stuck_radius burn what the laser sees (0: never)
+    stuck_radius: float = bounded(0.5, gt=0)          # m
     figure: bool = True
-    gif_frames: int = 60              # frames of the GIF (0: none)
+    gif_frames: int = bounded(60, ge=0)               # frames of the GIF (0: none)
+
+    def __post_init__(self):
+        if (len(self.wastes) or self.n_wastes) < 1 or (len(self.collectors) or self.n_collectors) < 1:
+            raise ConfigError("n_wastes: at least one waste and one collector (wastes/n_wastes, collectors/n_collectors)")
+        points(self.wastes, "wastes")
+        points(self.collectors, "collectors")
+        for entry in self.arrivals:
+            arrival(entry)
+        DarkZones(self.dark_zones, "dark_zones")
 
 
 class Mission:
@@ -140,59 +167,25 @@ class Mission:
 class WasteCollection(Runner):
     """Collect every waste with localization, task planning, motion planning and avoidance (module docstring)."""
 
-    def __init__(self, *, wastes, n_wastes, collectors, n_collectors, capacity, placement_radius, arrivals, steps,
-                 pickup_radius, plan_time_limit, replan_time_limit, deterministic, known_start, localized_std,
-                 uncertainty_bound, spot_spacing, spot_share, dark_zones, sensors, layers, localize_layers,
-                 back_off_distance, back_off_steps, discover_obstacles, discovery_range, discovery_margin, discovery_min_hits,
-                 stuck_back_offs, stuck_radius, figure, gif_frames, rng: np.random.Generator):
-        if isinstance(capacity, bool) or not isinstance(capacity, int) or capacity < 1:
-            raise ConfigError(f"{WHERE}: capacity is a whole number of wastes >= 1, got {capacity!r}")
-        if steps < 1 or localized_std <= 0 or pickup_radius <= 0 or placement_radius <= 0:
-            raise ConfigError(f"{WHERE}: steps >= 1 and localized_std, pickup_radius, placement_radius > 0")
-        if min(plan_time_limit, replan_time_limit) < 0:
-            raise ConfigError(f"{WHERE}: plan_time_limit and replan_time_limit are seconds >= 0")
-        if uncertainty_bound is not None and not uncertainty_bound > 0:
-            raise ConfigError(f"{WHERE}: uncertainty_bound is a position std in m > 0, or null (blind)")
-        self.wastes = self._points(wastes, "wastes")
-        self.collectors = self._points(collectors, "collectors")
-        self.n_wastes, self.n_collectors = int(n_wastes), int(n_collectors)
-        if (len(self.wastes) or self.n_wastes) < 1 or (len(self.collectors) or self.n_collectors) < 1:
-            raise ConfigError(f"{WHERE}: at least one waste and one collector (wastes/n_wastes, collectors/n_collectors)")
-        check_back_off(WHERE, back_off_distance, back_off_steps)
-        self.back_off_distance, self.back_off_steps = float(back_off_distance), int(back_off_steps)
-        if not (discovery_range > 0 and discovery_margin >= 0 and stuck_radius > 0) or discovery_min_hits < 1 \
-                or stuck_back_offs < 0:
-            raise ConfigError(f"{WHERE}: discovery_range, stuck_radius > 0 m, discovery_margin >= 0 m, "
-                              "discovery_min_hits >= 1 and stuck_back_offs >= 0")
-        self.discover_obstacles, self.discovery_range = bool(discover_obstacles), float(discovery_range)
-        self.discovery_margin, self.discovery_min_hits = float(discovery_margin), int(discovery_min_hits)
-        self.stuck_back_offs, self.stuck_radius = int(stuck_back_offs), float(stuck_radius)
-        self.arrivals = sorted((self._arrival(a) for a in arrivals), key=lambda a: a[0])
-        self.capacity, self.placement_radius, self.steps = capacity, float(placement_radius), int(steps)
-        self.pickup_radius, self.plan_time_limit = float(pickup_radius), float(plan_time_limit)
-        self.replan_time_limit, self.deterministic = float(replan_time_limit), bool(deterministic)
-        self.known_start, self.localized_std = bool(known_start), float(localized_std)
-        self.uncertainty_bound = None if uncertainty_bound is None else float(uncertainty_bound)
-        self.spot_spacing, self.spot_share = float(spot_spacing), float(spot_share)
-        self.dark_zones = DarkZones(dark_zones, "runner.dark_zones")
-        self.sensors, self.layers, self.localize_layers = list(sensors), list(layers), list(localize_layers)
-        self.figure, self.gif_frames = bool(figure), int(gif_frames)
+    def __init__(self, config: WasteCollectionConfig, *, rng: np.random.Generator):
+        c = self.config = config
+        self.wastes, self.collectors = points(c.wastes, "wastes"), points(c.collectors, "collectors")
+        self.n_wastes, self.n_collectors = c.n_wastes, c.n_collectors
+        self.back_off_distance, self.back_off_steps = float(c.back_off_distance), c.back_off_steps
+        self.discover_obstacles, self.discovery_range = c.discover_obstacles, float(c.discovery_range)
+        self.discovery_margin, self.discovery_min_hits = float(c.discovery_margin), c.discovery_min_hits
+        self.stuck_back_offs, self.stuck_radius = c.stuck_back_offs, float(c.stuck_radius)
+        self.arrivals = sorted((arrival(a) for a in c.arrivals), key=lambda a: a[0])
+        self.capacity, self.placement_radius, self.steps = c.capacity, float(c.placement_radius), c.steps
+        self.pickup_radius, self.plan_time_limit = float(c.pickup_radius), float(c.plan_time_limit)
+        self.replan_time_limit, self.deterministic = float(c.replan_time_limit), c.deterministic
+        self.known_start, self.localized_std = c.known_start, float(c.localized_std)
+        self.uncertainty_bound = c.uncertainty_bound
+        self.spot_spacing, self.spot_share = float(c.spot_spacing), float(c.spot_share)
+        self.dark_zones = DarkZones(c.dark_zones, "runner.dark_zones")
+        self.sensors, self.layers, self.localize_layers = list(c.sensors), list(c.layers), list(c.localize_layers)
+        self.figure, self.gif_frames = c.figure, c.gif_frames
         self.rng = rng  # random placement of the targets
-
-    @staticmethod
-    def _points(value, what: str) -> np.ndarray:
-        points = np.asarray(value if len(value) else np.zeros((0, 2)), dtype=np.float64)
-        if points.ndim != 2 or points.shape[1] != 2 or not np.isfinite(points).all():
-            raise ConfigError(f"runner.{what}: a list of [x, y] points (m), got {value!r}")
-        return points
-
-    @staticmethod
-    def _arrival(entry) -> tuple[float, np.ndarray | None]:
-        values = list(entry) if isinstance(entry, (list, tuple)) or hasattr(entry, "__len__") else [entry]
-        if len(values) not in (1, 3) or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in values) \
-                or values[0] < 0:
-            raise ConfigError(f"runner.arrivals: each entry is [t_s] or [t_s, x, y] with t_s >= 0, got {entry!r}")
-        return float(values[0]), None if len(values) == 1 else np.array(values[1:], dtype=np.float64)
 
     # ---------------------------------------------------------------------------------------- set-up
     def place(self, fields: GeodesicFields, start_xy, n: int, taken: list) -> np.ndarray:
