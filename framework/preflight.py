@@ -42,10 +42,10 @@ def _first_job(parsed: list, multirun: bool) -> list[str]:
     as Optuna's ``interval(...)``, are left out: their jobs are checked when they start)."""
     if not multirun:
         return [o.input_line for o in parsed]
-    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+    from framework.hydra_private import split_sweep
 
     try:
-        return list(BasicSweeper.split_arguments(parsed, max_batch_size=1)[0][0])
+        return list(split_sweep(parsed, max_batch_size=1)[0][0])
     except Exception:
         return [o.input_line for o in parsed if not o.is_sweep_override()]
 
@@ -100,16 +100,16 @@ def describe_composition_error(error: BaseException, registry, conf_dir: Path) -
 def preflight(argv: list[str], conf_dir: Path) -> str | None:
     """None when the command line composes and validates; otherwise the one-line error."""
     from hydra import compose, initialize_config_dir
-    from hydra._internal.utils import get_args_parser
     from hydra.core.override_parser.overrides_parser import OverridesParser
     from hydra.errors import HydraException
     from omegaconf.errors import OmegaConfBaseException
 
     from framework.config import check_components, check_root, check_run_config, register_resolvers, registry_for
+    from framework.hydra_private import command_line_parser
 
     register_resolvers()
     try:
-        args = get_args_parser().parse_args(argv)
+        args = command_line_parser().parse_args(argv)
     except SystemExit:
         return None  # argparse printed its own usage message; let Hydra report it the same way
     if any(getattr(args, flag, False) for flag in _NO_COMPOSE) or (args.cfg == "hydra"):

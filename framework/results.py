@@ -204,11 +204,9 @@ def hydra_errors_in_one_line():
     or a ``UserError`` from a resolver, is one line ``error: ...`` and Hydra's exit 1 (the CLI's 2),
     instead of a traceback (or "An error occurred during Hydra's exception formatting").
     HYDRA_FULL_ERROR=1 still shows the traceback."""
-    import hydra._internal.utils as hydra_utils
+    from framework.hydra_private import wrapped_run_and_report
 
-    original = hydra_utils.run_and_report
-
-    def run_and_report(func):
+    def one_line(func):
         def guarded():
             try:
                 return func()
@@ -220,10 +218,7 @@ def hydra_errors_in_one_line():
                     line = line.replace(" cannot write:", f" cannot write {_hydra_output_dir(error)}:")
                 print(f"error: {line}", file=sys.stderr)
                 sys.exit(1)  # not an Exception: Hydra adds no "Set the environment variable ..." line
-        return original(guarded)
+        return guarded
 
-    hydra_utils.run_and_report = run_and_report
-    try:
+    with wrapped_run_and_report(one_line):
         yield
-    finally:
-        hydra_utils.run_and_report = original

@@ -63,8 +63,9 @@ def _is_adaptive(hydra_cfg: Any) -> bool:
 
 def expected_jobs(sweep_dir: Path) -> list[list[str]] | None:
     """Each job's overrides, in job-number order, or None when the sweep cannot be recomputed."""
-    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
     from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    from framework.hydra_private import split_sweep
 
     cfg = _load_multirun(sweep_dir)
     if cfg is None:
@@ -78,7 +79,7 @@ def expected_jobs(sweep_dir: Path) -> list[list[str]] | None:
     given = {a.split("=", 1)[0].lstrip("+~") for a in arguments}
     arguments += [f"{key}={value}" for key, value in params.items() if key not in given]
     parsed = OverridesParser.create().parse_overrides(arguments)
-    batches = BasicSweeper.split_arguments(parsed, max_batch_size=None)
+    batches = split_sweep(parsed, max_batch_size=None)
     return [list(job) for batch in batches for job in batch]
 
 

@@ -506,7 +506,7 @@ def check_task(task: Task, make_controller: Callable[[], Controller], policies: 
              "must not share episodes or noise in a way that depends on each other")
 
 
-def check_learner(make: Callable[[], Learner], task: Task, make_controller: Callable[[], Controller], seed: int = 0) -> None:
+def check_learner(make: Callable[[], EpisodicLearner], task: Task, make_controller: Callable[[], Controller], seed: int = 0) -> None:
     """``fit`` returns a ``LearnResult`` with a finite ``float[n_params]`` best and its fitness, records a
     history and calls the callback with increasing generations; two fits with the same seed agree; the
     state survives a round trip through ``state_dict`` / ``load_state_dict`` (keys and values)."""
