@@ -34,12 +34,13 @@ def test_cfg_job_previews_without_running(cli, toy_args, tmp_path):
 
 def test_external_plugin_is_selectable_with_its_options(cli, toy_args, tmp_path):
     out = tmp_path / "run"
-    result = cli(*toy_args, "controller=oscillator", "controller.frequency=2.0", "controller.n_outputs=3",
-                 f"hydra.run.dir={out}")
+    result = cli(*toy_args, "controller=oscillator", "controller.frequency=2.0", f"hydra.run.dir={out}")
     assert result.returncode == 0, result
     controller = read_json(out / "metrics.json")["controller"]
     assert controller["class"] == "Oscillator" and controller["frequency"] == 2.0
-    assert controller["n_params"] == 6  # a phase and an offset per output
+    assert controller["n_params"] == 4  # a phase and an offset per output, of the runner's two
+    refused = cli(*toy_args, "controller=oscillator", "+controller.n_outputs=3", f"hydra.run.dir={tmp_path / 'r'}")
+    assert refused.returncode == 2 and "unknown parameter 'n_outputs'" in refused.stderr  # the runner's, not a setting
 
 
 def test_plugins_command_lists_components_with_parameters(cli):
