@@ -15,8 +15,8 @@ A runner holds only its mission: what to go to next, and when.
 
 from plugins.navigation.layers import LASER_AVOIDANCE
 from plugins.navigation.map_updates import MapUpdates
-from plugins.navigation.recovery import BackOff, back_off_for, check_back_off
+from plugins.navigation.recovery import BackOff, back_off_for
 from plugins.navigation.stack import NavigationStack, one_robot, particles, position_std
 
-__all__ = ["LASER_AVOIDANCE", "BackOff", "MapUpdates", "NavigationStack", "back_off_for", "check_back_off",
-           "one_robot", "particles", "position_std"]
+__all__ = ["LASER_AVOIDANCE", "BackOff", "MapUpdates", "NavigationStack", "back_off_for", "one_robot", "particles",
+           "position_std"]

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from framework.errors import ConfigError
-
 
 class BackOff:
     """The stuck detector: when the laser sees something where the body is about to go (within
@@ -37,11 +35,6 @@ class BackOff:
             return proposed
         self.remaining -= 1
         return np.array([-self.REVERSE - self.turn, -self.REVERSE + self.turn])
-
-
-def check_back_off(where: str, distance: float, steps: int) -> None:
-    if not distance > 0 or steps < 0:
-        raise ConfigError(f"{where}: back_off_distance > 0 m and back_off_steps >= 0, got {distance} and {steps}")
 
 
 def back_off_for(robot, world, distance: float, steps: int) -> BackOff | None:

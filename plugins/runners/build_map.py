@@ -26,6 +26,7 @@ from framework.build import component_field
 from framework.errors import ConfigError
 from framework.hookspecs import hookimpl
 from framework.interfaces import Preprocessor, Runner
+from framework.schema import bounded
 from framework.world.grid import write_map
 from plugins.mapping.occupancy import OccupancyMapper, agreement, true_grid, with_clearance
 from plugins.tasks.loop import SensorimotorLoop
@@ -33,11 +34,11 @@ from plugins.tasks.loop import SensorimotorLoop
 
 @dataclass
 class BuildMapConfig:
-    steps: int = 3000                        # world steps of every episode
-    n_envs: int = 8                          # random walks integrated into the one map
+    steps: int = bounded(3000, ge=1)         # world steps of every episode
+    n_envs: int = bounded(8, ge=1)           # random walks integrated into the one map
     sensor: str = "ir"                       # the robot's range sensor the map is built from
-    map_every: int = 1                       # integrate a reading every this many steps
-    clearance: float = 0.0                   # m of side clearance in map_clearance.yaml (0: not written)
+    map_every: int = bounded(1, ge=1)        # integrate a reading every this many steps
+    clearance: float = bounded(0.0, ge=0)    # m of side clearance in map_clearance.yaml (0: not written)
     inputs: Optional[list[str]] = None       # robot sensors the controller sees (None: all, in order)
     preprocess: list[Any] = component_field("preprocessor", default_factory=list)
     mapper: Any = component_field("mapper", default_factory=lambda: {"plugin": "occupancy"})
@@ -47,14 +48,11 @@ class BuildMapConfig:
 class BuildMap(Runner):
     """A controller's random walk in ``n_envs`` episodes, its sensor readings integrated into one map."""
 
-    def __init__(self, *, steps: int, n_envs: int, sensor: str, map_every: int, clearance: float,
-                 inputs: list[str] | None, preprocess: list[Preprocessor], mapper: OccupancyMapper, figure: bool):
-        if steps < 1 or n_envs < 1 or map_every < 1 or clearance < 0:
-            raise ConfigError(f"runner 'build_map': need steps >= 1, n_envs >= 1, map_every >= 1 and clearance >= 0, "
-                              f"got {steps}, {n_envs}, {map_every} and {clearance}")
-        self.steps, self.n_envs, self.sensor, self.map_every = steps, n_envs, sensor, map_every
-        self.clearance, self.inputs, self.preprocess = float(clearance), inputs, list(preprocess)
-        self.mapper, self.figure = mapper, figure
+    def __init__(self, config: BuildMapConfig, *, preprocess: list[Preprocessor], mapper: OccupancyMapper):
+        c = self.config = config
+        self.steps, self.n_envs, self.sensor, self.map_every = c.steps, c.n_envs, c.sensor, c.map_every
+        self.clearance, self.inputs, self.preprocess = float(c.clearance), c.inputs, list(preprocess)
+        self.mapper, self.figure = mapper, c.figure
 
     def run(self, ctx):
         cfg = ctx.cfg

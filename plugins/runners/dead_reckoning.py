@@ -26,19 +26,24 @@ import numpy as np
 from framework.errors import ConfigError, UserError
 from framework.hookspecs import hookimpl
 from framework.interfaces import Runner
+from framework.schema import bounded
 
 TURNS = {"left": 1.0, "right": -1.0}
 
 
 @dataclass
 class DeadReckoningConfig:
-    squares: int = 10          # thesis Fig. 2.2: ten squares
-    side: float = 0.30         # m; thesis Fig. 2.2: 30 cm
-    speed: float = 0.5         # fraction of the maximum wheel speed
+    squares: int = bounded(10, ge=1)  # thesis Fig. 2.2: ten squares
+    side: float = bounded(0.30, gt=0)  # m; thesis Fig. 2.2: 30 cm
+    speed: float = bounded(0.5, gt=0, le=1)  # fraction of the maximum wheel speed
     turn: str = "left"         # left (counter-clockwise squares) or right
     odometry: str = "odometry" # the robot's odometry sensor
-    n_envs: int = 1            # episodes side by side (each draws its own odometry noise)
+    n_envs: int = bounded(1, ge=1)  # episodes side by side (each draws its own odometry noise)
     figure: bool = True
+
+    def __post_init__(self):
+        if self.turn not in TURNS:
+            raise ConfigError(f"turn: '{self.turn}' is not one of {', '.join(TURNS)}")
 
 
 def square_script(side: float, axle: float, speed: float, dt: float, turn: float) -> list[tuple[int, float, float]]:
@@ -53,14 +58,10 @@ def square_script(side: float, axle: float, speed: float, dt: float, turn: float
 class DeadReckoning(Runner):
     """Scripted squares; the true path (world) against the dead-reckoned one (odometry)."""
 
-    def __init__(self, *, squares: int, side: float, speed: float, turn: str, odometry: str, n_envs: int, figure: bool):
-        if squares < 1 or not side > 0 or not 0 < speed <= 1 or n_envs < 1:
-            raise ConfigError(f"runner 'dead_reckoning': need squares >= 1, side > 0, 0 < speed <= 1 and n_envs >= 1, "
-                              f"got {squares}, {side}, {speed} and {n_envs}")
-        if turn not in TURNS:
-            raise ConfigError(f"runner.turn: '{turn}' is not one of {', '.join(TURNS)}")
-        self.squares, self.side, self.speed, self.turn = squares, float(side), float(speed), turn
-        self.odometry, self.n_envs, self.figure = odometry, n_envs, figure
+    def __init__(self, config: DeadReckoningConfig):
+        c = self.config = config
+        self.squares, self.side, self.speed, self.turn = c.squares, float(c.side), float(c.speed), c.turn
+        self.odometry, self.n_envs, self.figure = c.odometry, c.n_envs, c.figure
 
     def run(self, ctx):
         cfg = ctx.cfg

@@ -56,15 +56,26 @@ from framework.checkpoints import CheckpointError, check_old_pickle, clean_stale
 from framework.config import NAME_PATTERN
 from framework.errors import ConfigError, UserError
 from framework.hookspecs import hookimpl
-from framework.interfaces import Runner
+from framework.interfaces import EpisodicLearner, Runner
+from framework.schema import bounded, check_bounds
 from framework.workers import available_cores, run_jobs
 from plugins.runners.evolve_report import figures, write_table
 from plugins.tasks.building import build_task
 
 
 @dataclass
+class Reselect:
+    """``runner.reselect``: a run's best is, of its best-ever and its final population's ``candidates``
+    fittest, the one with the highest mean fitness (``by: success``: success rate, ties by fitness) over
+    ``trial_sets`` fresh trial sets."""
+    candidates: int = bounded(ge=1)
+    trial_sets: int = bounded(ge=1)
+    by: str = "fitness"                     # fitness or success
+
+
+@dataclass
 class EvolveConfig:
-    runs: int = 10                          # thesis 1.4.1: "repeated 10 times"
+    runs: int = bounded(10, ge=1)           # thesis 1.4.1: "repeated 10 times"
     controllers: Optional[Any] = component_field("controller", built=False, default=None)  # label -> controller
                                             # node: one variant each (Table 1.4)
     learners: Optional[Any] = component_field("learner", built=False, default=None)  # label -> learner node: one
@@ -75,14 +86,26 @@ class EvolveConfig:
     reference: Optional[Any] = None         # the thesis' numbers for table.md: {source, fitness: {label: {mean, std,
                                             # min, max}}, runs_successful, note}
     evaluate: Optional[str] = None          # a .npy/.json of saved parameters: score them instead of learning
-    checkpoint: bool = True                 # checkpoints/run<r>.pkl after every generation; resume from them
-    workers: Optional[int] = None           # processes fitting runs side by side (same numbers for any count);
-                                            # null: one per CPU core this process may use, at most one per run
-    reselect: Optional[Any] = None          # {candidates: K, trial_sets: S, by: fitness|success}: a run's best is, of
-                                            # its best-ever and its final population's K fittest, the one with the
-                                            # highest mean fitness (or success rate, ties by fitness) over S fresh sets
-    success_sets: int = 1                   # trial sets the bests' success is judged on (success_rate)
+    checkpoint: bool = True                 # checkpoints/run<r>.npz after every generation; resume from them
+    workers: Optional[int] = bounded(None, ge=1)  # processes fitting runs side by side (same numbers for any
+                                            # count); null: one per CPU core this process may use, at most one per run
+    reselect: Optional[Reselect] = None     # {candidates: K, trial_sets: S, by: fitness|success} (Reselect)
+    success_sets: int = bounded(1, ge=1)    # trial sets the bests' success is judged on (success_rate)
     figure: bool = True                     # figures/*.png
+
+    def __post_init__(self):
+        if self.reselect is not None:
+            try:
+                check_bounds(Reselect, dataclasses.asdict(self.reselect))
+            except ConfigError as error:
+                raise ConfigError(f"reselect.{error}") from None
+            if self.reselect.by not in ("fitness", "success"):
+                raise ConfigError(f"reselect.by: fitness or success, got {self.reselect.by!r}")
+        for name in ("controllers", "learners"):
+            value = getattr(self, name)
+            if value is not None and (not isinstance(value, dict) or not value):
+                raise ConfigError(f"{name}: a mapping label -> node, e.g. {{mlp5: {{plugin: mlp, hidden: [5]}}}}; "
+                                  f"got {value!r}")
 
 
 # Per-episode numbers whose mean over the runs' bests and trials goes into the metrics, where a task has them.
@@ -96,35 +119,15 @@ def _plain(node):
 class Evolve(Runner):
     """Independent learner runs on a task per variant, checkpointed per generation; reports."""
 
-    def __init__(self, *, runs, controllers, learners, only, test_world, reference, evaluate, checkpoint, workers,
-                 reselect, success_sets, figure):
-        if int(runs) < 1:
-            raise ConfigError(f"runner.runs must be >= 1, got {runs}")
-        if workers is not None and int(workers) < 1:
-            raise ConfigError(f"runner.workers must be >= 1 or null (one per core), got {workers}")
-        self.workers = None if workers is None else int(workers)
-        self.reselect = _plain(reselect)
-        if self.reselect is not None:
-            given = self.reselect if isinstance(self.reselect, dict) else {}
-            sizes = [given.get(k) for k in ("candidates", "trial_sets")]
-            if set(given) - {"candidates", "trial_sets", "by"} or not all(isinstance(n, int) and n >= 1 for n in sizes) \
-                    or given.get("by", "fitness") not in ("fitness", "success"):
-                raise ConfigError("runner.reselect: {candidates: K >= 1, trial_sets: S >= 1, by: fitness or success} "
-                                  f"or null, got {reselect!r}")
-            self.reselect = {"candidates": sizes[0], "trial_sets": sizes[1], "by": given.get("by", "fitness")}
-        if int(success_sets) < 1:
-            raise ConfigError(f"runner.success_sets must be >= 1, got {success_sets}")
-        self.success_sets = int(success_sets)
-        self.runs, self.test_world = int(runs), _plain(test_world)
-        self.controllers, self.learners = _plain(controllers), _plain(learners)
-        for field, value in (("controllers", self.controllers), ("learners", self.learners)):
-            if value is not None and (not isinstance(value, dict) or not value):
-                raise ConfigError(f"runner.{field}: a mapping label -> node, e.g. {{mlp5: {{plugin: mlp, hidden: [5]}}}}; "
-                                  f"got {value!r}")
-        self.only = None if only is None else [str(x) for x in only]
-        self.reference = _plain(reference) or {}
-        self.evaluate = None if evaluate is None else str(evaluate)
-        self.checkpoint, self.figure = bool(checkpoint), bool(figure)
+    def __init__(self, config: EvolveConfig):
+        c = self.config = config
+        self.runs, self.workers, self.success_sets = c.runs, c.workers, c.success_sets
+        self.reselect = None if c.reselect is None else dataclasses.asdict(c.reselect)
+        self.test_world, self.controllers, self.learners = _plain(c.test_world), _plain(c.controllers), _plain(c.learners)
+        self.only = None if c.only is None else [str(x) for x in c.only]
+        self.reference = _plain(c.reference) or {}
+        self.evaluate = None if c.evaluate is None else str(c.evaluate)
+        self.checkpoint, self.figure = bool(c.checkpoint), bool(c.figure)
 
     def variants(self, ctx, task) -> list[tuple[str, Any, Any]]:
         """``[(label, controller node, learner node)]``, every node checked (nothing has run yet)."""
@@ -132,11 +135,12 @@ class Evolve(Runner):
         controllers = self.controllers or {"": cfg.controller}
         learners = self.learners or {"": cfg.learner}
         for l_label, l_node in learners.items():
-            resolve("learner", l_node, ctx.registry, f"runner.learners.{l_label}" if l_label else "learner")
+            where = f"runner.learners.{l_label}" if l_label else "learner"
+            component, _ = resolve("learner", l_node, ctx.registry, where)
+            require_kind(component.cls, EpisodicLearner, "learner", where, "runner 'evolve'", ctx.registry)
         out = []
         for c_label, c_node in controllers.items():
-            resolve("controller", c_node, ctx.registry, f"runner.controllers.{c_label}" if c_label else "controller",
-                    fixed={"n_inputs": task.n_inputs, "n_outputs": 2})
+            resolve("controller", c_node, ctx.registry, f"runner.controllers.{c_label}" if c_label else "controller")
             out += [("+".join(x for x in (c_label, l_label) if x), c_node, l_node) for l_label, l_node in learners.items()]
         if self.only is not None:
             unknown = sorted(set(self.only) - {label for label, _, _ in out})

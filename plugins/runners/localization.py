@@ -40,6 +40,7 @@ from framework.build import component_field
 from framework.errors import ConfigError, UserError
 from framework.hookspecs import hookimpl
 from framework.interfaces import Runner
+from framework.schema import bounded
 
 # Thesis Table 2.1, "Average of a localization error from 30 runs" (cm).
 THESIS_CM = {"dead_reckoning": 4.9, "mcl_no_landmarks": 3.75, "mcl_landmarks": 1.43}
@@ -48,11 +49,18 @@ LABELS = {"dead_reckoning": "Dead reckoning", "mcl_no_landmarks": "MCL (no landm
           "mcl_landmarks": "MCL (3 landmarks)", "ekf": "EKF (3 landmarks)"}
 
 
+def rows(starts: dict[str, list[str]]) -> dict[str, tuple[str, str]]:
+    """Row name -> (localizer, start protocol): the first protocol keeps the localizer's name (the row
+    compared with the thesis), the others are ``<name>_<protocol>_start``."""
+    return {(name if i == 0 else f"{name}_{start}_start"): (name, start)
+            for name, protocols in starts.items() for i, start in enumerate(protocols)}
+
+
 @dataclass
 class LocalizationConfig:
-    runs: int = 30                 # thesis 2.5: "put into the arena 30 times"
-    max_steps: int = 3000          # a run that has not reached its last waypoint by then stops
-    settle_steps: int = 50         # steps before the error counts (the global belief's convergence)
+    runs: int = bounded(30, ge=1)  # thesis 2.5: "put into the arena 30 times"
+    max_steps: int = bounded(3000, ge=1)  # a run that has not reached its last waypoint by then stops
+    settle_steps: int = bounded(50, ge=0)  # steps before the error counts (the global belief's convergence)
     localizers: dict[str, Any] = component_field("localizer", built=False, default_factory=lambda: {
         "mcl_no_landmarks": {"plugin": "mcl", "measurements": {"camera": None}},
         "mcl_landmarks": {"plugin": "mcl"},
@@ -63,49 +71,47 @@ class LocalizationConfig:
         "mcl_no_landmarks": ["unknown", "known"], "mcl_landmarks": ["unknown", "known"], "ekf": ["known"]})
     follow: dict[str, Any] = field(default_factory=lambda: {"plugin": "follow_waypoints"})
     route: Optional[list[list[float]]] = None  # [[x, y], ...] m; None: the arena's route
-    passes: int = 1                # drives along the route, alternating direction (2: there and back)
-    look_around: int = 0           # steps turning on the spot at the start (the camera sweeps the arena)
+    passes: int = bounded(1, ge=1)  # drives along the route, alternating direction (2: there and back)
+    look_around: int = bounded(0, ge=0)  # steps turning on the spot at the start (the camera sweeps the arena)
     steer_by: str = "true"         # true: the true pose; or a row's name (see starts): its estimate
-    start_spread: list[float] = field(default_factory=lambda: [0.02, 0.2])  # m, rad around the start pose
+    start_spread: list[float] = bounded(factory=lambda: [0.02, 0.2], ge=0)  # m, rad around the start pose
     odometry: str = "odometry"     # the wheel-encoder sensor in robot.sensors
-    cloud_steps: int = 50          # Fig. 2.3: "the state of particle filter 50 steps later"
+    cloud_steps: int = bounded(50, ge=0)  # Fig. 2.3: "the state of particle filter 50 steps later"
     figures: bool = True
+
+    def __post_init__(self):
+        localizers = [name for name, node in self.localizers.items() if node is not None]
+        if not localizers:
+            raise ConfigError("localizers: name at least one localizer ({name: {plugin: mcl}})")
+        unknown = [n for n in self.starts if n not in localizers]
+        if unknown:
+            raise ConfigError(f"starts: {unknown} are not among runner.localizers ({', '.join(localizers)})")
+        for name in localizers:
+            protocols = list(self.starts.get(name) or ["unknown"])
+            if not set(protocols) <= {"unknown", "known"} or len(set(protocols)) != len(protocols):
+                raise ConfigError(f"starts.{name}: a list of distinct 'unknown' (uniform belief) and 'known' "
+                                  f"(the true start pose), got {protocols}")
+        names = rows({name: list(self.starts.get(name) or ["unknown"]) for name in localizers})
+        if self.steer_by != "true" and self.steer_by not in names:
+            raise ConfigError(f"steer_by: 'true' or one of the rows {', '.join(names)}, got '{self.steer_by}'")
+        if len(self.start_spread) != 2:
+            raise ConfigError(f"start_spread: [metres, radians] >= 0, got {self.start_spread}")
 
 
 class Localization(Runner):
     """Dead reckoning, MCL and EKF side by side on ``runs`` drives along a route."""
 
-    def __init__(self, *, runs, max_steps, settle_steps, localizers, starts, follow, route, passes, look_around, steer_by,
-                 start_spread, odometry, cloud_steps, figures):
-        if runs < 1 or max_steps < 1 or passes < 1 or min(settle_steps, cloud_steps, look_around) < 0:
-            raise ConfigError(f"runner 'localization': runs, max_steps and passes >= 1, settle_steps, cloud_steps and "
-                              f"look_around >= 0, got {runs}, {max_steps}, {passes}, {settle_steps}, {cloud_steps} and "
-                              f"{look_around}")
-        localizers = {name: node for name, node in localizers.items() if node is not None}
-        if not localizers:
-            raise ConfigError("runner.localizers: name at least one localizer ({name: {plugin: mcl}})")
-        unknown = [n for n in starts if n not in localizers]
-        if unknown:
-            raise ConfigError(f"runner.starts: {unknown} are not among runner.localizers ({', '.join(localizers)})")
-        self.starts = {name: list(starts.get(name) or ["unknown"]) for name in localizers}
-        for name, protocols in self.starts.items():
-            if not set(protocols) <= {"unknown", "known"} or len(set(protocols)) != len(protocols):
-                raise ConfigError(f"runner.starts.{name}: a list of distinct 'unknown' (uniform belief) and 'known' "
-                                  f"(the true start pose), got {protocols}")
-        if steer_by != "true" and steer_by not in self.rows():
-            raise ConfigError(f"runner.steer_by: 'true' or one of the rows {', '.join(self.rows())}, got '{steer_by}'")
-        if len(start_spread) != 2 or min(start_spread) < 0:
-            raise ConfigError(f"runner.start_spread: [metres, radians] >= 0, got {start_spread}")
-        self.runs, self.max_steps, self.settle_steps, self.cloud_steps = runs, max_steps, settle_steps, cloud_steps
-        self.localizers, self.follow, self.route, self.passes = localizers, follow, route, passes
-        self.look_around = look_around
-        self.steer_by, self.start_spread, self.odometry, self.figures = steer_by, start_spread, odometry, figures
+    def __init__(self, config: LocalizationConfig):
+        c = self.config = config
+        self.localizers = {name: node for name, node in c.localizers.items() if node is not None}
+        self.starts = {name: list(c.starts.get(name) or ["unknown"]) for name in self.localizers}
+        self.runs, self.max_steps, self.settle_steps, self.cloud_steps = c.runs, c.max_steps, c.settle_steps, c.cloud_steps
+        self.follow, self.route, self.passes, self.look_around = c.follow, c.route, c.passes, c.look_around
+        self.steer_by, self.start_spread, self.odometry, self.figures = c.steer_by, c.start_spread, c.odometry, c.figures
 
     def rows(self) -> dict[str, tuple[str, str]]:
-        """Row name -> (localizer, start protocol): the first protocol keeps the localizer's name (the row
-        compared with the thesis), the others are ``<name>_<protocol>_start``."""
-        return {(name if i == 0 else f"{name}_{start}_start"): (name, start)
-                for name, protocols in self.starts.items() for i, start in enumerate(protocols)}
+        """Row name -> (localizer, start protocol) (``rows``)."""
+        return rows(self.starts)
 
     # ---------------------------------------------------------------------------------------- setup
     def _route(self, world) -> np.ndarray:

@@ -27,35 +27,50 @@ import numpy as np
 from framework.errors import ConfigError
 from framework.hookspecs import hookimpl
 from framework.interfaces import Runner
-from plugins.navigation import LASER_AVOIDANCE, NavigationStack, check_back_off, one_robot, particles
+from framework.schema import bounded
+from plugins.navigation import LASER_AVOIDANCE, NavigationStack, one_robot, particles
 
 
 @dataclass
 class NavigateConfig:
     goals: list[Any] = field(default_factory=list)  # [[x, y], ...] m, visited in order; empty: the arena's route
-    steps: int = 3000                 # the step budget of the whole run
+    steps: int = bounded(3000, ge=1)  # the step budget of the whole run
     known_start: bool = False         # true: the localizer starts at the true pose (tracking, not global)
-    localized_std: float = 0.25       # m: the belief counts as localized below this position std
+    localized_std: float = bounded(0.25, gt=0)  # m: the belief counts as localized below this position std
     sensors: list[str] = field(default_factory=lambda: ["laser"])  # readings handed to localizer.update
     layers: list[Any] = field(default_factory=lambda: [dict(LASER_AVOIDANCE), {"plugin": "follow_plan"}, {"plugin": "halt"}])
     localize_layers: list[Any] = field(default_factory=lambda: [{**LASER_AVOIDANCE, "threshold": 0.0}])
-    back_off_distance: float = 0.1    # m ahead of the bumper: the laser sees this close -> reverse (BackOff)
-    back_off_steps: int = 8           # steps of reversing (0: no back-off)
+    back_off_distance: float = bounded(0.1, gt=0)  # m ahead of the bumper: the laser sees this close -> reverse (BackOff)
+    back_off_steps: int = bounded(8, ge=0)  # steps of reversing (0: no back-off)
     figure: bool = True
+
+    def __post_init__(self):
+        goal_points(self.goals)
+
+
+def goal_points(goals) -> np.ndarray | None:
+    """``float[G, 2]`` of ``goals`` (None when empty), or ``ConfigError("goals: ...")``."""
+    if not len(goals):
+        return None
+    try:
+        points = np.asarray(goals, dtype=np.float64).reshape(-1, 2)
+    except (TypeError, ValueError):
+        points = None
+    if points is None or not np.isfinite(points).all():
+        raise ConfigError(f"goals: a list of [x, y] points (m), got {goals!r}")
+    return points
 
 
 class Navigate(Runner):
     """Localize, then drive to goals with the planner and the reactive layer (thesis 2.6)."""
 
-    def __init__(self, *, goals, steps, known_start, localized_std, sensors, layers, localize_layers, back_off_distance,
-                 back_off_steps, figure):
-        if steps < 1 or localized_std <= 0:
-            raise ConfigError(f"runner 'navigate': steps >= 1 and localized_std > 0, got {steps} and {localized_std}")
-        check_back_off("runner 'navigate'", back_off_distance, back_off_steps)
-        self.back_off_distance, self.back_off_steps = float(back_off_distance), int(back_off_steps)
-        self.goals = np.asarray(goals, dtype=np.float64).reshape(-1, 2) if len(goals) else None
-        self.steps, self.known_start, self.localized_std = int(steps), bool(known_start), float(localized_std)
-        self.sensors, self.layers, self.localize_layers, self.figure = list(sensors), list(layers), list(localize_layers), figure
+    def __init__(self, config: NavigateConfig):
+        c = self.config = config
+        self.back_off_distance, self.back_off_steps = float(c.back_off_distance), int(c.back_off_steps)
+        self.goals = goal_points(c.goals)
+        self.steps, self.known_start, self.localized_std = int(c.steps), bool(c.known_start), float(c.localized_std)
+        self.sensors, self.layers, self.localize_layers = list(c.sensors), list(c.layers), list(c.localize_layers)
+        self.figure = c.figure
 
     def setup(self, ctx) -> tuple[NavigationStack, np.ndarray]:
         robot, world = one_robot(ctx, "navigate", self.sensors)

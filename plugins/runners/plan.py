@@ -36,6 +36,13 @@ class PlanConfig:
     goal: Optional[list[float]] = None   # [x, y] m (the experiment's `goal=[x,y]`)
     figure: bool = True
 
+    def __post_init__(self):
+        if self.goal is None:
+            raise ConfigError("goal: none given; give one in metres, e.g. `embodied experiment=plan goal=[0.85,0.15]`")
+        goal = np.asarray(self.goal, dtype=np.float64)
+        if goal.shape != (2,) or not np.isfinite(goal).all():
+            raise ConfigError(f"goal: a point [x, y] in metres, got {list(self.goal)!r}")
+
 
 
 def plan_figure(value_function, start: np.ndarray, goal: np.ndarray, path: np.ndarray, title: str):
@@ -82,17 +89,13 @@ def unreachable_reason(value_function, start: np.ndarray) -> str:
 class PlanRunner(Runner):
     """Plan from the world's start pose to ``goal``; write the grid, the values, the path and a figure."""
 
-    def __init__(self, *, goal: list[float] | None, figure: bool):
-        self.goal = None if goal is None else np.asarray(goal, dtype=np.float64)
-        if self.goal is not None and (self.goal.shape != (2,) or not np.isfinite(self.goal).all()):
-            raise ConfigError(f"runner.goal must be a point [x, y] in metres, got {list(goal)!r}")
-        self.figure = figure
+    def __init__(self, config: PlanConfig):
+        self.config = config
+        self.goal, self.figure = np.asarray(config.goal, dtype=np.float64), config.figure
 
     def setup(self, ctx) -> tuple[Any, Planner, np.ndarray]:
         """``(world, planner, start xy)``: the world reset by its start rule, with the robot's body."""
         cfg = ctx.cfg
-        if self.goal is None:
-            raise UserError("no goal: give one in metres, e.g. `embodied experiment=plan goal=[0.85,0.15]`")
         ctx.require("plan", "robot", "world")
         robot = ctx.build("robot", cfg.robot, where="robot")
         world = ctx.build("world", cfg.world, where="world", body=robot.body, n_envs=1, n_robots=1)

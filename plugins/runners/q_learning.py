@@ -35,10 +35,10 @@ from typing import Any, Optional
 import numpy as np
 
 from framework.build import component_field, require_kind
-from framework.errors import ConfigError
 from framework.hookspecs import hookimpl
 from framework.interfaces import OnlineLearner, Runner, TabularController
 from framework.results import atomic_write_bytes
+from framework.schema import bounded
 from plugins.tasks.loop import SensorimotorLoop
 
 # Thesis Table 1.3: (left, front, right), best action [left, right], Q-value.
@@ -58,11 +58,11 @@ TABLE_1_3 = [
 
 @dataclass
 class QLearningRunnerConfig:
-    episodes: int = 10000        # thesis 1.4.2: 10000 episodes
-    steps: int = 800             # thesis 1.4.2: at most 800 simulation steps per episode
-    runs: int = 30               # thesis Fig. 1.7-1.8: thirty runs (side by side: n_envs = runs)
-    starts: int = 5              # thesis: one of 5 randomly chosen positions per episode
-    test_steps: Optional[int] = None   # budget of a test episode (None: steps)
+    episodes: int = bounded(10000, ge=1)  # thesis 1.4.2: 10000 episodes
+    steps: int = bounded(800, ge=1)       # thesis 1.4.2: at most 800 simulation steps per episode
+    runs: int = bounded(30, ge=1)         # thesis Fig. 1.7-1.8: thirty runs (side by side: n_envs = runs)
+    starts: int = bounded(5, ge=1)        # thesis: one of 5 randomly chosen positions per episode
+    test_steps: Optional[int] = bounded(None, ge=1)  # budget of a test episode (None: steps)
     inputs: Optional[list[str]] = field(default_factory=lambda: ["ir"])   # robot sensors the states come from
     preprocess: list[Any] = component_field(   # Table 1.1 perceptions of the pairs left, front, right
         "preprocessor", default_factory=lambda: [{"plugin": "perception"}, {"plugin": "pairing"}])
@@ -73,16 +73,12 @@ class QLearningRunnerConfig:
 class QLearningRunner(Runner):
     """Q-learning of obstacle avoidance (thesis 1.4.2): R independent Q-tables learn side by side, then greedy tests."""
 
-    def __init__(self, *, episodes, steps, runs, starts, test_steps, inputs, preprocess, postprocess, figure):
-        if episodes < 1 or steps < 1 or runs < 1 or starts < 1:
-            raise ConfigError(f"runner 'q_learning': episodes, steps, runs and starts must be >= 1, got "
-                              f"{episodes}, {steps}, {runs}, {starts}")
-        if test_steps is not None and test_steps < 1:
-            raise ConfigError(f"runner 'q_learning': test_steps must be >= 1 or null, got {test_steps}")
-        self.episodes, self.steps, self.runs, self.n_starts = int(episodes), int(steps), int(runs), int(starts)
-        self.test_steps = int(test_steps) if test_steps is not None else self.steps
-        self.inputs = None if inputs is None else list(inputs)
-        self.preprocess, self.postprocess, self.figure = list(preprocess), list(postprocess), figure
+    def __init__(self, config: QLearningRunnerConfig, *, preprocess, postprocess):
+        c = self.config = config
+        self.episodes, self.steps, self.runs, self.n_starts = int(c.episodes), int(c.steps), int(c.runs), int(c.starts)
+        self.test_steps = int(c.test_steps) if c.test_steps is not None else self.steps
+        self.inputs = None if c.inputs is None else list(c.inputs)
+        self.preprocess, self.postprocess, self.figure = list(preprocess), list(postprocess), c.figure
 
     # ------------------------------------------------------------------------------------------ parts
     def setup(self, ctx):

@@ -18,9 +18,11 @@ from framework.errors import ConfigError
 from framework.hookspecs import hookimpl
 from framework.interfaces import Plan, Runner, TaskPlanner
 from framework.routing import RoutingInstance, check_plan, plan_notes, plan_to_dict, route_cost
+from framework.schema import bounded
 from plugins.runners import routing_report
-from plugins.task_planners.common import check_time_limit, greedy_route
-from plugins.task_planners.instances import generate_instance, instance_to_dict, load_instance
+from plugins.task_planners.common import MAX_TIME_LIMIT, greedy_route
+from plugins.task_planners.instances import MAX_CAP, MAX_COLLECTORS, MAX_WASTES, generate_instance, instance_to_dict, \
+    load_instance
 from plugins.task_planners.runs import build_planner, planner_metrics
 
 
@@ -73,29 +75,26 @@ def dp_cost(instance: RoutingInstance, max_wastes: int) -> float | None:
     return route_cost(instance, dp_route(instance, max_states=1e8))
 
 
-def _count(value: Any, what: str, low: int, high: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
-        raise ConfigError(f"runner.{what} must be an integer in {low}..{high}, got {value!r}")
-    return value
-
-
 # ------------------------------------------------------------------------------------------- route
 @dataclass
 class RouteConfig:
     instance: str = ""      # an instance JSON file (the experiment's `instance=PATH`)
-    time_limit: float = 10.0
+    time_limit: float = bounded(10.0, ge=0, le=MAX_TIME_LIMIT)
+
+    def __post_init__(self):
+        if not self.instance:
+            raise ConfigError("instance: none given; give an instance file, e.g. "
+                              "`embodied experiment=route instance=conf/instances/w7_c3.json`")
 
 
 class RouteRunner(Runner):
     """Solve one instance file with the configured task planner (default: hybrid); write plan.json."""
 
-    def __init__(self, instance: str, time_limit: float):
-        self.instance = instance
-        self.time_limit = check_time_limit(time_limit, "time_limit")
+    def __init__(self, config: RouteConfig):
+        self.config = config
+        self.instance, self.time_limit = config.instance, float(config.time_limit)
 
     def run(self, ctx) -> dict[str, Any]:
-        if not self.instance:
-            raise ConfigError("no instance file: give one, e.g. `embodied experiment=route instance=conf/instances/w7_c3.json`")
         instance = load_instance(Path(self.instance).expanduser())
         planner = build_planner(ctx)
         plan, timing = solve_timed(planner, instance, self.time_limit)
@@ -113,22 +112,21 @@ class RouteRunner(Runner):
 # ---------------------------------------------------------------------------- one generated instance
 @dataclass
 class GeneratedConfig:
-    n_wastes: int = 7
-    n_collectors: int = 3
-    cap: int = 3
-    instance_seed: int = 0
-    time_limit: float = 10.0
-    oracle_max_wastes: int = 14  # compute the DP optimum up to this size (for gaps)
+    n_wastes: int = bounded(7, ge=1, le=MAX_WASTES)
+    n_collectors: int = bounded(3, ge=1, le=MAX_COLLECTORS)
+    cap: int = bounded(3, ge=1, le=MAX_CAP)
+    instance_seed: int = bounded(0, ge=0)
+    time_limit: float = bounded(10.0, ge=0, le=MAX_TIME_LIMIT)
+    oracle_max_wastes: int = bounded(14, ge=0, le=20)  # compute the DP optimum up to this size (for gaps)
 
 
 class GeneratedRunner(Runner):
     """Solve one generated instance (section 3.3) and record the cost over time (the unit of a sweep)."""
 
-    def __init__(self, n_wastes: int, n_collectors: int, cap: int, instance_seed: int, time_limit: float,
-                 oracle_max_wastes: int):
-        self.instance = generate_instance(n_wastes, n_collectors, cap, seed=instance_seed)
-        self.time_limit = check_time_limit(time_limit, "runner.time_limit")
-        self.oracle_max_wastes = _count(oracle_max_wastes, "oracle_max_wastes", 0, 20)
+    def __init__(self, config: GeneratedConfig):
+        c = self.config = config
+        self.instance = generate_instance(c.n_wastes, c.n_collectors, c.cap, seed=c.instance_seed)
+        self.time_limit, self.oracle_max_wastes = float(c.time_limit), c.oracle_max_wastes
 
     def run(self, ctx) -> dict[str, Any]:
         planner = build_planner(ctx)
@@ -169,21 +167,20 @@ class LargeRunner(GeneratedRunner):
 # ------------------------------------------------------------------------------------------- scaling
 @dataclass
 class ScalingConfig:
-    n_wastes: int = 5
-    n_collectors: int = 3
-    cap: int = 3
-    instances: int = 15
-    time_limit: float = 10.0  # per instance; an instance not proven by then is a timeout
+    n_wastes: int = bounded(5, ge=1, le=MAX_WASTES)
+    n_collectors: int = bounded(3, ge=1, le=MAX_COLLECTORS)
+    cap: int = bounded(3, ge=1, le=MAX_CAP)
+    instances: int = bounded(15, ge=1, le=10_000)
+    time_limit: float = bounded(10.0, ge=0, le=MAX_TIME_LIMIT)  # per instance; an instance not proven by then is a timeout
 
 
 class ScalingRunner(Runner):
     """Runtime to prove optimality on ``instances`` generated instances of one size (Fig. 3.4, 3.7, 3.8)."""
 
-    def __init__(self, n_wastes: int, n_collectors: int, cap: int, instances: int, time_limit: float):
-        self.count = _count(instances, "instances", 1, 10_000)
-        generate_instance(n_wastes, n_collectors, cap, seed=0)  # the size is checked before the first job runs
-        self.n_wastes, self.n_collectors, self.cap = n_wastes, n_collectors, cap
-        self.time_limit = check_time_limit(time_limit, "runner.time_limit")
+    def __init__(self, config: ScalingConfig):
+        c = self.config = config
+        self.count, self.n_wastes, self.n_collectors, self.cap = c.instances, c.n_wastes, c.n_collectors, c.cap
+        self.time_limit = float(c.time_limit)
 
     def run(self, ctx) -> dict[str, Any]:
         planner = build_planner(ctx)

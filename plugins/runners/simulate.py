@@ -31,6 +31,7 @@ from framework.build import component_field
 from framework.errors import ComponentError, ConfigError, UserError
 from framework.hookspecs import hookimpl
 from framework.interfaces import Preprocessor, Runner
+from framework.schema import bounded
 from plugins.controllers.params import load_params
 from plugins.tasks.loop import SensorimotorLoop
 
@@ -39,9 +40,9 @@ POLICIES = ("per_episode", "per_robot")
 
 @dataclass
 class SimulateConfig:
-    steps: int = 800                         # thesis 1.4: N_S = 800 simulation steps per trial
-    n_envs: int = 1                          # independent episodes run side by side
-    n_robots: int = 1                        # robots per episode
+    steps: int = bounded(800, ge=0)          # thesis 1.4: N_S = 800 simulation steps per trial
+    n_envs: int = bounded(1, ge=1)           # independent episodes run side by side
+    n_robots: int = bounded(1, ge=1)         # robots per episode
     policy: str = "per_episode"              # per_episode: the episode's robots share one policy; per_robot
     params: Optional[str] = None             # .npy/.json of [n_params] or [policies, n_params]; None: the
                                              # controller's own (initial_params)
@@ -51,8 +52,12 @@ class SimulateConfig:
     stop_on_crash: bool = False              # freeze an episode at its first crash (thesis 1.5)
     figure: bool = True
     gif: bool = False
-    gif_every: int = 4                       # one GIF frame per this many steps
+    gif_every: int = bounded(4, ge=1)        # one GIF frame per this many steps
     episode: int = 0                         # which episode the pictures show
+
+    def __post_init__(self):
+        if self.policy not in POLICIES:
+            raise ConfigError(f"policy: '{self.policy}' is not one of {', '.join(POLICIES)}")
 
 
 def read_params(path: str, n_params: int, policies: int, where: str = "runner.params") -> np.ndarray:
@@ -67,19 +72,13 @@ def read_params(path: str, n_params: int, policies: int, where: str = "runner.pa
 class Simulate(Runner):
     """Run a controller on a robot in a world and record trajectories, crashes and zone visits."""
 
-    def __init__(self, *, steps: int, n_envs: int, n_robots: int, policy: str, params: str | None,
-                 inputs: list[str] | None, preprocess: list[Preprocessor], postprocess: list[Preprocessor],
-                 stop_on_crash: bool, figure: bool, gif: bool, gif_every: int, episode: int):
-        if steps < 0 or n_envs < 1 or n_robots < 1 or gif_every < 1:
-            raise ConfigError(f"runner 'simulate': steps >= 0, n_envs >= 1, n_robots >= 1 and gif_every >= 1, got "
-                              f"{steps}, {n_envs}, {n_robots} and {gif_every}")
-        if policy not in POLICIES:
-            raise ConfigError(f"runner.policy: '{policy}' is not one of {', '.join(POLICIES)}")
-        self.steps, self.n_envs, self.n_robots, self.policy, self.params = steps, n_envs, n_robots, policy, params
-        self.inputs = None if inputs is None else list(inputs)
+    def __init__(self, config: SimulateConfig, *, preprocess: list[Preprocessor], postprocess: list[Preprocessor]):
+        c = self.config = config
+        self.steps, self.n_envs, self.n_robots, self.policy, self.params = c.steps, c.n_envs, c.n_robots, c.policy, c.params
+        self.inputs = None if c.inputs is None else list(c.inputs)
         self.preprocess, self.postprocess = list(preprocess), list(postprocess)
         self.stop_on_crash, self.figure, self.gif, self.gif_every, self.episode = \
-            stop_on_crash, figure, gif, gif_every, episode
+            c.stop_on_crash, c.figure, c.gif, c.gif_every, c.episode
 
     @property
     def policies(self) -> int:

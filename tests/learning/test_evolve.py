@@ -231,11 +231,10 @@ class Rows:
 
 def test_reselection_picks_the_candidate_with_the_best_mean_over_fresh_trial_sets():
     from framework.interfaces import LearnResult
-    from plugins.runners.evolve import Evolve
+    from plugins.runners.evolve import Evolve, EvolveConfig, Reselect
 
-    runner = Evolve(runs=1, controllers=None, learners=None, only=None, test_world=None, reference=None, evaluate=None,
-                    checkpoint=False, workers=1, reselect={"candidates": 2, "trial_sets": 3}, success_sets=1,
-                    figure=False)
+    runner = Evolve(EvolveConfig(runs=1, checkpoint=False, workers=1, reselect=Reselect(candidates=2, trial_sets=3),
+                                 figure=False))
     # the best-ever scored 9 once (lucky) but is worth 0; the final population's two fittest by their
     # last (noisy) fitness are worth 1 and 3, and the one worth 5 had an unlucky last evaluation
     final = np.array([[1.0, 0.0], [5.0, 0.0], [3.0, 0.0], [0.0, 0.0]])
@@ -274,7 +273,7 @@ def test_collective_homing_reselects_and_judges_success_over_several_trial_sets(
     assert "Each run's best controller is reselected" in table and "Over 3 fresh trial sets" in table
     bad = run_cli([*args[:-1], "runner.reselect={candidates: 0, trial_sets: 5}", f"hydra.run.dir={tmp_path}/bad"],
                   cwd=tmp_path)
-    assert bad.returncode == 2 and "runner.reselect" in bad.stderr
+    assert bad.returncode == 2 and "runner.reselect.candidates: must be >= 1, got 0" in bad.stderr
 
 
 def test_a_second_run_into_a_folder_in_use_is_refused_and_the_first_is_untouched(tmp_path):

@@ -38,10 +38,10 @@ def test_plan_writes_the_grid_the_values_and_the_path(tmp_path):
 
 
 @pytest.mark.parametrize("overrides, error, message", [
-    ([], UserError, r"^no goal: give one in metres"),
+    ([], ConfigError, r"^runner.goal: none given; give one in metres, e\.g\. `embodied experiment=plan goal=\[0.85,0.15\]` \(runner 'plan'\)$"),
     (["goal=[0.5,0.1]"], UserError, r"^goal \[0.5, 0.1\] is in an obstacle or within the clearance \(0.04 m\)"),
     (["goal=[2,0.1]"], UserError, r"^goal \[2.0, 0.1\] is outside the map \[0.0, 0.0, 1.0, 0.75\]"),
-    (["goal=[1]"], ConfigError, r"runner.goal must be a point \[x, y\] in metres"),
+    (["goal=[1]"], ConfigError, r"^runner.goal: a point \[x, y\] in metres, got \[1.0\] \(runner 'plan'\)$"),
 ])
 def test_bad_goals_are_one_clear_user_error(tmp_path, overrides, error, message):
     with pytest.raises(error, match=message):
