@@ -25,6 +25,7 @@ import numpy as np
 from omegaconf import DictConfig
 
 from framework import locks, results
+from framework.checkpoints import config_hash
 from framework.build import build as build_component
 from framework.config import check_run_config, registry_for
 from framework.errors import ConfigError, UserError
@@ -101,7 +102,36 @@ def manifest(cfg: DictConfig) -> dict[str, Any]:
         "host": {"name": platform.node(), "platform": platform.platform(), "cpus": os.cpu_count()},
         "started": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "argv": sys.argv[1:],
+        "config_hash": config_hash(cfg),  # the run's claim on its folder (.hydra/config.sha256)
     }
+
+
+def claim_for_config(cfg: DictConfig, out_dir: Path) -> Path | None:
+    """Refuse ``out_dir`` when it holds a run of another config, before anything of this run is written
+    there: the folder keeps that run's files and, restored from the copy kept at its first start, the
+    ``.hydra/config.yaml`` Hydra has just overwritten. The first run in a folder claims it for its
+    config (``.hydra/config.sha256``, beside that copy; returned when this run made it, so that a run
+    refused as bad input gives it up); the same config may run there again (a resumed run continues
+    from its checkpoints)."""
+    hydra_dir = out_dir / ".hydra"
+    saved, written, claim = hydra_dir / results.SAVED_CONFIG, hydra_dir / "config.yaml", hydra_dir / "config.sha256"
+    ours = config_hash(cfg)
+    try:
+        theirs = claim.read_text().strip()
+    except OSError:
+        theirs = None
+    if theirs is not None and theirs != ours:
+        if saved.is_file():
+            results.atomic_write_text(written, saved.read_text())
+        raise UserError(f"{out_dir} holds a run of another config (seed {cfg.get('seed')} or another setting "
+                        "differs from the run it holds); nothing was changed there: choose another hydra.run.dir, "
+                        f"continue that run with `embodied resume {out_dir}`, or delete the folder")
+    if theirs is not None:
+        return None
+    if not saved.is_file() and written.is_file():
+        results.atomic_write_text(saved, written.read_text())
+    results.atomic_write_text(claim, ours + "\n")
+    return claim
 
 
 COMPLETED, FAILED, INTERRUPTED, RUNNING = "COMPLETED", "FAILED", "INTERRUPTED", "RUNNING"
@@ -184,6 +214,7 @@ def execute(cfg: DictConfig, out_dir: Path) -> Mapping[str, Any]:
 
 
 def _execute(cfg: DictConfig, out_dir: Path, lock: locks.FolderLock) -> Mapping[str, Any]:
+    claim = claim_for_config(cfg, out_dir)
     try:
         results.atomic_write_json(out_dir / "manifest.json", manifest(cfg))
         write_status(out_dir, RUNNING, pid=os.getpid(), host=platform.node())
@@ -205,6 +236,8 @@ def _execute(cfg: DictConfig, out_dir: Path, lock: locks.FolderLock) -> Mapping[
             print(f"{out_dir}: {note}", file=sys.stderr)
         raise
     except BaseException as error:
+        if isinstance(error, UserError) and claim is not None:
+            claim.unlink(missing_ok=True)  # refused before it ran: the folder is not this config's
         note = _record(
             out_dir, lock, FAILED, error=f"{type(error).__name__}: {error}",
             user_error=isinstance(error, UserError), traceback=traceback.format_exc(),

@@ -18,6 +18,8 @@ import numpy as np
 from framework import locks
 from framework.errors import ComponentError, UserError
 
+SAVED_CONFIG = "resume-config.yaml"  # in a run's .hydra folder: its config as it first ran
+
 _UMASK = os.umask(0)
 os.umask(_UMASK)
 

@@ -37,7 +37,7 @@ MISSING = "MISSING"
 LOCK = ".sweep.pid"
 #: Set for a resumed job: the config it was first run with, which the resume keeps (``cli.run_job``).
 RESUME_CONFIG = "EMBODIED_RESUME_CONFIG"
-SAVED_CONFIG = "resume-config.yaml"  # in the job's .hydra folder: its config when it first ran
+SAVED_CONFIG = results.SAVED_CONFIG
 #: What a resumed job's folder keeps: the runner's checkpoints to continue from, and the config.
 KEEP_ON_RESUME = ("checkpoints", ".hydra")
 LAUNCHER_PID = "EMBODIED_SWEEP_PID"  # set for the job processes: the launching process to watch

@@ -8,6 +8,7 @@ from __future__ import annotations
 import json
 import os
 import pickle
+import shutil
 import random
 import signal
 import subprocess
@@ -298,6 +299,11 @@ def copy_of(finished, dest: Path) -> Path:
 def test_another_seed_into_a_run_folder_is_refused_and_nothing_is_changed(finished, tmp_path):
     """Before: seed 7 continued seed 0's learning in its folder and reported it as seed 7's."""
     out = copy_of(finished, tmp_path / "run")
+    manifest = (out / "manifest.json").read_bytes()
+    done = run_cli([*TINY, "seed=7", f"hydra.run.dir={out}"], cwd=tmp_path)
+    refused(done, f"{out} holds a run of another config")   # the folder, before anything is written
+    assert (out / "manifest.json").read_bytes() == manifest
+    shutil.rmtree(out / ".hydra")  # a folder whose record is gone: the checkpoints still know their run
     done = run_cli([*TINY, "seed=7", f"hydra.run.dir={out}"], cwd=tmp_path)
     line = refused(done, str(out / "checkpoints" / "run0.npz"), "belongs to another run", "seed is 0, this run's 7")
     assert "Traceback" not in done.stderr, line
@@ -311,9 +317,10 @@ def test_another_seed_into_a_run_folder_is_refused_and_nothing_is_changed(finish
 
 def test_another_config_into_a_run_folder_is_refused(finished, tmp_path):
     out = copy_of(finished, tmp_path / "run")
-    done = run_cli([*[a for a in TINY if not a.startswith("task.steps")], "task.steps=61", f"hydra.run.dir={out}"],
-                   cwd=tmp_path)
-    refused(done, str(out / "checkpoints" / "run0.npz"), "another config")
+    args = [*[a for a in TINY if not a.startswith("task.steps")], "task.steps=61", f"hydra.run.dir={out}"]
+    refused(run_cli(args, cwd=tmp_path), f"{out} holds a run of another config")
+    shutil.rmtree(out / ".hydra")
+    refused(run_cli(args, cwd=tmp_path), str(out / "checkpoints" / "run0.npz"), "another config")
 
 
 def test_a_checkpoint_copied_over_another_runs_is_refused(finished, tmp_path):
