@@ -10,19 +10,23 @@ from framework.errors import ComponentError, ConfigError
 from framework.interfaces import RobotHardware, Sensor, SensorSpec
 
 
-def pose_arrays(positions: Any, angles_deg: Any, sensor: str) -> tuple[np.ndarray, np.ndarray]:
-    """``(offsets [K, 2] m, angles [K] rad)`` from config lists, checked for matching lengths."""
+def check_poses(positions: Any, angles_deg: Any) -> None:
+    """For a sensor schema's ``__post_init__``: ``positions`` ``[[x, y], ...]`` (m) with one direction in
+    ``angles_deg`` each, or both None (the robot's mount); ``ConfigError("<field>: ...")`` otherwise."""
+    if positions is None:
+        return
+    if any(len(p) != 2 for p in positions):
+        raise ConfigError(f"positions: [[x, y], ...] (m), got {positions!r}")
     if angles_deg is None:
-        raise ConfigError(f"sensor '{sensor}': positions given without angles_deg (one direction per position)")
-    try:
-        offsets = np.asarray(positions, dtype=np.float64).reshape(-1, 2)
-        angles = np.deg2rad(np.asarray(angles_deg, dtype=np.float64).reshape(-1))
-    except (TypeError, ValueError):
-        raise ConfigError(f"sensor '{sensor}': positions must be [[x, y], ...] (m) and angles_deg a list of "
-                          f"degrees, got {positions!r} and {angles_deg!r}") from None
-    if len(offsets) != len(angles):
-        raise ConfigError(f"sensor '{sensor}': {len(offsets)} positions but {len(angles)} angles")
-    return offsets, angles
+        raise ConfigError("angles_deg: positions given without angles_deg (one direction per position)")
+    if len(angles_deg) != len(positions):
+        raise ConfigError(f"angles_deg: {len(angles_deg)} angles for {len(positions)} positions")
+
+
+def pose_arrays(positions: Any, angles_deg: Any) -> tuple[np.ndarray, np.ndarray]:
+    """``(offsets [K, 2] m, angles [K] rad)`` from config lists that ``check_poses`` accepted."""
+    return (np.asarray(positions, dtype=np.float64).reshape(-1, 2),
+            np.deg2rad(np.asarray(angles_deg, dtype=np.float64).reshape(-1)))
 
 
 class MountedSensor(Sensor):

@@ -14,6 +14,7 @@ landmarks of one colour, the nearest seen one counts.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Optional
 
@@ -21,6 +22,7 @@ import numpy as np
 
 from framework.errors import ConfigError
 from framework.interfaces import RobotHardware, SensorSpec
+from framework.schema import bounded
 from plugins.sensors.base import MountedSensor
 
 EXPLICIT = "position=[x, y] (m), half_fov (rad) and width_px"
@@ -29,13 +31,19 @@ EXPLICIT = "position=[x, y] (m), half_fov (rad) and width_px"
 @dataclass
 class CameraConfig:
     colours: list[str] = field(default_factory=lambda: ["red", "green", "blue"])
-    bearing_noise: float = 0.02   # rad
-    miss_probability: float = 0.0
-    max_range: float = 1.5        # m
-    min_pixels: float = 2.0
+    bearing_noise: float = bounded(0.02, ge=0)        # rad
+    miss_probability: float = bounded(0.0, ge=0, le=1)
+    max_range: float = bounded(1.5, gt=0)             # m
+    min_pixels: float = bounded(2.0, ge=0)
     position: Optional[list[float]] = None  # [x, y] m in the robot frame; None: the robot's 'camera' mount
-    half_fov: Optional[float] = None        # rad; None: the mount's (E-puck: 0.47)
-    width_px: Optional[int] = None          # columns; None: the mount's (E-puck: 52)
+    half_fov: Optional[float] = bounded(None, gt=0, lt=math.pi)  # rad; None: the mount's (E-puck: 0.47)
+    width_px: Optional[int] = bounded(None, ge=1)                # columns; None: the mount's (E-puck: 52)
+
+    def __post_init__(self):
+        if not self.colours:
+            raise ConfigError("colours: name at least one landmark colour")
+        if self.position is not None and len(self.position) != 2:
+            raise ConfigError(f"position: [x, y] (m), got {self.position!r}")
 
 
 class Camera(MountedSensor):
@@ -43,14 +51,11 @@ class Camera(MountedSensor):
 
     name = "camera"
 
-    def __init__(self, *, colours, bearing_noise, miss_probability, max_range, min_pixels, position, half_fov,
-                 width_px):
-        self.colours = list(colours)
-        if not self.colours:
-            raise ConfigError("sensor 'camera': colours must name at least one landmark colour")
-        self.bearing_noise, self.miss = float(bearing_noise), float(miss_probability)
-        self.max_range, self.min_pixels = float(max_range), float(min_pixels)
-        self.given = {"position": position, "half_fov": half_fov, "width_px": width_px}
+    def __init__(self, config: CameraConfig):
+        self.colours = list(config.colours)
+        self.bearing_noise, self.miss = float(config.bearing_noise), float(config.miss_probability)
+        self.max_range, self.min_pixels = float(config.max_range), float(config.min_pixels)
+        self.given = {"position": config.position, "half_fov": config.half_fov, "width_px": config.width_px}
 
     def _mount(self, hardware: RobotHardware) -> None:
         given = self.given
@@ -64,9 +69,9 @@ class Camera(MountedSensor):
                                   f"{', '.join(missing)}; give the sensor {EXPLICIT}")
         self.offset = np.asarray(given["position"], dtype=np.float64).reshape(1, 2)
         self.half_fov, self.width_px = float(given["half_fov"]), int(given["width_px"])
-        if not 0 < self.half_fov < np.pi or self.width_px < 1:
-            raise ConfigError(f"sensor 'camera': half_fov must be in (0, pi) rad and width_px at least 1, got "
-                              f"{self.half_fov} and {self.width_px}")
+        if not 0 < self.half_fov < np.pi or self.width_px < 1:  # the mount's numbers (the config's are checked)
+            raise ConfigError(f"sensor 'camera': robot '{hardware.name}' has a 'camera' mount with half_fov "
+                              f"{self.half_fov} rad and width_px {self.width_px}; need (0, pi) and at least 1")
         self.pixel = 2 * self.half_fov / self.width_px
         self.spec = SensorSpec(self.name, 2 * len(self.colours), -self.half_fov, 1.0,
                                "seen 0/1 per colour, then bearing rad")

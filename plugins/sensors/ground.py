@@ -9,13 +9,18 @@ import numpy as np
 
 from framework.errors import ConfigError
 from framework.interfaces import RobotHardware, SensorSpec
+from framework.schema import bounded
 from plugins.sensors.base import MountedSensor
 
 
 @dataclass
 class GroundConfig:
     positions: Optional[list[list[float]]] = None  # [K, 2] m in the robot frame; None: the robot's 'ground' mount
-    flip_probability: float = 0.0                   # chance that a reading is wrong
+    flip_probability: float = bounded(0.0, ge=0, le=1)  # chance that a reading is wrong
+
+    def __post_init__(self):
+        if self.positions is not None and any(len(p) != 2 for p in self.positions):
+            raise ConfigError(f"positions: [[x, y], ...] (m), got {self.positions!r}")
 
 
 class Ground(MountedSensor):
@@ -23,12 +28,10 @@ class Ground(MountedSensor):
 
     name = "ground"
 
-    def __init__(self, *, positions, flip_probability):
-        try:
-            self.explicit = None if positions is None else np.asarray(positions, dtype=np.float64).reshape(-1, 2)
-        except (TypeError, ValueError):
-            raise ConfigError(f"sensor 'ground': positions must be [[x, y], ...] (m), got {positions!r}") from None
-        self.flip = float(flip_probability)
+    def __init__(self, config: GroundConfig):
+        positions = config.positions
+        self.explicit = None if positions is None else np.asarray(positions, dtype=np.float64).reshape(-1, 2)
+        self.flip = float(config.flip_probability)
 
     def _mount(self, hardware: RobotHardware) -> None:
         if self.explicit is not None:

@@ -16,8 +16,9 @@ import numpy as np
 
 from framework.errors import ConfigError
 from framework.interfaces import RobotHardware, SensorSpec
+from framework.schema import bounded
 from plugins.robots.hardware import ResponseTable
-from plugins.sensors.base import MountedSensor, pose_arrays
+from plugins.sensors.base import MountedSensor, check_poses, pose_arrays
 
 EXPLICIT = "positions=[[x, y], ...] (m), angles_deg=[...] and table=[[distance m, value, relative sigma], ...]"
 
@@ -27,11 +28,16 @@ class IRProximityConfig:
     positions: Optional[list[list[float]]] = None     # [K, 2] m in the robot frame; None: the robot's 'ir' mount
     angles_deg: Optional[list[float]] = None          # [K] directions; None: the mount's
     table: Optional[list[list[float]]] = None         # rows (distance m, value, relative sigma); None: the mount's
-    noise_scale: float = 1.0                          # multiplies the table's noise; 0 = noiseless
-    channels: Optional[list[int]] = None              # keep only these sensors (e.g. the 6 front ones)
-    rays_per_sensor: int = 3                          # rays in each sensor's cone (1: a single ray)
-    spread_deg: float = 20.0                          # half-angle of the cone (Enki: 15 deg; ours 20 closes
+    noise_scale: float = bounded(1.0, ge=0)           # multiplies the table's noise; 0 = noiseless
+    channels: Optional[list[int]] = bounded(None, ge=0)  # keep only these sensors (e.g. the 6 front ones)
+    rays_per_sensor: int = bounded(3, ge=1)           # rays in each sensor's cone (1: a single ray)
+    spread_deg: float = bounded(20.0, ge=0)           # half-angle of the cone (Enki: 15 deg; ours 20 closes
                                                       # the gaps between the Khepera's 45-degree-apart sensors)
+
+    def __post_init__(self):
+        check_poses(self.positions, self.angles_deg)
+        if self.table is not None:
+            _table(self.table)
 
 
 class IRProximity(MountedSensor):
@@ -40,13 +46,13 @@ class IRProximity(MountedSensor):
 
     name = "ir_proximity"
 
-    def __init__(self, *, positions, angles_deg, table, noise_scale, channels, rays_per_sensor, spread_deg):
-        self.explicit = None if positions is None else pose_arrays(positions, angles_deg, self.name)
-        self.table = None if table is None else _table(table)
-        self.keep = None if channels is None else [int(c) for c in channels]
-        self.noise_scale = float(noise_scale)
-        self.n_rays = max(int(rays_per_sensor), 1)
-        self.spread_deg = float(spread_deg)
+    def __init__(self, config: IRProximityConfig):
+        self.explicit = None if config.positions is None else pose_arrays(config.positions, config.angles_deg)
+        self.table = None if config.table is None else _table(config.table)
+        self.keep = None if config.channels is None else [int(c) for c in config.channels]
+        self.noise_scale = float(config.noise_scale)
+        self.n_rays = int(config.rays_per_sensor)
+        self.spread_deg = float(config.spread_deg)
 
     def _mount(self, hardware: RobotHardware) -> None:
         mount = None
@@ -61,7 +67,7 @@ class IRProximity(MountedSensor):
             if not isinstance(response, ResponseTable):
                 raise ConfigError(f"sensor '{self.name}': robot '{hardware.name}' has an 'ir' mount without a "
                                   "response table; give the sensor table=[[distance m, value, relative sigma], ...]")
-            rows = _table(response.rows)
+            rows = _table(response.rows, f"sensor '{self.name}': the 'ir' mount table of robot '{hardware.name}'")
         if self.keep is not None:
             bad = [c for c in self.keep if not 0 <= c < len(angles)]
             if bad:
@@ -93,14 +99,15 @@ class IRProximity(MountedSensor):
         return np.clip(value, 0.0, self.max_value).astype(np.float32)
 
 
-def _table(table) -> np.ndarray:
-    """The lookup table as ``float[N, 3]``, checked: rows of (distance, value, sigma), distances increasing."""
+def _table(table, where: str = "table") -> np.ndarray:
+    """The lookup table as ``float[N, 3]``, checked: rows of (distance, value, sigma), distances increasing;
+    ``ConfigError("<where>: ...")`` otherwise (``table``: the schema's field)."""
     try:
         rows = np.asarray(table, dtype=np.float64)
     except (TypeError, ValueError):
         rows = None
     if rows is None or rows.ndim != 2 or rows.shape[1] != 3 or len(rows) < 1 or not np.isfinite(rows).all() \
             or (np.diff(rows[:, 0]) <= 0).any():
-        raise ConfigError(f"sensor 'ir_proximity': table must be rows of [distance m, value, relative sigma] "
-                          f"with increasing distances, got {table!r}")
+        raise ConfigError(f"{where}: rows of [distance m, value, relative sigma] with increasing distances, "
+                          f"got {table!r}")
     return rows

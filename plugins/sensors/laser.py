@@ -12,6 +12,7 @@ import numpy as np
 
 from framework.errors import ConfigError
 from framework.interfaces import RobotHardware, SensorSpec
+from framework.schema import bounded
 from plugins.robots import hardware as hw
 from plugins.sensors.base import MountedSensor
 
@@ -20,11 +21,15 @@ EXPLICIT = "position=[x, y] (m), beams, fov_deg and max_range (m)"
 
 @dataclass
 class LaserConfig:
-    beams: Optional[int] = None         # None: the robot's 'laser' mount (Pioneer-2: SICK LMS, 180)
-    fov_deg: Optional[float] = None     # None: the mount's (180 deg)
-    max_range: Optional[float] = None   # m; None: the mount's (80 m)
-    noise: float = hw.LASER_NOISE       # Gaussian sigma of each range (m)
+    beams: Optional[int] = bounded(None, ge=1)          # None: the robot's 'laser' mount (Pioneer-2: SICK LMS, 180)
+    fov_deg: Optional[float] = bounded(None, gt=0, le=360)  # None: the mount's (180 deg)
+    max_range: Optional[float] = bounded(None, gt=0)    # m; None: the mount's (80 m)
+    noise: float = bounded(hw.LASER_NOISE, ge=0)        # Gaussian sigma of each range (m)
     position: Optional[list[float]] = None  # [x, y] m in the robot frame; None: the mount's
+
+    def __post_init__(self):
+        if self.position is not None and len(self.position) != 2:
+            raise ConfigError(f"position: [x, y] (m), got {self.position!r}")
 
 
 class Laser(MountedSensor):
@@ -32,9 +37,10 @@ class Laser(MountedSensor):
 
     name = "laser"
 
-    def __init__(self, *, beams, fov_deg, max_range, noise, position):
-        self.given = {"beams": beams, "fov_deg": fov_deg, "max_range": max_range, "position": position}
-        self.noise = float(noise)
+    def __init__(self, config: LaserConfig):
+        self.given = {"beams": config.beams, "fov_deg": config.fov_deg, "max_range": config.max_range,
+                      "position": config.position}
+        self.noise = float(config.noise)
 
     def _mount(self, hardware: RobotHardware) -> None:
         given = self.given
@@ -48,8 +54,9 @@ class Laser(MountedSensor):
                 raise ConfigError(f"sensor 'laser': robot '{hardware.name}' has a 'laser' mount without "
                                   f"{', '.join(missing)}; give the sensor {EXPLICIT}")
         beams = int(given["beams"])
-        if beams < 1:
-            raise ConfigError(f"sensor 'laser': beams must be at least 1, got {beams}")
+        if beams < 1:  # the mount's number (the config's is checked)
+            raise ConfigError(f"sensor 'laser': robot '{hardware.name}' has a 'laser' mount of {beams} beams; "
+                              "give the sensor beams (at least 1)")
         half = np.deg2rad(float(given["fov_deg"])) / 2
         self.angles = np.linspace(-half, half, beams) if beams > 1 else np.zeros(1)
         self.offsets = np.tile(np.asarray(given["position"], dtype=np.float64).reshape(1, 2), (beams, 1))

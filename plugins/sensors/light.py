@@ -15,7 +15,8 @@ import numpy as np
 
 from framework.errors import ConfigError
 from framework.interfaces import RobotHardware, SensorSpec
-from plugins.sensors.base import MountedSensor, pose_arrays
+from framework.schema import bounded
+from plugins.sensors.base import MountedSensor, check_poses, pose_arrays
 
 EXPLICIT = "positions=[[x, y], ...] (m), angles_deg=[...] and range (m)"
 
@@ -24,9 +25,12 @@ EXPLICIT = "positions=[[x, y], ...] (m), angles_deg=[...] and range (m)"
 class PassiveLightConfig:
     positions: Optional[list[list[float]]] = None  # [K, 2] m in the robot frame; None: the robot's 'light' mount
     angles_deg: Optional[list[float]] = None       # [K] directions; None: the mount's
-    range: Optional[float] = None                  # m, nothing measured beyond; None: the mount's (Khepera: 20 cm)
+    range: Optional[float] = bounded(None, gt=0)   # m, nothing measured beyond; None: the mount's (Khepera: 20 cm)
     sensor_height: float = 0.0
-    noise: float = 0.01
+    noise: float = bounded(0.01, ge=0)
+
+    def __post_init__(self):
+        check_poses(self.positions, self.angles_deg)
 
 
 class PassiveLight(MountedSensor):
@@ -34,12 +38,10 @@ class PassiveLight(MountedSensor):
 
     name = "light"
 
-    def __init__(self, *, positions, angles_deg, range, sensor_height, noise):
-        self.explicit = None if positions is None else pose_arrays(positions, angles_deg, self.name)
-        if range is not None and not range > 0:
-            raise ConfigError(f"sensor 'light': range must be positive, got {range}")
-        self.given_range = None if range is None else float(range)
-        self.height, self.noise = float(sensor_height), float(noise)
+    def __init__(self, config: PassiveLightConfig):
+        self.explicit = None if config.positions is None else pose_arrays(config.positions, config.angles_deg)
+        self.given_range = None if config.range is None else float(config.range)
+        self.height, self.noise = float(config.sensor_height), float(config.noise)
 
     def _mount(self, hardware: RobotHardware) -> None:
         mount = None

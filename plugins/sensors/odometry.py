@@ -19,14 +19,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from framework.interfaces import RobotHardware, SensorSpec
+from framework.schema import bounded
 from plugins.sensors.base import MountedSensor
 
 
 @dataclass
 class OdometryConfig:
-    diameter_mismatch: float = 0.0   # relative; e.g. 0.01 = right wheel 1 % bigger than left
-    random_error: float = 0.0        # sqrt(m): sigma of an increment ds is random_error * sqrt(|ds|)
-    axle_error: float = 0.0          # relative error of the axle length used for dead reckoning
+    diameter_mismatch: float = bounded(0.0, gt=-2, lt=2)  # relative; e.g. 0.01 = right wheel 1 % bigger than left
+    random_error: float = bounded(0.0, ge=0)    # sqrt(m): sigma of an increment ds is random_error * sqrt(|ds|)
+    axle_error: float = bounded(0.0, gt=-1)     # relative error of the axle length used for dead reckoning
 
 
 class Odometry(MountedSensor):
@@ -34,9 +35,10 @@ class Odometry(MountedSensor):
 
     name = "odometry"
 
-    def __init__(self, *, diameter_mismatch, random_error, axle_error):
-        self.scale = np.array([1.0 - diameter_mismatch / 2, 1.0 + diameter_mismatch / 2])
-        self.random_error, self.axle_error = float(random_error), float(axle_error)
+    def __init__(self, config: OdometryConfig):
+        mismatch = config.diameter_mismatch
+        self.scale = np.array([1.0 - mismatch / 2, 1.0 + mismatch / 2])
+        self.random_error, self.axle_error = float(config.random_error), float(config.axle_error)
         self._last = None
         self.estimate = None
 

@@ -14,16 +14,22 @@ import numpy as np
 
 from framework.errors import ConfigError
 from framework.interfaces import Preprocessor
+from framework.schema import bounded
 
 # Table 1.1: 0-50 NOWHERE, 51-300 FEEL, 301-500 VERYFAR, 501-1000 FAR, 1001-2000 NEAR,
 # 2001-3000 VERYNEAR, 3001-4095 CRASHED.
 PERCEPTIONS = ("NOWHERE", "FEEL", "VERYFAR", "FAR", "NEAR", "VERYNEAR", "CRASHED")
 TABLE_1_1_UPPER = (50, 300, 500, 1000, 2000, 3000)
+REDUCTIONS = ("max", "mean")  # pairing's
 
 
 @dataclass
 class PerceptionConfig:
     upper: list[float] = field(default_factory=lambda: list(TABLE_1_1_UPPER))  # upper bounds of all but the last
+
+    def __post_init__(self):
+        if any(b <= a for a, b in zip(self.upper, self.upper[1:])):
+            raise ConfigError(f"upper: the bounds must increase, got {list(self.upper)}")
 
 
 class Perception(Preprocessor):
@@ -31,10 +37,8 @@ class Perception(Preprocessor):
 
     names = PERCEPTIONS
 
-    def __init__(self, *, upper):
-        self.upper = np.asarray(upper, dtype=np.float64)
-        if np.any(np.diff(self.upper) <= 0):
-            raise ConfigError(f"preprocessor 'perception': upper bounds must increase, got {list(upper)}")
+    def __init__(self, config: PerceptionConfig):
+        self.upper = np.asarray(config.upper, dtype=np.float64)
 
     def size(self, n_in: int) -> int:
         return n_in
@@ -48,25 +52,26 @@ class Perception(Preprocessor):
 class PairingConfig:
     # E-puck ps0..ps7 (directions -17, -46, -90, -152, 151, 90, 46, 17 deg): left = ps5+ps6,
     # front = ps7+ps0, right = ps1+ps2; the back sensors ps3, ps4 are not used (thesis 1.4).
-    groups: list[list[int]] = field(default_factory=lambda: [[5, 6], [7, 0], [1, 2]])
+    groups: list[list[int]] = bounded(factory=lambda: [[5, 6], [7, 0], [1, 2]], ge=0)
     reduce: str = "max"   # max or mean
-    sectors: Optional[int] = None  # instead of groups: this many equal runs of consecutive inputs (laser sectors)
+    sectors: Optional[int] = bounded(None, ge=1)  # instead of groups: this many equal runs of consecutive inputs
+                                                  # (laser sectors)
+
+    def __post_init__(self):
+        if self.reduce not in REDUCTIONS:
+            raise ConfigError(f"reduce: one of {', '.join(REDUCTIONS)}, got {self.reduce!r}")
+        if self.sectors is None and (not self.groups or any(not g for g in self.groups)):
+            raise ConfigError(f"groups: non-empty lists of sensor indices, got {list(self.groups)}")
 
 
 class Pairing(Preprocessor):
     """Groups of sensors reduced to one value each (max or mean), in the order of ``groups``; or, with
     ``sectors``, the inputs split into that many equal runs (e.g. a laser scan into sectors)."""
 
-    def __init__(self, *, groups, reduce: str, sectors: int | None):
-        if reduce not in ("max", "mean"):
-            raise ConfigError(f"preprocessor 'pairing': reduce must be max or mean, got '{reduce}'")
-        if sectors is not None and sectors < 1:
-            raise ConfigError(f"preprocessor 'pairing': sectors must be at least 1, got {sectors}")
-        self.sectors = sectors
-        self.groups = [list(g) for g in groups]
-        if sectors is None and (not self.groups or any(not g for g in self.groups)):
-            raise ConfigError("preprocessor 'pairing': groups must be non-empty lists of sensor indices")
-        self.reduce = reduce
+    def __init__(self, config: PairingConfig):
+        self.sectors = config.sectors
+        self.groups = [list(g) for g in config.groups]
+        self.reduce = config.reduce
 
     def size(self, n_in: int) -> int:
         if self.sectors is not None:
@@ -88,14 +93,16 @@ class Pairing(Preprocessor):
 class MotorQuantiseConfig:
     levels: list[float] = field(default_factory=lambda: [-500.0, -100.0, 200.0, 300.0, 500.0])  # thesis 1.4
 
+    def __post_init__(self):
+        if not self.levels:
+            raise ConfigError("levels: at least one level")
+
 
 class MotorQuantise(Preprocessor):
     """Wheel commands (motor units) -> the nearest allowed level (thesis 1.4: -500, -100, 200, 300, 500)."""
 
-    def __init__(self, *, levels):
-        self.levels = np.sort(np.asarray(levels, dtype=np.float64))
-        if len(self.levels) == 0:
-            raise ConfigError("preprocessor 'motor_quantise': needs at least one level")
+    def __init__(self, config: MotorQuantiseConfig):
+        self.levels = np.sort(np.asarray(config.levels, dtype=np.float64))
 
     def size(self, n_in: int) -> int:
         return n_in
@@ -111,17 +118,15 @@ class MotorQuantise(Preprocessor):
 
 @dataclass
 class ProximityConfig:
-    range: float = 1.0   # m; a range of 0 gives 1, ``range`` or more gives 0
+    range: float = bounded(1.0, gt=0)   # m; a range of 0 gives 1, ``range`` or more gives 0
 
 
 class Proximity(Preprocessor):
     """Ranges (m, e.g. laser beams) -> closeness ``max(0, 1 - d / range)`` in [0, 1], so that range
     finders can drive controllers made for proximity sensors."""
 
-    def __init__(self, *, range: float):
-        if not range > 0:
-            raise ConfigError(f"preprocessor 'proximity': range must be positive, got {range}")
-        self.range = float(range)
+    def __init__(self, config: ProximityConfig):
+        self.range = float(config.range)
 
     def size(self, n_in: int) -> int:
         return n_in

@@ -11,7 +11,7 @@ from framework.errors import UserError
 from framework.pipeline import RunContext
 from plugins.robots import default_hardware
 from plugins.runners.dead_reckoning import square_script
-from plugins.sensors.odometry import Odometry
+from plugins.sensors.odometry import Odometry, OdometryConfig
 from tests.core.test_configs import REGISTRY, composed
 
 
@@ -27,7 +27,7 @@ def test_without_errors_the_dead_reckoned_squares_close_exactly():
     """In float64 the script's straight runs and turns on the spot are exact for eq. 2.1, so after every
     square the estimate is back at the start pose, and at every corner where geometry puts it."""
     hardware = default_hardware("epuck")
-    odometry = Odometry(diameter_mismatch=0.0, random_error=0.0, axle_error=0.0)
+    odometry = Odometry(OdometryConfig())
     odometry.mount(hardware)
     odometry.reset(np.random.default_rng(0))
     start = (0.15, 0.35, 0.0)

@@ -1,11 +1,10 @@
 """Sensors and preprocessors: conformance, mounting on any robot, response curves, noise under a
 seed, occlusion."""
 
-import dataclasses
-
 import numpy as np
 import pytest
 
+from framework.build import resolve
 from framework.errors import ComponentError, ConfigError
 from framework.interfaces import RobotHardware
 from framework.testing import check_sensor
@@ -25,9 +24,8 @@ SCHEMAS = {IRProximity: IRProximityConfig, PassiveLight: PassiveLightConfig, Gro
 
 
 def make(cls, **params):
-    """``cls`` built with its schema's defaults and ``params`` (constructors have no defaults of their own)."""
-    schema = SCHEMAS[cls]()
-    return cls(**{**{f.name: getattr(schema, f.name) for f in dataclasses.fields(schema)}, **params})
+    """``cls`` built from its schema holding ``params`` (the schema holds the defaults; constructors take it)."""
+    return cls(SCHEMAS[cls](**params))
 
 
 def hardware(robot: str) -> RobotHardware:
@@ -282,3 +280,44 @@ def test_pairing_sectors_split_a_scan():
     scan = np.zeros((2, 180))
     scan[:, 100] = 0.7
     assert np.allclose(pair(scan), [[0.0, 0.0, 0.7, 0.0]] * 2)
+
+
+@pytest.mark.parametrize("name, node, message", [
+    ("camera", {"plugin": "camera", "miss_probability": 1.5}, "miss_probability: must be <= 1, got 1.5 (sensor 'camera')"),
+    ("camera", {"plugin": "camera", "colours": []}, "colours: name at least one landmark colour (sensor 'camera')"),
+    ("camera", {"plugin": "camera", "width_px": 0}, "width_px: must be >= 1, got 0 (sensor 'camera')"),
+    ("camera", {"plugin": "camera", "position": [0.03]}, "position: [x, y] (m), got [0.03] (sensor 'camera')"),
+    ("ir", {"plugin": "ir_proximity", "rays_per_sensor": 0}, "rays_per_sensor: must be >= 1, got 0 (sensor 'ir_proximity')"),
+    ("ir", {"plugin": "ir_proximity", "channels": [0, -1]}, "channels: must be >= 0, got [0, -1] (sensor 'ir_proximity')"),
+    ("ir", {"plugin": "ir_proximity", "positions": [[0.03, 0.0]]},
+     "angles_deg: positions given without angles_deg (one direction per position) (sensor 'ir_proximity')"),
+    ("ir", {"plugin": "ir_proximity", "positions": [[0.03, 0.0]], "angles_deg": [0.0, 90.0]},
+     "angles_deg: 2 angles for 1 positions (sensor 'ir_proximity')"),
+    ("ir", {"plugin": "ir_proximity", "table": [[0.05, 100.0, 0.0], [0.01, 0.0, 0.0]]},
+     "table: rows of [distance m, value, relative sigma] with increasing distances, got [[0.05, 100.0, 0.0], "
+     "[0.01, 0.0, 0.0]] (sensor 'ir_proximity')"),
+    ("light", {"plugin": "light", "range": 0.0}, "range: must be > 0, got 0.0 (sensor 'light')"),
+    ("ground", {"plugin": "ground", "flip_probability": -0.1}, "flip_probability: must be >= 0, got -0.1 (sensor 'ground')"),
+    ("laser", {"plugin": "laser", "beams": 0}, "beams: must be >= 1, got 0 (sensor 'laser')"),
+    ("odometry", {"plugin": "odometry", "random_error": -0.01}, "random_error: must be >= 0, got -0.01 (sensor 'odometry')"),
+])
+def test_a_sensor_value_out_of_range_is_refused_with_the_config_naming_its_key(registry, name, node, message):
+    """Checked by the sensor's schema with the robot's node (so ``--cfg job`` refuses it), in one line."""
+    with pytest.raises(ConfigError) as error:
+        resolve("robot", {"plugin": "epuck", "sensors": {name: node}}, registry)
+    assert str(error.value) == f"robot.sensors.{name}.{message}"
+
+
+@pytest.mark.parametrize("node, message", [
+    ({"plugin": "perception", "upper": [50, 40]}, "upper: the bounds must increase, got [50.0, 40.0] (preprocessor 'perception')"),
+    ({"plugin": "pairing", "reduce": "sum"}, "reduce: one of max, mean, got 'sum' (preprocessor 'pairing')"),
+    ({"plugin": "pairing", "sectors": 0}, "sectors: must be >= 1, got 0 (preprocessor 'pairing')"),
+    ({"plugin": "pairing", "groups": [[0], []]}, "groups: non-empty lists of sensor indices, got [[0], []] "
+                                                 "(preprocessor 'pairing')"),
+    ({"plugin": "motor_quantise", "levels": []}, "levels: at least one level (preprocessor 'motor_quantise')"),
+    ({"plugin": "proximity", "range": 0.0}, "range: must be > 0, got 0.0 (preprocessor 'proximity')"),
+])
+def test_a_preprocessor_value_out_of_range_is_refused_naming_its_key(registry, node, message):
+    with pytest.raises(ConfigError) as error:
+        resolve("preprocessor", node, registry, where="task.preprocess[0]")
+    assert str(error.value) == f"task.preprocess[0].{message}"
