@@ -21,6 +21,7 @@ import numpy as np
 from framework.errors import ConfigError
 from framework.hookspecs import hookimpl
 from framework.interfaces import Controller
+from framework.schema import bounded
 
 # index:               ps0   ps1   ps2   ps3  ps4  ps5   ps6   ps7
 EPUCK_LEFT = [-0.2, -0.9, -0.5, 0.0, 0.0, 0.5, 0.9, 1.3]
@@ -32,33 +33,40 @@ class BraitenbergConfig:
     weights_left: list[float] = field(default_factory=lambda: list(EPUCK_LEFT))
     weights_right: list[float] = field(default_factory=lambda: list(EPUCK_RIGHT))
     bias: list[float] = field(default_factory=lambda: [0.5, 0.5])
-    input_scale: float = 300.0   # raw value that counts as fully active (E-puck: ~2.5 cm from a wall)
-    channels: Optional[list[int]] = None  # which inputs the weights refer to (None: the first len(weights))
+    input_scale: float = bounded(300.0, gt=0)   # raw value that counts as fully active (E-puck: ~2.5 cm from a wall)
+    channels: Optional[list[int]] = bounded(None, ge=0)  # which inputs the weights refer to (None: the first
+                                                         # len(weights))
+
+    def __post_init__(self):
+        if not self.weights_left:
+            raise ConfigError("weights_left: at least one weight")
+        if len(self.weights_right) != len(self.weights_left):
+            raise ConfigError(f"weights_right: one weight per weights_left entry ({len(self.weights_left)}), got "
+                              f"{len(self.weights_right)}")
+        if len(self.bias) != 2:
+            raise ConfigError(f"bias: (left, right), got {list(self.bias)}")
+        if self.channels is not None and len(self.channels) != len(self.weights_left):
+            raise ConfigError(f"channels: one per weight ({len(self.weights_left)}), got {list(self.channels)}")
 
 
 class Braitenberg(Controller):
     """Braitenberg vehicle: linear sensor-to-wheel weights, outputs in [-1, 1] of the maximum speed."""
 
-    def __init__(self, *, weights_left, weights_right, bias, input_scale: float, channels,
-                 n_inputs: int | None = None, n_outputs: int = 2):
-        # n_inputs, n_outputs: not parameters but the task's sizes, given by the runner (None: max(channels) + 1)
-        wl, wr = np.asarray(weights_left, np.float64), np.asarray(weights_right, np.float64)
-        if wl.shape != wr.shape or wl.ndim != 1 or len(wl) == 0:
-            raise ConfigError("controller 'braitenberg': weights_left and weights_right need the same, non-zero length")
-        if np.asarray(bias).shape != (2,):
-            raise ConfigError(f"controller 'braitenberg': bias is (left, right), got {list(bias)}")
+    def __init__(self, config: BraitenbergConfig, *, n_inputs: int | None = None, n_outputs: int = 2):
+        """``n_inputs``, ``n_outputs``: not parameters but the task's sizes, given by the runner (None:
+        max(channels) + 1)."""
+        wl, wr = np.asarray(config.weights_left, np.float64), np.asarray(config.weights_right, np.float64)
         if n_outputs != 2:
             raise ConfigError(f"controller 'braitenberg' drives two wheels; the task asks for {n_outputs} outputs")
+        channels = config.channels
         self.channels = list(range(len(wl))) if channels is None else [int(c) for c in channels]
-        if len(self.channels) != len(wl):
-            raise ConfigError("controller 'braitenberg': channels and weights differ in length")
         self.n_inputs = int(n_inputs) if n_inputs is not None else max(self.channels) + 1
-        if max(self.channels) >= self.n_inputs or min(self.channels) < 0:
+        if max(self.channels) >= self.n_inputs:
             raise ConfigError(f"controller 'braitenberg': {len(wl)} weights but only {self.n_inputs} inputs; "
                               "set channels or weights to match the sensors")
         self.n_outputs = 2
-        self.input_scale = float(input_scale)
-        self._initial = np.concatenate([wl, wr, np.asarray(bias, np.float64)])
+        self.input_scale = float(config.input_scale)
+        self._initial = np.concatenate([wl, wr, np.asarray(config.bias, np.float64)])
         self.load(self._initial[None, :])
 
     @property

@@ -7,13 +7,13 @@ Any registered sensor can be added by config alone (``+robot.sensors.compass={pl
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 from typing import Any, Optional
 
 from framework.build import component_field
 from framework.hookspecs import hookimpl
 from framework.interfaces import RobotHardware
+from framework.schema import bounded
 from plugins.robots import hardware as hw
 from plugins.robots.robot import DifferentialRobot
 
@@ -43,50 +43,54 @@ def _sensors(*names: tuple[str, str]):
     return component_field("sensor", default_factory=lambda: {name: {"plugin": plugin} for name, plugin in names})
 
 
+# Every robot's body: radius, axle, wheel radius, speed limit, motor unit and mass positive, the
+# motor noise a fraction below 1, the bulb on robots 0, 1, ... (the world checks them against its robots).
+
 @dataclass
 class EPuckConfig:
-    radius: float = hw.EPUCK_RADIUS
-    axle: float = hw.EPUCK_AXLE
-    wheel_radius: float = hw.EPUCK_WHEEL_RADIUS
-    max_wheel_speed: float = hw.EPUCK_MAX_STEPS
-    metres_per_unit: float = hw.EPUCK_METRES_PER_STEP
+    radius: float = bounded(hw.EPUCK_RADIUS, gt=0)
+    axle: float = bounded(hw.EPUCK_AXLE, gt=0)
+    wheel_radius: float = bounded(hw.EPUCK_WHEEL_RADIUS, gt=0)
+    max_wheel_speed: float = bounded(hw.EPUCK_MAX_STEPS, gt=0)
+    metres_per_unit: float = bounded(hw.EPUCK_METRES_PER_STEP, gt=0)
     motor_units: str = "steps/s"
-    mass: float = hw.EPUCK_MASS
-    motor_noise: float = 0.0  # Enki models +-5 % uniform motor noise; set 0.05 for it
+    mass: float = bounded(hw.EPUCK_MASS, gt=0)
+    motor_noise: float = bounded(0.0, ge=0, lt=1)  # Enki models +-5 % uniform motor noise; set 0.05 for it
     # 8 IR (0..4095, ~8 cm), the camera as a landmark detector, wheel encoders; the ground sensors are
     # optional: robot.sensors.ground={plugin:ground}
     sensors: dict[str, Any] = _sensors(("ir", "ir_proximity"), ("camera", "camera"), ("odometry", "odometry"))
-    light_bulb: Optional[list[int]] = None
+    light_bulb: Optional[list[int]] = bounded(None, ge=0)
 
 
 @dataclass
 class KheperaConfig:
-    radius: float = hw.KHEPERA_RADIUS
-    axle: float = hw.KHEPERA_AXLE
-    wheel_radius: float = hw.KHEPERA_WHEEL_RADIUS
-    max_wheel_speed: float = hw.KHEPERA_MAX_UNITS
-    metres_per_unit: float = hw.KHEPERA_METRES_PER_UNIT
+    radius: float = bounded(hw.KHEPERA_RADIUS, gt=0)
+    axle: float = bounded(hw.KHEPERA_AXLE, gt=0)
+    wheel_radius: float = bounded(hw.KHEPERA_WHEEL_RADIUS, gt=0)
+    max_wheel_speed: float = bounded(hw.KHEPERA_MAX_UNITS, gt=0)
+    metres_per_unit: float = bounded(hw.KHEPERA_METRES_PER_UNIT, gt=0)
     motor_units: str = "pulses/10ms"
-    mass: float = hw.KHEPERA_MASS
-    motor_noise: float = 0.0
+    mass: float = bounded(hw.KHEPERA_MASS, gt=0)
+    motor_noise: float = bounded(0.0, ge=0, lt=1)
     # active IR (0..1023, linear to 0 at 5 cm), the same sensors in passive mode (light from bulbs,
     # ~20 cm), the ground sensor (1 inside a floor zone, the home area)
     sensors: dict[str, Any] = _sensors(("ir", "ir_proximity"), ("light", "light"), ("ground", "ground"))
-    light_bulb: Optional[list[int]] = None  # robot indices (in each episode) carrying the bulb (thesis 1.5: [0])
+    light_bulb: Optional[list[int]] = bounded(None, ge=0)  # robot indices (in each episode) carrying the bulb
+                                                           # (thesis 1.5: [0])
 
 
 @dataclass
 class Pioneer2Config:
-    radius: float = hw.PIONEER_RADIUS
-    axle: float = hw.PIONEER_AXLE
-    wheel_radius: float = hw.PIONEER_WHEEL_RADIUS
-    max_wheel_speed: float = hw.PIONEER_MAX_UNITS
-    metres_per_unit: float = hw.PIONEER_METRES_PER_UNIT
+    radius: float = bounded(hw.PIONEER_RADIUS, gt=0)
+    axle: float = bounded(hw.PIONEER_AXLE, gt=0)
+    wheel_radius: float = bounded(hw.PIONEER_WHEEL_RADIUS, gt=0)
+    max_wheel_speed: float = bounded(hw.PIONEER_MAX_UNITS, gt=0)
+    metres_per_unit: float = bounded(hw.PIONEER_METRES_PER_UNIT, gt=0)
     motor_units: str = "mm/s"
-    mass: float = hw.PIONEER_MASS
-    motor_noise: float = 0.0
+    mass: float = bounded(hw.PIONEER_MASS, gt=0)
+    motor_noise: float = bounded(0.0, ge=0, lt=1)
     sensors: dict[str, Any] = _sensors(("laser", "laser"), ("odometry", "odometry"))  # SICK LMS, encoders
-    light_bulb: Optional[list[int]] = None
+    light_bulb: Optional[list[int]] = bounded(None, ge=0)
 
 
 ROBOTS = {"epuck": (EPuck, EPuckConfig), "khepera": (Khepera, KheperaConfig), "pioneer2": (Pioneer2, Pioneer2Config)}
@@ -96,9 +100,7 @@ def default_hardware(model: str) -> RobotHardware:
     """The hardware description of a built-in robot with its schema's default body (tests, benchmarks):
     ``sensor.mount(default_hardware("epuck"))`` puts a sensor built by hand on an E-puck."""
     cls, schema = ROBOTS[model]
-    defaults = schema()
-    params = {f.name: getattr(defaults, f.name) for f in dataclasses.fields(defaults)}
-    return cls(**{**params, "sensors": {}}).hardware
+    return cls(schema(), sensors={}).hardware
 
 
 @hookimpl

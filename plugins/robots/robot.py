@@ -31,19 +31,16 @@ class DifferentialRobot(Robot):
     model = "robot"
     mounts: Mapping[str, Mount] = {}
 
-    def __init__(self, *, radius: float, axle: float, wheel_radius: float, max_wheel_speed: float,
-                 metres_per_unit: float, motor_units: str, mass: float, motor_noise: float,
-                 sensors: Mapping[str, Sensor | None], light_bulb: list[int] | None):
-        if radius <= 0 or axle <= 0 or max_wheel_speed <= 0 or metres_per_unit <= 0:
-            raise UserError(f"robot '{self.model}': radius, axle, max_wheel_speed and metres_per_unit must be positive")
-        if not 0 <= motor_noise < 1:
-            raise ConfigError(f"robot '{self.model}': motor_noise must be in [0, 1), got {motor_noise}")
-        self.body = RobotBody(radius=float(radius), axle=float(axle), wheel_radius=float(wheel_radius),
-                              max_wheel_speed=float(max_wheel_speed), metres_per_unit=float(metres_per_unit),
-                              motor_units=motor_units, mass=float(mass))
+    def __init__(self, config, *, sensors: Mapping[str, Sensor | None]):
+        """``config``: the robot's validated schema (its body's numbers, ``motor_noise``, ``light_bulb``);
+        ``sensors``: the built sensors of its ``sensors`` field."""
+        c = config
+        self.body = RobotBody(radius=float(c.radius), axle=float(c.axle), wheel_radius=float(c.wheel_radius),
+                              max_wheel_speed=float(c.max_wheel_speed), metres_per_unit=float(c.metres_per_unit),
+                              motor_units=c.motor_units, mass=float(c.mass))
         self.hardware = RobotHardware(name=self.model, body=self.body, mounts=self.mounts)
-        self.motor_noise = float(motor_noise)
-        self.mounted_lights = [int(i) for i in (light_bulb or [])]
+        self.motor_noise = float(c.motor_noise)
+        self.mounted_lights = [int(i) for i in (c.light_bulb or [])]
         self.sensors = {}
         for name, sensor in (sensors or {}).items():
             if sensor is not None:

@@ -4,7 +4,7 @@ controller."""
 import numpy as np
 import pytest
 
-from framework.build import build
+from framework.build import build, resolve
 from framework.errors import ComponentError, ConfigError, UserError
 from framework.interfaces import RobotHardware, Sensor, SensorSpec
 from framework.testing import check_controller, check_robot
@@ -104,9 +104,7 @@ class Compass(Sensor):
 def robot_with(sensors, **params):
     from plugins.robots import ROBOTS as MODELS
 
-    schema = MODELS["epuck"][1]()
-    defaults = {k: getattr(schema, k) for k in schema.__dataclass_fields__}
-    return EPuck(**{**defaults, **params, "sensors": sensors})
+    return EPuck(MODELS["epuck"][1](**params), sensors=sensors)
 
 
 def test_robot_takes_built_sensors_and_mounts_each():
@@ -227,6 +225,33 @@ def test_braitenberg_initial_params_are_its_configured_weights(registry):
 def test_braitenberg_rejects_mismatched_inputs(registry):
     with pytest.raises(UserError, match="8 weights but only 3 inputs"):
         build("controller", {"plugin": "braitenberg"}, registry=registry, n_inputs=3)
+
+
+@pytest.mark.parametrize("params, message", [
+    ({"bias": [0.5]}, "bias: (left, right), got [0.5]"),
+    ({"weights_left": []}, "weights_left: at least one weight"),
+    ({"weights_right": [1.0, 2.0]}, "weights_right: one weight per weights_left entry (8), got 2"),
+    ({"channels": [0, 1]}, "channels: one per weight (8), got [0, 1]"),
+    ({"channels": [0, 1, 2, 3, 4, 5, 6, -7]}, "channels: must be >= 0, got [0, 1, 2, 3, 4, 5, 6, -7]"),
+    ({"input_scale": 0.0}, "input_scale: must be > 0, got 0.0"),
+])
+def test_braitenberg_values_are_checked_with_the_config(registry, params, message):
+    with pytest.raises(ConfigError) as error:
+        resolve("controller", {"plugin": "braitenberg", **params}, registry)
+    assert str(error.value) == f"controller.{message} (controller 'braitenberg')"
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+@pytest.mark.parametrize("key, value, message", [
+    ("radius", 0.0, "must be > 0, got 0.0"), ("axle", -0.05, "must be > 0, got -0.05"),
+    ("max_wheel_speed", 0.0, "must be > 0, got 0.0"), ("metres_per_unit", 0.0, "must be > 0, got 0.0"),
+    ("motor_noise", 1.0, "must be < 1, got 1.0"), ("motor_noise", -0.1, "must be >= 0, got -0.1"),
+    ("light_bulb", [-1], "must be >= 0, got [-1]"),
+])
+def test_a_body_value_out_of_range_is_refused_with_the_config_naming_its_key(registry, name, key, value, message):
+    with pytest.raises(ConfigError) as error:
+        resolve("robot", {"plugin": name, key: value}, registry)
+    assert str(error.value) == f"robot.{key}: {message} (robot '{name}')"
 
 
 def test_braitenberg_avoids_walls(registry):
