@@ -32,6 +32,7 @@ import numpy as np
 from numba import njit
 
 from framework.errors import ConfigError
+from framework.schema import bounded
 from framework.world.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid, rasterize
 from plugins.mapping.inverse_models import Beams, beam_model
 
@@ -159,13 +160,13 @@ class LogOddsGrid:
 
 @dataclass
 class OccupancyMapperConfig:
-    resolution: float = 0.05            # m per cell (the Willow map's 5 cm; the E-puck arena: 1 cm)
-    p_hit: float = 0.7                  # P(occupied | the beam ended in the cell) (ours, a common choice)
-    p_miss: float = 0.4                 # P(occupied | the beam crossed the cell)
-    limit: float = 5.0                  # |log-odds| clamp: p stays within [0.007, 0.993]
-    useful_range: Optional[float] = None  # m; None: the sensor's maximum range (module inverse_models)
-    margin: int = 2                     # cells of grid beyond the arena's bounds (a wall on the boundary
-                                        # is measured a hair outside it)
+    resolution: float = bounded(0.05, gt=0)       # m per cell (the Willow map's 5 cm; the E-puck arena: 1 cm)
+    p_hit: float = bounded(0.7, gt=0.5, lt=1)     # P(occupied | the beam ended in the cell) (ours, a common choice)
+    p_miss: float = bounded(0.4, gt=0, lt=0.5)    # P(occupied | the beam crossed the cell)
+    limit: float = bounded(5.0, gt=0)             # |log-odds| clamp: p stays within [0.007, 0.993]
+    useful_range: Optional[float] = bounded(None, gt=0)  # m; None: the sensor's maximum range (module inverse_models)
+    margin: int = bounded(2, ge=0)                # cells of grid beyond the arena's bounds (a wall on the boundary
+                                                  # is measured a hair outside it)
     fused: bool = True                  # the compiled kernel; false: the plain numpy path (same numbers)
 
 
@@ -188,14 +189,11 @@ class Mapper(ABC):
 class OccupancyMapper(Mapper):
     """Log-odds occupancy mapping of one range sensor's readings at known poses (module docstring)."""
 
-    def __init__(self, *, resolution, p_hit, p_miss, limit, useful_range, margin, fused):
-        if not (resolution > 0 and 0.5 < p_hit < 1 and 0 < p_miss < 0.5 and limit > 0 and margin >= 0):
-            raise ConfigError(f"mapper 'occupancy': need resolution > 0, 0.5 < p_hit < 1, 0 < p_miss < 0.5, limit > 0 "
-                              f"and margin >= 0; got {resolution}, {p_hit}, {p_miss}, {limit}, {margin}")
-        if useful_range is not None and not useful_range > 0:
-            raise ConfigError(f"mapper 'occupancy': useful_range must be positive (or null), got {useful_range}")
-        self.resolution, self.p_hit, self.p_miss, self.limit = float(resolution), float(p_hit), float(p_miss), float(limit)
-        self.useful_range, self.margin, self.fused = useful_range, int(margin), bool(fused)
+    def __init__(self, config: OccupancyMapperConfig):
+        c = config
+        self.resolution, self.p_hit, self.p_miss, self.limit = float(c.resolution), float(c.p_hit), float(c.p_miss), \
+            float(c.limit)
+        self.useful_range, self.margin, self.fused = c.useful_range, int(c.margin), bool(c.fused)
         self.grid: LogOddsGrid | None = None
         self.model = None
 

@@ -6,13 +6,15 @@ import numpy as np
 import pytest
 from omegaconf import OmegaConf
 
-from framework.build import build
+from framework.build import build, resolve
 from framework.errors import ConfigError
 from framework.pipeline import RunContext
 from framework.registry import load_registry
 from framework.world.grid import OccupancyGrid, read_map
 from plugins.mapping.inverse_models import Beams, beam_model
-from plugins.mapping.occupancy import LogOddsGrid, OccupancyMapper, agreement, true_grid, with_clearance
+from plugins.mapping.occupancy import (
+    LogOddsGrid, OccupancyMapper, OccupancyMapperConfig, agreement, true_grid, with_clearance,
+)
 from tests.learning.builders import world_node
 
 REGISTRY = load_registry([])
@@ -75,7 +77,7 @@ def test_a_max_range_reading_frees_cells_only_up_to_the_useful_range():
     beams = model.beams(np.array([[[10.0, 10.0, 0.0]]]), reading)
     assert not beams.hit[np.arange(len(beams.hit)) != 90].any() and beams.hit[90]
     assert np.allclose(np.delete(beams.free_to, 90), 5.0) and beams.free_to[90] == pytest.approx(3.04)
-    mapper = OccupancyMapper(**{**MAPPER, "useful_range": 5.0})
+    mapper = OccupancyMapper(OccupancyMapperConfig(**{**MAPPER, "useful_range": 5.0}))
     mapper.start((0.0, 0.0, 20.0, 20.0), laser)
     mapper.update(np.array([[[10.0, 10.0, 0.0]]]), reading)
     seen = np.argwhere(mapper.grid.observed > 0) * 0.1 + 0.05 - 10.0             # cell centres around the robot
@@ -152,8 +154,13 @@ def test_the_truth_of_a_map_arena_is_its_wall_surfaces():
     assert true_grid(arena, 0.05) is None
 
 
-def test_mapper_parameters_are_checked():
-    with pytest.raises(ConfigError, match="p_hit"):
-        OccupancyMapper(**{**MAPPER, "p_hit": 0.4})
-    with pytest.raises(ConfigError, match="useful_range"):
-        OccupancyMapper(**{**MAPPER, "useful_range": 0.0})
+@pytest.mark.parametrize("key, value, message", [
+    ("p_hit", 0.4, "must be > 0.5, got 0.4"), ("p_miss", 0.5, "must be < 0.5, got 0.5"),
+    ("resolution", 0.0, "must be > 0, got 0.0"), ("limit", -1.0, "must be > 0, got -1.0"),
+    ("margin", -1, "must be >= 0, got -1"), ("useful_range", 0.0, "must be > 0, got 0.0"),
+])
+def test_mapper_parameters_are_checked_with_the_config(key, value, message):
+    """Refused by the schema when the config is checked, in one line naming the key."""
+    with pytest.raises(ConfigError) as error:
+        resolve("mapper", {"plugin": "occupancy", key: value}, REGISTRY, where="runner.mapper")
+    assert str(error.value) == f"runner.mapper.{key}: {message} (mapper 'occupancy')"
