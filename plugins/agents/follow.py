@@ -18,6 +18,7 @@ import numpy as np
 
 from framework.errors import ConfigError
 from framework.interfaces import Layer, Planner, ValueFunction
+from framework.schema import bounded
 
 
 def steer(pose: np.ndarray, target: np.ndarray, speed: float, turn_gain: float) -> np.ndarray:
@@ -29,31 +30,40 @@ def steer(pose: np.ndarray, target: np.ndarray, speed: float, turn_gain: float) 
     return np.clip(np.array([forward - turn, forward + turn]), -1.0, 1.0)
 
 
-def check_steering(where: str, reach: float, speed: float, turn_gain: float) -> None:
-    if reach <= 0 or not 0 < speed <= 1 or turn_gain <= 0:
-        raise ConfigError(f"{where}: reach > 0 m, speed in (0, 1] and turn_gain > 0, got {reach}, {speed} and {turn_gain}")
+def waypoint_array(points: Any) -> np.ndarray | None:
+    """``float[N >= 1, 2]`` of a list of ``[x, y]`` points; None if it is not one."""
+    try:
+        array = np.asarray(points if points is not None else np.zeros((0, 2)), dtype=np.float64)
+    except (TypeError, ValueError):
+        return None
+    ok = array.ndim == 2 and array.shape[1] == 2 and len(array) > 0 and np.isfinite(array).all()
+    return array if ok else None
 
 
 @dataclass
 class FollowWaypointsConfig:
     waypoints: Any = None   # [[x, y], ...] m; None: the caller's (e.g. the arena's route)
-    reach: float = 0.02     # m: a waypoint counts as reached this close
-    speed: float = 0.5      # fraction of the maximum wheel speed
-    turn_gain: float = 2.0  # turn command per radian of heading error
+    reach: float = bounded(0.02, gt=0)     # m: a waypoint counts as reached this close
+    speed: float = bounded(0.5, gt=0, le=1)  # fraction of the maximum wheel speed
+    turn_gain: float = bounded(2.0, gt=0)  # turn command per radian of heading error
+
+    def __post_init__(self):
+        if self.waypoints is not None and waypoint_array(self.waypoints) is None:
+            raise ConfigError(f"waypoints: a non-empty list of [x, y] (m), or null for the world's route; "
+                              f"got {self.waypoints!r}")
 
 
 class FollowWaypoints(Layer):
     """Drive through ``waypoints`` in order; defers (None) once the last one is reached."""
 
-    def __init__(self, *, waypoints, reach, speed, turn_gain, route=None):
+    def __init__(self, config: FollowWaypointsConfig, *, route=None):
         # route: the caller's waypoints (a runner passes the arena's), used when the config gives none
-        check_steering("follow_waypoints", reach, speed, turn_gain)
-        points = waypoints if waypoints is not None else route
-        points = np.asarray(points if points is not None else np.zeros((0, 2)), dtype=np.float64)
-        if points.ndim != 2 or points.shape[1] != 2 or len(points) == 0:
+        c = self.config = config
+        points = waypoint_array(c.waypoints if c.waypoints is not None else route)
+        if points is None:
             raise ConfigError("follow_waypoints: waypoints must be a non-empty list of [x, y] (m); the world's "
                               "arena has no route either")
-        self.waypoints, self.reach, self.speed, self.turn_gain = points, float(reach), float(speed), float(turn_gain)
+        self.waypoints, self.reach, self.speed, self.turn_gain = points, float(c.reach), float(c.speed), float(c.turn_gain)
         self.next = 0
 
     @property
@@ -74,10 +84,10 @@ class FollowWaypoints(Layer):
 
 @dataclass
 class FollowPlanConfig:
-    reach: float = 0.05     # m: the goal counts as reached this close
-    speed: float = 0.5
-    turn_gain: float = 2.0
-    lookahead: int = 3      # steer at the waypoint this many descent steps ahead (smoother than the next cell)
+    reach: float = bounded(0.05, gt=0)     # m: the goal counts as reached this close
+    speed: float = bounded(0.5, gt=0, le=1)
+    turn_gain: float = bounded(2.0, gt=0)
+    lookahead: int = bounded(3, ge=1)      # steer at the waypoint this many descent steps ahead (smoother than the next cell)
 
 
 class FollowPlan(Layer):
@@ -88,11 +98,10 @@ class FollowPlan(Layer):
     goal, or where the goal is unreachable from the pose.
     """
 
-    def __init__(self, *, reach, speed, turn_gain, lookahead, planner: Planner | None = None, grid: Any = None):
-        check_steering("follow_plan", reach, speed, turn_gain)
-        if lookahead < 1:
-            raise ConfigError(f"follow_plan: lookahead is at least 1 step, got {lookahead}")
-        self.reach, self.speed, self.turn_gain, self.lookahead = float(reach), float(speed), float(turn_gain), int(lookahead)
+    def __init__(self, config: FollowPlanConfig, *, planner: Planner | None = None, grid: Any = None):
+        c = self.config = config
+        self.reach, self.speed, self.turn_gain, self.lookahead = float(c.reach), float(c.speed), float(c.turn_gain), \
+            int(c.lookahead)
         self.planner, self.grid = planner, grid
         self.values: ValueFunction | None = None
         self.goals = np.zeros((0, 2))

@@ -11,7 +11,7 @@ closeness the ``proximity`` preprocessor makes of laser ranges).
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Optional
 
 import numpy as np
@@ -27,7 +27,8 @@ from plugins.tasks.loop import checked
 class AvoidObstaclesConfig:
     sensor: str = "ir"            # the robot sensor it watches and its controller sees
     threshold: float = 300.0      # takes over at this input (E-puck IR: ~2.5 cm from a wall, Appendix 1)
-    controller: Any = field(default_factory=lambda: {"plugin": "braitenberg"})  # any controller node
+    controller: Any = component_field("controller", built=False,  # any controller node (built for the sensor)
+                                      default_factory=lambda: {"plugin": "braitenberg"})
     params: Optional[str] = None  # .npy/.json of the controller's parameters (None: its initial_params)
     normalise: bool = False       # divide the reading by the sensor's maximum first
     preprocess: list[Any] = component_field("preprocessor", default_factory=list)
@@ -36,10 +37,12 @@ class AvoidObstaclesConfig:
 class AvoidObstacles(Layer):
     """Obstacle avoidance by a controller on one proximity sensor, while an input is at ``threshold`` or more."""
 
-    def __init__(self, *, sensor, threshold, controller, params, normalise, preprocess: list[Preprocessor],
-                 robot: Robot, build: Callable[..., Any], config_path: str = "layer"):
+    def __init__(self, config: AvoidObstaclesConfig, *, preprocess: list[Preprocessor], robot: Robot,
+                 build: Callable[..., Any], config_path: str = "layer"):
         # robot, build, config_path: the robot it drives, the run's build function (ctx.build) and its node's path
-        where = config_path
+        where, c = config_path, config
+        self.config = config
+        sensor, threshold, controller, params, normalise = c.sensor, c.threshold, c.controller, c.params, c.normalise
         if sensor not in robot.sensors:
             raise ConfigError(f"{where}.sensor: the robot has no sensor '{sensor}'; it has {list(robot.sensors)}")
         self.sensor, self.threshold, self.where = sensor, float(threshold), where

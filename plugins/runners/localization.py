@@ -69,7 +69,7 @@ class LocalizationConfig:
     # with the uniform belief, the thesis protocol) or "known" (reset at the true start pose: tracking)
     starts: dict[str, list[str]] = field(default_factory=lambda: {
         "mcl_no_landmarks": ["unknown", "known"], "mcl_landmarks": ["unknown", "known"], "ekf": ["known"]})
-    follow: dict[str, Any] = field(default_factory=lambda: {"plugin": "follow_waypoints"})
+    follow: dict[str, Any] = component_field("layer", built=False, default_factory=lambda: {"plugin": "follow_waypoints"})
     route: Optional[list[list[float]]] = None  # [[x, y], ...] m; None: the arena's route
     passes: int = bounded(1, ge=1)  # drives along the route, alternating direction (2: there and back)
     look_around: int = bounded(0, ge=0)  # steps turning on the spot at the start (the camera sweeps the arena)

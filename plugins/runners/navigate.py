@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from framework.build import component_field
 from framework.errors import ConfigError
 from framework.hookspecs import hookimpl
 from framework.interfaces import Runner
@@ -38,14 +39,19 @@ class NavigateConfig:
     known_start: bool = False         # true: the localizer starts at the true pose (tracking, not global)
     localized_std: float = bounded(0.25, gt=0)  # m: the belief counts as localized below this position std
     sensors: list[str] = field(default_factory=lambda: ["laser"])  # readings handed to localizer.update
-    layers: list[Any] = field(default_factory=lambda: [dict(LASER_AVOIDANCE), {"plugin": "follow_plan"}, {"plugin": "halt"}])
-    localize_layers: list[Any] = field(default_factory=lambda: [{**LASER_AVOIDANCE, "threshold": 0.0}])
+    layers: list[Any] = component_field("layer", built=False, default_factory=lambda: [
+        dict(LASER_AVOIDANCE), {"plugin": "follow_plan"}, {"plugin": "halt"}])
+    localize_layers: list[Any] = component_field("layer", built=False,
+                                                 default_factory=lambda: [{**LASER_AVOIDANCE, "threshold": 0.0}])
     back_off_distance: float = bounded(0.1, gt=0)  # m ahead of the bumper: the laser sees this close -> reverse (BackOff)
     back_off_steps: int = bounded(8, ge=0)  # steps of reversing (0: no back-off)
     figure: bool = True
 
     def __post_init__(self):
         goal_points(self.goals)
+        for name in ("layers", "localize_layers"):
+            if not getattr(self, name):
+                raise ConfigError(f"{name}: an agent needs at least one layer, e.g. [{{plugin: follow_plan}}, {{plugin: halt}}]")
 
 
 def goal_points(goals) -> np.ndarray | None:

@@ -6,9 +6,9 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from framework.build import build
+from framework.build import build, resolve
 from framework.errors import ConfigError
-from plugins.agents.follow import FollowWaypoints, steer
+from plugins.agents.follow import FollowWaypoints, FollowWaypointsConfig, steer
 from plugins.agents.stack import Halt, build_agent
 from plugins.tasks.loop import SensorimotorLoop
 from tests.learning.builders import REGISTRY, world_node
@@ -81,4 +81,21 @@ def test_bad_layer_configs_are_clear_errors():
     with pytest.raises(ConfigError, match="at least one layer"):
         build_agent(ctx_like(), [], "runner.agent")
     with pytest.raises(ConfigError, match="waypoints must be"):
-        FollowWaypoints(waypoints=None, reach=0.02, speed=0.5, turn_gain=2.0)
+        FollowWaypoints(FollowWaypointsConfig())  # no waypoints and no route from the runner
+
+
+@pytest.mark.parametrize("node, message", [
+    ({"plugin": "follow_waypoints", "speed": 1.5}, "layer.speed: must be <= 1, got 1.5 (layer 'follow_waypoints')"),
+    ({"plugin": "follow_waypoints", "waypoints": [[0, 0], [1]]},
+     "layer.waypoints: a non-empty list of [x, y] (m), or null for the world's route; got [[0, 0], [1]] "
+     "(layer 'follow_waypoints')"),
+    ({"plugin": "follow_plan", "reach": 0}, "layer.reach: must be > 0, got 0.0 (layer 'follow_plan')"),
+    ({"plugin": "follow_plan", "lookahead": 0}, "layer.lookahead: must be >= 1, got 0 (layer 'follow_plan')"),
+    ({"plugin": "avoid_obstacles", "controller": {"plugin": "braitenberg", "colour": 1}},
+     "layer.controller (controller 'braitenberg'): unknown parameter 'colour'"),
+])
+def test_a_layer_value_out_of_range_is_refused_with_the_config_naming_the_key(node, message):
+    """Checked with the config (``resolve``: what ``--cfg job`` does), before any robot exists."""
+    with pytest.raises(ConfigError) as raised:
+        resolve("layer", node, REGISTRY)
+    assert str(raised.value).startswith(message) and "\n" not in str(raised.value)
