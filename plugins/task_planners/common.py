@@ -80,10 +80,15 @@ def solve_seed(rng: np.random.Generator) -> int:
     return int(rng.integers(0, 2**31 - 1))
 
 
+#: The integer solvers' resolution (the longest arc in units) lies in ``[1, MAX_RESOLUTION)``: at 0 every arc
+#: would cost 0 and any route would be "proven" optimal; above it integer costs overflow.
+MAX_RESOLUTION = 1e12
+
+
 def check_resolution(resolution: float) -> float:
-    """``ConfigError`` unless the integer solvers' resolution (the longest arc in units) is at least 1:
-    at 0 every arc would cost 0 and any route would be "proven" optimal."""
-    if isinstance(resolution, bool) or not isinstance(resolution, (int, float)) or not 1 <= resolution < 1e12:
+    """``ConfigError`` unless the integer solvers' resolution is in ``[1, MAX_RESOLUTION)`` (a schema that
+    declares ``bounded(ge=1, lt=MAX_RESOLUTION)`` needs no call)."""
+    if isinstance(resolution, bool) or not isinstance(resolution, (int, float)) or not 1 <= resolution < MAX_RESOLUTION:
         raise ConfigError(f"resolution must be a number of integer units in [1, 1e12), got {resolution!r}")
     return float(resolution)
 

@@ -29,11 +29,12 @@ from framework import interrupts
 from framework.errors import ComponentError
 from framework.imports import lazy_module
 from framework.routing import RoutingInstance
+from framework.schema import bounded
 from plugins.task_planners.anytime import AnytimeRecorder, integer_distances
 from plugins.task_planners.common import (
     END,
+    MAX_RESOLUTION,
     AnytimePlanner,
-    check_resolution,
     route_arcs,
     solve_seed,
 )
@@ -51,25 +52,20 @@ LOAD_SECONDS_PER_CONSTRAINT = 1.5e-5
 TABLE_LOAD_SECONDS_PER_ROW = 1.5e-5
 #: Seconds an interrupted search is given to stop before the interrupt is raised anyway.
 STOP_GRACE_S = 2.0
+#: Most CP-SAT search workers a config may ask for.
+MAX_WORKERS = 256
 
 
 @dataclass
 class CpSatConfig:
-    num_workers: int = 1          # CP-SAT search workers; 1 is deterministic up to the time limit
-    resolution: float = 100000.0  # the longest arc in integer units (framework.routing.integer_distances)
+    num_workers: int = bounded(1, ge=1, le=MAX_WORKERS)  # CP-SAT search workers; 1 is deterministic up to the time limit
+    resolution: float = bounded(100000.0, ge=1, lt=MAX_RESOLUTION)  # the longest arc in integer units
+                                  # (framework.routing.integer_distances)
     log: bool = False             # CP-SAT's search log on stdout
 
 
 class ModelTimeout(Exception):
     """The model could not be built before its deadline (the caller keeps its incumbent and says so)."""
-
-
-def check_num_workers(num_workers: int) -> int:
-    from framework.errors import ConfigError
-
-    if isinstance(num_workers, bool) or not isinstance(num_workers, int) or not 1 <= num_workers <= 256:
-        raise ConfigError(f"num_workers must be an integer in 1..256, got {num_workers!r}")
-    return num_workers
 
 
 def run_solver(solver: cp_model.CpSolver, model: cp_model.CpModel,
@@ -242,8 +238,10 @@ class CpSatPlanner(AnytimePlanner):
     family, backend, exact = "cp", "cp-sat", True
 
     def __init__(self, num_workers: int, resolution: float, log: bool, rng: np.random.Generator):
-        self.num_workers, self.log = check_num_workers(num_workers), bool(log)
-        self.resolution = check_resolution(resolution)
+        # num_workers and resolution are checked by CpSatConfig with the config; a planner built in code
+        # (hybrid's circuit model) passes values checked by its own schema
+        self.num_workers, self.log = int(num_workers), bool(log)
+        self.resolution = float(resolution)
         self.seed = solve_seed(rng)  # CP-SAT's random_seed in every solve
         _ = cp_model.CpSolver  # load OR-Tools now: a solve's time limit must not pay for the import
 

@@ -15,8 +15,9 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from framework.errors import ConfigError, UserError
+from framework.errors import UserError
 from framework.routing import RoutingInstance
+from framework.schema import bounded
 from plugins.task_planners.anytime import AnytimeRecorder
 from plugins.task_planners.common import AnytimePlanner
 from plugins.task_planners.local_search import reload_tables
@@ -69,6 +70,8 @@ SLICE_TRANSITIONS = 2_000_000
 #: Seconds to allocate and fill one state (8 bytes; page faults included), which nothing can interrupt:
 #: measured 1.2e-8 (2e7 states 0.27 s, 1e8 states 1.2 s).
 ALLOC_SECONDS_PER_STATE = 1.2e-8
+#: The largest ``max_states`` a config may set (a bound on the table, 8 bytes a state; not allocated up front).
+MAX_STATES = 1e10
 
 
 def dp_route(instance: RoutingInstance, max_states: float, bound: float = np.inf,
@@ -129,7 +132,7 @@ def dp_route(instance: RoutingInstance, max_states: float, bound: float = np.inf
 
 @dataclass
 class DpConfig:
-    max_states: float = 2e7  # 2^K * K * cap; 2e7 states are 160 MB
+    max_states: float = bounded(2e7, ge=0, le=MAX_STATES)  # 2^K * K * cap; 2e7 states are 160 MB
 
 
 class DpPlanner(AnytimePlanner):
@@ -137,10 +140,9 @@ class DpPlanner(AnytimePlanner):
 
     label, family, backend, exact = "dp", "dp", "numba", True
 
-    def __init__(self, max_states: float):
-        if isinstance(max_states, bool) or not isinstance(max_states, (int, float)) or not 0 <= max_states <= 1e10:
-            raise ConfigError(f"dp: max_states must be a number of states in [0, 1e10], got {max_states!r}")
-        self.max_states = max_states
+    def __init__(self, config: DpConfig):
+        self.config = config
+        self.max_states = config.max_states
 
     def improve(self, instance: RoutingInstance, recorder: AnytimeRecorder, time_limit: float) -> bool:
         try:

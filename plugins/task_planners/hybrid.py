@@ -17,12 +17,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from framework.errors import ConfigError
 from framework.routing import RoutingInstance
+from framework.schema import bounded
 from plugins.task_planners.anytime import AnytimeRecorder
-from plugins.task_planners.common import AnytimePlanner, check_resolution
+from plugins.task_planners.common import MAX_RESOLUTION, AnytimePlanner
+from plugins.task_planners.cpsat_base import MAX_WORKERS
 from plugins.task_planners.cpsat_circuit import CircuitPlanner
-from plugins.task_planners.dp import ALLOC_SECONDS_PER_STATE, DpTimeout, dp_route
+from plugins.task_planners.dp import ALLOC_SECONDS_PER_STATE, MAX_STATES, DpTimeout, dp_route
 from plugins.task_planners.local_search import iterated_local_search
 
 #: Seconds per DP transition (state x next waste), measured with the numba kernel; used only to choose.
@@ -33,12 +34,12 @@ BOUNDED_DP_SECONDS_PER_TRANSITION = 1.5e-9
 
 @dataclass
 class HybridConfig:
-    max_states: float = 2e7      # the DP's memory bound (2e7 float64 states = 160 MB)
-    proof_max_states: float = 2e8  # the bounded DP's memory bound (2e8 states = 1.6 GB); 0: never
-    ls_share: float = 0.2        # share of the limit for the local search before CP-SAT
-    ls_only_above: int = 30      # more wastes than this: local search only
-    num_workers: int = 1         # CP-SAT workers of the circuit model
-    resolution: float = 100000.0
+    max_states: float = bounded(2e7, ge=0, le=MAX_STATES)  # the DP's memory bound (2e7 float64 states = 160 MB)
+    proof_max_states: float = bounded(2e8, ge=0, le=MAX_STATES)  # the bounded DP's (2e8 states = 1.6 GB); 0: never
+    ls_share: float = bounded(0.2, ge=0, le=1)  # share of the limit for the local search before CP-SAT
+    ls_only_above: int = bounded(30, ge=0)  # more wastes than this: local search only
+    num_workers: int = bounded(1, ge=1, le=MAX_WORKERS)  # CP-SAT workers of the circuit model
+    resolution: float = bounded(100000.0, ge=1, lt=MAX_RESOLUTION)
 
 
 class HybridPlanner(AnytimePlanner):
@@ -46,19 +47,13 @@ class HybridPlanner(AnytimePlanner):
 
     label, family, exact = "hybrid", "hybrid", True
 
-    def __init__(self, max_states: float, proof_max_states: float, ls_share: float, ls_only_above: int,
-                 num_workers: int, resolution: float, rng: np.random.Generator):
-        if isinstance(ls_share, bool) or not isinstance(ls_share, (int, float)) or not 0 <= ls_share <= 1:
-            raise ConfigError(f"hybrid: ls_share is a share of the time limit, 0..1, got {ls_share}")
-        for name, value in (("max_states", max_states), ("proof_max_states", proof_max_states)):
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value <= 1e10:
-                raise ConfigError(f"hybrid: {name} must be a number of states in [0, 1e10], got {value!r}")
-        self.max_states, self.ls_share, self.ls_only_above = max_states, ls_share, ls_only_above
-        self.proof_max_states = proof_max_states
+    def __init__(self, config: HybridConfig, *, rng: np.random.Generator):
+        c = self.config = config
+        self.max_states, self.ls_share, self.ls_only_above = c.max_states, c.ls_share, c.ls_only_above
+        self.proof_max_states = c.proof_max_states
         local, circuit = rng.spawn(2)
         self.seed = int(local.integers(0, 2**31 - 1))  # the local search's kicks, the same in every solve
-        self.circuit = CircuitPlanner(num_workers=num_workers, resolution=check_resolution(resolution), log=False,
-                                      rng=circuit)
+        self.circuit = CircuitPlanner(num_workers=c.num_workers, resolution=float(c.resolution), log=False, rng=circuit)
 
     def describe(self) -> dict:
         return {**super().describe(), "parts": ["dp", "local_search", self.circuit.label]}

@@ -26,8 +26,9 @@ import numpy as np
 from framework.build import component_field
 from framework.errors import ConfigError
 from framework.routing import RoutingInstance, route_cost
+from framework.schema import bounded
 from plugins.task_planners.anytime import AnytimeRecorder
-from plugins.task_planners.common import AnytimePlanner, solve_seed
+from plugins.task_planners.common import MAX_TIME_LIMIT, AnytimePlanner, solve_seed
 from plugins.task_planners.cpsat_base import CpSatPlanner, ModelTimeout, Neighbourhood
 
 
@@ -36,12 +37,12 @@ class LnsConfig:
     # The CP model repairing (cpsat_flow, cpsat_automaton or cpsat_circuit, with its parameters): a
     # nested component, built by framework.build at task_planner.inner with its own seeded generator.
     inner: Any = component_field("task_planner", default_factory=lambda: {"plugin": "cpsat_flow"})
-    path_length: int = 5     # arcs removed per move (5 in the thesis)
-    slice_s: float = 1.0     # seconds per repair (1 s in the thesis), model building included
-    temperature: float = 0.01  # initial temperature as a fraction of the first route's cost
-    cooling: float = 0.95
+    path_length: int = bounded(5, ge=1)  # arcs removed per move (5 in the thesis)
+    slice_s: float = bounded(1.0, gt=0, le=MAX_TIME_LIMIT)  # seconds per repair (1 s in the thesis), model building included
+    temperature: float = bounded(0.01, ge=0, lt=math.inf)  # initial temperature as a fraction of the first route's cost
+    cooling: float = bounded(0.95, gt=0, le=1)
     diversify: bool = True   # a repair must differ from the removed path, so annealing can accept worse
-    max_moves: int = 0       # stop after this many repairs (0: at the time limit only); with slices long
+    max_moves: int = bounded(0, ge=0)  # stop after this many repairs (0: at the time limit only); with slices long
                              # enough to prove each repair, a run is then the same on any machine
 
 
@@ -50,20 +51,16 @@ class LnsPlanner(AnytimePlanner):
 
     family, exact = "lns", False
 
-    def __init__(self, inner: Any, path_length: int, slice_s: float, temperature: float, cooling: float,
-                 diversify: bool, max_moves: int, rng: np.random.Generator):
+    def __init__(self, config: LnsConfig, *, inner: Any, rng: np.random.Generator):
+        # inner: the nested model built by framework.build; what it is is known once it is built
         if not isinstance(inner, CpSatPlanner):
             raise ConfigError(f"task_planner.inner: the LNS repairs with a CP-SAT model (cpsat_flow, "
                               f"cpsat_automaton, cpsat_circuit), not {type(inner).__name__}")
-        if path_length < 1 or not 0 < slice_s <= 1e6 or not 0 < cooling <= 1 or not 0 <= temperature < math.inf:
-            raise ConfigError("lns: need path_length >= 1, 0 < slice_s <= 1e6, 0 < cooling <= 1, temperature >= 0")
-        if isinstance(max_moves, bool) or not isinstance(max_moves, int) or max_moves < 0:
-            raise ConfigError(f"lns: max_moves must be a number of repairs >= 0 (0: no limit), got {max_moves!r}")
-        self.max_moves = max_moves
-        self.inner = inner
-        self.path_length, self.slice_s = path_length, slice_s
-        self.temperature, self.cooling = temperature, cooling
-        self.diversify = diversify
+        c = self.config = config
+        self.max_moves, self.inner = c.max_moves, inner
+        self.path_length, self.slice_s = c.path_length, c.slice_s
+        self.temperature, self.cooling = c.temperature, c.cooling
+        self.diversify = c.diversify
         self.seed = solve_seed(rng)  # the cuts and the annealing draws, the same in every solve
         self.moves = 0  # repairs done by the last solve (for reports)
         self.cuts: list[int] = []  # where each move of the last solve cut the route

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 from omegaconf import OmegaConf
 
-from framework.build import build
+from framework.build import build, resolve
 from framework.errors import ConfigError
 from framework.interfaces import TaskPlanner
 from framework.registry import default_registry
@@ -126,7 +126,44 @@ def test_defaults_live_in_the_schema_only(component):
     params = inspect.signature(component.cls).parameters
     with_defaults = [n for n, p in params.items() if n in fields and p.default is not inspect.Parameter.empty]
     assert not with_defaults, f"{component.cls.__name__} repeats schema defaults for {with_defaults}"
-    assert fields <= set(params), f"schema fields the constructor does not take: {fields - set(params)}"
+    if next(iter(params), None) != "config":  # a constructor taking ``config`` gets the validated schema instance
+        assert fields <= set(params), f"schema fields the constructor does not take: {fields - set(params)}"
+
+
+@pytest.mark.parametrize("kind, node, message", [
+    ("task_planner", {"plugin": "dp", "max_states": -1}, "task_planner.max_states: must be >= 0, got -1.0 (task_planner 'dp')"),
+    ("task_planner", {"plugin": "hybrid", "ls_share": 1.5}, "task_planner.ls_share: must be <= 1, got 1.5 (task_planner 'hybrid')"),
+    ("task_planner", {"plugin": "hybrid", "proof_max_states": 1e11},
+     "task_planner.proof_max_states: must be <= 10000000000.0, got 100000000000.0 (task_planner 'hybrid')"),
+    ("task_planner", {"plugin": "cpsat_flow", "num_workers": 0},
+     "task_planner.num_workers: must be >= 1, got 0 (task_planner 'cpsat_flow')"),
+    ("task_planner", {"plugin": "cpsat_circuit", "resolution": 0.5},
+     "task_planner.resolution: must be >= 1, got 0.5 (task_planner 'cpsat_circuit')"),
+    ("task_planner", {"plugin": "lns", "cooling": 0}, "task_planner.cooling: must be > 0, got 0.0 (task_planner 'lns')"),
+    ("task_planner", {"plugin": "lns", "max_moves": -1}, "task_planner.max_moves: must be >= 0, got -1 (task_planner 'lns')"),
+    ("task_planner", {"plugin": "lns", "inner": {"plugin": "cpsat_automaton", "num_workers": 300}},
+     "task_planner.inner.num_workers: must be <= 256, got 300 (task_planner 'cpsat_automaton')"),
+    ("runner", {"plugin": "route"}, "runner.instance: none given; give an instance file, e.g. "
+                                    "`embodied experiment=route instance=conf/instances/w7_c3.json` (runner 'route')"),
+    ("runner", {"plugin": "route", "instance": "x.json", "time_limit": 2e6},
+     "runner.time_limit: must be <= 1000000.0, got 2000000.0 (runner 'route')"),
+    ("runner", {"plugin": "routing_scaling", "instances": 0}, "runner.instances: must be >= 1, got 0 (runner 'routing_scaling')"),
+    ("runner", {"plugin": "routing_lns", "cap": 0}, "runner.cap: must be >= 1, got 0 (runner 'routing_lns')"),
+    ("runner", {"plugin": "routing_large", "n_wastes": 2001}, "runner.n_wastes: must be <= 2000, got 2001 (runner 'routing_large')"),
+])
+def test_an_out_of_range_value_is_refused_with_the_config_in_one_line_naming_the_key(kind, node, message):
+    """``resolve`` is what ``--cfg job`` runs: nothing is built, no folder exists."""
+    with pytest.raises(ConfigError) as raised:
+        resolve(kind, node, where=kind)
+    assert str(raised.value) == message
+
+
+def test_cfg_job_refuses_an_out_of_range_planner_value_in_one_line(tmp_path):
+    result = run_cli("--cfg", "job", "experiment=routing_lns", "task_planner=lns", "task_planner.slice_s=0",
+                     f"hydra.run.dir={tmp_path / 'run'}")
+    assert result.returncode == 2 and result.stderr.strip() == (
+        "error: task_planner.slice_s: must be > 0, got 0.0 (task_planner 'lns')"), result
+    assert not (tmp_path / "run").exists()
 
 
 GROUP_FILES = sorted((ROOT / "conf" / "task_planner").glob("*.yaml")) + sorted(

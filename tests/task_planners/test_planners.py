@@ -12,7 +12,7 @@ from framework.routing import check_route, route_cost
 from framework.testing import check_task_planner
 from plugins.task_planners import minizinc_models
 from plugins.task_planners.common import greedy_route
-from plugins.task_planners.dp import DpPlanner, dp_route
+from plugins.task_planners.dp import DpConfig, DpPlanner, dp_route
 from plugins.task_planners.instances import generate_instance, instance_from_dict, instance_to_dict
 from tests.task_planners.conftest import MEDIUM, SMALL, geodesic_instance, make, needs_minizinc
 
@@ -205,7 +205,7 @@ def test_lns_needs_a_cp_sat_model():
 
 def test_dp_refuses_instances_too_large_for_memory():
     with pytest.raises(UserError, match="states"):
-        DpPlanner(max_states=1e5).solve(generate_instance(14, 3, 3, seed=0), 5)
+        DpPlanner(DpConfig(max_states=1e5)).solve(generate_instance(14, 3, 3, seed=0), 5)
 
 
 def test_hybrid_local_search_then_bounded_dp_proof_matches_the_dp():
