@@ -23,7 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from framework.errors import ConfigError, UserError
+from framework.errors import UserError
+from framework.schema import bounded
 from plugins.infomax import belief as bm
 from plugins.infomax.policies import Actor, HeadPolicy, prefer_small_turns
 from plugins.infomax.room import SocialRoom
@@ -40,9 +41,9 @@ class DPInfeasible(UserError):
 
 @dataclass
 class DPConfig:
-    horizon: int = 3             # steps looked ahead by the exact Bellman recursion
-    discount: float = 0.9        # weight of the entropy reduction one step later
-    max_beliefs: float = 2.0e6   # refuse a room whose one decision expands more belief states
+    horizon: int = bounded(3, ge=1)              # steps looked ahead by the exact Bellman recursion
+    discount: float = bounded(0.9, ge=0, le=1)   # weight of the entropy reduction one step later
+    max_beliefs: float = bounded(2.0e6, ge=1)    # refuse a room whose one decision expands more belief states
 
 
 def observations(room: SocialRoom) -> int:
@@ -114,11 +115,9 @@ class DPActor(Actor):
 class DynamicProgramming(HeadPolicy):
     """Exact finite-horizon DP on the belief MDP (receding horizon); refuses rooms beyond ``max_beliefs``."""
 
-    def __init__(self, *, horizon: int, discount: float, max_beliefs: float):
-        if horizon < 1 or not 0 <= discount <= 1 or max_beliefs < 1:
-            raise ConfigError(f"dp: need horizon >= 1, 0 <= discount <= 1 and max_beliefs >= 1, got {horizon}, "
-                              f"{discount} and {max_beliefs}")
-        self.horizon, self.discount, self.max_beliefs = horizon, discount, max_beliefs
+    def __init__(self, config: DPConfig):
+        self.config = config
+        self.horizon, self.discount, self.max_beliefs = config.horizon, config.discount, config.max_beliefs
 
     def check(self, room: SocialRoom) -> None:
         """``DPInfeasible`` naming the count when one decision would expand more than ``max_beliefs`` states."""

@@ -30,6 +30,7 @@ import numpy as np
 
 from framework.errors import ConfigError
 from framework.imports import lazy_module
+from framework.schema import bounded
 from plugins.infomax import belief as bm
 from plugins.infomax.episode import advance
 from plugins.infomax.policies import Actor, HeadPolicy
@@ -40,12 +41,22 @@ torch = lazy_module("torch")  # ~2 s to import: only when a policy is trained or
 
 @dataclass
 class NACConfig:
-    iterations: int = 80      # policy updates
-    rooms: int = 128          # rooms simulated side by side per iteration
-    steps: int = 80           # steps per rollout
-    discount: float = 0.9     # of the entropy reductions (an effective horizon of 10 steps)
-    step_kl: float = 0.02     # KL divergence between successive policies
-    ridge: float = 1e-4       # the critic's ridge regularisation (relative to the features' scale)
+    iterations: int = bounded(80, ge=0)     # policy updates
+    rooms: int = bounded(128, ge=1)         # rooms simulated side by side per iteration
+    steps: int = bounded(80, ge=1)          # steps per rollout
+    discount: float = bounded(0.9, ge=0, lt=1)  # of the entropy reductions (an effective horizon of 10 steps)
+    step_kl: float = bounded(0.02, gt=0)    # KL divergence between successive policies
+    ridge: float = bounded(1e-4, ge=0)      # the critic's ridge regularisation (relative to the features' scale)
+
+    def __post_init__(self):
+        if self.steps <= tail(self.discount):
+            raise ConfigError(f"steps: {self.steps} must exceed {tail(self.discount)}, the steps whose return a "
+                              f"discount of {self.discount} leaves incomplete (raise steps or lower discount)")
+
+
+def tail(discount: float) -> int:
+    """Steps at a rollout's end whose discounted return is incomplete by more than 5 %."""
+    return math.ceil(math.log(0.05) / math.log(discount)) if 0 < discount < 1 else 0
 
 
 def features(room: SocialRoom, belief: np.ndarray, head: np.ndarray) -> np.ndarray:
@@ -76,17 +87,11 @@ class SoftmaxActor(Actor):
 class NaturalActorCritic(HeadPolicy):
     """Natural actor-critic policy gradient (Peters & Schaal 2008), a linear-softmax actor on the belief map."""
 
-    def __init__(self, *, iterations: int, rooms: int, steps: int, discount: float, step_kl: float, ridge: float,
-                 rng: np.random.Generator):
-        self.tail = math.ceil(math.log(0.05) / math.log(discount)) if 0 < discount < 1 else 0
-        if iterations < 0 or rooms < 1 or not 0 <= discount < 1 or step_kl <= 0 or ridge < 0:
-            raise ConfigError(f"nac: need iterations >= 0, rooms >= 1, 0 <= discount < 1, step_kl > 0 and ridge >= 0, "
-                              f"got {iterations}, {rooms}, {discount}, {step_kl} and {ridge}")
-        if steps <= self.tail:
-            raise ConfigError(f"nac.steps={steps} must exceed {self.tail}, the steps whose return a discount of "
-                              f"{discount} leaves incomplete (raise steps or lower discount)")
-        self.iterations, self.rooms, self.steps = iterations, rooms, steps
-        self.discount, self.step_kl, self.ridge = discount, step_kl, ridge
+    def __init__(self, config: NACConfig, *, rng: np.random.Generator):
+        c = self.config = config
+        self.tail = tail(c.discount)
+        self.iterations, self.rooms, self.steps = c.iterations, c.rooms, c.steps
+        self.discount, self.step_kl, self.ridge = c.discount, c.step_kl, c.ridge
         self.rng = rng
 
     def fit(self, room):

@@ -27,6 +27,7 @@ from framework.build import component_field
 from framework.errors import ConfigError
 from framework.hookspecs import hookimpl
 from framework.interfaces import Runner
+from framework.schema import bounded
 from plugins.infomax.dp import DPConfig, DPInfeasible, DynamicProgramming, scaling_table
 from plugins.infomax.episode import Episode, behaviours, rollout
 from plugins.infomax.nac import NACConfig
@@ -49,36 +50,39 @@ class InfomaxConfig:
     policies: dict[str, Any] = component_field("head_policy", default_factory=lambda: {
         "random": _node("random"), "greedy": _node("greedy"), "dp": _node("dp", DPConfig),
         "learned": _node("nac", NACConfig)})
-    rooms: int = 64                  # evaluation rooms per policy
-    steps: int = 240                 # evaluation steps (2 minutes at 0.5 s a step)
-    tiny_rooms: int = 32
-    tiny_steps: int = 100
+    rooms: int = bounded(64, ge=1)   # evaluation rooms per policy
+    steps: int = bounded(240, ge=1)  # evaluation steps (2 minutes at 0.5 s a step)
+    tiny_rooms: int = bounded(32, ge=1)
+    tiny_steps: int = bounded(100, ge=1)
     # Room sizes of the DP table, [locations, fov, expressions] (the tiny room's other settings).
     dp_sizes: list[list[int]] = field(default_factory=lambda: [[3, 1, 1], [4, 1, 1], [4, 2, 1], [5, 2, 2],
                                                                 [6, 3, 2], [8, 3, 2]])
-    gif_frames: int = 40             # 0: no GIF
+    gif_frames: int = bounded(40, ge=0)  # 0: no GIF
+
+    def __post_init__(self):
+        if all(node is None for node in self.policies.values()):
+            raise ConfigError("policies: empty; name at least one, e.g. {learned: {plugin: nac}}")
+        for i, size in enumerate(self.dp_sizes):  # refused now, not after the whole comparison ran
+            if len(size) != 3:
+                raise ConfigError(f"dp_sizes[{i}]: each entry is [locations, fov, expressions], got {size}")
+            if isinstance(self.tiny_room, dict) and self.tiny_room.get("plugin") == "social_room":
+                names = {f.name for f in dataclasses.fields(SocialRoomConfig)}  # others: the room's own check
+                settings = {k: v for k, v in self.tiny_room.items() if k in names}
+                try:
+                    SocialRoomConfig(**{**settings, **dict(zip(("locations", "fov", "expressions"), size))})
+                except ConfigError as error:
+                    raise ConfigError(f"dp_sizes[{i}]={list(size)}: {error}") from None
 
 
 class InfomaxRunner(Runner):
     """Fit random, greedy, DP and natural actor-critic head policies; compare their belief entropy and behaviours."""
 
-    def __init__(self, *, room: SocialRoom, tiny_room: SocialRoom, policies: dict[str, HeadPolicy], rooms: int,
-                 steps: int, tiny_rooms: int, tiny_steps: int, dp_sizes: list[list[int]], gif_frames: int):
-        if not policies:
-            raise ConfigError("runner.policies is empty: name at least one, e.g. {learned: {plugin: nac}}")
-        if min(rooms, steps, tiny_rooms, tiny_steps) < 1 or gif_frames < 0:
-            raise ConfigError(f"runner: rooms, steps, tiny_rooms and tiny_steps must be >= 1 and gif_frames >= 0, "
-                              f"got {rooms}, {steps}, {tiny_rooms}, {tiny_steps} and {gif_frames}")
-        if any(len(size) != 3 for size in dp_sizes):
-            raise ConfigError(f"runner.dp_sizes: each entry is [locations, fov, expressions], got {dp_sizes}")
+    def __init__(self, config: InfomaxConfig, *, room: SocialRoom, tiny_room: SocialRoom,
+                 policies: dict[str, HeadPolicy]):
+        c = self.config = config
         self.room, self.tiny_room, self.policies = room, tiny_room, policies
-        self.rooms, self.steps, self.tiny_rooms, self.tiny_steps = rooms, steps, tiny_rooms, tiny_steps
-        self.dp_sizes, self.gif_frames = [list(size) for size in dp_sizes], gif_frames
-        for i, size in enumerate(self.dp_sizes):  # refused now, not after the whole comparison ran
-            try:
-                self._sized(*size)
-            except (ConfigError, TypeError, ValueError) as error:
-                raise ConfigError(f"runner.dp_sizes[{i}]={size}: {error}") from None
+        self.rooms, self.steps, self.tiny_rooms, self.tiny_steps = c.rooms, c.steps, c.tiny_rooms, c.tiny_steps
+        self.dp_sizes, self.gif_frames = [list(size) for size in c.dp_sizes], c.gif_frames
 
     def compare(self, ctx, room: SocialRoom, n_rooms: int, steps: int, label: str):
         """Fit and run every policy in ``room`` (the same seeded rooms for each); ``(episodes, actors,

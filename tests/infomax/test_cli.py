@@ -3,7 +3,7 @@ infomax_head outputs, the sweep its behaviour table (one CLI call: starting one 
 
 import pytest
 
-from framework.build import build
+from framework.build import build, resolve
 from framework.config import registry_for
 from framework.errors import ConfigError
 from tests.conftest import read_json, run_cli
@@ -40,3 +40,35 @@ def test_a_bad_room_setting_in_the_runner_node_is_one_config_error():
     node = {"plugin": "infomax", "room": {"plugin": "social_room", "miss_rate": 2.0}}
     with pytest.raises(ConfigError, match=r"^runner.room.miss_rate: must be <= 1, got 2.0"):
         build("runner", node, registry=registry_for(None), seed=0)
+
+
+@pytest.mark.parametrize("node, message", [
+    ({"plugin": "infomax", "tiny_steps": 0}, "runner.tiny_steps: must be >= 1, got 0 (runner 'infomax')"),
+    ({"plugin": "infomax", "gif_frames": -1}, "runner.gif_frames: must be >= 0, got -1 (runner 'infomax')"),
+    ({"plugin": "infomax", "policies": {"dp": None}},
+     "runner.policies: empty; name at least one, e.g. {learned: {plugin: nac}} (runner 'infomax')"),
+    ({"plugin": "infomax", "dp_sizes": [[3, 1]]},
+     "runner.dp_sizes[0]: each entry is [locations, fov, expressions], got [3, 1] (runner 'infomax')"),
+    ({"plugin": "infomax", "dp_sizes": [[3, 1, 1], [3, 4, 1]]},
+     "runner.dp_sizes[1]=[3, 4, 1]: fov: at most locations (3), got 4 (runner 'infomax')"),
+    ({"plugin": "infomax", "policies": {"dp": {"plugin": "dp", "discount": 1.5}}},
+     "runner.policies.dp.discount: must be <= 1, got 1.5 (head_policy 'dp')"),
+    ({"plugin": "infomax", "policies": {"learned": {"plugin": "nac", "discount": 1.0}}},
+     "runner.policies.learned.discount: must be < 1, got 1.0 (head_policy 'nac')"),
+    ({"plugin": "infomax", "policies": {"learned": {"plugin": "nac", "steps": 10}}},
+     "runner.policies.learned.steps: 10 must exceed 29, the steps whose return a discount of 0.9 leaves incomplete "
+     "(raise steps or lower discount) (head_policy 'nac')"),
+])
+def test_an_out_of_range_runner_or_policy_value_is_refused_with_the_config(node, message):
+    """``resolve`` is what ``--cfg job`` runs: nothing is fitted, no folder exists."""
+    with pytest.raises(ConfigError) as raised:
+        resolve("runner", node, registry_for(None), "runner")
+    assert str(raised.value) == message
+
+
+def test_cfg_job_refuses_an_out_of_range_policy_value_in_one_line(tmp_path):
+    result = run_cli("--cfg", "job", "experiment=infomax_head", "runner.policies.learned.step_kl=0",
+                     f"hydra.run.dir={tmp_path / 'run'}")
+    assert result.returncode == 2 and result.stderr.strip() == (
+        "error: runner.policies.learned.step_kl: must be > 0, got 0.0 (head_policy 'nac')"), result
+    assert not (tmp_path / "run").exists()

@@ -8,9 +8,9 @@ import pytest
 import torch
 
 from plugins.infomax import belief as bm
-from plugins.infomax.dp import DPInfeasible, DynamicProgramming, belief_states, q_values
+from plugins.infomax.dp import DPConfig, DPInfeasible, DynamicProgramming, belief_states, q_values
 from plugins.infomax.episode import behaviours, rollout
-from plugins.infomax.nac import NaturalActorCritic, features
+from plugins.infomax.nac import NACConfig, NaturalActorCritic, features
 from plugins.infomax.policies import GreedyPolicy, RandomPolicy
 from plugins.infomax.room import SocialRoom, SocialRoomConfig
 
@@ -37,8 +37,8 @@ def test_a_one_step_dp_without_microphones_is_the_greedy_policy():
     sharp = np.where(target != head[:, None], 1 - room.turn_blur, 1.0)
     drift = (bm.entropy(belief) - bm.entropy(predicted))[:, None]
     assert np.allclose(q, drift + sharp * np.take_along_axis(gain, target, axis=1))
-    assert np.array_equal(DynamicProgramming(horizon=1, discount=0.9, max_beliefs=1e6).fit(room).act(belief, head),
-                          GreedyPolicy().fit(room).act(belief, head))
+    one_step = DynamicProgramming(DPConfig(horizon=1, discount=0.9, max_beliefs=1e6))
+    assert np.array_equal(one_step.fit(room).act(belief, head), GreedyPolicy().fit(room).act(belief, head))
 
 
 def test_an_undiscounted_future_adds_nothing_to_a_one_step_dp():
@@ -50,7 +50,7 @@ def test_an_undiscounted_future_adds_nothing_to_a_one_step_dp():
 
 
 def test_dp_refuses_a_room_beyond_its_limit_with_the_count():
-    dp = DynamicProgramming(horizon=3, discount=0.9, max_beliefs=2e6)
+    dp = DynamicProgramming(DPConfig(horizon=3, discount=0.9, max_beliefs=2e6))
     tiny, full = make_room(**TINY), make_room()
     assert belief_states(tiny, 3) == sum((3 * 6) ** h for h in (1, 2, 3))  # 3 turns x (2 reports + blur) x 2 sounds
     dp.fit(tiny)
@@ -72,7 +72,7 @@ def test_features_see_the_map_from_the_head():
 def test_the_natural_step_moves_the_policy_by_the_configured_kl():
     """KL(old || new) on the sampled features after one natural step is step_kl to second order."""
     room = make_room()
-    nac = NaturalActorCritic(iterations=0, rooms=16, steps=40, discount=0.9, step_kl=0.01, ridge=1e-4,
+    nac = NaturalActorCritic(NACConfig(iterations=0, rooms=16, steps=40, discount=0.9, step_kl=0.01, ridge=1e-4),
                              rng=np.random.default_rng(0))
     rng = np.random.default_rng(1)
     belief, _ = visited_beliefs(room, n=16)
@@ -96,9 +96,9 @@ def test_the_natural_step_moves_the_policy_by_the_configured_kl():
 def tiny_comparison():
     """Random, DP and learned in the tiny room, the learned policy on a reduced budget."""
     room = make_room(**TINY)
-    learned = NaturalActorCritic(iterations=20, rooms=32, steps=30, discount=0.8, step_kl=0.05, ridge=1e-4,
+    learned = NaturalActorCritic(NACConfig(iterations=20, rooms=32, steps=30, discount=0.8, step_kl=0.05, ridge=1e-4),
                                  rng=np.random.default_rng(2)).fit(room)
-    dp = DynamicProgramming(horizon=2, discount=0.9, max_beliefs=1e6).fit(room)
+    dp = DynamicProgramming(DPConfig(horizon=2, discount=0.9, max_beliefs=1e6)).fit(room)
     random = RandomPolicy(rng=np.random.default_rng(1)).fit(room)
     episodes = {name: rollout(room, actor, 24, 60, np.random.default_rng(5))
                 for name, actor in (("random", random), ("dp", dp), ("learned", learned))}
@@ -125,7 +125,7 @@ def test_the_learned_policy_beats_random_and_greedy_in_the_room():
     0.36 and 0.25 bits); the margins asserted, 0.2 and 0.1 bits, are over 4 standard errors of the
     difference of 48 rooms' means (about 0.02 bits each)."""
     room = make_room()
-    learned = NaturalActorCritic(iterations=15, rooms=32, steps=30, discount=0.8, step_kl=0.05, ridge=1e-4,
+    learned = NaturalActorCritic(NACConfig(iterations=15, rooms=32, steps=30, discount=0.8, step_kl=0.05, ridge=1e-4),
                                  rng=np.random.default_rng(2)).fit(room)
     assert len(learned.history) == 15 and learned.history[-1] < learned.history[0]
     episodes = {name: rollout(room, actor, 48, 120, np.random.default_rng(7)) for name, actor in
