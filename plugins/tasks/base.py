@@ -38,23 +38,29 @@ import numpy as np
 
 from framework.build import component_field
 from framework.errors import ComponentError, ConfigError
-from framework.interfaces import Controller, Task
+from framework.interfaces import Controller, EpisodicTask, Preprocessor
+from framework.schema import bounded
 from plugins.tasks.loop import SensorimotorLoop, Step
 from plugins.tasks.zones import ZoneVisits  # noqa: F401 (the tasks import it from here)
 
 
 @dataclass
 class EpisodeTaskConfig:
-    """The fields every episode task has; each task's schema subclasses it with its own defaults."""
+    """The fields every episode task has; each task's schema subclasses it with its own defaults (a field
+    given a new default is declared again, with its range: ``trials: int = bounded(5, ge=1)``)."""
 
-    trials: int = 1
-    steps: int = 500
+    trials: int = bounded(1, ge=1)
+    steps: int = bounded(500, ge=1)
     inputs: list[str] = field(default_factory=lambda: ["ir"])   # robot sensors the controller sees
     proximity: str = "ir"                 # the sensor whose most active channel is the avoidance term i
     normalise: bool = False               # each input sensor divided by its maximum, into [0, 1]
     preprocess: list[Any] = component_field("preprocessor", default_factory=list)   # on the observations
     postprocess: list[Any] = component_field("preprocessor", default_factory=list)  # on the wheel commands
     fused: bool = True                    # the compiled loop for built-in parts (same numbers; False: generic)
+
+    def __post_init__(self):
+        if not self.inputs:
+            raise ConfigError("inputs: the controller sees no sensor; name at least one of the robot's sensors")
 
 
 def step_score(left: np.ndarray, right: np.ndarray, proximity: np.ndarray) -> np.ndarray:
@@ -70,7 +76,7 @@ def step_score(left: np.ndarray, right: np.ndarray, proximity: np.ndarray) -> np
     return v * (1.0 - np.sqrt(dv)) * (1.0 - np.asarray(proximity, np.float64))
 
 
-class EpisodeTask(Task):
+class EpisodeTask(EpisodicTask):
     """Trials of batched episodes with a per-step reward; see the module docstring."""
 
     name = "episode_task"      # the registry name, for messages
@@ -78,22 +84,22 @@ class EpisodeTask(Task):
     stop_on_crash = False      # thesis 1.5: an episode ends at its first collision
     extra_inputs = 0           # controller inputs beyond the sensors (``extra``)
 
-    def __init__(self, *, trials, steps, inputs, proximity, normalise, preprocess, postprocess, fused,
+    def __init__(self, config: EpisodeTaskConfig, *, preprocess: list[Preprocessor], postprocess: list[Preprocessor],
                  robot=None, make_world: Callable[..., Any] | None = None):
-        if int(trials) < 1 or int(steps) < 1:
-            raise ConfigError(f"task '{self.name}': trials and steps must be >= 1, got {trials} and {steps}")
+        """``config``: the task's validated schema; ``preprocess``, ``postprocess``: the built stages of its
+        fields; ``robot``, ``make_world``: the run's (module docstring)."""
         if robot is None or make_world is None:
             raise ConfigError(f"task '{self.name}': needs robot= and make_world= (the evolve runner passes them)")
-        self.trials, self.steps = int(trials), int(steps)
+        self.trials, self.steps = int(config.trials), int(config.steps)
         self.robot, self.make_world = robot, make_world
         loop_class = SensorimotorLoop
-        if fused:
+        if config.fused:
             from plugins.tasks.fused import FusedLoop
 
             loop_class = FusedLoop
-        self.loop = loop_class(robot, inputs, preprocess, postprocess, proximity, self.extra_inputs, normalise,
-                               where="task")
-        self.fused = bool(fused)
+        self.loop = loop_class(robot, config.inputs, preprocess, postprocess, config.proximity, self.extra_inputs,
+                               config.normalise, where="task")
+        self.fused = bool(config.fused)
         self.n_inputs = self.loop.n_inputs
         self._worlds: dict[tuple, Any] = {}
 

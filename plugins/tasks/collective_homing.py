@@ -40,22 +40,34 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from framework.errors import ConfigError
+from framework.schema import bounded
 from plugins.tasks.base import EpisodeTask, EpisodeTaskConfig, ZoneVisits, step_score
+
+
+MEASURES = ("surfaces", "centres")
 
 
 @dataclass
 class CollectiveHomingConfig(EpisodeTaskConfig):
-    trials: int = 10                 # "simulation was launched 10 times"
-    steps: int = 500                 # "500 simulation steps"
+    trials: int = bounded(10, ge=1)  # "simulation was launched 10 times"
+    steps: int = bounded(500, ge=1)  # "500 simulation steps"
     inputs: list[str] = field(default_factory=lambda: ["ir", "light", "ground"])   # 8 + 8 + 1 = 17
     normalise: bool = True           # every input into [0, 1]
-    robots: int = 3                  # "the group consisted of three Khepera robots"
-    leader: int = 0                  # the robot carrying the bulb (robot.light_bulb=[0])
-    follow_distance: float = 0.2     # m: D = 1 beyond 200 mm
+    robots: int = bounded(3, ge=1)   # "the group consisted of three Khepera robots"
+    leader: int = bounded(0, ge=0)   # the robot carrying the bulb (robot.light_bulb=[0]), below robots
+    follow_distance: float = bounded(0.2, gt=0)  # m: D = 1 beyond 200 mm
     leader_bit: bool = False         # an 18th input, 1 for the leader (not in the thesis)
     zone: str = "home"               # the arena zone the leader should reach
-    group_start: float | None = None  # m: followers start within this of the leader (None: all uniform)
+    group_start: float | None = bounded(None, gt=0)  # m: followers start within this of the leader (None: all
+                                                     # uniform)
     measure: str = "surfaces"        # dist between the bodies ("surfaces") or their centres ("centres")
+
+    def __post_init__(self):
+        super().__post_init__()
+        if self.leader >= self.robots:
+            raise ConfigError(f"leader: a robot index below robots ({self.robots}), got {self.leader}")
+        if self.measure not in MEASURES:
+            raise ConfigError(f"measure: one of {', '.join(MEASURES)}, got {self.measure!r}")
 
 
 class CollectiveHoming(EpisodeTask):
@@ -64,22 +76,13 @@ class CollectiveHoming(EpisodeTask):
     name = "collective_homing"
     stop_on_crash = True
 
-    def __init__(self, *, robots, leader, follow_distance, leader_bit, zone, group_start, measure, **common):
-        if int(robots) < 1 or not 0 <= int(leader) < int(robots):
-            raise ConfigError(f"task 'collective_homing': needs robots >= 1 and leader in 0..robots-1, got "
-                              f"{robots} and {leader}")
-        if not follow_distance > 0:
-            raise ConfigError(f"task 'collective_homing': follow_distance must be > 0 m, got {follow_distance}")
-        self.n_robots, self.leader = int(robots), int(leader)
-        self.follow_distance, self.zone = float(follow_distance), str(zone)
-        if group_start is not None and not group_start > 0:
-            raise ConfigError(f"task 'collective_homing': group_start must be > 0 m or null, got {group_start}")
-        self.group_start = None if group_start is None else float(group_start)
-        if measure not in ("surfaces", "centres"):
-            raise ConfigError(f"task 'collective_homing': measure must be 'surfaces' or 'centres', got {measure!r}")
-        self.measure = measure
-        self.extra_inputs = 1 if leader_bit else 0
-        super().__init__(**common)
+    def __init__(self, config: CollectiveHomingConfig, **deps):
+        self.n_robots, self.leader = int(config.robots), int(config.leader)
+        self.follow_distance, self.zone = float(config.follow_distance), str(config.zone)
+        self.group_start = None if config.group_start is None else float(config.group_start)
+        self.measure = config.measure
+        self.extra_inputs = 1 if config.leader_bit else 0
+        super().__init__(config, **deps)
         self.followers = [r for r in range(self.n_robots) if r != self.leader]
 
     @property

@@ -19,13 +19,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from framework.schema import bounded
 from plugins.tasks.base import EpisodeTask, EpisodeTaskConfig, ZoneVisits, step_score
 
 
 @dataclass
 class ExplorationConfig(EpisodeTaskConfig):
-    trials: int = 4            # "finding a random zone from four starting positions"
-    steps: int = 500           # not in the thesis: 16 s of 32 ms steps, time to cross the 60 x 30 cm maze twice
+    trials: int = bounded(4, ge=1)   # "finding a random zone from four starting positions"
+    steps: int = bounded(500, ge=1)  # not in the thesis: 16 s of 32 ms steps, time to cross the 60 x 30 cm maze
+                                     # twice
     normalise: bool = True     # raw IR / 1023 into [0, 1]: no perception table, no motor quantisation
 
 

@@ -15,19 +15,20 @@ and dependencies: ``plugins.tasks.base``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from framework.build import component_field
+from framework.schema import bounded
 from plugins.tasks.base import EpisodeTask, EpisodeTaskConfig, ZoneVisits, step_score
 
 
 @dataclass
 class ObstacleAvoidanceConfig(EpisodeTaskConfig):
-    trials: int = 2                      # N_T = 2: the two start poses at opposite ends of the maze
-    steps: int = 800                     # N_S = 800 steps (of the world's dt, 32 ms)
+    trials: int = bounded(2, ge=1)       # N_T = 2: the two start poses at opposite ends of the maze
+    steps: int = bounded(800, ge=1)      # N_S = 800 steps (of the world's dt, 32 ms)
     preprocess: list[Any] = component_field(   # Table 1.1 perceptions, then pairs (left, front, right): 3 inputs
         "preprocessor", default_factory=lambda: [{"plugin": "perception"}, {"plugin": "pairing"}])
     postprocess: list[Any] = component_field(  # wheel commands rounded to the 5 valid values

@@ -18,17 +18,19 @@ from dataclasses import dataclass
 import numpy as np
 
 from framework.errors import ConfigError
+from framework.schema import bounded
 from plugins.tasks.base import EpisodeTask, EpisodeTaskConfig
 
 
 @dataclass
 class WallCylinderConfig(EpisodeTaskConfig):
-    trials: int = 5                # "five trials ... differed by the robot's starting location"
-    steps: int = 500               # "500 simulation steps"
+    trials: int = bounded(5, ge=1)    # "five trials ... differed by the robot's starting location"
+    steps: int = bounded(500, ge=1)   # "500 simulation steps"
     normalise: bool = True         # IR / 1023 into [0, 1]
     cylinder_reward: float = 1.0   # per step near the cylinder
     wall_reward: float = 0.5       # per step near a wall
-    wall_distance: float = 0.04    # m between body and wall that counts as near (the Khepera's IR see ~5 cm)
+    wall_distance: float = bounded(0.04, ge=0)  # m between body and wall that counts as near (the Khepera's
+                                                # IR see ~5 cm)
     zone: str = "cylinder_zone"    # the arena zone that counts as near the cylinder
 
 
@@ -37,12 +39,10 @@ class WallCylinder(EpisodeTask):
 
     name = "wall_cylinder"
 
-    def __init__(self, *, cylinder_reward, wall_reward, wall_distance, zone, **common):
-        super().__init__(**common)
-        if not wall_distance >= 0:
-            raise ConfigError(f"task 'wall_cylinder': wall_distance must be >= 0 m, got {wall_distance}")
-        self.cylinder_reward, self.wall_reward = float(cylinder_reward), float(wall_reward)
-        self.wall_distance, self.zone = float(wall_distance), str(zone)
+    def __init__(self, config: WallCylinderConfig, **deps):
+        super().__init__(config, **deps)
+        self.cylinder_reward, self.wall_reward = float(config.cylinder_reward), float(config.wall_reward)
+        self.wall_distance, self.zone = float(config.wall_distance), str(config.zone)
 
     def _zone_index(self, world) -> int:
         if self.zone not in world.zone_names:

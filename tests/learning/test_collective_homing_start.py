@@ -41,5 +41,6 @@ def test_without_group_start_few_trials_begin_with_both_followers_within_the_lig
 
 @pytest.mark.parametrize("bad", [0.0, -0.1])
 def test_group_start_must_be_positive(bad):
-    with pytest.raises(ConfigError, match="group_start"):
+    with pytest.raises(ConfigError) as error:
         homing(group_start=bad)
+    assert str(error.value) == f"task.group_start: must be > 0, got {bad} (task 'collective_homing')"

@@ -39,6 +39,32 @@ def test_every_task_passes_the_conformance_check(name):
     check_task(task, make)
 
 
+@pytest.mark.parametrize("node, message", [
+    ({"plugin": "obstacle_avoidance", "trials": 0}, "trials: must be >= 1, got 0 (task 'obstacle_avoidance')"),
+    ({"plugin": "exploration", "steps": 0}, "steps: must be >= 1, got 0 (task 'exploration')"),
+    ({"plugin": "exploration", "inputs": []},
+     "inputs: the controller sees no sensor; name at least one of the robot's sensors (task 'exploration')"),
+    ({"plugin": "wall_cylinder", "wall_distance": -0.01}, "wall_distance: must be >= 0, got -0.01 (task 'wall_cylinder')"),
+    ({"plugin": "collective_homing", "leader": 3}, "leader: a robot index below robots (3), got 3 (task 'collective_homing')"),
+    ({"plugin": "collective_homing", "robots": 0}, "robots: must be >= 1, got 0 (task 'collective_homing')"),
+    ({"plugin": "collective_homing", "follow_distance": 0.0},
+     "follow_distance: must be > 0, got 0.0 (task 'collective_homing')"),
+    ({"plugin": "collective_homing", "measure": "edges"},
+     "measure: one of surfaces, centres, got 'edges' (task 'collective_homing')"),
+    ({"plugin": "obstacle_avoidance", "preprocess": [{"plugin": "perception"}, {"plugin": "pairing", "reduce": "sum"}]},
+     "preprocess[1].reduce: one of max, mean, got 'sum' (preprocessor 'pairing')"),
+])
+def test_a_task_value_out_of_range_is_refused_with_the_config_naming_its_key(node, message):
+    """Checked by the task's schema (``--cfg job`` refuses it), in one line naming the key."""
+    from framework.build import resolve
+    from framework.errors import ConfigError
+    from tests.learning.builders import REGISTRY
+
+    with pytest.raises(ConfigError) as error:
+        resolve("task", node, REGISTRY)
+    assert str(error.value) == f"task.{message}"
+
+
 def standing_still(task, make, poses):
     """The fitness of a controller that never moves (all parameters 0: every command 0) from ``poses[R, 3]``."""
     controller = make()
