@@ -27,7 +27,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from framework.world.arena import load_arena  # noqa: E402
 from framework.world.grid import read_map  # noqa: E402
-from plugins.planners.value_iteration import ValueIterationPlanner, step_graph  # noqa: E402
+from plugins.planners.value_iteration import ValueIterationConfig, ValueIterationPlanner, step_graph  # noqa: E402
 from plugins.worlds import MAPS_DIR  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -35,8 +35,8 @@ NAIVE_CAP_S = 3.0   # the numpy sweeps stop after this long (whole sweeps) where
 
 
 def planner(resolution: float, clearance: float, fused: bool = True) -> ValueIterationPlanner:
-    return ValueIterationPlanner(occupancy_weight=1.0, occupied_threshold=0.5, unknown_blocked=True,
-                                 clearance=clearance, resolution=resolution, fused=fused)
+    return ValueIterationPlanner(ValueIterationConfig(occupancy_weight=1.0, occupied_threshold=0.5, unknown_blocked=True,
+                                                      clearance=clearance, resolution=resolution, fused=fused))
 
 
 def best_ms(run, repeats: int) -> float:

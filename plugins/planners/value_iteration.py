@@ -38,6 +38,7 @@ import numpy as np
 
 from framework.errors import UserError
 from framework.interfaces import Planner, ValueFunction
+from framework.schema import bounded
 from framework.world.grid import OccupancyGrid
 from plugins.planners.grid import GridGeometry, planning_grid
 from plugins.planners.kernels import NEIGHBOURS, gauss_seidel_sweeps
@@ -45,11 +46,11 @@ from plugins.planners.kernels import NEIGHBOURS, gauss_seidel_sweeps
 
 @dataclass
 class ValueIterationConfig:
-    occupancy_weight: float = 1.0     # cost per metre is 1 + this * P(occupied) of the cell entered
-    occupied_threshold: float = 0.5   # P(occupied) at or above which a cell is impassable (map value >= 50)
+    occupancy_weight: float = bounded(1.0, ge=0, lt=math.inf)  # cost per metre is 1 + this * P(occupied) of the cell entered
+    occupied_threshold: float = bounded(0.5, gt=0, le=1)  # P(occupied) at or above which a cell is impassable (map value >= 50)
     unknown_blocked: bool = True      # unknown cells are impassable (else passable with P(occupied) 0.5)
-    clearance: float = 0.0            # m: cells this close to an impassable one are impassable too
-    resolution: float = 0.01          # m per cell where the source has no grid (an arena is rasterised)
+    clearance: float = bounded(0.0, ge=0, lt=math.inf)  # m: cells this close to an impassable one are impassable too
+    resolution: float = bounded(0.01, gt=0, lt=math.inf)  # m per cell where the source has no grid (an arena is rasterised)
     fused: bool = True                # numba Gauss-Seidel sweeps; false: plain numpy synchronous sweeps
 
 
@@ -207,18 +208,11 @@ def path_length(points: np.ndarray) -> float:
 class ValueIterationPlanner(Planner):
     """Value iteration on an occupancy grid to the nearest of several goals (module docstring)."""
 
-    def __init__(self, *, occupancy_weight: float, occupied_threshold: float, unknown_blocked: bool, clearance: float,
-                 resolution: float, fused: bool):
-        for name, value in (("occupancy_weight", occupancy_weight), ("clearance", clearance)):
-            if not (math.isfinite(value) and value >= 0):
-                raise UserError(f"planner.{name} must be a finite number >= 0, got {value!r}")
-        if not (math.isfinite(resolution) and resolution > 0):
-            raise UserError(f"planner.resolution must be a positive number of metres, got {resolution!r}")
-        if not 0.0 < occupied_threshold <= 1.0:
-            raise UserError(f"planner.occupied_threshold must be a probability in (0, 1], got {occupied_threshold!r}")
-        self.occupancy_weight, self.occupied_threshold = float(occupancy_weight), float(occupied_threshold)
-        self.unknown_blocked, self.clearance = bool(unknown_blocked), float(clearance)
-        self.resolution, self.fused = float(resolution), bool(fused)
+    def __init__(self, config: ValueIterationConfig):
+        c = self.config = config
+        self.occupancy_weight, self.occupied_threshold = float(c.occupancy_weight), float(c.occupied_threshold)
+        self.unknown_blocked, self.clearance = bool(c.unknown_blocked), float(c.clearance)
+        self.resolution, self.fused = float(c.resolution), bool(c.fused)
 
     def prepare(self, grid: Any) -> PreparedGrid:
         """The planning grid of an ``OccupancyGrid``, an ``Arena`` or a world (its arena), padded for the sweeps."""

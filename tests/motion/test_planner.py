@@ -7,12 +7,14 @@ import numpy as np
 import pytest
 from scipy.sparse import csgraph
 
-from framework.errors import UserError
+from framework.build import resolve
+from framework.errors import ConfigError, UserError
 from framework.testing import check_planner
 from framework.world.arena import arena_from_mapping
 from framework.world.grid import OccupancyGrid, write_map
 from plugins.planners.grid import inflate, planning_grid
 from plugins.planners.value_iteration import (
+    ValueIterationConfig,
     ValueIterationPlanner,
     path_length,
     step_graph,
@@ -25,7 +27,7 @@ RES = 0.05
 def planner(**changes) -> ValueIterationPlanner:
     params = {"occupancy_weight": 0.0, "occupied_threshold": 0.5, "unknown_blocked": True, "clearance": 0.0,
               "resolution": RES, "fused": True}
-    return ValueIterationPlanner(**{**params, **changes})
+    return ValueIterationPlanner(ValueIterationConfig(**{**params, **changes}))
 
 
 def random_map(seed: int, shape=(30, 40), walls=0.25) -> OccupancyGrid:
@@ -217,8 +219,8 @@ def test_bad_goals_and_maps_are_clear_user_errors():
         planner().plan(full, np.array([[0.2, 0.2]]))
     with pytest.raises(UserError, match=r"budget must be a whole number of sweeps"):
         planner().plan(grid, np.array([[0.8, 0.2]]), budget=-1)
-    with pytest.raises(UserError, match=r"planner.clearance must be a finite number >= 0"):
-        planner(clearance=-0.1)
+    with pytest.raises(ConfigError, match=r"^planner.clearance: must be >= 0, got -0.1 \(planner 'value_iteration'\)$"):
+        resolve("planner", {"plugin": "value_iteration", "clearance": -0.1})
     # an unreachable goal is an explicit result, not a hang: inf at the start and an empty path
     walled = corridor_grid()
     walled.values[:, 10] = 100
