@@ -61,9 +61,7 @@ class DistanceField:
     clearance would take minutes there."""
 
     def __init__(self, world, resolution: float):
-        arena = world.arena
-        if not resolution > 0:
-            raise ConfigError(f"localizer.field_resolution must be positive (m), got {resolution}")
+        arena = world.arena  # ``resolution`` > 0: the localizer's schema checks its field_resolution
         if arena.grid is not None:
             self._from_grid(arena)
         else:

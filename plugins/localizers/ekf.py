@@ -19,26 +19,32 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from framework.errors import ComponentError, ConfigError
 from framework.interfaces import Localizer
-from plugins.localizers.motion_model import OdometryMotionModel, wrap
+from framework.schema import bounded
+from plugins.localizers.motion_model import OdometryMotionModel, check_alphas, wrap
 
 
 @dataclass
 class EKFConfig:
-    alpha1: float = 0.1     # the motion model's noise, as MCL's (plugins/localizers/mcl.py)
-    alpha2: float = 0.3
-    alpha3: float = 0.02
-    alpha4: float = 0.0001
+    alpha1: float = bounded(0.1, ge=0)     # the motion model's noise, as MCL's (plugins/localizers/mcl.py)
+    alpha2: float = bounded(0.3, ge=0)
+    alpha3: float = bounded(0.02, ge=0)
+    alpha4: float = bounded(0.0001, ge=0)
     sensor: str = "camera"  # the landmark detector's name in robot.sensors
-    sigma: float = 0.05     # rad, bearing noise
-    gate: float = 3.0       # skip a bearing whose innovation exceeds this many standard deviations
-    init_sigma: list[float] = field(default_factory=lambda: [0.005, 0.005, 0.02])  # m, m, rad at a known pose
+    sigma: float = bounded(0.05, gt=0)     # rad, bearing noise
+    gate: float = bounded(3.0, gt=0)       # skip a bearing whose innovation exceeds this many standard deviations
+    init_sigma: list[float] = bounded(factory=lambda: [0.005, 0.005, 0.02], ge=0)  # m, m, rad at a known pose
+
+    def __post_init__(self):
+        check_alphas(self)
+        if len(self.init_sigma) != 3:
+            raise ConfigError(f"init_sigma: three values (m, m, rad), got {list(self.init_sigma)}")
 
 
 @functools.cache
@@ -64,18 +70,16 @@ def _angle_residual(a, b):
 class EKFLocalizer(Localizer):
     """A Gaussian pose belief corrected by bearings to the arena's coloured landmarks."""
 
-    def __init__(self, *, alpha1, alpha2, alpha3, alpha4, sensor, sigma, gate, init_sigma, world, robot):
+    def __init__(self, config: EKFConfig, *, world, robot):
+        sensor = config.sensor
         if sensor not in robot.sensors:
             raise ConfigError(f"localizer.sensor: the robot has no sensor '{sensor}' (its sensors: "
                               f"{', '.join(robot.sensors)})")
         camera = robot.sensors[sensor]
         if not hasattr(camera, "colours") or not hasattr(camera, "offset"):
             raise ConfigError(f"localizer.sensor: '{sensor}' is not a landmark camera (no colours and offset)")
-        if not sigma > 0 or not gate > 0 or len(init_sigma) != 3 or min(init_sigma) < 0:
-            raise ConfigError(f"localizer 'ekf': sigma and gate must be positive and init_sigma three non-negative "
-                              f"sigmas, got {sigma}, {gate} and {init_sigma}")
-        self.motion = OdometryMotionModel(alpha1, alpha2, alpha3, alpha4, "localizer 'ekf'")
-        self.sensor, self.sigma, self.gate = sensor, float(sigma), float(gate)
+        self.motion = OdometryMotionModel(config.alpha1, config.alpha2, config.alpha3, config.alpha4, "localizer 'ekf'")
+        self.sensor, self.sigma, self.gate = sensor, float(config.sigma), float(config.gate)
         self.colours, self.offset = list(camera.colours), np.asarray(camera.offset, dtype=np.float64).reshape(2)
         arena = world.arena
         self.landmarks = {k: arena.landmarks[[i for i, c in enumerate(arena.landmark_colours) if c == colour], :2]
@@ -83,7 +87,7 @@ class EKFLocalizer(Localizer):
         x0, y0, x1, y1 = arena.bounds
         self.centre = np.array([(x0 + x1) / 2, (y0 + y1) / 2, 0.0])
         self.global_sigma = np.array([x1 - x0, y1 - y0, math.pi])
-        self.init_sigma = np.asarray(init_sigma, dtype=np.float64)
+        self.init_sigma = np.asarray(config.init_sigma, dtype=np.float64)
         self.kf = _odometry_ekf()(dim_x=3, dim_z=1)
         self.kf.R = np.array([[self.sigma ** 2]])
         self.reset(None)

@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from framework.errors import ConfigError
+from framework.schema import bounded
 from plugins.localizers import kernels
 from plugins.localizers.distance_field import ContactTable, DistanceField, shared
 
@@ -66,23 +67,15 @@ class MeasurementModel(ABC):
         raise NotImplementedError(f"{type(self).__name__} has no compiled kernel")
 
 
-def _check(where: str, **positive: float) -> None:
-    bad = {k: v for k, v in positive.items() if not v > 0}
-    if bad:
-        raise ConfigError(f"{where}: {', '.join(bad)} must be positive, got {', '.join(map(str, bad.values()))}")
-
-
-def _check_rate(where: str, name: str, value: float, high: float) -> None:
-    if not 0 <= value < high:
-        raise ConfigError(f"{where}: {name} must be in [0, {high:g}), got {value}")
-
-
 @dataclass
 class LandmarkBearingsConfig:
-    sigma: float = 0.05   # rad (kappa = 1 / sigma^2); the camera's noise (0.02) and 0.018-rad pixel, with margin
-    floor: float = 0.01   # likelihood of a bearing no landmark explains (a misdetection)
-    miss_likelihood: float = 0.1  # factor for a landmark expected in view but not seen (1: no negative information)
-    visibility_resolution: float = 0.02  # m: cells of the table of which landmarks a wall hides from where
+    sigma: float = bounded(0.05, gt=0)  # rad (kappa = 1 / sigma^2); the camera's noise (0.02) and 0.018-rad pixel,
+                                        # with margin
+    floor: float = bounded(0.01, ge=0, lt=1)  # likelihood of a bearing no landmark explains (a misdetection)
+    miss_likelihood: float = bounded(0.1, gt=0, le=1)  # factor for a landmark expected in view but not seen
+                                                       # (1: no negative information)
+    visibility_resolution: float = bounded(0.02, gt=0)  # m: cells of the table of which landmarks a wall hides
+                                                        # from where
 
 
 class LandmarkBearings(MeasurementModel):
@@ -90,15 +83,10 @@ class LandmarkBearings(MeasurementModel):
 
     kernel = "bearings"
 
-    def __init__(self, *, sigma, floor, miss_likelihood, visibility_resolution):
-        self.sigma, self.floor = float(sigma), float(floor)
-        self.visibility_resolution = float(visibility_resolution)
-        _check("measurement 'landmark_bearings'", sigma=self.sigma, miss_likelihood=miss_likelihood,
-               visibility_resolution=self.visibility_resolution)
-        _check_rate("measurement 'landmark_bearings'", "floor", self.floor, 1.0)
-        if miss_likelihood > 1:
-            raise ConfigError(f"measurement 'landmark_bearings': miss_likelihood is in (0, 1], got {miss_likelihood}")
-        self.kappa, self.miss = 1.0 / self.sigma ** 2, float(miss_likelihood)
+    def __init__(self, config: LandmarkBearingsConfig):
+        self.sigma, self.floor = float(config.sigma), float(config.floor)
+        self.visibility_resolution = float(config.visibility_resolution)
+        self.kappa, self.miss = 1.0 / self.sigma ** 2, float(config.miss_likelihood)
 
     def bind(self, sensor, world, field, where):
         colours, offset, half_fov, max_range = _attribute(sensor, ("colours", "offset", "half_fov", "max_range"),
@@ -177,9 +165,10 @@ class LandmarkBearings(MeasurementModel):
 
 @dataclass
 class IRBumpersConfig:
-    contact_distance: float = 0.03  # m: a reading above the response at this distance is a contact
-    false_rate: float = 0.05        # probability that a contact is missed or imagined
-    directions: int = 64            # headings of the precomputed contact table (5.6 degrees apart)
+    contact_distance: float = bounded(0.03, gt=0)   # m: a reading above the response at this distance is a contact
+    false_rate: float = bounded(0.05, ge=0, lt=0.5)  # probability that a contact is missed or imagined
+    directions: int = bounded(64, ge=1, le=ContactTable.MAX_DIRECTIONS)  # headings of the precomputed contact
+                                                                         # table (5.6 degrees apart)
 
 
 class IRBumpers(MeasurementModel):
@@ -187,13 +176,9 @@ class IRBumpers(MeasurementModel):
 
     kernel = "bumpers"
 
-    def __init__(self, *, contact_distance, false_rate, directions):
-        self.contact_distance, self.false_rate, self.directions = float(contact_distance), float(false_rate), int(directions)
-        _check("measurement 'ir_bumpers'", contact_distance=self.contact_distance, directions=self.directions)
-        if self.directions > ContactTable.MAX_DIRECTIONS:
-            raise ConfigError(f"measurement 'ir_bumpers': directions is at most {ContactTable.MAX_DIRECTIONS}, got "
-                              f"{self.directions}")
-        _check_rate("measurement 'ir_bumpers'", "false_rate", self.false_rate, 0.5)
+    def __init__(self, config: IRBumpersConfig):
+        self.contact_distance, self.false_rate = float(config.contact_distance), float(config.false_rate)
+        self.directions = int(config.directions)
 
     def bind(self, sensor, world, field, where):
         offsets, angles, ray_angles, n_rays, response = _attribute(
@@ -235,11 +220,11 @@ class IRBumpers(MeasurementModel):
 
 @dataclass
 class LaserFieldConfig:
-    sigma: float = 0.05    # m: spread of an end point around the nearest wall
-    z_hit: float = 0.95    # weight of the Gaussian around the wall
-    z_random: float = 0.05  # weight of a random reading (per beam, unnormalised)
-    beam_step: int = 10    # use every beam_step-th beam (neighbouring beams are not independent)
-    anneal: float = 0.0    # sigma at least anneal x the particles' position spread (0: sigma fixed)
+    sigma: float = bounded(0.05, gt=0)     # m: spread of an end point around the nearest wall
+    z_hit: float = bounded(0.95, gt=0)     # weight of the Gaussian around the wall
+    z_random: float = bounded(0.05, gt=0)  # weight of a random reading (per beam, unnormalised)
+    beam_step: int = bounded(10, ge=1)     # use every beam_step-th beam (neighbouring beams are not independent)
+    anneal: float = bounded(0.0, ge=0)     # sigma at least anneal x the particles' position spread (0: sigma fixed)
 
 
 class LaserLikelihoodField(MeasurementModel):
@@ -257,13 +242,9 @@ class LaserLikelihoodField(MeasurementModel):
     MAX_LEVEL = 8  # sigma * 256 at most
     kernel = "laser"
 
-    def __init__(self, *, sigma, z_hit, z_random, beam_step, anneal):
-        self.sigma, self.z_hit, self.z_random, self.beam_step = float(sigma), float(z_hit), float(z_random), int(beam_step)
-        _check("measurement 'laser_field'", sigma=self.sigma, z_hit=self.z_hit, z_random=self.z_random,
-               beam_step=self.beam_step)
-        if not anneal >= 0:
-            raise ConfigError(f"measurement 'laser_field': anneal must be >= 0 (0: off), got {anneal}")
-        self.anneal = float(anneal)
+    def __init__(self, config: LaserFieldConfig):
+        self.sigma, self.z_hit, self.z_random = float(config.sigma), float(config.z_hit), float(config.z_random)
+        self.beam_step, self.anneal = int(config.beam_step), float(config.anneal)
 
     def bind(self, sensor, world, field, where):
         angles, offsets, max_range = _attribute(sensor, ("angles", "offsets", "max_range"), "laser_field", where)

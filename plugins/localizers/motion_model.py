@@ -40,9 +40,22 @@ class Motion:
     sigmas: tuple[float, float, float]
 
 
+ALPHAS = ("alpha1", "alpha2", "alpha3", "alpha4")
+
+
+def check_alphas(config) -> None:
+    """For a localizer schema's ``__post_init__``: its ``alpha1..alpha4`` finite and non-negative,
+    ``ConfigError("alpha<i>: ...")`` naming the first that is not."""
+    for name in ALPHAS:
+        value = getattr(config, name)
+        if not (value >= 0 and math.isfinite(value)):
+            raise ConfigError(f"{name}: must be finite and >= 0, got {value}")
+
+
 class OdometryMotionModel:
     """``alphas`` = (alpha1, alpha2, alpha3, alpha4) as in Probabilistic Robotics (rad^2/rad^2, rad^2/m^2,
-    m^2/m^2, m^2/rad^2)."""
+    m^2/m^2, m^2/rad^2). A localizer's schema checks them (``check_alphas``); the check here is for a model
+    built from other numbers."""
 
     def __init__(self, alpha1: float, alpha2: float, alpha3: float, alpha4: float, where: str = "localizer"):
         self.alphas = (float(alpha1), float(alpha2), float(alpha3), float(alpha4))

@@ -58,3 +58,17 @@ def test_unknown_start_is_the_centre_with_a_huge_covariance(scene):
 def test_a_camera_the_robot_lacks_is_a_config_error(scene):
     with pytest.raises(ConfigError, match="localizer.sensor: the robot has no sensor 'eye'"):
         ekf(scene, sensor="eye")
+
+
+@pytest.mark.parametrize("key, value, message", [
+    ("sigma", 0.0, "must be > 0, got 0.0"), ("gate", -1.0, "must be > 0, got -1.0"),
+    ("alpha2", -0.1, "must be >= 0, got -0.1"), ("alpha1", float("inf"), "must be finite and >= 0, got inf"),
+    ("init_sigma", [0.01, 0.01], "three values (m, m, rad), got [0.01, 0.01]"),
+    ("init_sigma", [0.01, -0.01, 0.1], "must be >= 0, got [0.01, -0.01, 0.1]"),
+])
+def test_ekf_values_are_checked_with_the_config(key, value, message):
+    from framework.build import resolve
+
+    with pytest.raises(ConfigError) as error:
+        resolve("localizer", {"plugin": "ekf", key: value}, REGISTRY, where="runner.localizers.ekf")
+    assert str(error.value) == f"runner.localizers.ekf.{key}: {message} (localizer 'ekf')"

@@ -309,3 +309,21 @@ def test_contact_table_finds_the_wall_along_a_direction_and_both_paths_read_it_a
         model.log_likelihood(particles, reading, scores[compiled], compiled)
     np.testing.assert_array_equal(scores[True], scores[False])
     assert np.ptp(scores[True]) > 1.0  # the headings differ in what they expect
+
+
+@pytest.mark.parametrize("name, node, message", [
+    ("camera", {"plugin": "landmark_bearings", "floor": 1.0}, "floor: must be < 1, got 1.0 (measurement 'landmark_bearings')"),
+    ("camera", {"plugin": "landmark_bearings", "miss_likelihood": 0.0},
+     "miss_likelihood: must be > 0, got 0.0 (measurement 'landmark_bearings')"),
+    ("ir", {"plugin": "ir_bumpers", "directions": 65}, "directions: must be <= 64, got 65 (measurement 'ir_bumpers')"),
+    ("ir", {"plugin": "ir_bumpers", "false_rate": 0.5}, "false_rate: must be < 0.5, got 0.5 (measurement 'ir_bumpers')"),
+    ("laser", {"plugin": "laser_field", "beam_step": 0}, "beam_step: must be >= 1, got 0 (measurement 'laser_field')"),
+    ("laser", {"plugin": "laser_field", "anneal": -1.0}, "anneal: must be >= 0, got -1.0 (measurement 'laser_field')"),
+])
+def test_measurement_values_are_checked_with_the_localizer_config(name, node, message):
+    """A measurement model's ranges are its schema's, checked with the localizer's node, in one line."""
+    from framework.build import resolve
+
+    with pytest.raises(ConfigError) as error:
+        resolve("localizer", {"plugin": "mcl", "measurements": {name: node}}, REGISTRY)
+    assert str(error.value) == f"localizer.measurements.{name}.{message}"
