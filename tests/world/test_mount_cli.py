@@ -5,11 +5,13 @@ in one line."""
 import json
 
 import numpy as np
+import pytest
 
 from tests.conftest import read_json, run_cli
 
 BROKEN = '''
 import numpy as np
+import pytest
 
 from framework.hookspecs import hookimpl
 from framework.interfaces import Sensor, SensorSpec
@@ -78,3 +80,19 @@ def test_params_file_from_the_command_line(tmp_path):
     assert result.stderr.strip().splitlines()[-1] == (
         f"error: runner.params: {short} holds parameters of shape [1, {n - 1}]; the controller takes {n} per policy "
         f"([{n}] or [1, {n}])")
+
+
+@pytest.mark.parametrize("args, line", [
+    (["experiment=demo", "robot.motor_noise=1"], "error: robot.motor_noise: must be < 1, got 1.0 (robot 'epuck')"),
+    (["experiment=demo", "++robot.sensors.ir.rays_per_sensor=0"],
+     "error: robot.sensors.ir.rays_per_sensor: must be >= 1, got 0 (sensor 'ir_proximity')"),
+    (["experiment=demo", "world.collision=bounce"],
+     "error: world.collision: one of stop, slide, got 'bounce' (world 'batched')"),
+    (["experiment=collective_homing", "task.leader=3"],
+     "error: task.leader: a robot index below robots (3), got 3 (task 'collective_homing')"),
+])
+def test_cfg_job_refuses_an_out_of_range_value_in_one_line_naming_the_key(tmp_path, args, line):
+    result = run_cli("--cfg", "job", *args, f"hydra.run.dir={tmp_path / 'run'}")
+    assert result.returncode == 2, result
+    assert result.stderr.strip().splitlines() == [line], result
+    assert not (tmp_path / "run").exists()

@@ -209,3 +209,23 @@ def test_a_valid_map_still_works_as_a_world(tmp_path):
         world.reset(np.random.default_rng(seed))
         assert np.isfinite(world.poses).all()
         assert (world.geometry.clearance(world.poses[..., :2]) >= EPUCK_BODY.radius).all()
+
+
+# ------------------------------------------------------------------------------------- the world node
+@pytest.mark.parametrize("key, value, message", [
+    ("dt", 0.0, "must be > 0, got 0.0"), ("clearance", -0.01, "must be >= 0, got -0.01"),
+    ("scale", 0.0, "must be > 0, got 0.0"), ("light_intensity", -1.0, "must be >= 0, got -1.0"),
+    ("collision", "bounce", "one of stop, slide, got 'bounce'"),
+    ("start", "anywhere", "one of listed, choice, random, got 'anywhere'"),
+    ("light_height", float("nan"), "must be >= -1000.0, got nan"),
+])
+def test_world_values_are_checked_with_the_config(registry, key, value, message):
+    """Refused by the world's schema when the config is checked, before any world is built, naming the key."""
+    from framework.build import resolve
+    from framework.errors import ConfigError
+    from tests.world.conftest import world_node
+
+    node = {**world_node("epuck_training_maze"), "plugin": "batched", key: value}
+    with pytest.raises(ConfigError) as error:
+        resolve("world", node, registry)
+    assert str(error.value) == f"world.{key}: {message} (world 'batched')"
