@@ -381,6 +381,42 @@ class Task(ABC):
         """Fitness ``float[B]`` of the ``B`` policies loaded in ``controller``."""
 
 
+class EpisodicTask(Task):
+    """A task of whole episodes in a world, which runner ``evolve`` learns, re-evaluates and reports on:
+    each loaded policy runs ``trials`` episodes of ``steps`` steps with ``n_robots`` robots.
+
+    ``run`` and ``diagnostics`` return per-policy results ``name -> float[B]`` (``fitness`` at least;
+    ``diagnostics`` adds the trials' traces its figures draw); ``success`` says which policies did what
+    the task asks; ``evaluations`` names further test conditions (``name -> world overrides``).
+    """
+
+    trials: int
+    steps: int
+    n_robots: int
+    n_inputs: int
+
+    @property
+    def evaluations(self) -> dict[str, dict[str, Any]]:
+        return {}
+
+    @abstractmethod
+    def world(self, n_envs: int, **overrides: Any) -> World:
+        """The world of ``n_envs`` episodes the task runs in (with ``overrides`` of its node)."""
+
+    @abstractmethod
+    def run(self, controller: Controller, rng: np.random.Generator) -> dict[str, np.ndarray]:
+        """Every loaded policy's episodes: per-policy results, ``fitness`` among them."""
+
+    @abstractmethod
+    def diagnostics(self, controller: Controller, rng: np.random.Generator, episode: int = 0,
+                    world_overrides: Mapping[str, Any] | None = None) -> dict[str, np.ndarray]:
+        """``run`` with episode ``episode``'s trials traced (poses, inputs, commands) for the figures."""
+
+    @abstractmethod
+    def success(self, result: Mapping[str, np.ndarray]) -> np.ndarray:
+        """``bool[B]``: which policies of ``result`` did what the task asks."""
+
+
 @dataclass
 class LearnResult:
     """What a Learner found: the best parameter vector, its fitness, and per-generation statistics;
@@ -417,6 +453,10 @@ class EpisodicLearner(Learner):
 
     generations: int
     population: int
+
+    def check_state(self, n_params: int) -> None:
+        """Raise ``ValueError`` when the state loaded by ``load_state_dict`` does not fit a controller of
+        ``n_params`` parameters (runner ``evolve`` refuses that checkpoint, naming the file)."""
 
     @abstractmethod
     def fit(
@@ -562,6 +602,27 @@ class Layer(ABC):
 
     @abstractmethod
     def propose(self, observation: Mapping[str, Any]) -> np.ndarray | None: ...
+
+
+class PlanFollowingLayer(Layer):
+    """The layer that drives down a motion planner's value function (thesis Fig. 2.1's middle layer):
+    the navigation stack hands it each new goal and replans through it.
+
+    ``plan_to(goals)`` plans to the nearest of ``goals[G, 2]`` on ``grid`` and follows the result
+    (``values``, None before the first plan; ``goals`` the last ones given); ``at_goal(pose)`` says
+    whether the pose reached them. ``grid`` may be replaced (map updates), after which ``plan_to``
+    plans on the new one.
+    """
+
+    grid: Any
+    values: ValueFunction | None
+    goals: np.ndarray | None
+
+    @abstractmethod
+    def plan_to(self, goals: np.ndarray, budget: int | None = None) -> ValueFunction: ...
+
+    @abstractmethod
+    def at_goal(self, pose: np.ndarray) -> bool: ...
 
 
 class Agent:

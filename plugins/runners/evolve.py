@@ -56,7 +56,7 @@ from framework.checkpoints import CheckpointError, check_old_pickle, clean_stale
 from framework.config import NAME_PATTERN
 from framework.errors import ConfigError, UserError
 from framework.hookspecs import hookimpl
-from framework.interfaces import EpisodicLearner, Runner
+from framework.interfaces import EpisodicLearner, EpisodicTask, Runner
 from framework.schema import bounded, check_bounds
 from framework.workers import available_cores, run_jobs
 from plugins.runners.evolve_report import figures, write_table
@@ -202,8 +202,7 @@ class Evolve(Runner):
             raise UserError(f"runner 'evolve': {error}") from None
         try:
             learner.load_state_dict(state)
-            if hasattr(learner, "check_state"):
-                learner.check_state(n_params)
+            learner.check_state(n_params)
         except Exception as error:  # noqa: BLE001 - a state that does not fit is the same user-facing problem
             detail = str(error).splitlines()[0] if str(error) else type(error).__name__
             raise UserError(f"runner 'evolve': corrupt checkpoint {path} ({detail}); delete it to rerun that run "
@@ -234,7 +233,7 @@ class Evolve(Runner):
         plugin = node.get("plugin") if hasattr(node, "get") else None
         return {"seed": int(cfg.seed), "variant": label, "run": int(r), "config": digest,
                 "learner": None if plugin is None else str(plugin),
-                "population": int(getattr(learner, "population", 0)) or None, "n_params": int(controller.n_params)}
+                "population": int(learner.population), "n_params": int(controller.n_params)}
 
     # ------------------------------------------------------------------------------------------ run
     def run(self, ctx):
@@ -243,6 +242,7 @@ class Evolve(Runner):
         self.check_labels()
         robot = ctx.build("robot", cfg.robot, where="robot")
         task = build_task(ctx, robot, cfg.world, "world")
+        require_kind(task, EpisodicTask, "task", "task", "runner 'evolve'", ctx.registry)
         test_task = build_task(ctx, robot, self.test_world, "runner.test_world") if self.test_world else None
         variants = self.variants(ctx, task)
         if self.evaluate is not None:
@@ -406,10 +406,14 @@ class Evolve(Runner):
         """Table 1.2 and Appendix 2 (``plugins.runners.rules``) for an RBF controller on Table 1.1's
         perceptions of three sensor pairs; None for anything else. ``controller`` holds the runs' bests
         and ``train`` their re-evaluation, with run 0's first trial traced."""
+        from plugins.controllers.rbf import RBF
         from plugins.sensors.preprocess import MotorQuantise, Pairing, Perception
+        from plugins.tasks.base import EpisodeTask
 
+        if not (isinstance(task, EpisodeTask) and isinstance(controller, RBF)):
+            return None
         stages = [type(stage) for stage in task.loop.preprocess]
-        if stages != [Perception, Pairing] or task.n_inputs != 3 or not hasattr(controller, "centres"):
+        if stages != [Perception, Pairing] or task.n_inputs != 3:
             return None
         from plugins.runners.rules import rules_in_use, rules_markdown, unit_rules
 

@@ -12,6 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from framework.build import resolve
+from framework.errors import ConfigError
 from plugins.tasks.base import step_score
 from tests.conftest import ROOT
 from tests.learning.builders import obstacle_avoidance
@@ -196,8 +198,8 @@ def test_the_evolved_e_puck_visits_every_zone_from_both_ends():
 
     from plugins.learners.ga import GAConfig, GeneticAlgorithm
 
-    experiment = yaml.safe_load((ROOT / "conf" / "experiment" / "obstacle_avoidance_rbf.yaml").read_text())
-    settings = {**dataclasses.asdict(GAConfig()), "mutation_probability": experiment["learner"]["mutation_probability"],
+    option = yaml.safe_load((ROOT / "conf" / "learner" / "ga_obstacle_avoidance.yaml").read_text())
+    settings = {**dataclasses.asdict(GAConfig()), "mutation_probability": option["mutation_probability"],
                 "population": 50, "generations": 25}
     task, controller = obstacle_avoidance(steps=800)
     for seed in (0, 1):
@@ -291,3 +293,35 @@ def test_a_second_run_into_a_folder_in_use_is_refused_and_the_first_is_untouched
     assert second.returncode == 2 and "is in use by process" in second.stderr, second.stderr
     assert first.wait(timeout=120) == 0, first.stderr.read()
     assert (out / "metrics.json").is_file() and not (out / ".lock").exists()
+
+
+@pytest.mark.parametrize("node, message", [
+    ({"plugin": "evolve", "runs": 0}, "runner.runs: must be >= 1, got 0 (runner 'evolve')"),
+    ({"plugin": "evolve", "workers": 0}, "runner.workers: must be >= 1, got 0 (runner 'evolve')"),
+    ({"plugin": "evolve", "success_sets": 0}, "runner.success_sets: must be >= 1, got 0 (runner 'evolve')"),
+    ({"plugin": "evolve", "reselect": {"candidates": 0, "trial_sets": 5}},
+     "runner.reselect.candidates: must be >= 1, got 0 (runner 'evolve')"),
+    ({"plugin": "evolve", "reselect": {"candidates": 2}},
+     "runner.reselect.trial_sets: required parameter of runner 'evolve' has no value"),
+    ({"plugin": "evolve", "reselect": {"candidates": 2, "trial_sets": 1, "by": "luck"}},
+     "runner.reselect.by: fitness or success, got 'luck' (runner 'evolve')"),
+    ({"plugin": "evolve", "learners": {}},
+     "runner.learners: a mapping label -> node, e.g. {mlp5: {plugin: mlp, hidden: [5]}}; got {} (runner 'evolve')"),
+    ({"plugin": "q_learning", "starts": 0}, "runner.starts: must be >= 1, got 0 (runner 'q_learning')"),
+    ({"plugin": "q_learning", "test_steps": 0}, "runner.test_steps: must be >= 1, got 0 (runner 'q_learning')"),
+    ({"plugin": "simulate", "steps": -1}, "runner.steps: must be >= 0, got -1 (runner 'simulate')"),
+    ({"plugin": "simulate", "policy": "shared"}, "runner.policy: 'shared' is not one of per_episode, per_robot (runner 'simulate')"),
+])
+def test_a_runner_value_out_of_range_is_refused_with_the_config_naming_the_key(node, message):
+    """``resolve`` is what ``--cfg job`` runs: nothing is built, no folder exists."""
+    with pytest.raises(ConfigError) as raised:
+        resolve("runner", node, where="runner")
+    assert str(raised.value) == message
+
+
+def test_cfg_job_refuses_an_out_of_range_runner_value_in_one_line(tmp_path):
+    result = run_cli(["--cfg", "job", "experiment=obstacle_avoidance_rbf", "runner.workers=0",
+                      f"hydra.run.dir={tmp_path / 'run'}"], cwd=tmp_path)
+    assert result.returncode == 2 and result.stderr.strip() == (
+        "error: runner.workers: must be >= 1, got 0 (runner 'evolve')"), result
+    assert not (tmp_path / "run").exists()
