@@ -7,7 +7,10 @@ import json
 from types import SimpleNamespace
 
 import numpy as np
+import pytest
 
+from framework.build import resolve
+from framework.errors import ConfigError
 from framework.world.grid import OccupancyGrid, write_map
 from plugins.navigation import BackOff
 
@@ -63,3 +66,33 @@ def test_a_reduced_run_localizes_globally_and_reaches_every_goal_without_collisi
     assert m["collisions"] == 0
     # measured 0.05-0.07 m on seeds 0-3 (the map's 5 cm cells); a wrong mode taken for the pose is metres off
     assert m["localization_error_m_mean"] < 0.15
+
+
+@pytest.mark.parametrize("node, message", [
+    ({"plugin": "navigate", "steps": 0}, "runner.steps: must be >= 1, got 0 (runner 'navigate')"),
+    ({"plugin": "navigate", "back_off_distance": 0}, "runner.back_off_distance: must be > 0, got 0.0 (runner 'navigate')"),
+    ({"plugin": "navigate", "goals": [[1, 2, 3]]}, "runner.goals: a list of [x, y] points (m), got [[1, 2, 3]] (runner 'navigate')"),
+    ({"plugin": "navigate", "layers": []},
+     "runner.layers: an agent needs at least one layer, e.g. [{plugin: follow_plan}, {plugin: halt}] (runner 'navigate')"),
+    ({"plugin": "navigate", "layers": [{"plugin": "follow_plan", "lookahead": 0}]},
+     "runner.layers[0].lookahead: must be >= 1, got 0 (layer 'follow_plan')"),
+    ({"plugin": "localization", "look_around": -1}, "runner.look_around: must be >= 0, got -1 (runner 'localization')"),
+    ({"plugin": "localization", "start_spread": [0.1]}, "runner.start_spread: [metres, radians] >= 0, got [0.1] (runner 'localization')"),
+    ({"plugin": "localization", "steer_by": "ekf_known_start"},
+     "runner.steer_by: 'true' or one of the rows mcl_no_landmarks, mcl_no_landmarks_known_start, mcl_landmarks, "
+     "mcl_landmarks_known_start, ekf, got 'ekf_known_start' (runner 'localization')"),
+    ({"plugin": "localization", "starts": {"ekf": ["tracking"]}},
+     "runner.starts.ekf: a list of distinct 'unknown' (uniform belief) and 'known' (the true start pose), got "
+     "['tracking'] (runner 'localization')"),
+    ({"plugin": "localization", "follow": {"plugin": "follow_waypoints", "turn_gain": 0}},
+     "runner.follow.turn_gain: must be > 0, got 0.0 (layer 'follow_waypoints')"),
+    ({"plugin": "dead_reckoning", "turn": "up"}, "runner.turn: 'up' is not one of left, right (runner 'dead_reckoning')"),
+    ({"plugin": "dead_reckoning", "speed": 0}, "runner.speed: must be > 0, got 0.0 (runner 'dead_reckoning')"),
+    ({"plugin": "build_map", "clearance": -0.1}, "runner.clearance: must be >= 0, got -0.1 (runner 'build_map')"),
+    ({"plugin": "plan", "goal": [1.0, float("nan")]}, "runner.goal: a point [x, y] in metres, got [1.0, nan] (runner 'plan')"),
+])
+def test_a_runner_value_out_of_range_is_refused_with_the_config_naming_the_key(node, message):
+    """``resolve`` is what ``--cfg job`` runs: nothing is built, no folder exists."""
+    with pytest.raises(ConfigError) as raised:
+        resolve("runner", node, where="runner")
+    assert str(raised.value) == message

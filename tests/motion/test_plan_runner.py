@@ -9,7 +9,7 @@ from hydra import compose, initialize_config_dir
 from framework.config import registry_for
 from framework.errors import ConfigError, UserError
 from framework.pipeline import execute
-from tests.conftest import ROOT
+from tests.conftest import ROOT, run_cli
 
 registry_for(None)  # stores every schema as <kind>/base_<name>, which the options' defaults name
 
@@ -38,7 +38,6 @@ def test_plan_writes_the_grid_the_values_and_the_path(tmp_path):
 
 
 @pytest.mark.parametrize("overrides, error, message", [
-    ([], ConfigError, r"^runner.goal: none given; give one in metres, e\.g\. `embodied experiment=plan goal=\[0.85,0.15\]` \(runner 'plan'\)$"),
     (["goal=[0.5,0.1]"], UserError, r"^goal \[0.5, 0.1\] is in an obstacle or within the clearance \(0.04 m\)"),
     (["goal=[2,0.1]"], UserError, r"^goal \[2.0, 0.1\] is outside the map \[0.0, 0.0, 1.0, 0.75\]"),
     (["goal=[1]"], ConfigError, r"^runner.goal: a point \[x, y\] in metres, got \[1.0\] \(runner 'plan'\)$"),
@@ -46,6 +45,14 @@ def test_plan_writes_the_grid_the_values_and_the_path(tmp_path):
 def test_bad_goals_are_one_clear_user_error(tmp_path, overrides, error, message):
     with pytest.raises(error, match=message):
         execute(plan_config(*overrides), tmp_path)
+
+
+def test_no_goal_is_refused_when_the_config_is_checked(tmp_path):
+    result = run_cli("--cfg", "job", "experiment=plan", f"hydra.run.dir={tmp_path / 'run'}")
+    assert result.returncode == 2 and result.stderr.strip() == (
+        "error: runner.goal: none given; give one in metres, e.g. `embodied experiment=plan goal=[0.85,0.15]` "
+        "(runner 'plan')"), result
+    assert not (tmp_path / "run").exists()
 
 
 def test_a_map_naming_a_missing_image_is_the_readers_one_line(tmp_path):
