@@ -189,12 +189,14 @@ class Robot(ABC):
     ``hardware`` is the robot's hardware description (its body and mounts), which it hands to every
     sensor it carries (``Sensor.mount``) when it is built. ``sensors`` maps a name to a mounted
     ``Sensor``; ``observe`` concatenates their readings in that order, so a controller's input size
-    follows from the mounted sensors' specs (``channels``).
+    follows from the mounted sensors' specs (``channels``). ``mounted_lights`` are the indices of the
+    robots of an episode that carry a light bulb (thesis 1.5's leader), which the world lights up.
     """
 
     body: RobotBody
     hardware: RobotHardware
     sensors: Mapping[str, Sensor]
+    mounted_lights: Sequence[int] = ()
 
     @abstractmethod
     def wheel_speeds(self, commands: np.ndarray, source: str | None = None) -> np.ndarray:
