@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 from omegaconf import DictConfig
+from omegaconf.errors import OmegaConfBaseException
 
 from framework import locks, results
 from framework.checkpoints import config_hash
@@ -102,8 +103,16 @@ def manifest(cfg: DictConfig) -> dict[str, Any]:
         "host": {"name": platform.node(), "platform": platform.platform(), "cpus": os.cpu_count()},
         "started": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "argv": sys.argv[1:],
-        "config_hash": config_hash(cfg),  # the run's claim on its folder (.hydra/config.sha256)
+        "config_hash": _config_hash(cfg),  # the run's claim on its folder (.hydra/config.sha256)
     }
+
+
+def _config_hash(cfg: DictConfig) -> str | None:
+    """The config's hash, or None while it has a value missing (``???``): the check then says which."""
+    try:
+        return config_hash(cfg)
+    except OmegaConfBaseException:
+        return None
 
 
 def claim_for_config(cfg: DictConfig, out_dir: Path) -> Path | None:
@@ -115,7 +124,9 @@ def claim_for_config(cfg: DictConfig, out_dir: Path) -> Path | None:
     from its checkpoints)."""
     hydra_dir = out_dir / ".hydra"
     saved, written, claim = hydra_dir / results.SAVED_CONFIG, hydra_dir / "config.yaml", hydra_dir / "config.sha256"
-    ours = config_hash(cfg)
+    ours = _config_hash(cfg)
+    if ours is None:
+        return None
     try:
         theirs = claim.read_text().strip()
     except OSError:
