@@ -62,6 +62,7 @@ from typing import Any
 
 import numpy as np
 
+from framework.build import component_field
 from framework.errors import ConfigError, UserError
 from framework.hookspecs import hookimpl
 from framework.interfaces import Runner
@@ -116,9 +117,9 @@ class WasteCollectionConfig:
     spot_share: float = bounded(0.1, gt=0, le=1)      # the best share of them by scan information
     dark_zones: list[Any] = field(default_factory=list)  # [[x, y, w, h], ...] m: no laser update for the localizer
     sensors: list[str] = field(default_factory=lambda: ["laser"])
-    layers: list[Any] = field(default_factory=lambda: [
+    layers: list[Any] = component_field("layer", built=False, default_factory=lambda: [
         dict(LASER_AVOIDANCE), {"plugin": "follow_plan", "reach": 0.3}, {"plugin": "halt"}])
-    localize_layers: list[Any] = field(default_factory=lambda: [{**LASER_AVOIDANCE, "threshold": 0.0}])
+    localize_layers: list[Any] = component_field("layer", built=False, default_factory=lambda: [{**LASER_AVOIDANCE, "threshold": 0.0}])
     back_off_distance: float = bounded(0.1, gt=0)     # m ahead of the bumper: reverse when the laser sees this close (plugins.navigation.BackOff)
     back_off_steps: int = bounded(8, ge=0)            # steps of reversing (0: no back-off)
     discover_obstacles: bool = True                   # burn laser hits the map does not explain into the planning grid, replan
