@@ -43,7 +43,6 @@ from framework.errors import ConfigError
 from framework.schema import bounded
 from plugins.tasks.base import EpisodeTask, EpisodeTaskConfig, ZoneVisits, step_score
 
-
 MEASURES = ("surfaces", "centres")
 
 
