@@ -534,6 +534,11 @@ class Planner(ABC):
     def plan(self, grid: Any, goals: np.ndarray, budget: int | None = None) -> ValueFunction:
         """Value function for ``goals[G, 2]`` (m) on ``grid``; ``budget`` caps the sweeps (None: converge)."""
 
+    def replan(self, previous: ValueFunction, grid: Any, goals: np.ndarray, budget: int | None = None) -> ValueFunction:
+        """Values for new ``goals`` on the same ``grid`` as ``previous``, which a planner may reuse (its
+        prepared grid, its values as a warm start); by default it plans afresh."""
+        return self.plan(grid, goals, budget=budget)
+
 
 @dataclass(frozen=True)
 class Solution:

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from framework.errors import ConfigError
-from framework.interfaces import Layer, Planner, ValueFunction
+from framework.interfaces import Layer, PlanFollowingLayer, Planner, ValueFunction
 from framework.schema import bounded
 
 
@@ -90,11 +90,11 @@ class FollowPlanConfig:
     lookahead: int = bounded(3, ge=1)      # steer at the waypoint this many descent steps ahead (smoother than the next cell)
 
 
-class FollowPlan(Layer):
+class FollowPlan(PlanFollowingLayer):
     """Drive down a planner's value function (steepest descent, thesis 2.4) to the nearest goal.
 
-    ``plan_to(goals)`` (re)plans on the planner and grid the layer was built with; a planner with
-    ``replan(previous, goals)`` reuses its last value function. Defers (None) without a plan, at the
+    ``plan_to(goals)`` (re)plans on the planner and grid the layer was built with (``Planner.replan``
+    from its last value function while the grid is the same). Defers (None) without a plan, at the
     goal, or where the goal is unreachable from the pose.
     """
 
@@ -110,9 +110,8 @@ class FollowPlan(Layer):
         if self.planner is None:
             raise ConfigError("follow_plan: no planner to plan with; the runner passes planner= and grid=")
         self.goals = np.asarray(goals, dtype=np.float64).reshape(-1, 2)
-        replan = getattr(self.planner, "replan", None)
-        if self.values is not None and replan is not None:
-            self.values = replan(self.values, self.goals, budget=budget)
+        if self.values is not None:
+            self.values = self.planner.replan(self.values, self.grid, self.goals, budget=budget)
         else:
             self.values = self.planner.plan(self.grid, self.goals, budget=budget)
         return self.values

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from framework.errors import ConfigError, UserError
+from framework.interfaces import PlanFollowingLayer
 from plugins.agents.stack import build_agent
 from plugins.navigation.map_updates import MapUpdates
 from plugins.navigation.recovery import back_off_for
@@ -72,9 +73,9 @@ class NavigationStack:
 
     def __init__(self, *, robot, world, localizer, planner, agent, wander, sensors: Sequence[str], back_off=None,
                  map_updates: MapUpdates | None = None):
-        self.follower = next((layer for layer in agent.layers if hasattr(layer, "plan_to")), None)
+        self.follower = next((layer for layer in agent.layers if isinstance(layer, PlanFollowingLayer)), None)
         if self.follower is None:
-            raise ConfigError("runner.layers: no layer plans (add {plugin: follow_plan})")
+            raise ConfigError("runner.layers: no layer follows a plan (a PlanFollowingLayer: add {plugin: follow_plan})")
         self.robot, self.world, self.localizer, self.planner = robot, world, localizer, planner
         self.agent, self.wander, self.sensors = agent, wander, list(sensors)
         self.back_off, self.map_updates = back_off, map_updates

@@ -273,7 +273,8 @@ class ValueIterationPlanner(Planner):
         prepared = self.prepare(grid)
         return self.solve(prepared, self.goal_cells(prepared, goals), budget)
 
-    def replan(self, previous: GridValueFunction, goals: np.ndarray, budget: int | None = None) -> GridValueFunction:
+    def replan(self, previous: GridValueFunction, grid: Any, goals: np.ndarray,
+               budget: int | None = None) -> GridValueFunction:
         """Values for new ``goals`` on ``previous``'s grid: its prepared grid is reused, and its values too
         when every previous goal is still a goal (then they remain upper bounds, and fewer sweeps remain)."""
         prepared = previous.prepared

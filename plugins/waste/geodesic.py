@@ -47,13 +47,12 @@ class GeodesicFields:
     def __init__(self, planner, grid):
         self.planner, self.grid = planner, grid
         self.fields: dict[str, object] = {}
-        self._first = None  # a field to replan from: a planner with ``replan`` reuses its prepared grid
+        self._first = None  # a field to replan from (``Planner.replan``: value iteration reuses its prepared grid)
 
     def add(self, name: str, xy) -> object:
         goal = np.asarray(xy, dtype=np.float64).reshape(1, 2)
-        replan = getattr(self.planner, "replan", None)
-        if self._first is not None and replan is not None:
-            field = replan(self._first, goal)
+        if self._first is not None:
+            field = self.planner.replan(self._first, self.grid, goal)
         else:
             field = self._first = self.planner.plan(self.grid, goal)
         self.fields[name] = field

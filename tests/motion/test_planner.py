@@ -194,15 +194,15 @@ def test_replanning_reuses_the_grid_and_the_values_it_can():
     vi = planner(occupancy_weight=1.0)
     a, b, c = free_goals(grid, vi, 3, seed=6)
     first = vi.plan(grid, [a])
-    more = vi.replan(first, [a, b])        # a goal added: the old values are upper bounds, warm start
+    more = vi.replan(first, grid, [a, b])        # a goal added: the old values are upper bounds, warm start
     fresh = vi.plan(grid, [a, b])
     assert more.prepared is first.prepared and more.converged
     np.testing.assert_array_equal(more.values, fresh.values)
     assert more.sweeps <= fresh.sweeps
-    moved = vi.replan(fresh, [c])          # the goals moved: start over on the same grid
+    moved = vi.replan(fresh, grid, [c])          # the goals moved: start over on the same grid
     np.testing.assert_array_equal(moved.values, vi.plan(grid, [c]).values)
     partial = vi.plan(grid, [a], budget=1)  # a partial plan is an upper bound too
-    np.testing.assert_array_equal(vi.replan(partial, [a]).values, first.values)
+    np.testing.assert_array_equal(vi.replan(partial, grid, [a]).values, first.values)
 
 
 # ------------------------------------------------------------------------------------------ bad input
