@@ -35,6 +35,7 @@ import numpy as np
 import yaml
 
 from framework.errors import UserError
+from framework.schema import available_memory
 
 FREE, OCCUPIED, UNKNOWN = 0, 100, -1
 _MODES = ("trinary", "scale", "raw")
@@ -346,12 +347,21 @@ def write_map(grid: OccupancyGrid, yaml_path: str | Path) -> Path:
     return yaml_path
 
 
+# The cell centres (2 float64), the meshgrid's two int64 index arrays, the clearances and the int8 values.
+RASTER_BYTES_PER_CELL = 2 * 8 + 2 * 8 + 8 + 1
+
+
 def rasterize(arena, resolution: float) -> OccupancyGrid:
     """An occupancy grid of an arena: a cell is occupied where a wall or cylinder passes through it."""
     from framework.world.geometry import StaticGeometry
 
     x0, y0, x1, y1 = arena.bounds
     w, h = int(math.ceil((x1 - x0) / resolution)), int(math.ceil((y1 - y0) / resolution))
+    need, have = w * h * RASTER_BYTES_PER_CELL, available_memory()
+    if need > have / 2:  # refused before numpy's MemoryError (or the OOM killer)
+        raise UserError(f"{arena.source}: its {x1 - x0:g} x {y1 - y0:g} m at {resolution:g} m cells is a {w} x {h} "
+                        f"grid, about {need / 2**30:.1f} GiB to rasterise, more than half the {have / 2**30:.1f} GiB "
+                        "available; give a smaller arena (world.arena.size) or a coarser resolution")
     cols, rows = np.meshgrid(np.arange(w), np.arange(h))
     centres = np.stack([x0 + (cols + 0.5) * resolution, y0 + (rows + 0.5) * resolution], axis=-1).reshape(-1, 2)
     near = StaticGeometry(arena).clearance(centres) < resolution * math.sqrt(0.5)

@@ -49,3 +49,16 @@ def test_the_map_and_size_refusal_through_the_cli(tmp_path):
     assert result.returncode == 2, result
     line = one_error_line(result.stderr)
     assert "both 'map'" in line and "'size' ([100, 60])" in line, line
+
+
+def test_an_arena_too_large_to_rasterise_is_refused_before_allocating():
+    """world.arena.size=[1e7, 1e7] (cm) used to end in numpy's MemoryError, exit 1."""
+    from framework.world.arena import arena_from_mapping
+    from framework.world.grid import rasterize
+
+    arena = arena_from_mapping({"size": [1e7, 1e7]}, source="world: arena")
+    with pytest.raises(UserError) as error:
+        rasterize(arena, 0.01)
+    message = str(error.value)
+    assert message.startswith("world: arena: its 100000 x 100000 m at 0.01 m cells is a 10000000 x 10000000 grid")
+    assert "world.arena.size" in message and "\n" not in message
