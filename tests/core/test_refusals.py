@@ -52,11 +52,11 @@ def test_the_map_and_size_refusal_through_the_cli(tmp_path):
 
 
 def test_an_arena_too_large_to_rasterise_is_refused_before_allocating():
-    """world.arena.size=[1e7, 1e7] (cm) used to end in numpy's MemoryError, exit 1."""
+    """world.arena.size=[1e7, 1e7] (in an arena of cm) used to end in a MemoryError, exit 1."""
     from framework.world.arena import arena_from_mapping
     from framework.world.grid import rasterize
 
-    arena = arena_from_mapping({"size": [1e7, 1e7]}, source="world: arena")
+    arena = arena_from_mapping({"size": [1e5, 1e5]}, source="world: arena")  # the largest size it takes, in m
     with pytest.raises(UserError) as error:
         rasterize(arena, 0.01)
     message = str(error.value)
