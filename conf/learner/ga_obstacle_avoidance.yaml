@@ -3,7 +3,7 @@ defaults:
   - base_ga
   - _self_
 plugin: ga
-generations: 200  # thesis: "each run lasted 200 generations"
+# generations: the schema's 200 (thesis: "each run lasted 200 generations")
 # The thesis gives no population size; 100 (the schema has 50) because one generation is a single
 # batched world of 100 x 2 episodes, about as cheap per robot-step as 50, and a larger population
 # makes a 10/10 success rate over 10 runs more likely within 200 generations.

@@ -3,6 +3,5 @@ defaults:
   - base_ga
   - _self_
 plugin: ga
-# Not in the thesis (it refers to its [101]); as experiment 3: 100 generations of 50.
+# Not in the thesis (it refers to its [101]); as experiment 3: 100 generations of 50 (the schema's population).
 generations: 100
-population: 50

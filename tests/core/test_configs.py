@@ -13,7 +13,9 @@ from tests.conftest import ROOT
 
 CONF = ROOT / "conf"
 # Values an experiment leaves for the user to give (`???`), filled here as a user would.
-USER_VALUES = {"instance": str(CONF / "instances" / "fig3_1.json")}
+USER_VALUES = {"instance": str(CONF / "instances" / "fig3_1.json"), "goal": "[0.85,0.15]"}
+# Group options that leave a value for the user to give, with the value a user would give.
+OPTION_VALUES = {("runner", "plan"): ["runner.goal=[0.85,0.15]"], ("runner", "route"): [f"runner.instance={USER_VALUES['instance']}"]}
 REGISTRY = registry_for(None)  # also stores every schema as <kind>/base_<name> in the ConfigStore
 
 
@@ -62,15 +64,18 @@ def test_every_component_is_composable_from_its_schema_alone(component):
 @pytest.mark.parametrize("group, option", [(g, o) for g in ROLE_KINDS for o in options(g)])
 def test_group_option_is_its_schema_plus_only_what_differs(group, option):
     raw = yaml.safe_load((CONF / group / f"{option}.yaml").read_text()) or {}
-    assert raw.get("defaults", [None])[:1] == [f"base_{raw.get('plugin')}"] or \
-        raw.get("defaults", [None])[0].startswith("base_"), f"conf/{group}/{option}.yaml does not start from its schema"
-    cfg = composed([f"{group}={option}"])
+    first = raw.get("defaults", [None])[0]
+    assert first is not None and (first.startswith("base_") or first in options(group)), \
+        f"conf/{group}/{option}.yaml does not start from its schema (or from another option of its group)"
+    cfg = composed([f"{group}={option}", *OPTION_VALUES.get((group, option), [])])
     node = OmegaConf.to_container(cfg[group], resolve=True)
     component = REGISTRY.get(group, node["plugin"])
     defaults = schema_defaults(component)
     assert list(node) == list(defaults), f"conf/{group}/{option}.yaml exposes other keys than its schema"
-    same = [k for k, v in raw.items() if k not in ("defaults", "plugin") and defaults.get(k) == v]
-    assert not same, f"conf/{group}/{option}.yaml repeats schema defaults: {same}"
+    base = composed([f"{group}={first}", *OPTION_VALUES.get((group, first), [])])[group] if not first.startswith("base_") \
+        else defaults
+    same = [k for k, v in raw.items() if k not in ("defaults", "plugin") and base.get(k) == v]
+    assert not same, f"conf/{group}/{option}.yaml repeats what it starts from: {same}"
     check_components(cfg)
 
 
