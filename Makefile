@@ -6,7 +6,7 @@ PIP := $(VENV)/bin/pip
 TORCH_PIN := torch==2.13.0
 STAMP := $(VENV)/.setup-done
 
-.PHONY: setup run test test-fast bench ray-setup ray-test clean
+.PHONY: setup run test test-fast test-campaign lint bench ray-setup ray-test clean
 
 setup: $(STAMP)
 
@@ -38,11 +38,21 @@ run: setup
 
 # Two workers (pytest-xdist): most tests run the `embodied` command in a subprocess.
 test: setup
-	$(PY) -m pytest -q -n 2 -m "not ray" --durations=25
+	$(PY) -m pytest -q -n 2 -m "not ray and not campaign" --durations=25
+
+# The campaigns: kills at many moments, fuzzed run folders, lock races, cold numba caches (about 2 min).
+test-campaign: setup
+	$(PY) -m pytest -q -n 2 -m campaign
+
+# Lint: ruff (lint and format check, configured in pyproject.toml) and the import layers (lint-imports).
+lint: setup
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+	$(VENV)/bin/lint-imports --no-cache
 
 # The fast lane: everything but the end-to-end runs marked slow.
 test-fast: setup
-	$(PY) -m pytest -q -n 2 -m "not ray and not slow"
+	$(PY) -m pytest -q -n 2 -m "not ray and not slow and not campaign"
 
 bench: setup
 	$(PY) bench/world.py

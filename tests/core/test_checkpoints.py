@@ -432,6 +432,7 @@ def test_fuzz_damaged_checkpoints_are_refused_in_one_line_or_read_identically(fi
     assert sum(v for (k, o), v in outcomes.items() if o == "refused") > 250, outcomes
 
 
+@pytest.mark.campaign
 def test_fuzz_run_folders_end_in_a_clean_refusal_or_the_same_metrics(finished, tmp_path):
     """Damaged or foreign files in a run folder's checkpoints, through the ``embodied`` command: exit 2 with one
     line, or metrics.json byte-identical to the undamaged run's."""
@@ -464,6 +465,7 @@ def test_fuzz_run_folders_end_in_a_clean_refusal_or_the_same_metrics(finished, t
             assert name != "unrelated files beside", done.stderr
 
 
+@pytest.mark.campaign
 def test_a_killed_cmaes_run_resumes_to_the_metrics_of_an_uninterrupted_one(tmp_path):
     """CMA-ES through the command: SIGKILL once run 0 has checkpointed, the same command again."""
     from tests.learning.test_evolve import start_and_kill

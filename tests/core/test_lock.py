@@ -36,6 +36,7 @@ def _contend(folder, start, done, results) -> None:
     _release(lock)
 
 
+@pytest.mark.campaign
 def test_exactly_one_of_many_racing_processes_holds_a_folder(tmp_path):
     context = multiprocessing.get_context("fork")
     contenders, trials = 4, 120

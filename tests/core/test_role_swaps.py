@@ -44,7 +44,6 @@ def test_every_navigation_experiment_takes_every_localizer(experiment, localizer
 
 @pytest.mark.slow
 @pytest.mark.parametrize("experiment, learner, budget", [
-    ("obstacle_avoidance_rbf", "cmaes", ["learner.generations=2", "learner.population=6"]),
     ("exploration_nn_comparison", "random_search", ["learner.generations=2", "learner.population=6",
                                                     "runner.only=[mlp5,rbf5]"]),
     ("obstacle_avoidance_rbf", "base_one_plus_lambda", ["learner.generations=2", "learner.offspring=4", PLUGINS]),

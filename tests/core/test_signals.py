@@ -59,7 +59,7 @@ def test_a_signal_swallowed_in_a_ctypes_callback_is_raised_again():
         interrupts.reset()
 
 
-@pytest.mark.slow
+@pytest.mark.campaign
 def test_a_killed_joblib_job_is_a_failed_job_and_the_sweep_goes_on(tmp_path):
     sweep = tmp_path / "sweep"
     proc = start("-m", *TOY, "runner.steps=60", "runner.sleep_s=0.05", "seed=range(4)", f"hydra.sweep.dir={sweep}",

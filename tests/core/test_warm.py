@@ -13,7 +13,7 @@ from tests.conftest import ROOT, run_cli
 W100 = ROOT / "conf" / "instances" / "w100_c5_cap10.json"
 
 
-@pytest.mark.slow
+@pytest.mark.campaign
 def test_a_route_solve_keeps_its_time_limit_with_a_cold_numba_cache(tmp_path):
     cache = tmp_path / "empty-numba-cache"
     cache.mkdir()
@@ -25,7 +25,7 @@ def test_a_route_solve_keeps_its_time_limit_with_a_cold_numba_cache(tmp_path):
     assert any(cache.rglob("dp._fill-*.nbi")), "the kernels were not compiled into this cache"
 
 
-@pytest.mark.slow
+@pytest.mark.campaign
 def test_warm_fills_an_empty_numba_cache(tmp_path):
     cache = tmp_path / "empty-numba-cache"
     cache.mkdir()

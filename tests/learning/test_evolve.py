@@ -144,7 +144,7 @@ def start_and_kill(args, out, sig):
     return workers, rc
 
 
-@pytest.mark.parametrize("workers", [1, 2])
+@pytest.mark.parametrize("workers", [pytest.param(1, marks=pytest.mark.campaign), 2])
 def test_killed_run_resumed_into_its_folder_ends_as_an_uninterrupted_one(tmp_path, workers):
     """SIGKILL (no chance to clean up) in the middle of the runs, then the same command again; with two
     worker processes, the workers die with the run instead of writing on into the folder."""
