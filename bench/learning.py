@@ -54,8 +54,16 @@ def make_task(task: str, robot: str, world: str, controller: str, engine: str = 
     node["plugin"] = node["engine"] = engine
 
     def make_world(n_envs, n_robots=1, **overrides):
-        return build("world", {**node, **overrides}, registry=REGISTRY, seed=0, body=robot.body, n_envs=n_envs,
-                     n_robots=n_robots, mounted_lights=robot.mounted_lights)
+        return build(
+            "world",
+            {**node, **overrides},
+            registry=REGISTRY,
+            seed=0,
+            body=robot.body,
+            n_envs=n_envs,
+            n_robots=n_robots,
+            mounted_lights=robot.mounted_lights,
+        )
 
     task = build("task", {"plugin": task, **fields}, registry=REGISTRY, robot=robot, make_world=make_world)
     net = task.make_controller(lambda **kw: build("controller", {"plugin": controller}, registry=REGISTRY, **kw))
@@ -73,7 +81,7 @@ def generation(net) -> np.ndarray:
 def rate(task, net, population, repeats: int) -> tuple[float, np.ndarray]:
     """Best robot-steps/s of ``task.evaluate`` over ``repeats`` runs (after one untimed), and the fitness."""
     net.load(population)
-    fitness = task.evaluate(net, np.random.default_rng(1))   # worlds built, kernels loaded
+    fitness = task.evaluate(net, np.random.default_rng(1))  # worlds built, kernels loaded
     best = np.inf
     for _ in range(repeats):
         net.load(population)
@@ -114,17 +122,24 @@ def profile(task, net, population) -> dict[str, float]:
     profiler = cProfile.Profile()
     profiler.runcall(task.evaluate, net, np.random.default_rng(1))
     stats = pstats.Stats(profiler).stats
-    blocks = sum(entry[2] for (filename, _, name), entry in stats.items()
-                 if filename.endswith(BLOCK_KERNEL[0]) and name == BLOCK_KERNEL[1])   # the block kernel's own time
+    blocks = sum(
+        entry[2]
+        for (filename, _, name), entry in stats.items()
+        if filename.endswith(BLOCK_KERNEL[0]) and name == BLOCK_KERNEL[1]
+    )  # the block kernel's own time
     total = sum(entry[2] for entry in stats.values())
-    episodes, steps = len(population) * task.trials, task.steps - 1   # the first step is a generic one
+    episodes, steps = len(population) * task.trials, task.steps - 1  # the first step is a generic one
     world, sensor = task.world(episodes), task.robot.sensors[task.loop.proximity]
     plan = task.loop._plan(world, net)
-    shares = {RAYS: timed_apart(lambda: world.cast_rays_flat(sensor.ray_angles, sensor.ray_offsets, sensor.max_range,
-                                                             group=sensor.n_rays), steps),
-              STEP: timed_apart(lambda: world.step_flat(plan.vl, plan.vr), steps)}
+    shares = {
+        RAYS: timed_apart(
+            lambda: world.cast_rays_flat(sensor.ray_angles, sensor.ray_offsets, sensor.max_range, group=sensor.n_rays),
+            steps,
+        ),
+        STEP: timed_apart(lambda: world.step_flat(plan.vl, plan.vr), steps),
+    }
     net.load(np.repeat(population, task.trials * task.n_robots, axis=0))
-    codes = np.random.default_rng(0).integers(0, 7, (len(net.params), net.n_inputs))   # Table 1.1 perceptions
+    codes = np.random.default_rng(0).integers(0, 7, (len(net.params), net.n_inputs))  # Table 1.1 perceptions
     exponent = -((codes[:, None, :] - net.centres) ** 2).sum(-1) / (np.abs(net.widths) + 1e-6) ** 2
     phi = np.empty_like(exponent)
     shares[EXP] = timed_apart(lambda: np.exp(exponent, out=phi), steps)
@@ -148,32 +163,44 @@ def main(argv=None) -> None:
     experiment = dict(task="obstacle_avoidance", robot="epuck", world="epuck_training_maze", controller="rbf")
     fused_task, net = make_task(**experiment, fused=True)
     population = generation(net)
-    print(f"One GA generation of experiment 1: population {POPULATION}, {fused_task.trials} trials x "
-          f"{fused_task.steps} steps (B = {POPULATION * fused_task.trials} episodes), {os.cpu_count()} CPUs, "
-          "numba on one thread (the fused path draws its noise on a second one)\n")
+    print(
+        f"One GA generation of experiment 1: population {POPULATION}, {fused_task.trials} trials x "
+        f"{fused_task.steps} steps (B = {POPULATION * fused_task.trials} episodes), {os.cpu_count()} CPUs, "
+        "numba on one thread (the fused path draws its noise on a second one)\n"
+    )
     fused, fitness = rate(fused_task, net, population, args.repeats)
     generic_task, generic_net = make_task(**experiment, fused=False)
     generic, generic_fitness = rate(generic_task, generic_net, population, max(1, args.repeats - 1))
     box2d_task, box2d_net = make_task(**experiment, engine="box2d", fused=False, steps=args.box2d_steps)
     box2d, _ = rate(box2d_task, box2d_net, population, 1)
-    explore = dict(task="exploration", robot="khepera", world="khepera_exploration_maze", controller="mlp",
-                   steps=args.exploration_steps)
-    rows = [("obstacle_avoidance, E-puck, RBF 5 (experiment 1)", "fused", fused, fused_task.steps),
-            ("", "generic", generic, generic_task.steps),
-            ("", "box2d (generic)", box2d, box2d_task.steps)]
+    explore = dict(
+        task="exploration",
+        robot="khepera",
+        world="khepera_exploration_maze",
+        controller="mlp",
+        steps=args.exploration_steps,
+    )
+    rows = [
+        ("obstacle_avoidance, E-puck, RBF 5 (experiment 1)", "fused", fused, fused_task.steps),
+        ("", "generic", generic, generic_task.steps),
+        ("", "box2d (generic)", box2d, box2d_task.steps),
+    ]
     explore_rates = {}
     for label in ("fused", "generic"):
         task, mlp = make_task(**explore, fused=label == "fused")
         explore_rates[label], _ = rate(task, mlp, generation(mlp), 1)
-        rows.append(("exploration, Khepera, MLP 5" if label == "fused" else "", label, explore_rates[label],
-                     task.steps))
+        rows.append(
+            ("exploration, Khepera, MLP 5" if label == "fused" else "", label, explore_rates[label], task.steps)
+        )
     print(f"{'task':<50} | {'path':<15} | {'steps':>5} | {'robot-steps/s':>13}")
     print("-" * 93)
     for task_label, path, value, steps in rows:
         print(f"{task_label:<50} | {path:<15} | {steps:>5} | {value:>13,.0f}")
     same = np.array_equal(fitness, generic_fitness)
-    print(f"\nfused and generic fitness identical: {'yes' if same else 'NO'}; fused/box2d: {fused / box2d:,.0f}x; "
-          f"exploration fused/generic: {explore_rates['fused'] / explore_rates['generic']:.1f}x\n")
+    print(
+        f"\nfused and generic fitness identical: {'yes' if same else 'NO'}; fused/box2d: {fused / box2d:,.0f}x; "
+        f"exploration fused/generic: {explore_rates['fused'] / explore_rates['generic']:.1f}x\n"
+    )
     print("Where a fused generation's time goes (cProfile, experiment 1), on the main thread:")
     main, drawing = profile(fused_task, net, population)
     for part, share in main.items():

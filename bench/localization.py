@@ -28,7 +28,7 @@ from framework.registry import load_registry
 
 REPEATS = 30
 REGISTRY = load_registry([])
-POSE = np.array([0.95, 0.45, 2.7])        # the red and the green landmark in view
+POSE = np.array([0.95, 0.45, 2.7])  # the red and the green landmark in view
 NEAR_WALL = np.array([0.05, 0.45, 1.57])  # the left-side IR sensors on the wall
 
 
@@ -63,14 +63,21 @@ def mcl_update(particles: int) -> dict[str, float]:
     odometry = np.array([0.002, 0.0001, 0.01])
     out, ends = {}, {}
     for path, compiled in (("numpy", False), ("numba", True)):
-        loc = build("localizer", {"plugin": "mcl", "particles": particles, "compiled": compiled,
-                                  "resample_threshold": 1.0}, registry=REGISTRY, seed=0, world=world, robot=robot)
+        loc = build(
+            "localizer",
+            {"plugin": "mcl", "particles": particles, "compiled": compiled, "resample_threshold": 1.0},
+            registry=REGISTRY,
+            seed=0,
+            world=world,
+            robot=robot,
+        )
         loc.reset(np.random.default_rng(7), POSE)
         assert loc.fused == compiled
 
         def step(loc=loc):
             loc.predict(odometry)
             loc.update(observation)
+
         out[path] = median_ms(step)
         ends[path] = loc.particles
     assert np.allclose(ends["numpy"], ends["numba"], rtol=0, atol=1e-9), "numpy and numba paths differ"
@@ -78,13 +85,21 @@ def mcl_update(particles: int) -> dict[str, float]:
 
 
 def laser_update(particles: int = 2000, beams: int = 181) -> dict[str, float]:
-    robot = build("robot", {"plugin": "pioneer2", "sensors": {"laser": {"plugin": "laser", "beams": beams}}},
-                  registry=REGISTRY, seed=0)
+    robot = build(
+        "robot",
+        {"plugin": "pioneer2", "sensors": {"laser": {"plugin": "laser", "beams": beams}}},
+        registry=REGISTRY,
+        seed=0,
+    )
     world = world_for(robot, {"size": [10, 8], "boxes": [[3, 2, 2, 1.5], [6, 5, 1, 2]]})
     pose = np.array([2.0, 4.0, 0.3])
     scan = reading(robot, world, pose, "laser")
-    node = {"plugin": "mcl", "particles": particles, "field_resolution": 0.05,
-            "measurements": {"camera": None, "ir": None, "laser": {"plugin": "laser_field", "beam_step": 1}}}
+    node = {
+        "plugin": "mcl",
+        "particles": particles,
+        "field_resolution": 0.05,
+        "measurements": {"camera": None, "ir": None, "laser": {"plugin": "laser_field", "beam_step": 1}},
+    }
     out, scores = {}, {}
     for path, compiled in (("numpy", False), ("numba", True)):
         loc = build("localizer", {**node, "compiled": compiled}, registry=REGISTRY, seed=0, world=world, robot=robot)

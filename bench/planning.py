@@ -31,12 +31,20 @@ from plugins.planners.value_iteration import ValueIterationConfig, ValueIteratio
 from plugins.worlds import MAPS_DIR  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-NAIVE_CAP_S = 3.0   # the numpy sweeps stop after this long (whole sweeps) where they have not converged
+NAIVE_CAP_S = 3.0  # the numpy sweeps stop after this long (whole sweeps) where they have not converged
 
 
 def planner(resolution: float, clearance: float, fused: bool = True) -> ValueIterationPlanner:
-    return ValueIterationPlanner(ValueIterationConfig(occupancy_weight=1.0, occupied_threshold=0.5, unknown_blocked=True,
-                                                      clearance=clearance, resolution=resolution, fused=fused))
+    return ValueIterationPlanner(
+        ValueIterationConfig(
+            occupancy_weight=1.0,
+            occupied_threshold=0.5,
+            unknown_blocked=True,
+            clearance=clearance,
+            resolution=resolution,
+            fused=fused,
+        )
+    )
 
 
 def best_ms(run, repeats: int) -> float:
@@ -77,15 +85,21 @@ def bench(label: str, source, goal, resolution: float, clearance: float, repeats
         assert np.array_equal(naive.values, ours.values), f"{label}: the numpy sweeps' values differ"
         naive_text = f"{naive_ms:9.1f} ms ({naive.sweeps} sweeps, {naive_ms / ours_ms:7.0f} x the planner)"
     else:
-        naive_text = (f"capped at {naive.sweeps} sweeps, {naive_ms:.0f} ms, not converged (the planner's "
-                      f"{ours.sweeps} Gauss-Seidel sweeps are {naive_ms / ours_ms:.0f} x faster than even that)")
+        naive_text = (
+            f"capped at {naive.sweeps} sweeps, {naive_ms:.0f} ms, not converged (the planner's "
+            f"{ours.sweeps} Gauss-Seidel sweeps are {naive_ms / ours_ms:.0f} x faster than even that)"
+        )
 
     h, w = prepared.blocked.shape
-    print(f"\n{label}: {w} x {h} cells, {int((~prepared.blocked).sum()):,} passable, grid prepared in "
-          f"{prepare_ms:.1f} ms (map, inflation, padding)")
+    print(
+        f"\n{label}: {w} x {h} cells, {int((~prepared.blocked).sum()):,} passable, grid prepared in "
+        f"{prepare_ms:.1f} ms (map, inflation, padding)"
+    )
     print(f"  planner (numba, {ours.sweeps} sweeps) {ours_ms:9.2f} ms")
-    print(f"  scipy dijkstra                 {dijkstra_ms:9.2f} ms ({dijkstra_ms / ours_ms:.1f} x the planner; "
-          f"graph built in {graph_ms:.0f} ms more)")
+    print(
+        f"  scipy dijkstra                 {dijkstra_ms:9.2f} ms ({dijkstra_ms / ours_ms:.1f} x the planner; "
+        f"graph built in {graph_ms:.0f} ms more)"
+    )
     print(f"  numpy sweeps (fused=false)     {naive_text}")
     return ours_ms, dijkstra_ms
 
@@ -98,8 +112,14 @@ def main() -> None:
     results = {
         "100x75": bench("arena at 1 cm (100x75)", arena, goal, 0.01, 0.04, repeats=50),
         "400x300": bench("arena at 2.5 mm (400x300)", arena, goal, 0.0025, 0.04, repeats=20),
-        "Willow 1165x945": bench("Willow map (1165x945)", read_map(MAPS_DIR / "willow-full-0.05.yaml"),
-                                 np.array([22.0, 17.4]), 0.05, 0.25, repeats=5),
+        "Willow 1165x945": bench(
+            "Willow map (1165x945)",
+            read_map(MAPS_DIR / "willow-full-0.05.yaml"),
+            np.array([22.0, 17.4]),
+            0.05,
+            0.25,
+            repeats=5,
+        ),
     }
     print()
     for name, (ours_ms, _) in results.items():

@@ -37,10 +37,20 @@ from plugins.task_planners.instances import generate_instance, load_instance  # 
 
 ROOT = Path(__file__).resolve().parents[1]
 
-OURS = ["greedy", "hybrid", "cpsat_circuit", "cpsat_flow", "cpsat_automaton", "lns",
-        "minizinc_flow", "minizinc_automaton"]  # lns_circuit (LNS over the circuit model) on request
-OURS_NODES = {"lns": {"plugin": "lns", "inner": {"plugin": "cpsat_flow"}},
-              "lns_circuit": {"plugin": "lns", "inner": {"plugin": "cpsat_circuit"}}}
+OURS = [
+    "greedy",
+    "hybrid",
+    "cpsat_circuit",
+    "cpsat_flow",
+    "cpsat_automaton",
+    "lns",
+    "minizinc_flow",
+    "minizinc_automaton",
+]  # lns_circuit (LNS over the circuit model) on request
+OURS_NODES = {
+    "lns": {"plugin": "lns", "inner": {"plugin": "cpsat_flow"}},
+    "lns_circuit": {"plugin": "lns", "inner": {"plugin": "cpsat_circuit"}},
+}
 # Planners too slow to be worth their time beyond a size (they only time out there).
 MAX_WASTES = {"cpsat_automaton": 40, "minizinc_flow": 14, "minizinc_automaton": 14, "cpsat_flow": 40}
 
@@ -48,7 +58,7 @@ MAX_WASTES = {"cpsat_automaton": 40, "minizinc_flow": 14, "minizinc_automaton": 
 def _end_collectors(instance: RoutingInstance, d: np.ndarray):
     k = instance.n_wastes
     cols = np.arange(k + 1, instance.n_vertices)
-    sub = d[1:k + 1][:, cols]
+    sub = d[1 : k + 1][:, cols]
     return sub.min(1), cols[sub.argmin(1)]
 
 
@@ -181,6 +191,7 @@ def ours(name: str, seed: int = 0):
         plan = planner.solve(instance, time_limit)
         route = [instance.vertex_index(v) for v in plan.route]
         return route, [(s.t, s.cost) for s in plan.solutions], plan.optimal
+
     return run
 
 
@@ -221,12 +232,16 @@ def cost_at(trajectory, t):
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--sizes", default="10:3:3,14:5:3,20:3:7,40:3:7,100:5:10",
-                        help="wastes:collectors:cap, comma-separated")
+    parser.add_argument(
+        "--sizes", default="10:3:3,14:5:3,20:3:7,40:3:7,100:5:10", help="wastes:collectors:cap, comma-separated"
+    )
     parser.add_argument("--instances", type=int, default=2, help="instances per size")
     parser.add_argument("--times", default="1,10", help="report the gap at these seconds; the largest is the limit")
-    parser.add_argument("--planners", default=",".join(OURS + ["ortools", "pyvrp"]),
-                        help=f"comma-separated; also lns_circuit (default: %(default)s)")
+    parser.add_argument(
+        "--planners",
+        default=",".join(OURS + ["ortools", "pyvrp"]),
+        help="comma-separated; also lns_circuit (default: %(default)s)",
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--dp-max-wastes", type=int, default=16)
     parser.add_argument("--timing-only", action="store_true", help="only the wall-clock checks")
@@ -245,8 +260,10 @@ def main(argv=None) -> int:
         if args.timing_only:
             return 0
     started = time.perf_counter()
-    print(f"bench/routing.py: {args.instances} instances per size, time limit {limit:g} s, "
-          f"gaps at {', '.join(f'{t:g}' for t in times)} s")
+    print(
+        f"bench/routing.py: {args.instances} instances per size, time limit {limit:g} s, "
+        f"gaps at {', '.join(f'{t:g}' for t in times)} s"
+    )
     for spec in args.sizes.split(","):
         k, n_col, cap = (int(v) for v in spec.split(":"))
         rows = {name: [] for name in names}
@@ -273,24 +290,40 @@ def main(argv=None) -> int:
                 kind = "best known in this run"
             references.append(reference)
             for name, (trajectory, optimal, seconds, final) in runs.items():
-                rows[name].append({"first": trajectory[0][0] if trajectory else math.nan,
-                                   "proof": seconds if optimal else None,
-                                   "gaps": [(cost_at(trajectory, t) / reference - 1) * 100 for t in times],
-                                   "reached": final <= reference * (1 + 1e-6)})
+                rows[name].append(
+                    {
+                        "first": trajectory[0][0] if trajectory else math.nan,
+                        "proof": seconds if optimal else None,
+                        "gaps": [(cost_at(trajectory, t) / reference - 1) * 100 for t in times],
+                        "reached": final <= reference * (1 + 1e-6),
+                    }
+                )
             if dp_t is not None:
-                rows.setdefault("dp", []).append({"first": dp_t, "proof": dp_t, "gaps": [0.0] * len(times), "reached": True})
+                rows.setdefault("dp", []).append(
+                    {"first": dp_t, "proof": dp_t, "gaps": [0.0] * len(times), "reached": True}
+                )
         print(f"\n## {k} wastes + {n_col} collectors, cap {cap}  (reference: {kind}; {args.instances} instances)\n")
-        header = ["planner", "first plan ms (median)", "proven", "proof s (median)", "reached ref",
-                  *(f"gap % @{t:g}s mean / worst" for t in times)]
+        header = [
+            "planner",
+            "first plan ms (median)",
+            "proven",
+            "proof s (median)",
+            "reached ref",
+            *(f"gap % @{t:g}s mean / worst" for t in times),
+        ]
         print("| " + " | ".join(header) + " |")
         print("|" + "---|" * len(header))
         for name, entries in rows.items():
             if not entries:
                 continue
             proofs = [e["proof"] for e in entries if e["proof"] is not None]
-            cells = [name, f"{np.median([e['first'] for e in entries]) * 1e3:.3g}",
-                     f"{len(proofs)}/{len(entries)}", f"{np.median(proofs):.3g}" if proofs else "-",
-                     f"{sum(e['reached'] for e in entries)}/{len(entries)}"]
+            cells = [
+                name,
+                f"{np.median([e['first'] for e in entries]) * 1e3:.3g}",
+                f"{len(proofs)}/{len(entries)}",
+                f"{np.median(proofs):.3g}" if proofs else "-",
+                f"{sum(e['reached'] for e in entries)}/{len(entries)}",
+            ]
             for j in range(len(times)):
                 gaps = np.array([e["gaps"][j] for e in entries])
                 cells.append("no plan" if not np.isfinite(gaps).all() else f"{gaps.mean():.2f} / {gaps.max():.2f}")

@@ -34,19 +34,25 @@ sys.path.insert(0, str(ROOT))
 import numpy as np  # noqa: E402
 from omegaconf import OmegaConf  # noqa: E402
 
+from framework.interfaces import RobotBody  # noqa: E402
 from framework.world.arena import load_arena  # noqa: E402
+from plugins.robots import hardware as hw  # noqa: E402
 from plugins.worlds.batched import BatchedWorld  # noqa: E402
 from plugins.worlds.box2d import Box2DWorld  # noqa: E402
-from framework.interfaces import RobotBody  # noqa: E402
-from plugins.robots import hardware as hw  # noqa: E402
 
 SECONDS = 1.5
 BATCHES = (1, 100, 1000, 10000)
 ARENA = ROOT / "conf" / "world" / "epuck_training_maze.yaml"
 ANGLES = np.deg2rad(np.array(hw.EPUCK_IR.directions_deg))
 OFFSETS = hw.EPUCK_IR.offsets
-BODY = RobotBody(radius=hw.EPUCK_RADIUS, axle=hw.EPUCK_AXLE, wheel_radius=hw.EPUCK_WHEEL_RADIUS,
-                 max_wheel_speed=hw.EPUCK_MAX_STEPS, metres_per_unit=hw.EPUCK_METRES_PER_STEP, motor_units="steps/s")
+BODY = RobotBody(
+    radius=hw.EPUCK_RADIUS,
+    axle=hw.EPUCK_AXLE,
+    wheel_radius=hw.EPUCK_WHEEL_RADIUS,
+    max_wheel_speed=hw.EPUCK_MAX_STEPS,
+    metres_per_unit=hw.EPUCK_METRES_PER_STEP,
+    motor_units="steps/s",
+)
 
 
 def arena():
@@ -153,23 +159,34 @@ def first_call_seconds(cache_dir: str | None) -> float:
     env = dict(os.environ)
     if cache_dir is not None:
         env["NUMBA_CACHE_DIR"] = cache_dir
-    out = subprocess.run([sys.executable, "-c", COLD.format(root=str(ROOT))], env=env, capture_output=True,
-                         text=True, timeout=300, cwd=ROOT)
+    out = subprocess.run(
+        [sys.executable, "-c", COLD.format(root=str(ROOT))],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=ROOT,
+    )
     return float(out.stdout.strip().splitlines()[-1]) if out.returncode == 0 else float("nan")
 
 
 def main(argv=None) -> None:
     global SECONDS
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="B = 1, 1000, 10000 for ~0.3 s each; box2d at B = 1 "
-                                                             "only; no child processes (about half a minute)")
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="B = 1, 1000, 10000 for ~0.3 s each; box2d at B = 1 only; no child processes (about half a minute)",
+    )
     parser.add_argument("--seconds", type=float, default=None, help=f"seconds per cell (default {SECONDS})")
     args = parser.parse_args(argv)
     SECONDS = args.seconds or (0.3 if args.quick else SECONDS)
     batches = (1, 1000, 10000) if args.quick else BATCHES
     os.environ.setdefault("NUMBA_NUM_THREADS", "1")
-    print(f"World engines: E-puck training maze 100 x 60 cm ({len(arena().segments)} wall segments), "
-          f"8 IR rays, one robot per episode, {os.cpu_count()} CPUs, one thread; ~{SECONDS} s per cell\n")
+    print(
+        f"World engines: E-puck training maze 100 x 60 cm ({len(arena().segments)} wall segments), "
+        f"8 IR rays, one robot per episode, {os.cpu_count()} CPUs, one thread; ~{SECONDS} s per cell\n"
+    )
     rows = []
     for B in batches:
         flat, api = bench_batched(B)
@@ -189,14 +206,18 @@ def main(argv=None) -> None:
     except Exception as error:  # the sensor and controller plugins' API may change under this bench
         loop = f"not measured ({type(error).__name__}: {error})"
     print(f"full control loop at B=1000 (IR sensor 8 x 3 rays + noise, Braitenberg, step): {loop}")
-    print(f"batched memory at B=10000: {mem / 2**20:.1f} MiB allocated by the engine "
-          f"(process peak RSS after the batched runs {rss_after_batched:.0f} MiB)")
+    print(
+        f"batched memory at B=10000: {mem / 2**20:.1f} MiB allocated by the engine "
+        f"(process peak RSS after the batched runs {rss_after_batched:.0f} MiB)"
+    )
     if not args.quick:
         with tempfile.TemporaryDirectory() as empty:
             cold = first_call_seconds(empty)
         warm = first_call_seconds(None)
-        print(f"first call (import + build + first step and rays): {cold:.1f} s with an empty numba cache, "
-              f"{warm:.1f} s with the cache")
+        print(
+            f"first call (import + build + first step and rays): {cold:.1f} s with an empty numba cache, "
+            f"{warm:.1f} s with the cache"
+        )
     at = {B: (flat, b2) for B, flat, _, b2, _ in rows}
     flat, b2 = at[1000]
     print(f"batched robot-steps/s at B=1000: {flat:,.0f}")

@@ -57,8 +57,11 @@ def nested_components(schema: type | None, built_only: bool = False) -> dict[str
     """``field name -> kind`` of the schema's nested component fields (``built_only``: those ``build`` builds)."""
     if schema is None:
         return {}
-    return {f.name: f.metadata[COMPONENT] for f in dataclasses.fields(schema)
-            if COMPONENT in f.metadata and not (built_only and f.metadata.get(UNBUILT))}
+    return {
+        f.name: f.metadata[COMPONENT]
+        for f in dataclasses.fields(schema)
+        if COMPONENT in f.metadata and not (built_only and f.metadata.get(UNBUILT))
+    }
 
 
 def _plain(node: Any, where: str) -> dict[str, Any]:
@@ -67,7 +70,9 @@ def _plain(node: Any, where: str) -> dict[str, Any]:
             return OmegaConf.to_container(node, resolve=True, throw_on_missing=True)
         except OmegaConfBaseException as error:
             key = getattr(error, "full_key", "") or where
-            raise ConfigError(f"{where}: {key} has no value; set it on the command line ({key.split('.')[-1]}=...)") from None
+            raise ConfigError(
+                f"{where}: {key} has no value; set it on the command line ({key.split('.')[-1]}=...)"
+            ) from None
     if isinstance(node, Mapping):
         return dict(node)
     raise ConfigError(f"{where}: expected a mapping with a 'plugin' key, got {type(node).__name__}: {node!r}")
@@ -117,7 +122,9 @@ def validate_params(component: Component, params: Mapping[str, Any], where: str)
     """Parameters checked against the component's schema, defaults filled in, as plain data."""
     if component.schema is None:
         if params:
-            raise ConfigError(f"{where} ({component.kind} '{component.name}') takes no parameters, got: {', '.join(params)}")
+            raise ConfigError(
+                f"{where} ({component.kind} '{component.name}') takes no parameters, got: {', '.join(params)}"
+            )
         return {}
     instance = schema_instance(component, params, where)
     values = {f.name: getattr(instance, f.name) for f in dataclasses.fields(instance)}
@@ -137,8 +144,10 @@ def _nested_nodes(value: Any, where: str) -> list[tuple[str, Any]]:
         return [(f"{where}.{name}", node) for name, node in value.items() if node is not None]
     if isinstance(value, (list, tuple)):
         return [(f"{where}[{i}]", node) for i, node in enumerate(value)]
-    raise ConfigError(f"{where}: expected a component node ({{plugin: name, ...}}), a list or a mapping of them, "
-                      f"got {type(value).__name__}: {value!r}")
+    raise ConfigError(
+        f"{where}: expected a component node ({{plugin: name, ...}}), a list or a mapping of them, "
+        f"got {type(value).__name__}: {value!r}"
+    )
 
 
 def resolve(kind: str, node: Any, registry: Registry | None = None, where: str | None = None):
@@ -177,8 +186,14 @@ def _wants_rng(cls: Any) -> bool:
         return False
 
 
-def build(kind: str, node: Any, registry: Registry | None = None, where: str | None = None,
-          seed: int | None = None, **deps: Any) -> Any:
+def build(
+    kind: str,
+    node: Any,
+    registry: Registry | None = None,
+    where: str | None = None,
+    seed: int | None = None,
+    **deps: Any,
+) -> Any:
     """Construct the component a config node names: ``cls(**validated_params, **deps)``.
 
     ``deps`` are run-time objects and values the caller derives (the robot, a controller's input
@@ -191,15 +206,19 @@ def build(kind: str, node: Any, registry: Registry | None = None, where: str | N
     component, params = resolve(kind, node, registry, where)
     clash = sorted(set(deps) & set(params))
     if clash:
-        raise PluginError(f"{where} ({kind} '{component.name}'): {', '.join(clash)} is a field of its schema, so the "
-                          "config sets it, but the runner derives it too: take it as a constructor parameter outside "
-                          f"the schema ({component.module})")
+        raise PluginError(
+            f"{where} ({kind} '{component.name}'): {', '.join(clash)} is a field of its schema, so the "
+            "config sets it, but the runner derives it too: take it as a constructor parameter outside "
+            f"the schema ({component.module})"
+        )
     config = component.schema(**params) if _takes_config(component.cls) else None
     nested: dict[str, Any] = {}
     for field_name, nested_kind in nested_components(component.schema, built_only=True).items():
         value = params[field_name]
-        built = {path: build(nested_kind, node, registry, path, seed)
-                 for path, node in _nested_nodes(value, f"{where}.{field_name}")}
+        built = {
+            path: build(nested_kind, node, registry, path, seed)
+            for path, node in _nested_nodes(value, f"{where}.{field_name}")
+        }
         if isinstance(value, Mapping) and "plugin" not in value:
             nested[field_name] = {path.rsplit(".", 1)[1]: obj for path, obj in built.items()}
         elif isinstance(value, (list, tuple)):
@@ -209,14 +228,22 @@ def build(kind: str, node: Any, registry: Registry | None = None, where: str | N
     others = dict(deps)
     if "rng" not in others and _wants_rng(component.cls):
         if seed is None:
-            raise ConfigError(f"{where} ({kind} '{component.name}') draws random numbers: build it with a seed "
-                              "(RunContext.build does) or pass rng=")
+            raise ConfigError(
+                f"{where} ({kind} '{component.name}') draws random numbers: build it with a seed "
+                "(RunContext.build does) or pass rng="
+            )
         others["rng"] = component_rng(seed, where)
-    built = component.cls(config, **nested, **others) if config is not None else component.cls(**{**params, **nested}, **others)
+    built = (
+        component.cls(config, **nested, **others)
+        if config is not None
+        else component.cls(**{**params, **nested}, **others)
+    )
     base = registry.bases.get(kind)
     if base is not None and not isinstance(built, base):  # a factory function's product
-        raise ComponentError(f"{where} ({kind} '{component.name}'): {component.module} built a "
-                             f"{type(built).__name__}, not a {base.__name__}")
+        raise ComponentError(
+            f"{where} ({kind} '{component.name}'): {component.module} built a "
+            f"{type(built).__name__}, not a {base.__name__}"
+        )
     return built
 
 
@@ -227,8 +254,13 @@ def require_kind(component: Any, base: type, kind: str, where: str, who: str, re
     cls = component if isinstance(component, type) else type(component)
     if issubclass(cls, base):
         return
-    fits = [c.name for c in (registry or default_registry()).components(kind)
-            if isinstance(c.cls, type) and issubclass(c.cls, base)]
+    fits = [
+        c.name
+        for c in (registry or default_registry()).components(kind)
+        if isinstance(c.cls, type) and issubclass(c.cls, base)
+    ]
     article = "an" if base.__name__[0] in "AEIOU" else "a"
-    raise ConfigError(f"{where}: {who} needs {article} {base.__name__}; {cls.__name__} is not one"
-                      + (f" (choose {kind}={' or '.join(fits)})" if fits else ""))
+    raise ConfigError(
+        f"{where}: {who} needs {article} {base.__name__}; {cls.__name__} is not one"
+        + (f" (choose {kind}={' or '.join(fits)})" if fits else "")
+    )

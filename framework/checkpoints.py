@@ -33,7 +33,7 @@ from framework.results import atomic_write_bytes
 
 FORMAT, VERSION = "embodied-agents checkpoint", 1
 SUFFIX = ".npz"
-ARRAY_KINDS = "biufc"      # bool, int, uint, float, complex: what np.load reads without pickles
+ARRAY_KINDS = "biufc"  # bool, int, uint, float, complex: what np.load reads without pickles
 PICKLE_MAGIC = (b"\x80",)  # protocol 2+ pickles start with PROTO
 
 
@@ -52,8 +52,9 @@ def _encode(value: Any, arrays: list[np.ndarray], where: str) -> Any:
     if isinstance(value, (np.ndarray, np.generic)):
         array = np.asarray(value)
         if array.dtype.kind not in ARRAY_KINDS or array.dtype.fields is not None:
-            raise TypeError(f"checkpoint: {where} is an array of dtype {array.dtype}; only numeric and boolean "
-                            "arrays are stored")
+            raise TypeError(
+                f"checkpoint: {where} is an array of dtype {array.dtype}; only numeric and boolean arrays are stored"
+            )
         arrays.append(np.array(array, copy=True))
         return {"$array" if isinstance(value, np.ndarray) else "$scalar": len(arrays) - 1}
     if type(value) is list:
@@ -62,12 +63,16 @@ def _encode(value: Any, arrays: list[np.ndarray], where: str) -> Any:
         return {"$tuple": [_encode(v, arrays, f"{where}[{i}]") for i, v in enumerate(value)]}
     if type(value) is dict:
         if not all(type(k) is str for k in value):
-            raise TypeError(f"checkpoint: {where} has a key that is not a str ({next(k for k in value if type(k) is not str)!r})")
+            raise TypeError(
+                f"checkpoint: {where} has a key that is not a str ({next(k for k in value if type(k) is not str)!r})"
+            )
         out = {k: _encode(v, arrays, f"{where}.{k}") for k, v in value.items()}
         return {"$dict": out} if any(k.startswith("$") for k in value) else out
-    raise TypeError(f"checkpoint: {where} is a {type(value).__module__}.{type(value).__qualname__}; a checkpoint "
-                    "holds None, bool, int, float, str, numpy arrays and scalars, and lists, tuples and str-keyed dicts "
-                    "of those")
+    raise TypeError(
+        f"checkpoint: {where} is a {type(value).__module__}.{type(value).__qualname__}; a checkpoint "
+        "holds None, bool, int, float, str, numpy arrays and scalars, and lists, tuples and str-keyed dicts "
+        "of those"
+    )
 
 
 def _decode(node: Any, arrays: list[np.ndarray]) -> Any:
@@ -91,7 +96,7 @@ def _decode(node: Any, arrays: list[np.ndarray]) -> Any:
             if array.ndim != 0:
                 raise ValueError(f"$scalar {inner} has shape {list(array.shape)}")
             return array[()]
-        return np.array(array, copy=True)   # order K: a Fortran-ordered array stays one
+        return np.array(array, copy=True)  # order K: a Fortran-ordered array stays one
     if tag == "$float" and inner in ("inf", "-inf", "nan"):
         return float(inner)
     if tag == "$tuple" and type(inner) is list:
@@ -113,8 +118,12 @@ def dumps(state: Any, binding: dict[str, Any]) -> bytes:
     """The bytes of a checkpoint of ``state`` bound to ``binding`` (a JSON-able dict)."""
     arrays: list[np.ndarray] = []
     tree = _encode(state, arrays, "state")
-    header = json.dumps({"format": FORMAT, "version": VERSION, "binding": binding, "state": tree, "arrays": len(arrays)},
-                        sort_keys=True, allow_nan=False, separators=(",", ":")).encode()
+    header = json.dumps(
+        {"format": FORMAT, "version": VERSION, "binding": binding, "state": tree, "arrays": len(arrays)},
+        sort_keys=True,
+        allow_nan=False,
+        separators=(",", ":"),
+    ).encode()
     members = {f"a{i}": a for i, a in enumerate(arrays)}
     members["header"] = np.frombuffer(header, np.uint8)
     members["sha256"] = np.frombuffer(_digest(header, arrays).encode(), np.uint8)
@@ -172,17 +181,24 @@ def read_checkpoint(path: str | Path, binding: dict[str, Any] | None = None) -> 
     try:
         stored, state = loads(path.read_bytes())
     except _Pickle:
-        raise CheckpointError(f"checkpoint {path} is a pickle (an old format, or not a checkpoint): pickles are never "
-                              f"loaded, since loading one can run any code; {fix}") from None
+        raise CheckpointError(
+            f"checkpoint {path} is a pickle (an old format, or not a checkpoint): pickles are never "
+            f"loaded, since loading one can run any code; {fix}"
+        ) from None
     except Exception as error:  # noqa: BLE001 - whatever is wrong with the bytes, it is the same refusal
         detail = str(error).splitlines()[0] if str(error) else type(error).__name__
         raise CheckpointError(f"corrupt checkpoint {path} ({detail}); {fix}") from None
-    for key, expected in sorted((binding or {}).items(), key=lambda item: item[0] == "config"):   # the hash last
+    for key, expected in sorted((binding or {}).items(), key=lambda item: item[0] == "config"):  # the hash last
         if stored.get(key) != expected:
-            what = (f"it was written under another config (hash {str(stored.get(key))[:12]}, this run's {str(expected)[:12]})"
-                    if key == "config" else f"its {key} is {stored.get(key)!r}, this run's {expected!r}")
-            raise CheckpointError(f"checkpoint {path} belongs to another run: {what}; nothing was changed: rerun with "
-                                  f"the config it was written for, choose another hydra.run.dir, or {fix}")
+            what = (
+                f"it was written under another config (hash {str(stored.get(key))[:12]}, this run's {str(expected)[:12]})"
+                if key == "config"
+                else f"its {key} is {stored.get(key)!r}, this run's {expected!r}"
+            )
+            raise CheckpointError(
+                f"checkpoint {path} belongs to another run: {what}; nothing was changed: rerun with "
+                f"the config it was written for, choose another hydra.run.dir, or {fix}"
+            )
     return state
 
 
@@ -190,8 +206,10 @@ def check_old_pickle(path: str | Path) -> None:
     """A ``CheckpointError`` when ``path`` (a checkpoint of the pickle format of old versions) exists."""
     path = Path(path)
     if path.exists():
-        raise CheckpointError(f"checkpoint {path} is a pickle of an older version: pickles are never loaded, since "
-                              f"loading one can run any code; delete it to rerun that run from the start")
+        raise CheckpointError(
+            f"checkpoint {path} is a pickle of an older version: pickles are never loaded, since "
+            f"loading one can run any code; delete it to rerun that run from the start"
+        )
 
 
 def clean_stale(folder: str | Path) -> list[Path]:
@@ -218,7 +236,9 @@ def config_hash(cfg: DictConfig | dict) -> str:
         if key == "hydra":
             continue
         value = cfg[key]
-        plain[str(key)] = OmegaConf.to_container(value, resolve=True) if isinstance(value, (DictConfig, ListConfig)) else value
+        plain[str(key)] = (
+            OmegaConf.to_container(value, resolve=True) if isinstance(value, (DictConfig, ListConfig)) else value
+        )
     for dotted in UNBOUND_KEYS:
         *parents, last = dotted.split(".")
         node = plain
@@ -230,5 +250,14 @@ def config_hash(cfg: DictConfig | dict) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-__all__ = ["CheckpointError", "SUFFIX", "check_old_pickle", "clean_stale", "config_hash", "dumps", "loads",
-           "read_checkpoint", "write_checkpoint"]
+__all__ = [
+    "CheckpointError",
+    "SUFFIX",
+    "check_old_pickle",
+    "clean_stale",
+    "config_hash",
+    "dumps",
+    "loads",
+    "read_checkpoint",
+    "write_checkpoint",
+]

@@ -92,8 +92,11 @@ def run_job(cfg):
         return None
     except KeyboardInterrupt as error:
         _record_interrupted(out_dir, error)
-        print(f"{'job ' + str(hydra_cfg.job.num) + ': ' if in_sweep else ''}interrupted: {out_dir} is recorded "
-              "as INTERRUPTED", file=sys.stderr)
+        print(
+            f"{'job ' + str(hydra_cfg.job.num) + ': ' if in_sweep else ''}interrupted: {out_dir} is recorded "
+            "as INTERRUPTED",
+            file=sys.stderr,
+        )
         raise
     except Exception as error:
         if interrupts.requested() is not None:  # a failure the interruption caused: the run was interrupted
@@ -109,16 +112,22 @@ def run_job(cfg):
         _Outcome.code = EXIT_USAGE if isinstance(error, UserError) and not in_sweep else EXIT_FAILED
         return None
     if not in_sweep:
-        shown = ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
-                          for k, v in metrics.items() if isinstance(v, (int, float, str)))
+        shown = ", ".join(
+            f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
+            for k, v in metrics.items()
+            if isinstance(v, (int, float, str))
+        )
         print(f"completed: {out_dir}\n  {shown}", file=sys.stderr)
     return objective_value(cfg, metrics)
 
 
 def _changed_keys(old, new, prefix: str = "") -> list[str]:
     if isinstance(old, dict) and isinstance(new, dict):
-        return [key for k in sorted(set(old) | set(new), key=str)
-                for key in _changed_keys(old.get(k), new.get(k), f"{prefix}{k}.")]
+        return [
+            key
+            for k in sorted(set(old) | set(new), key=str)
+            for key in _changed_keys(old.get(k), new.get(k), f"{prefix}{k}.")
+        ]
     return [] if old == new else [prefix.rstrip(".")]
 
 
@@ -137,10 +146,14 @@ def _resumed_config(cfg, out_dir: Path):
     saved = OmegaConf.load(path)
     changed = _changed_keys(OmegaConf.to_container(saved, resolve=False), OmegaConf.to_container(cfg, resolve=False))
     if changed:
-        shown = ", ".join(f"{k} ({OmegaConf.select(saved, k, default=None)!r} -> {OmegaConf.select(cfg, k, default=None)!r})"
-                          for k in changed[:8]) + (f" and {len(changed) - 8} more" if len(changed) > 8 else "")
-        print(f"note: the config files changed since {out_dir} started: {shown}; the resume keeps the run's "
-              f"own config", file=sys.stderr)
+        shown = ", ".join(
+            f"{k} ({OmegaConf.select(saved, k, default=None)!r} -> {OmegaConf.select(cfg, k, default=None)!r})"
+            for k in changed[:8]
+        ) + (f" and {len(changed) - 8} more" if len(changed) > 8 else "")
+        print(
+            f"note: the config files changed since {out_dir} started: {shown}; the resume keeps the run's own config",
+            file=sys.stderr,
+        )
     results.atomic_write_text(out_dir / ".hydra" / "config.yaml", OmegaConf.to_yaml(saved))
     return saved
 
@@ -186,8 +199,10 @@ def _hydra_main(argv: list[str]) -> int:
         stop_sweep_workers()
         summary = SweepSummary.interrupted()
         interrupts.acknowledge()
-        print(f"interrupted ({type(interruption).__name__}){'; summary of what finished: ' + str(summary) if summary else ''}",
-              file=sys.stderr)
+        print(
+            f"interrupted ({type(interruption).__name__}){'; summary of what finished: ' + str(summary) if summary else ''}",
+            file=sys.stderr,
+        )
         return interrupts.exit_code(interruption)
     if SweepSummary.last_failures:
         print(f"{SweepSummary.last_failures} job(s) did not complete; see {SweepSummary.last_summary}", file=sys.stderr)
@@ -229,15 +244,18 @@ def cmd_resume(args: argparse.Namespace) -> int:
 
 
 def _subcommand_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="embodied", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        prog="embodied", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     sub = parser.add_subparsers(dest="command", required=True)
     plugins = sub.add_parser("plugins", help="list every registered component")
     plugins.add_argument("--kind", help="only this kind (controller, robot, ...)")
     plugins.add_argument("--plugins-dir", action="append", help="also load plugin modules from this folder")
     plugins.add_argument("--strict", action="store_true", help="a plugin that fails to load is an error")
     plugins.set_defaults(func=cmd_plugins)
-    resume_ = sub.add_parser("resume", help="rerun the failed, interrupted or missing jobs of a sweep, or "
-                                            "continue one run, in its folder")
+    resume_ = sub.add_parser(
+        "resume", help="rerun the failed, interrupted or missing jobs of a sweep, or continue one run, in its folder"
+    )
     resume_.add_argument("sweep_dir", metavar="folder")
     resume_.set_defaults(func=cmd_resume)
     return parser

@@ -48,7 +48,7 @@ class RunConfig:
     name: str = "run"
     seed: int = 0
     plugins: PluginsConfig = field(default_factory=PluginsConfig)
-    objective: typing.Optional[str] = None        # the metric a sweep optimises (Optuna); dotted for nested
+    objective: typing.Optional[str] = None  # the metric a sweep optimises (Optuna); dotted for nested
 
 
 ROOT_KEYS = tuple(f.name for f in dataclasses.fields(RunConfig))
@@ -61,8 +61,10 @@ def check_name(name: object) -> str:
     """A run or sweep name that is safe as one folder name (no separators, no ``..``), or a ConfigError."""
     text = str(name)
     if not NAME_PATTERN.fullmatch(text) or ".." in text:
-        raise ConfigError(f"name={text!r} is not a name: use up to 100 letters, digits and . _ - + = , @ "
-                          "(no '/', no '..', not starting with '.'); it names the run's folder")
+        raise ConfigError(
+            f"name={text!r} is not a name: use up to 100 letters, digits and . _ - + = , @ "
+            "(no '/', no '..', not starting with '.'); it names the run's folder"
+        )
     return text
 
 
@@ -70,7 +72,8 @@ def check_root(cfg: DictConfig) -> None:
     try:
         root = {
             key: OmegaConf.to_container(cfg[key], resolve=True) if isinstance(cfg[key], DictConfig) else cfg[key]
-            for key in ROOT_KEYS if key in cfg
+            for key in ROOT_KEYS
+            if key in cfg
         }
         checked = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(RunConfig), root))
     except OmegaConfBaseException as error:
@@ -109,11 +112,17 @@ def store_schemas(registry: Registry) -> None:
     for component in registry.components():
         name = f"base_{component.name}"
         try:
-            store.store(group=component.kind, name=name, provider=component.distribution,
-                        node=schema_node(component.kind, component.name, component.schema))
+            store.store(
+                group=component.kind,
+                name=name,
+                provider=component.distribution,
+                node=schema_node(component.kind, component.name, component.schema),
+            )
         except OmegaConfBaseException:  # a field type OmegaConf cannot hold: store the defaults untyped
-            untyped = {"plugin": component.name, **{n: (None if d is dataclasses.MISSING else d)
-                                                     for n, _, d in component.parameters()}}
+            untyped = {
+                "plugin": component.name,
+                **{n: (None if d is dataclasses.MISSING else d) for n, _, d in component.parameters()},
+            }
             store.store(group=component.kind, name=name, node=untyped, provider=component.distribution)
 
 
@@ -156,5 +165,7 @@ def check_run_config(cfg: DictConfig) -> None:
     check_root(cfg)
     if cfg.get("runner") is None:
         names = ", ".join(experiment_names()) or "none found"
-        raise ConfigError(f"nothing to run: choose an experiment with `embodied experiment=NAME` (experiments: {names})")
+        raise ConfigError(
+            f"nothing to run: choose an experiment with `embodied experiment=NAME` (experiments: {names})"
+        )
     check_components(cfg)

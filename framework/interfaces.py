@@ -94,8 +94,10 @@ class RobotHardware:
         if kind not in self.mounts:
             has = ", ".join(sorted(self.mounts)) or "none"
             article = "an" if kind[:1].lower() in "aeiou" else "a"
-            raise ConfigError(f"sensor '{sensor}' needs {article} '{kind}' mount, which robot '{self.name}' does "
-                              f"not have (its mounts: {has}); give the sensor {explicit}")
+            raise ConfigError(
+                f"sensor '{sensor}' needs {article} '{kind}' mount, which robot '{self.name}' does "
+                f"not have (its mounts: {has}); give the sensor {explicit}"
+            )
         return self.mounts[kind]
 
 
@@ -171,15 +173,19 @@ def check_readings(values: Any, spec: SensorSpec, n_envs: int, n_robots: int, wh
     if not isinstance(values, np.ndarray):
         raise ComponentError(f"{who}: read returned {type(values).__name__}, not a numpy array {list(shape)}")
     if values.shape != shape:
-        raise ComponentError(f"{who}: read returned shape {list(values.shape)}, its spec says {list(shape)} "
-                             f"([B, R, channels={spec.channels}])")
+        raise ComponentError(
+            f"{who}: read returned shape {list(values.shape)}, its spec says {list(shape)} "
+            f"([B, R, channels={spec.channels}])"
+        )
     if values.dtype != np.float32:
         raise ComponentError(f"{who}: read returned {values.dtype}, the contract is float32")
     if not np.isfinite(values).all():
         raise ComponentError(f"{who}: read returned NaN or infinite values")
     if (values < spec.low).any() or (values > spec.high).any():
-        raise ComponentError(f"{who}: readings in [{values.min():g}, {values.max():g}] are outside its spec's "
-                             f"[{spec.low:g}, {spec.high:g}] {spec.units}")
+        raise ComponentError(
+            f"{who}: readings in [{values.min():g}, {values.max():g}] are outside its spec's "
+            f"[{spec.low:g}, {spec.high:g}] {spec.units}"
+        )
     return values
 
 
@@ -227,9 +233,16 @@ class Robot(ABC):
         names = list(self.sensors) if names is None else list(names)
         values = [self.sensors[n].read(world) for n in names]
         if check:
-            values = [check_readings(v, self.sensors[n].spec, world.n_envs, world.n_robots,
-                                     f"sensor '{self.sensors[n].spec.name}' (robot.sensors.{n})")
-                      for n, v in zip(names, values)]
+            values = [
+                check_readings(
+                    v,
+                    self.sensors[n].spec,
+                    world.n_envs,
+                    world.n_robots,
+                    f"sensor '{self.sensors[n].spec.name}' (robot.sensors.{n})",
+                )
+                for n, v in zip(names, values)
+            ]
         return np.concatenate(values, axis=-1)
 
 
@@ -410,8 +423,13 @@ class EpisodicTask(Task):
         """Every loaded policy's episodes: per-policy results, ``fitness`` among them."""
 
     @abstractmethod
-    def diagnostics(self, controller: Controller, rng: np.random.Generator, episode: int = 0,
-                    world_overrides: Mapping[str, Any] | None = None) -> dict[str, np.ndarray]:
+    def diagnostics(
+        self,
+        controller: Controller,
+        rng: np.random.Generator,
+        episode: int = 0,
+        world_overrides: Mapping[str, Any] | None = None,
+    ) -> dict[str, np.ndarray]:
         """``run`` with episode ``episode``'s trials traced (poses, inputs, commands) for the figures."""
 
     @abstractmethod
@@ -476,8 +494,16 @@ class OnlineLearner(Learner):
     (thesis Algorithm 7; runner ``q_learning``, which owns the episode loop)."""
 
     @abstractmethod
-    def update(self, table: np.ndarray, states: np.ndarray, actions: np.ndarray, rewards: np.ndarray,
-               next_states: np.ndarray, done: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
+    def update(
+        self,
+        table: np.ndarray,
+        states: np.ndarray,
+        actions: np.ndarray,
+        rewards: np.ndarray,
+        next_states: np.ndarray,
+        done: np.ndarray,
+        mask: np.ndarray | None = None,
+    ) -> np.ndarray:
         """``table[B, S, A]`` after one update per row (rows where ``mask`` is false unchanged)."""
 
     @abstractmethod
@@ -489,8 +515,9 @@ class OnlineLearner(Learner):
         """``int[B]``: the actions taken, given the greedy ones and each row's progress through the run."""
 
     @abstractmethod
-    def reward(self, commands: np.ndarray, crashed: np.ndarray, obs: np.ndarray | None = None,
-               n_levels: int = 7) -> np.ndarray:
+    def reward(
+        self, commands: np.ndarray, crashed: np.ndarray, obs: np.ndarray | None = None, n_levels: int = 7
+    ) -> np.ndarray:
         """``float[B]``: the reward of one step's ``commands[B, 2]`` and ``crashed[B]``."""
 
 
@@ -591,8 +618,13 @@ class TaskPlanner(ABC):
     exact: bool = False
 
     def describe(self) -> dict[str, Any]:
-        return {"label": self.label or type(self).__name__, "family": self.family,
-                "formulation": self.formulation, "backend": self.backend, "exact": bool(self.exact)}
+        return {
+            "label": self.label or type(self).__name__,
+            "family": self.family,
+            "formulation": self.formulation,
+            "backend": self.backend,
+            "exact": bool(self.exact),
+        }
 
     @abstractmethod
     def solve(
@@ -669,7 +701,16 @@ class Runner(ABC):
 # The framework's roles: the registry kind each is registered under, and the class it must subclass.
 # Plugins declare further kinds with their own bases through the ``register_kinds`` hook.
 ROLES: dict[str, type] = {
-    "robot": Robot, "sensor": Sensor, "world": World, "controller": Controller, "learner": Learner,
-    "task": Task, "localizer": Localizer, "planner": Planner, "task_planner": TaskPlanner, "runner": Runner,
-    "layer": Layer, "preprocessor": Preprocessor,
+    "robot": Robot,
+    "sensor": Sensor,
+    "world": World,
+    "controller": Controller,
+    "learner": Learner,
+    "task": Task,
+    "localizer": Localizer,
+    "planner": Planner,
+    "task_planner": TaskPlanner,
+    "runner": Runner,
+    "layer": Layer,
+    "preprocessor": Preprocessor,
 }

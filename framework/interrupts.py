@@ -38,11 +38,11 @@ CODES = {signal.SIGINT: 130, signal.SIGTERM: 143}  # 128 + the signal's number
 
 _pending: int | None = None
 _acknowledged = False
-_installed: dict[int, object] = {}   # signal -> the handler it had before install()
+_installed: dict[int, object] = {}  # signal -> the handler it had before install()
 _stoppers: dict[int, Callable[[int], object]] = {}
-_deferred = 0        # depth of deferred() in the main thread
-_simulated = 0       # redeliveries on their way to the handler (they stop nothing again)
-_native = 0          # threads inside native code that must end before the interpreter does
+_deferred = 0  # depth of deferred() in the main thread
+_simulated = 0  # redeliveries on their way to the handler (they stop nothing again)
+_native = 0  # threads inside native code that must end before the interpreter does
 _lock = threading.Lock()
 
 

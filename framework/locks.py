@@ -56,8 +56,9 @@ class FolderLock:
     def check(self) -> None:
         """``FolderGone`` when the folder was deleted or replaced since it was taken."""
         if self.gone():
-            raise FolderGone(f"{self.folder} was deleted during the run; nothing more is written there "
-                             "(it is not recreated)")
+            raise FolderGone(
+                f"{self.folder} was deleted during the run; nothing more is written there (it is not recreated)"
+            )
 
     def release(self) -> None:
         if self.fd < 0:
@@ -104,8 +105,9 @@ def hold(folder: str | os.PathLike, name: str = LOCK_NAME) -> FolderLock:
         except BlockingIOError:
             text = _text(fd)
             os.close(fd)
-            raise FolderInUse(f"{folder} is in use by {_describe(text)}; wait for it to end or choose another "
-                              "folder (hydra.run.dir)") from None
+            raise FolderInUse(
+                f"{folder} is in use by {_describe(text)}; wait for it to end or choose another folder (hydra.run.dir)"
+            ) from None
         except BaseException:
             os.close(fd)
             raise

@@ -26,8 +26,8 @@ from omegaconf import DictConfig
 from omegaconf.errors import OmegaConfBaseException
 
 from framework import locks, results
-from framework.checkpoints import config_hash
 from framework.build import build as build_component
+from framework.checkpoints import config_hash
 from framework.config import check_run_config, registry_for
 from framework.errors import ConfigError, UserError
 from framework.progress import progress
@@ -35,8 +35,17 @@ from framework.registry import Registry
 from framework.seeding import component_rng
 
 MANIFEST_PACKAGES = (
-    "embodied-agents", "numpy", "numba", "torch", "hydra-core", "omegaconf", "pluggy",
-    "box2d", "filterpy", "ortools", "minizinc",
+    "embodied-agents",
+    "numpy",
+    "numba",
+    "torch",
+    "hydra-core",
+    "omegaconf",
+    "pluggy",
+    "box2d",
+    "filterpy",
+    "ortools",
+    "minizinc",
 )
 
 
@@ -73,16 +82,22 @@ class RunContext(results.ResultFolder):
 def _git_revision() -> str | None:
     try:
         out = subprocess.run(
-            ["git", "rev-parse", "HEAD"], cwd=Path(__file__).resolve().parent, capture_output=True,
-            text=True, timeout=5,
+            ["git", "rev-parse", "HEAD"],
+            cwd=Path(__file__).resolve().parent,
+            capture_output=True,
+            text=True,
+            timeout=5,
         )
     except (OSError, subprocess.SubprocessError):
         return None
     if out.returncode != 0:
         return None
     dirty = subprocess.run(
-        ["git", "status", "--porcelain", "--untracked-files=no"], cwd=Path(__file__).resolve().parent,
-        capture_output=True, text=True, timeout=5,
+        ["git", "status", "--porcelain", "--untracked-files=no"],
+        cwd=Path(__file__).resolve().parent,
+        capture_output=True,
+        text=True,
+        timeout=5,
     ).stdout.strip()
     return out.stdout.strip() + ("-dirty" if dirty else "")
 
@@ -134,9 +149,11 @@ def claim_for_config(cfg: DictConfig, out_dir: Path) -> Path | None:
     if theirs is not None and theirs != ours:
         if saved.is_file():
             results.atomic_write_text(written, saved.read_text())
-        raise UserError(f"{out_dir} holds a run of another config (seed {cfg.get('seed')} or another setting "
-                        "differs from the run it holds); nothing was changed there: choose another hydra.run.dir, "
-                        f"continue that run with `embodied resume {out_dir}`, or delete the folder")
+        raise UserError(
+            f"{out_dir} holds a run of another config (seed {cfg.get('seed')} or another setting "
+            "differs from the run it holds); nothing was changed there: choose another hydra.run.dir, "
+            f"continue that run with `embodied resume {out_dir}`, or delete the folder"
+        )
     if theirs is not None:
         return None
     if not saved.is_file() and written.is_file():
@@ -241,8 +258,13 @@ def _execute(cfg: DictConfig, out_dir: Path, lock: locks.FolderLock) -> Mapping[
         results.atomic_write_json(out_dir / "metrics.json", metrics)
         lock.check()
     except KeyboardInterrupt as error:  # Ctrl-C, or SIGTERM raised as framework.errors.Terminated
-        note = _record(out_dir, lock, INTERRUPTED, error=f"interrupted ({type(error).__name__})",
-                       seconds=round(time.perf_counter() - started, 3))
+        note = _record(
+            out_dir,
+            lock,
+            INTERRUPTED,
+            error=f"interrupted ({type(error).__name__})",
+            seconds=round(time.perf_counter() - started, 3),
+        )
         if note:
             print(f"{out_dir}: {note}", file=sys.stderr)
         raise
@@ -250,15 +272,20 @@ def _execute(cfg: DictConfig, out_dir: Path, lock: locks.FolderLock) -> Mapping[
         if isinstance(error, UserError) and claim is not None:
             claim.unlink(missing_ok=True)  # refused before it ran: the folder is not this config's
         note = _record(
-            out_dir, lock, FAILED, error=f"{type(error).__name__}: {error}",
-            user_error=isinstance(error, UserError), traceback=traceback.format_exc(),
+            out_dir,
+            lock,
+            FAILED,
+            error=f"{type(error).__name__}: {error}",
+            user_error=isinstance(error, UserError),
+            traceback=traceback.format_exc(),
             seconds=round(time.perf_counter() - started, 3),
         )
         if isinstance(error, locks.FolderGone):
             raise
         if results.is_filesystem_error(error):
-            raise results.OutputError(f"{results.describe_os_error(error, out_dir)}; "
-                                      f"{note or 'status.json says FAILED'}") from error
+            raise results.OutputError(
+                f"{results.describe_os_error(error, out_dir)}; {note or 'status.json says FAILED'}"
+            ) from error
         if note and not isinstance(error, UserError):  # "the traceback is in status.json" would be untrue
             raise results.OutputError(f"{type(error).__name__}: {error}; {note}") from error
         if note:

@@ -14,8 +14,6 @@ import re
 from pathlib import Path
 from typing import Any
 
-from omegaconf import OmegaConf
-
 from framework.config import ROLE_KINDS, ROOT_KEYS
 from framework.errors import UserError
 from framework.registry import suggest
@@ -69,8 +67,10 @@ def describe_composition_error(error: BaseException, registry, conf_dir: Path) -
             group, option = missing.group(1).rsplit("/", 1)
             options = [o for o in error.options if not o.startswith("base_")] or list(error.options)
             bases = " (or base_<plugin> for any registered one)" if len(options) < len(error.options) else ""
-            return (f"{group}={option}: no such option of '{group}'; options: {', '.join(options)}{bases}."
-                    f"{suggest(option, options)}")
+            return (
+                f"{group}={option}: no such option of '{group}'; options: {', '.join(options)}{bases}."
+                f"{suggest(option, options)}"
+            )
         return lines[0] if lines else type(error).__name__
     if isinstance(error, OverrideParseException):
         return f"cannot read an override: {lines[0] if lines else message}"
@@ -87,8 +87,7 @@ def describe_composition_error(error: BaseException, registry, conf_dir: Path) -
         type_name = unknown.group(2) if unknown else getattr(getattr(cause, "object_type", None), "__name__", None)
         fields = _fields_of(type_name, registry)
         if fields:
-            return (f"{key or name}: unknown parameter{where}; parameters: {', '.join(fields)}."
-                    f"{suggest(name, fields)}")
+            return f"{key or name}: unknown parameter{where}; parameters: {', '.join(fields)}.{suggest(name, fields)}"
         plain = re.search(r"To append to your config use (\S+)", message)
         hint = suggest(name, ROOT_KEYS + tuple(ROLE_KINDS)) if "." not in (key or name) else ""
         return f"{key or name}: no such key{where}.{hint}" + (f" (to add a new key: {plain.group(1)})" if plain else "")

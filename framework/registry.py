@@ -86,19 +86,25 @@ class Registry:
         if not isinstance(base, type):
             raise PluginError(f"kind '{kind}' ({module}): its base must be a class, got {base!r}")
         if kind in self.bases and self.bases[kind] is not base:
-            raise PluginError(f"kind '{kind}' is declared twice: with {self.bases[kind].__qualname__} and with "
-                              f"{base.__qualname__} ({module})")
+            raise PluginError(
+                f"kind '{kind}' is declared twice: with {self.bases[kind].__qualname__} and with "
+                f"{base.__qualname__} ({module})"
+            )
         self.bases[kind] = base
 
     def add(self, component: Component) -> None:
         base = self.bases.get(component.kind)
         where = f"{component.kind} '{component.name}' ({component.module}, {component.distribution})"
         if base is None:
-            raise PluginError(f"{where}: no kind '{component.kind}'; kinds: {', '.join(sorted(self.bases))} (a new kind "
-                              f"is declared with the register_kinds hook).{suggest(component.kind, self.bases)}")
+            raise PluginError(
+                f"{where}: no kind '{component.kind}'; kinds: {', '.join(sorted(self.bases))} (a new kind "
+                f"is declared with the register_kinds hook).{suggest(component.kind, self.bases)}"
+            )
         if isinstance(component.cls, type) and not issubclass(component.cls, base):
-            raise PluginError(f"{where}: {component.cls.__qualname__} does not subclass {base.__module__}.{base.__qualname__}, "
-                              f"the base of every {component.kind}")
+            raise PluginError(
+                f"{where}: {component.cls.__qualname__} does not subclass {base.__module__}.{base.__qualname__}, "
+                f"the base of every {component.kind}"
+            )
         if not callable(component.cls):
             raise PluginError(f"{where}: registered {component.cls!r}, which is neither a class nor a factory")
         key = (component.kind, component.name)
@@ -125,17 +131,18 @@ class Registry:
         except KeyError:
             pass
         # A plugin that failed to load may be the one that would have registered it: say so, with its error.
-        failed = "".join(f" Plugin {plugin} ({distribution}) failed to load: {error}."
-                         for plugin, distribution, error in self.failed[:3])
+        failed = "".join(
+            f" Plugin {plugin} ({distribution}) failed to load: {error}."
+            for plugin, distribution, error in self.failed[:3]
+        )
         if len(self.failed) > 3:
             failed += f" ({len(self.failed) - 3} more plugins failed to load.)"
         if kind not in self.kinds():
-            raise UserError(f"no component kind '{kind}'; kinds: {', '.join(self.kinds())}."
-                            f"{suggest(kind, self.kinds())}{failed}")
+            raise UserError(
+                f"no component kind '{kind}'; kinds: {', '.join(self.kinds())}.{suggest(kind, self.kinds())}{failed}"
+            )
         names = self.names(kind)
-        raise UserError(
-            f"unknown {kind} '{name}'; available: {', '.join(names)}.{suggest(name, names)}{failed}"
-        )
+        raise UserError(f"unknown {kind} '{name}'; available: {', '.join(names)}.{suggest(name, names)}{failed}")
 
 
 def _env_list(name: str) -> set[str] | None:
@@ -177,11 +184,15 @@ def load_registry(paths: Sequence[str | os.PathLike] = (), strict: bool = False)
         pm.set_blocked(name)
     # The built-ins first, then the rest by name: the order of registration decides nothing but
     # which of two clashing components an error names first.
-    found = sorted(entry_points(group=ENTRY_POINT_GROUP),
-                   key=lambda ep: (not (ep.dist and ep.dist.name == BUILTIN_DISTRIBUTION), ep.name))
+    found = sorted(
+        entry_points(group=ENTRY_POINT_GROUP),
+        key=lambda ep: (not (ep.dist and ep.dist.name == BUILTIN_DISTRIBUTION), ep.name),
+    )
     if not any(ep.dist and ep.dist.name == BUILTIN_DISTRIBUTION for ep in found):
-        raise PluginError(f"no built-in plugins: the {BUILTIN_DISTRIBUTION} distribution is not installed "
-                          "(run `make setup`, or `pip install -e .` in the project)")
+        raise PluginError(
+            f"no built-in plugins: the {BUILTIN_DISTRIBUTION} distribution is not installed "
+            "(run `make setup`, or `pip install -e .` in the project)"
+        )
     for ep in found:
         distribution = ep.dist.name if ep.dist else "unknown distribution"
         if only is not None and distribution != BUILTIN_DISTRIBUTION and ep.name not in only:
@@ -254,4 +265,3 @@ def default_registry() -> Registry:
     if _DEFAULT is None:
         _DEFAULT = load_registry()
     return _DEFAULT
-

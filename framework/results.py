@@ -121,7 +121,9 @@ def save_figure(fig, path: str | os.PathLike, **savefig_kwargs) -> Path:
 
     path = Path(path)
     buffer = io.BytesIO()
-    fig.savefig(buffer, format=path.suffix.lstrip(".") or "png", **{"dpi": 120, "bbox_inches": "tight", **savefig_kwargs})
+    fig.savefig(
+        buffer, format=path.suffix.lstrip(".") or "png", **{"dpi": 120, "bbox_inches": "tight", **savefig_kwargs}
+    )
     plt.close(fig)
     return atomic_write_bytes(path, buffer.getvalue())
 
@@ -220,6 +222,7 @@ def hydra_errors_in_one_line():
                     line = line.replace(" cannot write:", f" cannot write {_hydra_output_dir(error)}:")
                 print(f"error: {line}", file=sys.stderr)
                 sys.exit(1)  # not an Exception: Hydra adds no "Set the environment variable ..." line
+
         return guarded
 
     with wrapped_run_and_report(one_line):

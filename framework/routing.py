@@ -86,8 +86,9 @@ class RoutingInstance:
                 return self.waste_index(i)
             if kind == "c" and i < self.n_collectors:
                 return self.collector_index(i)
-        raise PlanError(f"unknown vertex '{name}' (instance {self.name} has w0..w{self.n_wastes - 1}, "
-                        f"c0..c{self.n_collectors - 1})")
+        raise PlanError(
+            f"unknown vertex '{name}' (instance {self.name} has w0..w{self.n_wastes - 1}, c0..c{self.n_collectors - 1})"
+        )
 
 
 # ------------------------------------------------------------------------------------------ plans
@@ -163,7 +164,9 @@ def check_plan(instance: RoutingInstance, plan: Plan) -> None:
 
 def plan_to_dict(plan: Plan) -> dict[str, Any]:
     out = {
-        "route": list(plan.route), "cost": plan.cost, "optimal": plan.optimal,
+        "route": list(plan.route),
+        "cost": plan.cost,
+        "optimal": plan.optimal,
         "solutions": [{"t": s.t, "cost": s.cost} for s in plan.solutions],
     }
     if plan_notes(plan):
@@ -172,6 +175,10 @@ def plan_to_dict(plan: Plan) -> dict[str, Any]:
 
 
 def plan_from_dict(d: Mapping[str, Any]) -> RoutingPlan:
-    return RoutingPlan(route=list(d["route"]), cost=float(d["cost"]), optimal=bool(d.get("optimal", False)),
-                       solutions=[Solution(float(s["t"]), float(s["cost"])) for s in d.get("solutions", [])],
-                       notes=[str(n) for n in d.get("notes", [])])
+    return RoutingPlan(
+        route=list(d["route"]),
+        cost=float(d["cost"]),
+        optimal=bool(d.get("optimal", False)),
+        solutions=[Solution(float(s["t"]), float(s["cost"])) for s in d.get("solutions", [])],
+        notes=[str(n) for n in d.get("notes", [])],
+    )

@@ -28,13 +28,23 @@ from framework.errors import ConfigError
 
 BOUNDS = "bounds"  # the dataclass field metadata key holding a field's range
 _TESTS: dict[str, tuple[Callable[[Any, Any], bool], str]] = {
-    "ge": (operator.ge, ">="), "gt": (operator.gt, ">"), "le": (operator.le, "<="), "lt": (operator.lt, "<"),
+    "ge": (operator.ge, ">="),
+    "gt": (operator.gt, ">"),
+    "le": (operator.le, "<="),
+    "lt": (operator.lt, "<"),
 }
 
 
-def bounded(default: Any = dataclasses.MISSING, *, factory: Callable[[], Any] | None = None,
-            ge: float | None = None, gt: float | None = None, le: float | None = None, lt: float | None = None,
-            metadata: Mapping[str, Any] | None = None) -> Any:
+def bounded(
+    default: Any = dataclasses.MISSING,
+    *,
+    factory: Callable[[], Any] | None = None,
+    ge: float | None = None,
+    gt: float | None = None,
+    le: float | None = None,
+    lt: float | None = None,
+    metadata: Mapping[str, Any] | None = None,
+) -> Any:
     """A schema field whose value (every element, for a list; ``None`` passes) must lie in the range."""
     bounds = {name: limit for name, limit in (("ge", ge), ("gt", gt), ("le", le), ("lt", lt)) if limit is not None}
     kwargs: dict[str, Any] = {"metadata": {**(metadata or {}), BOUNDS: bounds}}
@@ -87,5 +97,7 @@ def require_memory(field_name: str, value: Any, n_bytes: float, what: str, share
     ``share`` of the memory available now: refused at config check instead of being OOM-killed later."""
     limit = share * available_memory()
     if n_bytes > limit:
-        raise ConfigError(f"{field_name}: {value!r} needs about {n_bytes / 2**30:.1f} GiB for {what}, more than "
-                          f"{share:.0%} of the {available_memory() / 2**30:.1f} GiB available; choose a smaller value")
+        raise ConfigError(
+            f"{field_name}: {value!r} needs about {n_bytes / 2**30:.1f} GiB for {what}, more than "
+            f"{share:.0%} of the {available_memory() / 2**30:.1f} GiB available; choose a smaller value"
+        )

@@ -25,5 +25,8 @@ def component_rng(seed: int, name: str) -> np.random.Generator:
 def child(rng: np.random.Generator, name: str) -> np.random.Generator:
     """A named sub-stream of ``rng``: the same name always gives the same stream, other names others."""
     parent = rng.bit_generator.seed_seq
-    return np.random.default_rng(np.random.SeedSequence(
-        entropy=parent.entropy, spawn_key=(*parent.spawn_key, name_key(name)), pool_size=parent.pool_size))
+    return np.random.default_rng(
+        np.random.SeedSequence(
+            entropy=parent.entropy, spawn_key=(*parent.spawn_key, name_key(name)), pool_size=parent.pool_size
+        )
+    )

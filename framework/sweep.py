@@ -121,17 +121,19 @@ def collect_rows(sweep_dir: Path) -> list[dict[str, Any]]:
                 _flatten("", results.read_json(job_dir / "metrics.json", {}), metrics)
             except UserError as error:
                 status, state = {"error": f"corrupt metrics.json: {error}"}, FAILED
-        rows.append({
-            "job": job,
-            "overrides": _overrides_dict(overrides),
-            "override_list": overrides,
-            # A job whose process died mid-run never got to say so: it was interrupted, not RUNNING.
-            "status": INTERRUPTED if state == RUNNING else state,
-            "error": status.get("error", "its process ended before it finished" if state == RUNNING else ""),
-            "metrics": metrics,
-            "dir": job_dir,
-            "pid": status.get("pid") if state == RUNNING else None,
-        })
+        rows.append(
+            {
+                "job": job,
+                "overrides": _overrides_dict(overrides),
+                "override_list": overrides,
+                # A job whose process died mid-run never got to say so: it was interrupted, not RUNNING.
+                "status": INTERRUPTED if state == RUNNING else state,
+                "error": status.get("error", "its process ended before it finished" if state == RUNNING else ""),
+                "metrics": metrics,
+                "dir": job_dir,
+                "pid": status.get("pid") if state == RUNNING else None,
+            }
+        )
     return rows
 
 
@@ -143,8 +145,13 @@ def _table(rows: list[dict[str, Any]], varying_only: bool = False) -> tuple[list
     metric_names = [f"metrics.{k}" if k in override_keys else k for k in metric_keys]
     header = ["job", "status", *override_keys, *metric_names, "error"]
     body = [
-        [r["job"], r["status"], *(r["overrides"].get(k, "") for k in override_keys),
-         *(r["metrics"].get(k, "") for k in metric_keys), r["error"]]
+        [
+            r["job"],
+            r["status"],
+            *(r["overrides"].get(k, "") for k in override_keys),
+            *(r["metrics"].get(k, "") for k in metric_keys),
+            r["error"],
+        ]
         for r in rows
     ]
     return header, body
@@ -222,8 +229,11 @@ def write_summary(sweep_dir: Path) -> list[dict[str, Any]]:
     writer.writerows(body)
     results.atomic_write_text(sweep_dir / "summary.csv", buffer.getvalue())
     done = sum(r["status"] == COMPLETED for r in rows)
-    counts = ", ".join(f"{sum(r['status'] == state for r in rows)} {state.lower()}"
-                       for state in (FAILED, INTERRUPTED, MISSING) if any(r["status"] == state for r in rows))
+    counts = ", ".join(
+        f"{sum(r['status'] == state for r in rows)} {state.lower()}"
+        for state in (FAILED, INTERRUPTED, MISSING)
+        if any(r["status"] == state for r in rows)
+    )
     header, body = _table(rows, varying_only=True)
     common = " ".join(f"`{o}`" for o in _common_overrides(rows)) or "none"
     best = best_job(sweep_dir, rows)
@@ -232,8 +242,15 @@ def write_summary(sweep_dir: Path) -> list[dict[str, Any]]:
         "",
         f"{done} of {len(rows)} jobs completed{' (' + counts + ')' if counts else ''}. "
         f"Overrides shared by every job: {common}.",
-        *([f"", f"Best {best[0]}: {_cell(best[1]['metrics'][best[0]])} (job {best[1]['job']}: "
-           f"{' '.join('`' + o + '`' for o in best[1]['override_list'])})."] if best else []),
+        *(
+            [
+                "",
+                f"Best {best[0]}: {_cell(best[1]['metrics'][best[0]])} (job {best[1]['job']}: "
+                f"{' '.join('`' + o + '`' for o in best[1]['override_list'])}).",
+            ]
+            if best
+            else []
+        ),
         "",
         "| " + " | ".join(header) + " |",
         "|" + "---|" * len(header),
@@ -341,8 +358,17 @@ def _quote(value: str) -> str:
     return "'" + value.replace("'", "\\'") + "'"
 
 
-_SWEEP_ONLY = ("hydra.sweep", "hydra.sweeper", "hydra/sweeper", "hydra.launcher", "hydra/launcher", "hydra.mode",
-               "hydra.run", "hydra.job.num", "hydra.job.id")
+_SWEEP_ONLY = (
+    "hydra.sweep",
+    "hydra.sweeper",
+    "hydra/sweeper",
+    "hydra.launcher",
+    "hydra/launcher",
+    "hydra.mode",
+    "hydra.run",
+    "hydra.job.num",
+    "hydra.job.id",
+)
 
 
 def _check_not_running(sweep_dir: Path, rows: list[dict[str, Any]], grace: float = 5.0) -> None:
@@ -468,25 +494,39 @@ def resume(sweep_dir: Path) -> int:
     if cfg is None and (sweep_dir / ".hydra" / "hydra.yaml").exists():
         return resume_run(sweep_dir)
     if cfg is None:
-        raise UserError(f"{sweep_dir} is neither a sweep folder (no multirun.yaml) nor a run folder (no .hydra/hydra.yaml)")
+        raise UserError(
+            f"{sweep_dir} is neither a sweep folder (no multirun.yaml) nor a run folder (no .hydra/hydra.yaml)"
+        )
     rows = collect_rows(sweep_dir)
     _check_not_running(sweep_dir, rows)
     todo = [r for r in rows if r["status"] != COMPLETED]
     unknown = [r["job"] for r in todo if not r["override_list"] and r["status"] == MISSING and _is_adaptive(cfg.hydra)]
     if unknown:
-        print(f"jobs {unknown} never started and this sweeper chooses its jobs as it goes: run the sweep again "
-              "for more trials", file=sys.stderr)
+        print(
+            f"jobs {unknown} never started and this sweeper chooses its jobs as it goes: run the sweep again "
+            "for more trials",
+            file=sys.stderr,
+        )
         todo = [r for r in todo if r["job"] not in unknown]
     # Hydra overrides that shaped the jobs (a search path, say), less those of the sweep itself.
-    hydra_overrides = [o for o in OmegaConf.select(cfg, "hydra.overrides.hydra", default=[]) or []
-                       if not str(o).lstrip("+~").startswith(_SWEEP_ONLY)]
+    hydra_overrides = [
+        o
+        for o in OmegaConf.select(cfg, "hydra.overrides.hydra", default=[]) or []
+        if not str(o).lstrip("+~").startswith(_SWEEP_ONLY)
+    ]
     cwd = OmegaConf.select(cfg, "hydra.runtime.cwd", default=None)
     cwd = cwd if cwd and Path(cwd).is_dir() else None
     print(f"resuming {len(todo)} job(s) in {sweep_dir}", file=sys.stderr)
     for row in progress(todo, desc="resume"):
         _clear_for_resume(row["dir"])
-        command = [sys.executable, "-m", "framework.cli", *hydra_overrides, *row["override_list"],
-                   f"hydra.run.dir={_quote(str(row['dir']))}"]
+        command = [
+            sys.executable,
+            "-m",
+            "framework.cli",
+            *hydra_overrides,
+            *row["override_list"],
+            f"hydra.run.dir={_quote(str(row['dir']))}",
+        ]
         print(f"job {row['job']}: {' '.join(row['override_list'])}", file=sys.stderr)
         code = _run_child(command, cwd, _child_env(row["dir"]))
         if code in (130, 143) or interrupts.requested() is not None:
@@ -495,5 +535,7 @@ def resume(sweep_dir: Path) -> int:
             return code if code in (130, 143) else interrupts.CODES.get(interrupts.requested(), 130)
     rows = write_summary(sweep_dir)
     failed = [r["job"] for r in rows if r["status"] != COMPLETED]
-    print(f"{len(rows) - len(failed)} of {len(rows)} jobs completed; summary: {sweep_dir / 'summary.md'}", file=sys.stderr)
+    print(
+        f"{len(rows) - len(failed)} of {len(rows)} jobs completed; summary: {sweep_dir / 'summary.md'}", file=sys.stderr
+    )
     return 1 if failed else 0

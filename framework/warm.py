@@ -24,13 +24,23 @@ ROOT = Path(__file__).resolve().parents[1]
 
 #: (what it warms, the ``embodied`` overrides of a tiny run that calls those kernels)
 WARM_RUNS: tuple[tuple[str, tuple[str, ...]], ...] = (
-    ("routing DP and local search", ("experiment=route", f"instance={ROOT / 'conf/instances/w7_c3.json'}",
-                                     "task_planner=hybrid", "time_limit=0.1")),
+    (
+        "routing DP and local search",
+        ("experiment=route", f"instance={ROOT / 'conf/instances/w7_c3.json'}", "task_planner=hybrid", "time_limit=0.1"),
+    ),
     ("batched world, IR rays", ("experiment=demo", "runner.steps=2")),
     ("laser rays, occupancy mapping", ("experiment=map_building", "runner.steps=2", "runner.n_envs=2")),
     ("MCL, value iteration, waste collection", ("experiment=waste_collection", "runner.steps=3")),
-    ("fused tasks (evolution)", ("experiment=obstacle_avoidance_rbf", "runner.runs=1", "learner.generations=1",
-                                 "learner.population=4", "task.steps=5")),
+    (
+        "fused tasks (evolution)",
+        (
+            "experiment=obstacle_avoidance_rbf",
+            "runner.runs=1",
+            "learner.generations=1",
+            "learner.population=4",
+            "task.steps=5",
+        ),
+    ),
 )
 
 
@@ -42,8 +52,11 @@ def main() -> int:
             command = [sys.executable, "-m", "framework.cli", *overrides, f"hydra.run.dir={tmp}/{i}"]
             try:
                 done = subprocess.run(command, cwd=tmp, env=env, capture_output=True, text=True, timeout=600)
-                outcome = "" if done.returncode == 0 else (
-                    f" (skipped: exit {done.returncode}: {(done.stderr.strip().splitlines() or [''])[-1]})")
+                outcome = (
+                    ""
+                    if done.returncode == 0
+                    else (f" (skipped: exit {done.returncode}: {(done.stderr.strip().splitlines() or [''])[-1]})")
+                )
             except subprocess.TimeoutExpired:
                 outcome = " (skipped: over 600 s)"
             print(f"warming {what}: {time.perf_counter() - started:.1f} s{outcome}", flush=True)

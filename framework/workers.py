@@ -43,8 +43,13 @@ def can_fork() -> bool:
     return "fork" in multiprocessing.get_all_start_methods()
 
 
-def run_jobs(jobs: Sequence[Any], work: Callable[[Any, Send], Any], *, workers: int,
-             on_message: Callable[[int, Any], None] | None = None) -> list[Any]:
+def run_jobs(
+    jobs: Sequence[Any],
+    work: Callable[[Any, Send], Any],
+    *,
+    workers: int,
+    on_message: Callable[[int, Any], None] | None = None,
+) -> list[Any]:
     """``[work(job, send) for job in jobs]``, in up to ``workers`` forked processes (in this one for 1)."""
     on_message = on_message or (lambda index, message: None)
     workers = min(int(workers), len(jobs)) if can_fork() else 1
@@ -56,8 +61,10 @@ def run_jobs(jobs: Sequence[Any], work: Callable[[Any, Send], Any], *, workers: 
         todo.put((i, job))
     for _ in range(workers):
         todo.put(None)
-    processes = [context.Process(target=_serve, args=(work, todo, done, os.getpid()), daemon=True,
-                                 name=f"embodied-worker-{k}") for k in range(workers)]
+    processes = [
+        context.Process(target=_serve, args=(work, todo, done, os.getpid()), daemon=True, name=f"embodied-worker-{k}")
+        for k in range(workers)
+    ]
     results: dict[int, Any] = {}
     try:
         for process in processes:
@@ -68,8 +75,10 @@ def run_jobs(jobs: Sequence[Any], work: Callable[[Any, Send], Any], *, workers: 
             except queue.Empty:
                 dead = [p for p in processes if p.exitcode not in (None, 0)]
                 if dead:
-                    raise RuntimeError(f"worker process {dead[0].name} died with exit code {dead[0].exitcode} "
-                                       "(killed or out of memory?)") from None
+                    raise RuntimeError(
+                        f"worker process {dead[0].name} died with exit code {dead[0].exitcode} "
+                        "(killed or out of memory?)"
+                    ) from None
                 continue
             if kind == "message":
                 on_message(i, payload)
@@ -105,10 +114,10 @@ def _die_with(parent: int) -> None:
     """Be killed when the parent dies (Linux's PR_SET_PDEATHSIG), so that a run killed with SIGKILL
     leaves no worker writing into its folder while it is resumed."""
     try:
-        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)   # 1: PR_SET_PDEATHSIG
-    except (OSError, AttributeError):   # no prctl (macOS): an orphaned worker finishes its jobs
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # 1: PR_SET_PDEATHSIG
+    except (OSError, AttributeError):  # no prctl (macOS): an orphaned worker finishes its jobs
         pass
-    if os.getppid() != parent:          # the parent died before prctl took effect
+    if os.getppid() != parent:  # the parent died before prctl took effect
         os._exit(1)
 
 

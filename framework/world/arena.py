@@ -50,10 +50,26 @@ from framework.errors import UserError
 from framework.world.grid import MAX_EXTENT_M, load_yaml, number, one_line, short
 
 COLOURS = ("red", "green", "blue")
-_KEYS = {"name", "note", "units", "size", "boundary", "walls", "boxes", "circles", "movables", "zones", "landmarks",
-         "lights", "start_poses", "route", "map", "unknown"}
+_KEYS = {
+    "name",
+    "note",
+    "units",
+    "size",
+    "boundary",
+    "walls",
+    "boxes",
+    "circles",
+    "movables",
+    "zones",
+    "landmarks",
+    "lights",
+    "start_poses",
+    "route",
+    "map",
+    "unknown",
+}
 _UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
-MIN_SIZE_M = 1e-3          # an arena side of less than 1 mm is a typo
+MIN_SIZE_M = 1e-3  # an arena side of less than 1 mm is a typo
 MAX_MASS_KG = 1e6
 MAX_INTENSITY = 1e6
 
@@ -93,7 +109,7 @@ class Arena:
     note: str = ""
     grid: Any = None  # the OccupancyGrid the walls came from, if any
     n_explicit_segments: int | None = None  # segments[:n] are drawn walls, the rest come from the grid
-    unknown_blocked: bool = True            # grid cells of unknown occupancy count as walls
+    unknown_blocked: bool = True  # grid cells of unknown occupancy count as walls
 
     @property
     def size(self) -> tuple[float, float]:
@@ -154,8 +170,9 @@ class _Reader:
             for j, (kind, v) in enumerate(zip(kinds, row)):
                 what = f"{key}[{i}][{j}]"
                 if kind == "a":
-                    values.append(math.nan if v is None else
-                                  math.radians(number(v, f"{what} (degrees)", self.source, -1e6, 1e6)))
+                    values.append(
+                        math.nan if v is None else math.radians(number(v, f"{what} (degrees)", self.source, -1e6, 1e6))
+                    )
                 elif kind == "m":
                     values.append(number(v, f"{what} (kg)", self.source, high=MAX_MASS_KG, positive=True))
                 else:
@@ -186,9 +203,11 @@ class _Reader:
 def _box_walls(boxes: np.ndarray) -> np.ndarray:
     x, y, w, h = boxes.T
     corners = [(x, y), (x + w, y), (x + w, y + h), (x, y + h)]
-    return np.concatenate(
-        [np.stack([*corners[i], *corners[(i + 1) % 4]], axis=1) for i in range(4)], axis=0
-    ) if len(boxes) else np.zeros((0, 4))
+    return (
+        np.concatenate([np.stack([*corners[i], *corners[(i + 1) % 4]], axis=1) for i in range(4)], axis=0)
+        if len(boxes)
+        else np.zeros((0, 4))
+    )
 
 
 def rectangle_walls(x0: float, y0: float, x1: float, y1: float) -> np.ndarray:
@@ -206,7 +225,9 @@ def _zones(data: Mapping, rd: _Reader) -> list[Zone]:
         name = rd.text(z, "name", f"zone{i}", f"{what}.name")
         floor, random = rd.flag(z, "floor", False, f"{what}.floor"), rd.flag(z, "random", False, f"{what}.random")
         if "rect" in z:
-            x0, y0, x1, y1 = (rd.length(v, f"{what}.rect[{j}]") for j, v in enumerate(rd.seq(z["rect"], 4, f"{what}.rect")))
+            x0, y0, x1, y1 = (
+                rd.length(v, f"{what}.rect[{j}]") for j, v in enumerate(rd.seq(z["rect"], 4, f"{what}.rect"))
+            )
             if x1 <= x0 or y1 <= y0:
                 raise _fail(rd.source, f"{what}.rect must be [x0, y0, x1, y1] with x1 > x0 and y1 > y0")
             if random:
@@ -273,8 +294,9 @@ def _resolve_map(value: Any, base: Path | None, maps_dirs: Sequence[str | os.Pat
     raise _fail(source, f"map {short(str(value))} not found (looked in {folders})")
 
 
-def arena_from_mapping(data: Any, source: str = "arena", base: Path | None = None,
-                       maps_dirs: Sequence[str | os.PathLike] = ()) -> Arena:
+def arena_from_mapping(
+    data: Any, source: str = "arena", base: Path | None = None, maps_dirs: Sequence[str | os.PathLike] = ()
+) -> Arena:
     """Validate an arena mapping (see the module docstring); ``source`` names it in every error, ``base`` is
     the folder of the file it came from, ``maps_dirs`` are the plugins' map folders."""
     if not isinstance(data, Mapping):
@@ -292,8 +314,11 @@ def arena_from_mapping(data: Any, source: str = "arena", base: Path | None = Non
     walls = [rd.rows(data, "walls", "llll"), _box_walls(boxes)]
     unknown_blocked = True
     if data.get("map") is not None and data.get("size") is not None:  # the map's extent would silently win
-        raise _fail(source, f"both 'map' ({short(str(data['map']))}) and 'size' ({short(data['size'])}) are given: "
-                            "a map sets the arena's extent, so give one of map and size")
+        raise _fail(
+            source,
+            f"both 'map' ({short(str(data['map']))}) and 'size' ({short(data['size'])}) are given: "
+            "a map sets the arena's extent, so give one of map and size",
+        )
     if data.get("map") is not None:
         from framework.world.grid import read_map
 
@@ -325,18 +350,33 @@ def arena_from_mapping(data: Any, source: str = "arena", base: Path | None = Non
     route = rd.rows(data, "route", "ll")
     landmarks, colours = _landmarks(data, rd)
     arena = Arena(
-        name=rd.text(data, "name", Path(source).stem, "name"), source=source,
-        bounds=tuple(float(b) for b in bounds), segments=segments, circles=circles, zones=_zones(data, rd),
-        landmarks=landmarks, landmark_colours=colours, lights=_lights(data, rd), start_poses=starts, route=route, boxes=boxes,
-        movables=movables, note=rd.text(data, "note", "", "note"), grid=grid, n_explicit_segments=n_explicit,
+        name=rd.text(data, "name", Path(source).stem, "name"),
+        source=source,
+        bounds=tuple(float(b) for b in bounds),
+        segments=segments,
+        circles=circles,
+        zones=_zones(data, rd),
+        landmarks=landmarks,
+        landmark_colours=colours,
+        lights=_lights(data, rd),
+        start_poses=starts,
+        route=route,
+        boxes=boxes,
+        movables=movables,
+        note=rd.text(data, "note", "", "note"),
+        grid=grid,
+        n_explicit_segments=n_explicit,
         unknown_blocked=grid is None or unknown_blocked,
     )
     x0, y0, x1, y1 = arena.bounds
     for what, points in (("start pose", starts), ("route point", route)):
         outside = (points[:, 0] < x0) | (points[:, 0] > x1) | (points[:, 1] < y0) | (points[:, 1] > y1)
         if outside.any():
-            raise _fail(source, f"{what} {int(np.argmax(outside))} {points[np.argmax(outside)].round(3).tolist()} "
-                                f"is outside the arena {list(arena.bounds)}")
+            raise _fail(
+                source,
+                f"{what} {int(np.argmax(outside))} {points[np.argmax(outside)].round(3).tolist()} "
+                f"is outside the arena {list(arena.bounds)}",
+            )
     return arena
 
 
@@ -349,7 +389,9 @@ def load_arena(spec: Any, where: str = "arena", maps_dirs: Sequence[str | os.Pat
     if isinstance(spec, Mapping):
         return arena_from_mapping(spec, source=where, maps_dirs=maps_dirs)
     if not isinstance(spec, (str, os.PathLike)) or not str(spec).strip():
-        raise UserError(one_line(f"{where}: an arena is a mapping or the path of an arena YAML file, got {short(spec)}"))
+        raise UserError(
+            one_line(f"{where}: an arena is a mapping or the path of an arena YAML file, got {short(spec)}")
+        )
     path = Path(spec)
     if not _is_file(path):
         raise UserError(one_line(f"{where}: arena file '{spec}' not found"))

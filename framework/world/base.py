@@ -56,18 +56,29 @@ class ArenaWorld(World):
         mounted_lights: Sequence[int] = (),
         where: str = "world",
     ):
-        self.arena = arena if isinstance(arena, Arena) else \
-            load_arena(arena, where=f"{where}: arena", maps_dirs=self.maps_dirs)
+        self.arena = (
+            arena if isinstance(arena, Arena) else load_arena(arena, where=f"{where}: arena", maps_dirs=self.maps_dirs)
+        )
         self.where = where
         if n_envs < 1 or n_robots < 1:
             raise UserError(f"{where}: n_envs and n_robots must be at least 1, got {n_envs}, {n_robots}")
-        for key, value, low, high in (("dt", dt, 0.0, 3600.0), ("clearance", clearance, 0.0, 1e3),
-                                      ("light_height", light_height, -1e3, 1e3),
-                                      ("light_intensity", light_intensity, 0.0, 1e6)):
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
-                    or not low <= value <= high or (key == "dt" and value == 0):
-                raise UserError(f"{where}: {key} must be a finite number in {'(' if key == 'dt' else '['}{low:g}, "
-                                f"{high:g}], got {value!r}")
+        for key, value, low, high in (
+            ("dt", dt, 0.0, 3600.0),
+            ("clearance", clearance, 0.0, 1e3),
+            ("light_height", light_height, -1e3, 1e3),
+            ("light_intensity", light_intensity, 0.0, 1e6),
+        ):
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, (int, float))
+                or not math.isfinite(value)
+                or not low <= value <= high
+                or (key == "dt" and value == 0)
+            ):
+                raise UserError(
+                    f"{where}: {key} must be a finite number in {'(' if key == 'dt' else '['}{low:g}, "
+                    f"{high:g}], got {value!r}"
+                )
         if collision not in COLLISION_MODES:
             raise UserError(f"{where}: collision must be one of {', '.join(COLLISION_MODES)}, got '{collision}'")
         if start not in START_MODES:
@@ -124,8 +135,9 @@ class ArenaWorld(World):
             )
         return poses
 
-    def _free_points(self, rng: np.random.Generator, n: int, margin: float, avoid: np.ndarray | None = None,
-                     min_gap: float = 0.0) -> np.ndarray:
+    def _free_points(
+        self, rng: np.random.Generator, n: int, margin: float, avoid: np.ndarray | None = None, min_gap: float = 0.0
+    ) -> np.ndarray:
         """``n`` points uniformly in free space, each ``margin`` from walls (and ``min_gap`` from ``avoid[n, k, 2]``)."""
         x0, y0, x1, y1 = self.arena.bounds
         out = np.full((n, 2), np.nan)
@@ -139,15 +151,19 @@ class ArenaWorld(World):
             todo = todo[~ok]
             if len(todo) == 0:
                 return out
-        raise UserError(f"{self.arena.source}: found no free place {margin:.3f} m clear of the walls (a robot of "
-                        f"radius {self.robot_radius} m plus clearance, or a random zone) in 200 tries")
+        raise UserError(
+            f"{self.arena.source}: found no free place {margin:.3f} m clear of the walls (a robot of "
+            f"radius {self.robot_radius} m plus clearance, or a random zone) in 200 tries"
+        )
 
     def draw_start_poses(self, rng: np.random.Generator) -> np.ndarray:
         """Start poses ``[B, R, 3]`` by the ``start`` rule (see the class docstring)."""
         B, R = self.n_envs, self.n_robots
         listed = self.arena.start_poses
         if self.start != "random" and len(listed) == 0:
-            raise UserError(f"{self.arena.source}: start '{self.start}' needs start_poses in the arena (or start: random)")
+            raise UserError(
+                f"{self.arena.source}: start '{self.start}' needs start_poses in the arena (or start: random)"
+            )
         if self.start == "listed":
             poses = listed[(np.arange(B)[:, None] * R + np.arange(R)[None, :]) % len(listed)].copy()
         elif self.start == "choice":
@@ -219,7 +235,7 @@ class ArenaWorld(World):
                 out[..., z] = (p[..., 0] >= x0) & (p[..., 0] <= x1) & (p[..., 1] >= y0) & (p[..., 1] <= y1)
             else:
                 c = self._zone_centres[:, z].reshape((self.n_envs,) + extra + (2,))
-                out[..., z] = ((p - c) ** 2).sum(-1) <= zone.radius ** 2
+                out[..., z] = ((p - c) ** 2).sum(-1) <= zone.radius**2
         return out
 
     def on_floor(self, offsets: np.ndarray) -> np.ndarray:

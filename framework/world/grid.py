@@ -39,10 +39,10 @@ from framework.schema import available_memory
 
 FREE, OCCUPIED, UNKNOWN = 0, 100, -1
 _MODES = ("trinary", "scale", "raw")
-MAX_EXTENT_M = 1e5          # 100 km: no coordinate, size or map side may exceed it
-MIN_RESOLUTION = 1e-4       # m per cell (0.1 mm)
-MAX_CELLS = 100_000_000     # cells of one map image (an 8-bit 10000 x 10000 image)
-_MAX_HEADER = 1 << 16       # bytes of a PNM header (comments included) read before giving up
+MAX_EXTENT_M = 1e5  # 100 km: no coordinate, size or map side may exceed it
+MIN_RESOLUTION = 1e-4  # m per cell (0.1 mm)
+MAX_CELLS = 100_000_000  # cells of one map image (an 8-bit 10000 x 10000 image)
+_MAX_HEADER = 1 << 16  # bytes of a PNM header (comments included) read before giving up
 
 
 # ------------------------------------------------------------------------------------- shared checks
@@ -58,8 +58,9 @@ def one_line(text: str) -> str:
     return str(text).replace("\r", "\\r").replace("\n", "\\n")
 
 
-def number(value: Any, what: str, source: str, low: float = -MAX_EXTENT_M, high: float = MAX_EXTENT_M,
-           positive: bool = False) -> float:
+def number(
+    value: Any, what: str, source: str, low: float = -MAX_EXTENT_M, high: float = MAX_EXTENT_M, positive: bool = False
+) -> float:
     """``value`` as a float within ``[low, high]`` (``(0, high]`` with ``positive``), else a ``UserError``.
 
     Booleans and strings are refused (``true`` is not 1, and ``"0.5"`` is a string in YAML).
@@ -74,8 +75,11 @@ def number(value: Any, what: str, source: str, low: float = -MAX_EXTENT_M, high:
         value_f = float(value)
         ok = math.isfinite(value_f) and lo <= value_f <= high and not (positive and value_f == 0)
     if not ok:
-        rule = f"a positive finite number of at most {high:g}" if positive else \
-            f"a finite number between {low:g} and {high:g}"
+        rule = (
+            f"a positive finite number of at most {high:g}"
+            if positive
+            else f"a finite number between {low:g} and {high:g}"
+        )
         raise UserError(one_line(f"{source}: {what} must be {rule}, got {short(value)}"))
     return value_f
 
@@ -85,15 +89,19 @@ class _Loader(yaml.SafeLoader):
     reads an exponent without a decimal point as a string."""
 
 
-_Loader.yaml_implicit_resolvers = {k: [r for r in v if r[0] != "tag:yaml.org,2002:float"]
-                                   for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+_Loader.yaml_implicit_resolvers = {
+    k: [r for r in v if r[0] != "tag:yaml.org,2002:float"] for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()
+}
 _Loader.add_implicit_resolver(
     "tag:yaml.org,2002:float",
-    re.compile(r"""^(?:[-+]?[0-9][0-9_]*\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+    re.compile(
+        r"""^(?:[-+]?[0-9][0-9_]*\.[0-9_]*(?:[eE][-+]?[0-9]+)?
                     |[-+]?[0-9][0-9_]*[eE][-+]?[0-9]+
                     |[-+]?\.[0-9_]+(?:[eE][-+]?[0-9]+)?
                     |[-+]?\.(?:inf|Inf|INF)
-                    |\.(?:nan|NaN|NAN))$""", re.X),
+                    |\.(?:nan|NaN|NAN))$""",
+        re.X,
+    ),
     list("-+0123456789."),
 )
 
@@ -105,8 +113,9 @@ def load_yaml(path: Path, what: str) -> Any:
     except OSError as error:
         raise UserError(one_line(f"{path}: cannot read the {what}: {error.strerror or error}")) from None
     except UnicodeDecodeError as error:
-        raise UserError(one_line(f"{path}: the {what} must be UTF-8 text ({error.reason} at byte {error.start})")) \
-            from None
+        raise UserError(
+            one_line(f"{path}: the {what} must be UTF-8 text ({error.reason} at byte {error.start})")
+        ) from None
     try:
         return yaml.load(text, Loader=_Loader)  # noqa: S506 (a SafeLoader subclass)
     except yaml.YAMLError as error:
@@ -190,18 +199,20 @@ def _pnm_header(head: bytes, image_path: Path) -> tuple[int, int, int, int, byte
     magic = head[:2]
     fields, pos, n_fields = [], 2, 2 if magic in (b"P1", b"P4") else 3
     while len(fields) < n_fields:
-        while pos < len(head) and (head[pos:pos + 1].isspace() or head[pos:pos + 1] == b"#"):
-            if head[pos:pos + 1] == b"#":
+        while pos < len(head) and (head[pos : pos + 1].isspace() or head[pos : pos + 1] == b"#"):
+            if head[pos : pos + 1] == b"#":
                 end = head.find(b"\n", pos)
                 pos = len(head) if end < 0 else end
             pos += 1
         start = pos
-        while pos < len(head) and head[pos:pos + 1].isdigit():
+        while pos < len(head) and head[pos : pos + 1].isdigit():
             pos += 1
-        if pos == start or pos >= len(head) or not (head[pos:pos + 1].isspace() or head[pos:pos + 1] == b"#"):
+        if pos == start or pos >= len(head) or not (head[pos : pos + 1].isspace() or head[pos : pos + 1] == b"#"):
             what = ("width", "height", "maxval")[len(fields)]
-            raise UserError(f"{image_path}: not a readable image (a {magic.decode()} header with a bad or missing "
-                            f"{what}; truncated or corrupt)")
+            raise UserError(
+                f"{image_path}: not a readable image (a {magic.decode()} header with a bad or missing "
+                f"{what}; truncated or corrupt)"
+            )
         fields.append(int(head[start:pos]))
     maxval = fields[2] if n_fields == 3 else 1
     return fields[0], fields[1], maxval, pos + 1, magic
@@ -222,8 +233,10 @@ def _image_size(image_path: Path) -> tuple[int, int] | None:
             row = (width + 7) // 8 if magic == b"P4" else width * _PNM_CHANNELS[magic] * (1 if maxval < 256 else 2)
             need, have = row * height, image_path.stat().st_size - offset
             if have < need:
-                raise UserError(f"{image_path}: truncated image: {width} x {height} pixels need {need:,} bytes "
-                                f"of pixels, the file has {max(have, 0):,}")
+                raise UserError(
+                    f"{image_path}: truncated image: {width} x {height} pixels need {need:,} bytes "
+                    f"of pixels, the file has {max(have, 0):,}"
+                )
         return width, height
     if head[:8] == b"\x89PNG\r\n\x1a\n" and len(head) >= 24 and head[12:16] == b"IHDR":
         return struct.unpack(">II", head[16:24])
@@ -231,8 +244,10 @@ def _image_size(image_path: Path) -> tuple[int, int] | None:
 
 
 def _too_large(image_path: Path, width: int, height: int) -> UserError:
-    return UserError(f"{image_path}: a {width} x {height} image ({width * height:,} cells) is larger than a map "
-                     f"may be ({MAX_CELLS:,} cells); crop it or use a coarser resolution")
+    return UserError(
+        f"{image_path}: a {width} x {height} image ({width * height:,} cells) is larger than a map "
+        f"may be ({MAX_CELLS:,} cells); crop it or use a coarser resolution"
+    )
 
 
 def _read_pixels(image_path: Path, yaml_path: Path, image_name: Any) -> tuple[np.ndarray, np.ndarray | None]:
@@ -280,13 +295,18 @@ def read_map(path: str | Path) -> OccupancyGrid:
     src = str(path)
     resolution = number(data["resolution"], "resolution", src, positive=True)
     if resolution < MIN_RESOLUTION:
-        raise UserError(f"{path}: resolution must be a positive number of metres per pixel of at least "
-                        f"{MIN_RESOLUTION:g}, got {short(data['resolution'])}")
+        raise UserError(
+            f"{path}: resolution must be a positive number of metres per pixel of at least "
+            f"{MIN_RESOLUTION:g}, got {short(data['resolution'])}"
+        )
     origin = data.get("origin", [0.0, 0.0, 0.0])
     if not isinstance(origin, (list, tuple)) or len(origin) != 3:
         raise UserError(one_line(f"{path}: origin must be [x, y, yaw], got {short(origin)}"))
-    origin = (number(origin[0], "origin x", src), number(origin[1], "origin y", src),
-              number(origin[2], "origin yaw", src, -1e3, 1e3))
+    origin = (
+        number(origin[0], "origin x", src),
+        number(origin[1], "origin y", src),
+        number(origin[2], "origin yaw", src, -1e3, 1e3),
+    )
     if origin[2] != 0.0:
         raise UserError(f"{path}: origin yaw {origin[2]:g} is not supported (only unrotated maps, yaw 0)")
     negate = data.get("negate", 0)
@@ -308,8 +328,10 @@ def read_map(path: str | Path) -> OccupancyGrid:
     pixels, alpha = _read_pixels(image_path, path, image)
     h, w = pixels.shape
     if max(w, h) * resolution > MAX_EXTENT_M:
-        raise UserError(f"{path}: resolution {resolution:g} m makes the {w} x {h} map {w * resolution:g} x "
-                        f"{h * resolution:g} m, more than {MAX_EXTENT_M / 1000:g} km a side")
+        raise UserError(
+            f"{path}: resolution {resolution:g} m makes the {w} x {h} map {w * resolution:g} x "
+            f"{h * resolution:g} m, more than {MAX_EXTENT_M / 1000:g} km a side"
+        )
     # One lookup table over the 256 grey levels: the same cells as thresholding every pixel in float64.
     v = np.arange(256, dtype=np.float64)
     if mode == "raw":
@@ -340,8 +362,13 @@ def write_map(grid: OccupancyGrid, yaml_path: str | Path) -> Path:
     pixels[(grid.values >= 0) & (grid.values <= 19)] = 254
     Image.fromarray(np.flipud(pixels)).save(image_path)
     meta = {
-        "image": image_path.name, "mode": "trinary", "resolution": float(grid.resolution),
-        "origin": [float(v) for v in grid.origin], "negate": 0, "occupied_thresh": 0.65, "free_thresh": 0.196,
+        "image": image_path.name,
+        "mode": "trinary",
+        "resolution": float(grid.resolution),
+        "origin": [float(v) for v in grid.origin],
+        "negate": 0,
+        "occupied_thresh": 0.65,
+        "free_thresh": 0.196,
     }
     yaml_path.write_text(yaml.safe_dump(meta, sort_keys=False))
     return yaml_path
@@ -359,9 +386,11 @@ def rasterize(arena, resolution: float) -> OccupancyGrid:
     w, h = int(math.ceil((x1 - x0) / resolution)), int(math.ceil((y1 - y0) / resolution))
     need, have = w * h * RASTER_BYTES_PER_CELL, available_memory()
     if need > have / 2:  # refused before numpy's MemoryError (or the OOM killer)
-        raise UserError(f"{arena.source}: its {x1 - x0:g} x {y1 - y0:g} m at {resolution:g} m cells is a {w} x {h} "
-                        f"grid, about {need / 2**30:.1f} GiB to rasterise, more than half the {have / 2**30:.1f} GiB "
-                        "available; give a smaller arena (world.arena.size) or a coarser resolution")
+        raise UserError(
+            f"{arena.source}: its {x1 - x0:g} x {y1 - y0:g} m at {resolution:g} m cells is a {w} x {h} "
+            f"grid, about {need / 2**30:.1f} GiB to rasterise, more than half the {have / 2**30:.1f} GiB "
+            "available; give a smaller arena (world.arena.size) or a coarser resolution"
+        )
     cols, rows = np.meshgrid(np.arange(w), np.arange(h))
     centres = np.stack([x0 + (cols + 0.5) * resolution, y0 + (rows + 0.5) * resolution], axis=-1).reshape(-1, 2)
     near = StaticGeometry(arena).clearance(centres) < resolution * math.sqrt(0.5)

@@ -15,10 +15,25 @@ from plugins.agents.stack import Halt, HaltConfig
 
 @hookimpl
 def register_components(register):
-    register("layer", "avoid_obstacles", AvoidObstacles, AvoidObstaclesConfig,
-             "reactive obstacle avoidance: any controller on one proximity sensor, above a threshold")
-    register("layer", "follow_waypoints", FollowWaypoints, FollowWaypointsConfig,
-             "drive through waypoints in order (pure pursuit on the pose estimate)")
-    register("layer", "follow_plan", FollowPlan, FollowPlanConfig,
-             "drive down a planner's value function (steepest descent) to the nearest goal")
+    register(
+        "layer",
+        "avoid_obstacles",
+        AvoidObstacles,
+        AvoidObstaclesConfig,
+        "reactive obstacle avoidance: any controller on one proximity sensor, above a threshold",
+    )
+    register(
+        "layer",
+        "follow_waypoints",
+        FollowWaypoints,
+        FollowWaypointsConfig,
+        "drive through waypoints in order (pure pursuit on the pose estimate)",
+    )
+    register(
+        "layer",
+        "follow_plan",
+        FollowPlan,
+        FollowPlanConfig,
+        "drive down a planner's value function (steepest descent) to the nearest goal",
+    )
     register("layer", "halt", Halt, HaltConfig, "stand still: the bottom of a layer stack")

@@ -42,15 +42,16 @@ def waypoint_array(points: Any) -> np.ndarray | None:
 
 @dataclass
 class FollowWaypointsConfig:
-    waypoints: Any = None   # [[x, y], ...] m; None: the caller's (e.g. the arena's route)
-    reach: float = bounded(0.02, gt=0)     # m: a waypoint counts as reached this close
+    waypoints: Any = None  # [[x, y], ...] m; None: the caller's (e.g. the arena's route)
+    reach: float = bounded(0.02, gt=0)  # m: a waypoint counts as reached this close
     speed: float = bounded(0.5, gt=0, le=1)  # fraction of the maximum wheel speed
     turn_gain: float = bounded(2.0, gt=0)  # turn command per radian of heading error
 
     def __post_init__(self):
         if self.waypoints is not None and waypoint_array(self.waypoints) is None:
-            raise ConfigError(f"waypoints: a non-empty list of [x, y] (m), or null for the world's route; "
-                              f"got {self.waypoints!r}")
+            raise ConfigError(
+                f"waypoints: a non-empty list of [x, y] (m), or null for the world's route; got {self.waypoints!r}"
+            )
 
 
 class FollowWaypoints(Layer):
@@ -61,9 +62,16 @@ class FollowWaypoints(Layer):
         c = self.config = config
         points = waypoint_array(c.waypoints if c.waypoints is not None else route)
         if points is None:
-            raise ConfigError("follow_waypoints: waypoints must be a non-empty list of [x, y] (m); the world's "
-                              "arena has no route either")
-        self.waypoints, self.reach, self.speed, self.turn_gain = points, float(c.reach), float(c.speed), float(c.turn_gain)
+            raise ConfigError(
+                "follow_waypoints: waypoints must be a non-empty list of [x, y] (m); the world's "
+                "arena has no route either"
+            )
+        self.waypoints, self.reach, self.speed, self.turn_gain = (
+            points,
+            float(c.reach),
+            float(c.speed),
+            float(c.turn_gain),
+        )
         self.next = 0
 
     @property
@@ -84,10 +92,12 @@ class FollowWaypoints(Layer):
 
 @dataclass
 class FollowPlanConfig:
-    reach: float = bounded(0.05, gt=0)     # m: the goal counts as reached this close
+    reach: float = bounded(0.05, gt=0)  # m: the goal counts as reached this close
     speed: float = bounded(0.5, gt=0, le=1)
     turn_gain: float = bounded(2.0, gt=0)
-    lookahead: int = bounded(3, ge=1)      # steer at the waypoint this many descent steps ahead (smoother than the next cell)
+    lookahead: int = bounded(
+        3, ge=1
+    )  # steer at the waypoint this many descent steps ahead (smoother than the next cell)
 
 
 class FollowPlan(PlanFollowingLayer):
@@ -100,8 +110,12 @@ class FollowPlan(PlanFollowingLayer):
 
     def __init__(self, config: FollowPlanConfig, *, planner: Planner | None = None, grid: Any = None):
         c = self.config = config
-        self.reach, self.speed, self.turn_gain, self.lookahead = float(c.reach), float(c.speed), float(c.turn_gain), \
-            int(c.lookahead)
+        self.reach, self.speed, self.turn_gain, self.lookahead = (
+            float(c.reach),
+            float(c.speed),
+            float(c.turn_gain),
+            int(c.lookahead),
+        )
         self.planner, self.grid = planner, grid
         self.values: ValueFunction | None = None
         self.goals = np.zeros((0, 2))

@@ -25,20 +25,30 @@ from plugins.tasks.loop import checked
 
 @dataclass
 class AvoidObstaclesConfig:
-    sensor: str = "ir"            # the robot sensor it watches and its controller sees
-    threshold: float = 300.0      # takes over at this input (E-puck IR: ~2.5 cm from a wall, Appendix 1)
-    controller: Any = component_field("controller", built=False,  # any controller node (built for the sensor)
-                                      default_factory=lambda: {"plugin": "braitenberg"})
+    sensor: str = "ir"  # the robot sensor it watches and its controller sees
+    threshold: float = 300.0  # takes over at this input (E-puck IR: ~2.5 cm from a wall, Appendix 1)
+    controller: Any = component_field(
+        "controller",
+        built=False,  # any controller node (built for the sensor)
+        default_factory=lambda: {"plugin": "braitenberg"},
+    )
     params: Optional[str] = None  # .npy/.json of the controller's parameters (None: its initial_params)
-    normalise: bool = False       # divide the reading by the sensor's maximum first
+    normalise: bool = False  # divide the reading by the sensor's maximum first
     preprocess: list[Any] = component_field("preprocessor", default_factory=list)
 
 
 class AvoidObstacles(Layer):
     """Obstacle avoidance by a controller on one proximity sensor, while an input is at ``threshold`` or more."""
 
-    def __init__(self, config: AvoidObstaclesConfig, *, preprocess: list[Preprocessor], robot: Robot,
-                 build: Callable[..., Any], config_path: str = "layer"):
+    def __init__(
+        self,
+        config: AvoidObstaclesConfig,
+        *,
+        preprocess: list[Preprocessor],
+        robot: Robot,
+        build: Callable[..., Any],
+        config_path: str = "layer",
+    ):
         # robot, build, config_path: the robot it drives, the run's build function (ctx.build) and its node's path
         where, c = config_path, config
         self.config = config
@@ -54,8 +64,11 @@ class AvoidObstacles(Layer):
             size = stage.size(size)
         self.controller = build("controller", controller, where=f"{where}.controller", n_inputs=size, n_outputs=2)
         n = int(self.controller.n_params)
-        rows = load_params(params, n, where=f"{where}.params")[:1] if params is not None else \
-            np.asarray(self.controller.initial_params(), dtype=np.float64).reshape(1, n)
+        rows = (
+            load_params(params, n, where=f"{where}.params")[:1]
+            if params is not None
+            else np.asarray(self.controller.initial_params(), dtype=np.float64).reshape(1, n)
+        )
         self.controller.load(rows)
         self.controller.reset()
         self.n_inputs = size

@@ -36,7 +36,9 @@ def build_agent(ctx: Any, nodes: Sequence[Any], where: str, **offered: Any) -> A
     """An ``Agent`` of the layer ``nodes`` (kind ``layer``), built by ``ctx.build`` at ``<where>[i]``; each
     layer gets those of the ``offered`` objects (and ``build``, ``config_path``) that its constructor names."""
     if nodes is None or len(nodes) == 0:
-        raise ConfigError(f"{where}: an agent needs at least one layer, e.g. [{{plugin: follow_plan}}, {{plugin: halt}}]")
+        raise ConfigError(
+            f"{where}: an agent needs at least one layer, e.g. [{{plugin: follow_plan}}, {{plugin: halt}}]"
+        )
     layers = []
     for i, node in enumerate(nodes):
         path = f"{where}[{i}]"

@@ -33,16 +33,18 @@ class BraitenbergConfig:
     weights_left: list[float] = field(default_factory=lambda: list(EPUCK_LEFT))
     weights_right: list[float] = field(default_factory=lambda: list(EPUCK_RIGHT))
     bias: list[float] = field(default_factory=lambda: [0.5, 0.5])
-    input_scale: float = bounded(300.0, gt=0)   # raw value that counts as fully active (E-puck: ~2.5 cm from a wall)
+    input_scale: float = bounded(300.0, gt=0)  # raw value that counts as fully active (E-puck: ~2.5 cm from a wall)
     channels: Optional[list[int]] = bounded(None, ge=0)  # which inputs the weights refer to (None: the first
-                                                         # len(weights))
+    # len(weights))
 
     def __post_init__(self):
         if not self.weights_left:
             raise ConfigError("weights_left: at least one weight")
         if len(self.weights_right) != len(self.weights_left):
-            raise ConfigError(f"weights_right: one weight per weights_left entry ({len(self.weights_left)}), got "
-                              f"{len(self.weights_right)}")
+            raise ConfigError(
+                f"weights_right: one weight per weights_left entry ({len(self.weights_left)}), got "
+                f"{len(self.weights_right)}"
+            )
         if len(self.bias) != 2:
             raise ConfigError(f"bias: (left, right), got {list(self.bias)}")
         if self.channels is not None and len(self.channels) != len(self.weights_left):
@@ -62,8 +64,10 @@ class Braitenberg(Controller):
         self.channels = list(range(len(wl))) if channels is None else [int(c) for c in channels]
         self.n_inputs = int(n_inputs) if n_inputs is not None else max(self.channels) + 1
         if max(self.channels) >= self.n_inputs:
-            raise ConfigError(f"controller 'braitenberg': {len(wl)} weights but only {self.n_inputs} inputs; "
-                              "set channels or weights to match the sensors")
+            raise ConfigError(
+                f"controller 'braitenberg': {len(wl)} weights but only {self.n_inputs} inputs; "
+                "set channels or weights to match the sensors"
+            )
         self.n_outputs = 2
         self.input_scale = float(config.input_scale)
         self._initial = np.concatenate([wl, wr, np.asarray(config.bias, np.float64)])
@@ -82,8 +86,8 @@ class Braitenberg(Controller):
         if params.ndim != 2 or params.shape[1] != self.n_params:
             raise ValueError(f"controller 'braitenberg': params must be [B, {self.n_params}], got {params.shape}")
         k = len(self.channels)
-        self.w = np.stack([params[:, :k], params[:, k:2 * k]], axis=1)  # [B, 2, k]
-        self.b = params[:, 2 * k:]                                      # [B, 2]
+        self.w = np.stack([params[:, :k], params[:, k : 2 * k]], axis=1)  # [B, 2, k]
+        self.b = params[:, 2 * k :]  # [B, 2]
 
     def reset(self, mask: np.ndarray | None = None) -> None:
         """Stateless: nothing to clear."""

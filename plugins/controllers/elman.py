@@ -15,17 +15,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from framework.schema import bounded
 from framework.hookspecs import hookimpl
 from framework.interfaces import Controller
+from framework.schema import bounded
 from plugins.controllers.networks import check_params, check_row, check_sizes, sigmoid, to_command, torch_module
 
 
 @dataclass
 class ElmanConfig:
-    hidden: int = bounded(5, ge=1)            # hidden units (and copy-layer units)
-    steepness: float = bounded(1.0, gt=0)     # t of eq. 1.2
-    input_scale: float = bounded(1.0, gt=0)   # inputs are divided by this (raw E-puck IR: 4095)
+    hidden: int = bounded(5, ge=1)  # hidden units (and copy-layer units)
+    steepness: float = bounded(1.0, gt=0)  # t of eq. 1.2
+    input_scale: float = bounded(1.0, gt=0)  # inputs are divided by this (raw E-puck IR: 4095)
 
 
 class Elman(Controller):
@@ -77,8 +77,16 @@ class Elman(Controller):
         """Policy ``row`` as a ``torch.nn.Module`` with its own copy layer (zeros, whatever row ``row``'s
         state is now): call it once per time step; ``reset_state()`` clears it."""
         row = check_row(row, len(self.params), "elman")
-        return torch_module("ElmanModule", self.w_in[row], self.w_ctx[row], self.b_h[row], self.w_out[row],
-                            self.b_out[row], self.steepness, self.input_scale)
+        return torch_module(
+            "ElmanModule",
+            self.w_in[row],
+            self.w_ctx[row],
+            self.b_h[row],
+            self.w_out[row],
+            self.b_out[row],
+            self.steepness,
+            self.input_scale,
+        )
 
 
 @hookimpl

@@ -19,14 +19,22 @@ import numpy as np
 from framework.hookspecs import hookimpl
 from framework.interfaces import Controller
 from framework.schema import bounded
-from plugins.controllers.networks import check_params, check_row, check_sizes, dense_layout, sigmoid, to_command, torch_module
+from plugins.controllers.networks import (
+    check_params,
+    check_row,
+    check_sizes,
+    dense_layout,
+    sigmoid,
+    to_command,
+    torch_module,
+)
 
 
 @dataclass
 class MLPConfig:
     hidden: list[int] = bounded(factory=lambda: [5], ge=1)  # hidden layer sizes ([] : a single layer)
-    steepness: float = bounded(1.0, gt=0)     # t of eq. 1.2
-    input_scale: float = bounded(1.0, gt=0)   # inputs are divided by this (raw E-puck IR: 4095)
+    steepness: float = bounded(1.0, gt=0)  # t of eq. 1.2
+    input_scale: float = bounded(1.0, gt=0)  # inputs are divided by this (raw E-puck IR: 4095)
 
 
 class MLP(Controller):
@@ -50,7 +58,7 @@ class MLP(Controller):
         params = check_params(params, self._n_params, "mlp")
         self.params = params.copy()
         self.weights = [params[:, w].reshape(len(params), *shape) for w, _, shape in self.layout]  # [B, out, in]
-        self.biases = [params[:, b] for _, b, _ in self.layout]                                   # [B, out]
+        self.biases = [params[:, b] for _, b, _ in self.layout]  # [B, out]
 
     def reset(self, mask: np.ndarray | None = None) -> None:
         """Stateless: nothing to clear."""
@@ -66,8 +74,9 @@ class MLP(Controller):
     def to_torch(self, row: int = 0):
         """Policy ``row`` as a ``torch.nn.Module`` (``x[..., n_inputs] -> [..., n_outputs]``), same outputs."""
         row = check_row(row, len(self.params), "mlp")
-        return torch_module("MLPModule", [w[row] for w in self.weights], [b[row] for b in self.biases],
-                            self.steepness, self.input_scale)
+        return torch_module(
+            "MLPModule", [w[row] for w in self.weights], [b[row] for b in self.biases], self.steepness, self.input_scale
+        )
 
 
 @hookimpl

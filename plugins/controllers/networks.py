@@ -50,8 +50,10 @@ def check_params(params: np.ndarray, n_params: int, who: str) -> np.ndarray:
 def check_sizes(who: str, n_inputs: int, n_outputs: int) -> None:
     """The task's sizes: a runner whose sensors give no input is a configuration the user can fix."""
     if n_inputs < 1 or n_outputs < 1:
-        raise ConfigError(f"controller '{who}': needs at least one input and one output, got n_inputs={n_inputs}, "
-                          f"n_outputs={n_outputs}")
+        raise ConfigError(
+            f"controller '{who}': needs at least one input and one output, got n_inputs={n_inputs}, "
+            f"n_outputs={n_outputs}"
+        )
 
 
 def check_row(row: int, batch: int, who: str) -> int:
@@ -83,7 +85,6 @@ def _define_torch_modules() -> None:
     def _tensor(a: np.ndarray) -> torch.Tensor:
         return torch.as_tensor(np.array(a, dtype=np.float64))
 
-
     class MLPModule(nn.Module):
         """One MLP policy: ``x[..., n_in] -> [..., n_out]`` in [-1, 1] (float64 parameters, as the controller)."""
 
@@ -104,7 +105,6 @@ def _define_torch_modules() -> None:
                 h = torch.sigmoid(self.steepness * layer(h))
             return torch.tanh(0.5 * self.steepness * self.layers[-1](h))
 
-
     class ElmanModule(nn.Module):
         """One Elman policy with its own copy layer: each ``forward(x[n_in] or x[N, n_in])`` is one time step
         (N independent sequences), ``reset_state()`` clears the copy layer (zeros, as the controller's)."""
@@ -112,7 +112,11 @@ def _define_torch_modules() -> None:
         def __init__(self, w_in, w_ctx, b_h, w_out, b_out, steepness: float, input_scale: float):
             super().__init__()
             self.w_in, self.w_ctx = nn.Parameter(_tensor(w_in)), nn.Parameter(_tensor(w_ctx))
-            self.b_h, self.w_out, self.b_out = nn.Parameter(_tensor(b_h)), nn.Parameter(_tensor(w_out)), nn.Parameter(_tensor(b_out))
+            self.b_h, self.w_out, self.b_out = (
+                nn.Parameter(_tensor(b_h)),
+                nn.Parameter(_tensor(w_out)),
+                nn.Parameter(_tensor(b_out)),
+            )
             self.steepness, self.input_scale = float(steepness), float(input_scale)
             self.register_buffer("context", torch.zeros(len(b_h), dtype=torch.float64))
 
@@ -127,7 +131,6 @@ def _define_torch_modules() -> None:
             self.context = h.detach()
             return torch.tanh(0.5 * self.steepness * (h @ self.w_out.T + self.b_out))
 
-
     class RBFModule(nn.Module):
         """One RBF policy (eq. 1.5 with Gaussian units and output biases), outputs clipped to [-1, 1]."""
 
@@ -139,7 +142,7 @@ def _define_torch_modules() -> None:
 
         def forward(self, x: torch.Tensor) -> torch.Tensor:
             x = x.to(torch.float64) / self.input_scale
-            d2 = ((x[..., None, :] - self.centres) ** 2).sum(-1)                     # [..., h]
+            d2 = ((x[..., None, :] - self.centres) ** 2).sum(-1)  # [..., h]
             phi = torch.exp(-d2 / (self.widths.abs() + WIDTH_EPS) ** 2)
             return torch.clamp(phi @ self.weights + self.bias, -1.0, 1.0)
 
@@ -148,8 +151,8 @@ def _define_torch_modules() -> None:
 
         def __init__(self, table, actions, n_levels: int, n_inputs: int):
             super().__init__()
-            self.register_buffer("table", _tensor(table))          # [n_states, n_actions]
-            self.register_buffer("actions", _tensor(actions))      # [n_actions, 2]
+            self.register_buffer("table", _tensor(table))  # [n_states, n_actions]
+            self.register_buffer("actions", _tensor(actions))  # [n_actions, 2]
             radix = int(n_levels) ** np.arange(int(n_inputs))[::-1]
             self.register_buffer("radix", torch.as_tensor(radix.copy(), dtype=torch.int64))
             self.n_levels = int(n_levels)

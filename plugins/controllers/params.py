@@ -32,8 +32,10 @@ def load_params(path: str, n_params: int, where: str = "runner.params", rows: st
     if values.ndim == 1:
         values = values[None, :]
     if values.ndim != 2 or values.shape[1] != n_params:
-        raise UserError(f"{where}: {file} holds parameters of shape {list(values.shape)}; the controller takes "
-                        f"{n_params} per policy ([{n_params}] or [{rows}, {n_params}])")
+        raise UserError(
+            f"{where}: {file} holds parameters of shape {list(values.shape)}; the controller takes "
+            f"{n_params} per policy ([{n_params}] or [{rows}, {n_params}])"
+        )
     if not np.isfinite(values).all():
         raise UserError(f"{where}: {file} holds NaN or infinite parameters")
     return values

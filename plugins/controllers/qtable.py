@@ -35,7 +35,7 @@ MAX_STATES = 1_000_000  # a larger table means the inputs are not perception cod
 @dataclass
 class QTableConfig:
     levels: list[float] = bounded(factory=lambda: [-0.5, -0.1, 0.2, 0.3, 0.5], ge=-1, le=1)  # wheel commands per wheel
-    n_levels: int = bounded(7, ge=1)          # perception codes per input (Table 1.1: NOWHERE .. CRASHED)
+    n_levels: int = bounded(7, ge=1)  # perception codes per input (Table 1.1: NOWHERE .. CRASHED)
     epsilon: float = bounded(0.0, ge=0, le=1)  # exploration: probability of a random action per row and step
 
     def __post_init__(self):
@@ -55,11 +55,13 @@ class QTable(TabularController):
             raise ConfigError(f"controller 'qtable': needs at least one input, got n_inputs={n_inputs}")
         n_levels, epsilon = config.n_levels, config.epsilon
         self.n_inputs, self.n_outputs, self.n_levels = int(n_inputs), 2, int(n_levels)
-        self.n_states = self.n_levels ** self.n_inputs
+        self.n_states = self.n_levels**self.n_inputs
         if self.n_states > MAX_STATES:
-            raise ConfigError(f"controller 'qtable': {self.n_levels}^{self.n_inputs} = {self.n_states} states is too "
-                              "many; feed it perception codes, e.g. runner.preprocess=[{plugin:perception},"
-                              "{plugin:pairing}] (3 inputs)")
+            raise ConfigError(
+                f"controller 'qtable': {self.n_levels}^{self.n_inputs} = {self.n_states} states is too "
+                "many; feed it perception codes, e.g. runner.preprocess=[{plugin:perception},"
+                "{plugin:pairing}] (3 inputs)"
+            )
         self.levels = levels
         self.actions = np.array([(l, r) for l in levels for r in levels])  # [n_actions, 2]
         self.n_actions = len(self.actions)

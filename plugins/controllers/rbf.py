@@ -21,16 +21,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from framework.schema import bounded
 from framework.hookspecs import hookimpl
 from framework.interfaces import Controller
+from framework.schema import bounded
 from plugins.controllers.networks import WIDTH_EPS, check_params, check_row, check_sizes, torch_module
 
 
 @dataclass
 class RBFConfig:
-    units: int = bounded(5, ge=1)             # hidden Gaussian units (thesis 1.4.1: 5)
-    input_scale: float = bounded(1.0, gt=0)   # inputs are divided by this (1: Table 1.1's perception codes as they come)
+    units: int = bounded(5, ge=1)  # hidden Gaussian units (thesis 1.4.1: 5)
+    input_scale: float = bounded(1.0, gt=0)  # inputs are divided by this (1: Table 1.1's perception codes as they come)
 
 
 class RBF(Controller):
@@ -85,10 +85,10 @@ class RBF(Controller):
         self.params = params.copy()
         B, n = len(params), self.n_inputs
         units = params[:, : self.units * self.block_size].reshape(B, self.units, self.block_size)
-        self.centres = units[:, :, :n]                     # [B, h, n]
-        self.widths = units[:, :, n]                       # [B, h]
-        self.weights = units[:, :, n + 1:]                 # [B, h, m]
-        self.bias = params[:, self.units * self.block_size:]  # [B, m]
+        self.centres = units[:, :, :n]  # [B, h, n]
+        self.widths = units[:, :, n]  # [B, h]
+        self.weights = units[:, :, n + 1 :]  # [B, h, m]
+        self.bias = params[:, self.units * self.block_size :]  # [B, m]
 
     def reset(self, mask: np.ndarray | None = None) -> None:
         """Stateless: nothing to clear."""
@@ -106,8 +106,9 @@ class RBF(Controller):
     def to_torch(self, row: int = 0):
         """Policy ``row`` as a ``torch.nn.Module`` (``x[..., n_inputs] -> [..., n_outputs]``), same outputs."""
         row = check_row(row, len(self.params), "rbf")
-        return torch_module("RBFModule", self.centres[row], self.widths[row], self.weights[row], self.bias[row],
-                            self.input_scale)
+        return torch_module(
+            "RBFModule", self.centres[row], self.widths[row], self.weights[row], self.bias[row], self.input_scale
+        )
 
 
 # ------------------------------------------------------------------------------ three-step learning
@@ -156,8 +157,9 @@ def cover_widths(centres: np.ndarray, factor: float = 1.0, samples: np.ndarray |
     return factor * np.where(np.isfinite(nearest) & (nearest > 0), nearest, fallback)
 
 
-def three_step(controller: RBF, samples: np.ndarray, rng: np.random.Generator, width_factor: float = 1.0,
-               iters: int = 100) -> np.ndarray:
+def three_step(
+    controller: RBF, samples: np.ndarray, rng: np.random.Generator, width_factor: float = 1.0, iters: int = 100
+) -> np.ndarray:
     """Steps 1-2 of the thesis' three-step learning (1.1.3): centres by k-means on sample inputs (raw, as
     ``act`` receives them; divided by ``input_scale`` here), widths by ``cover_widths``; returns one
     policy's parameters with zero output weights and biases. Step 3, the output weights by the GA,

@@ -35,6 +35,10 @@ ENVIRONMENTS = {
 }
 
 for env_id, (experiment, steps) in ENVIRONMENTS.items():
-    gymnasium.register(env_id, entry_point="plugins.gym.env:EmbodiedEnv",
-                       vector_entry_point="plugins.gym.vector:EmbodiedVectorEnv",
-                       max_episode_steps=steps, kwargs={"experiment": experiment})
+    gymnasium.register(
+        env_id,
+        entry_point="plugins.gym.env:EmbodiedEnv",
+        vector_entry_point="plugins.gym.vector:EmbodiedVectorEnv",
+        max_episode_steps=steps,
+        kwargs={"experiment": experiment},
+    )

@@ -51,7 +51,7 @@ class EmbodiedEnv(gymnasium.Env):
     """One robot of a single-robot ``EpisodeTask`` (``experiment`` composed with ``overrides``); see the
     module docstring."""
 
-    metadata = {"render_modes": ["rgb_array"]}    # render_fps is the world's 1 / dt, set in __init__
+    metadata = {"render_modes": ["rgb_array"]}  # render_fps is the world's 1 / dt, set in __init__
 
     def __init__(self, experiment: str, overrides: Sequence[str] = (), render_mode: str | None = None):
         if render_mode not in (None, *self.metadata["render_modes"]):
@@ -63,7 +63,7 @@ class EmbodiedEnv(gymnasium.Env):
         self.action_space = action_space()
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": 1.0 / self.world.dt}
-        self._episodes = 0    # since the last seeded reset: the next trial in the cycle
+        self._episodes = 0  # since the last seeded reset: the next trial in the cycle
         self._trajectory: list[np.ndarray] = []
         self._crashes: list[np.ndarray] = []
 
@@ -73,8 +73,9 @@ class EmbodiedEnv(gymnasium.Env):
         if options:
             raise ConfigError(f"reset options {sorted(options)}: unknown; the one option is 'trial'")
         if isinstance(trial, bool) or not isinstance(trial, (int, np.integer)) or not 0 <= trial < self.task.trials:
-            raise ConfigError(f"reset option trial={trial!r}: task '{self.task.name}' has trials "
-                              f"0..{self.task.trials - 1}")
+            raise ConfigError(
+                f"reset option trial={trial!r}: task '{self.task.name}' has trials 0..{self.task.trials - 1}"
+            )
         return int(trial)
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -84,7 +85,8 @@ class EmbodiedEnv(gymnasium.Env):
         trial = self._trial(options)
         self._episodes += 1
         self._episode, self._extra, obs, self._proximity = begin_episodes(
-            self.task, self.world, np.array([trial]), episode_generator(self.np_random))
+            self.task, self.world, np.array([trial]), episode_generator(self.np_random)
+        )
         self._steps = 0
         if self.render_mode == "rgb_array":
             self._trajectory = [self.world.poses[0].copy()]
@@ -92,8 +94,9 @@ class EmbodiedEnv(gymnasium.Env):
         return obs[0].astype(np.float32), {"trial": trial}
 
     def step(self, action):
-        commands, crashed = self.task.loop.drive(self.world, wheel_commands(action, self.action_space.shape),
-                                                 who="the agent")
+        commands, crashed = self.task.loop.drive(
+            self.world, wheel_commands(action, self.action_space.shape), who="the agent"
+        )
         reward = self.task.reward(self.world, self._episode, Step(commands, self._proximity, crashed))
         self._steps += 1
         obs, self._proximity = self.task.loop.observe(self.world, self._extra)
@@ -110,8 +113,13 @@ class EmbodiedEnv(gymnasium.Env):
             return None
         from plugins.worlds.render import trajectory_figure
 
-        fig = trajectory_figure(self.world.arena, np.stack(self._trajectory), self.world.robot_radius,
-                                self.world.zone_centres[0], np.stack(self._crashes),
-                                f"{self.world.arena.name}: step {self._steps}")
+        fig = trajectory_figure(
+            self.world.arena,
+            np.stack(self._trajectory),
+            self.world.robot_radius,
+            self.world.zone_centres[0],
+            np.stack(self._crashes),
+            f"{self.world.arena.name}: step {self._steps}",
+        )
         fig.canvas.draw()
         return np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()

@@ -97,8 +97,10 @@ def build_experiment(experiment: str, overrides: Sequence[str] = ()) -> Experime
     robot = ctx.build("robot", cfg.robot, where="robot")
     task = build_task(ctx, robot, cfg.world, "world")
     if not isinstance(task, EpisodeTask) or task.n_robots != 1:
-        raise ConfigError(f"experiment '{experiment}': task '{cfg.task.plugin}' is not a single-robot episode "
-                          "task; the environments control one robot")
+        raise ConfigError(
+            f"experiment '{experiment}': task '{cfg.task.plugin}' is not a single-robot episode "
+            "task; the environments control one robot"
+        )
     return Experiment(str(experiment), cfg, ctx.registry, robot, task)
 
 
@@ -141,8 +143,9 @@ def wheel_commands(actions, shape: tuple[int, ...]) -> np.ndarray:
     environments clip theirs; NaN is left for the loop to reject."""
     actions = np.asarray(actions, dtype=np.float64)
     if actions.shape != shape:
-        raise ComponentError(f"the agent's actions have shape {list(actions.shape)}, the action space's is "
-                             f"{list(shape)}")
+        raise ComponentError(
+            f"the agent's actions have shape {list(actions.shape)}, the action space's is {list(shape)}"
+        )
     return np.clip(actions, -1.0, 1.0).reshape(-1, 2)
 
 

@@ -48,16 +48,19 @@ class EmbodiedVectorEnv(VectorEnv):
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP}
 
-    def __init__(self, num_envs: int, experiment: str, overrides: Sequence[str] = (),
-                 max_episode_steps: int | None = None):
+    def __init__(
+        self, num_envs: int, experiment: str, overrides: Sequence[str] = (), max_episode_steps: int | None = None
+    ):
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ConfigError(f"num_envs={num_envs!r}: the number of episodes, a whole number >= 1")
         self.experiment = build_experiment(experiment, overrides)
         self.task, self.robot = self.experiment.task, self.experiment.robot
         if self.task.stop_on_crash:
-            raise ConfigError(f"task '{self.task.name}' ends an episode at its first crash, so episodes would end "
-                              "at different steps and the world resets all of them together; use "
-                              "vectorization_mode='sync'")
+            raise ConfigError(
+                f"task '{self.task.name}' ends an episode at its first crash, so episodes would end "
+                "at different steps and the world resets all of them together; use "
+                "vectorization_mode='sync'"
+            )
         steps = self.task.steps if max_episode_steps is None else int(max_episode_steps)
         if steps < 1:
             raise ConfigError(f"max_episode_steps={max_episode_steps!r}: must be >= 1")
@@ -68,14 +71,15 @@ class EmbodiedVectorEnv(VectorEnv):
         self.single_action_space = action_space()
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
-        self._batches = 0     # since the last seeded reset: sub-environment i's next trial is (i + _batches) % trials
+        self._batches = 0  # since the last seeded reset: sub-environment i's next trial is (i + _batches) % trials
         self._ended = False
 
     def _begin(self) -> tuple[np.ndarray, dict[str, Any]]:
         trials = (np.arange(self.num_envs) + self._batches) % self.task.trials
         self._batches += 1
         self._episode, self._extra, obs, self._proximity = begin_episodes(
-            self.task, self.world, trials, episode_generator(self.np_random))
+            self.task, self.world, trials, episode_generator(self.np_random)
+        )
         self._steps, self._ended = 0, False
         return obs.astype(np.float32), {"trial": trials}
 
@@ -92,12 +96,19 @@ class EmbodiedVectorEnv(VectorEnv):
             obs, info = self._begin()
             none = np.zeros(self.num_envs, dtype=bool)
             return obs, np.zeros(self.num_envs), none, none.copy(), info
-        commands, crashed = self.task.loop.drive(self.world, wheel_commands(actions, self.action_space.shape),
-                                                 who="the agent")
-        rewards = np.array(self.task.reward(self.world, self._episode, Step(commands, self._proximity, crashed)),
-                           dtype=np.float64)
+        commands, crashed = self.task.loop.drive(
+            self.world, wheel_commands(actions, self.action_space.shape), who="the agent"
+        )
+        rewards = np.array(
+            self.task.reward(self.world, self._episode, Step(commands, self._proximity, crashed)), dtype=np.float64
+        )
         self._steps += 1
         obs, self._proximity = self.task.loop.observe(self.world, self._extra)
         self._ended = self._steps >= self.episode_steps
-        return (obs.astype(np.float32), rewards, np.zeros(self.num_envs, dtype=bool),
-                np.full(self.num_envs, self._ended), {"crashed": crashed.any(axis=1)})
+        return (
+            obs.astype(np.float32),
+            rewards,
+            np.zeros(self.num_envs, dtype=bool),
+            np.full(self.num_envs, self._ended),
+            {"crashed": crashed.any(axis=1)},
+        )

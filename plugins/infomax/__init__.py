@@ -17,11 +17,26 @@ def register_kinds(register):
 
 @hookimpl
 def register_components(register):
-    register("room", "social_room", SocialRoom, SocialRoomConfig,
-             "people entering, moving, leaving and changing expression around a head with a camera and microphones")
+    register(
+        "room",
+        "social_room",
+        SocialRoom,
+        SocialRoomConfig,
+        "people entering, moving, leaving and changing expression around a head with a camera and microphones",
+    )
     register("head_policy", "random", RandomPolicy, None, "turns uniformly at random")
     register("head_policy", "greedy", GreedyPolicy, None, "one-step infomax: the view expected to be most informative")
-    register("head_policy", "dp", DynamicProgramming, DPConfig,
-             "exact finite-horizon dynamic programming on the belief MDP; refuses rooms beyond max_beliefs")
-    register("head_policy", "nac", NaturalActorCritic, NACConfig,
-             "natural actor-critic policy gradient (Peters & Schaal 2008), linear softmax on the belief map, in torch")
+    register(
+        "head_policy",
+        "dp",
+        DynamicProgramming,
+        DPConfig,
+        "exact finite-horizon dynamic programming on the belief MDP; refuses rooms beyond max_beliefs",
+    )
+    register(
+        "head_policy",
+        "nac",
+        NaturalActorCritic,
+        NACConfig,
+        "natural actor-critic policy gradient (Peters & Schaal 2008), linear softmax on the belief map, in torch",
+    )

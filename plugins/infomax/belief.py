@@ -48,7 +48,7 @@ def predict(room: SocialRoom, belief: np.ndarray) -> np.ndarray:
     half = room.move_rate / 2
     for step in (-1, 1):  # left pass, then right pass
         empty = p[..., 0]
-        out = np.zeros(p.shape[:-1])          # P(the person here moves out | someone here)
+        out = np.zeros(p.shape[:-1])  # P(the person here moves out | someone here)
         incoming = np.zeros_like(p[..., 1:])  # P(a person with expression e arrives from the neighbour)
         if step < 0:
             out[..., 1:] = half * empty[..., :-1]
@@ -127,8 +127,8 @@ def filter_step(room: SocialRoom, belief: np.ndarray, head: np.ndarray, observat
 def camera_gain(room: SocialRoom, belief: np.ndarray) -> np.ndarray:
     """Expected entropy reduction (bits) of looking at each place once, ``[..., L]``: the mutual
     information between the place and the detector's report."""
-    report = belief @ room.camera_likelihood                         # [..., L, O]: P(report o)
-    joint = belief[..., :, None] * room.camera_likelihood            # [..., L, S, O]
+    report = belief @ room.camera_likelihood  # [..., L, O]: P(report o)
+    joint = belief[..., :, None] * room.camera_likelihood  # [..., L, S, O]
     posterior = joint / np.maximum(report[..., None, :], 1e-300)
     after = (report * place_entropy(np.moveaxis(posterior, -1, -2))).sum(axis=-1)
     return place_entropy(belief) - after

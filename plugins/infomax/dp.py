@@ -41,21 +41,21 @@ class DPInfeasible(UserError):
 
 @dataclass
 class DPConfig:
-    horizon: int = bounded(3, ge=1)              # steps looked ahead by the exact Bellman recursion
-    discount: float = bounded(0.9, ge=0, le=1)   # weight of the entropy reduction one step later
-    max_beliefs: float = bounded(2.0e6, ge=1)    # refuse a room whose one decision expands more belief states
+    horizon: int = bounded(3, ge=1)  # steps looked ahead by the exact Bellman recursion
+    discount: float = bounded(0.9, ge=0, le=1)  # weight of the entropy reduction one step later
+    max_beliefs: float = bounded(2.0e6, ge=1)  # refuse a room whose one decision expands more belief states
 
 
 def observations(room: SocialRoom) -> int:
     """Distinct sensor reports per step: every camera report of the places in view or a blurred frame,
     times every sound pattern."""
-    return (room.states ** room.fov + 1) * 2 ** room.sectors
+    return (room.states**room.fov + 1) * 2**room.sectors
 
 
 def belief_states(room: SocialRoom, horizon: int) -> int:
     """Belief states one decision of horizon ``horizon`` expands (per room)."""
     branching = room.n_actions * observations(room)
-    return sum(branching ** h for h in range(1, horizon + 1))
+    return sum(branching**h for h in range(1, horizon + 1))
 
 
 def deepest_bytes(room: SocialRoom, horizon: int) -> int:
@@ -67,34 +67,37 @@ def q_values(room: SocialRoom, belief: np.ndarray, head: np.ndarray, horizon: in
     """``Q_horizon(b, a)`` for each of the N beliefs and each action: ``[N, n_actions]``. Turns that the
     panorama's end clips onto the same orientation share one subtree."""
     N, A = len(head), room.n_actions
-    target = room.turn(head[:, None], np.arange(A))                                          # [N, A]
-    same = np.argmax(target[:, :, None] == target[:, None, :], axis=2)                        # first such action
+    target = room.turn(head[:, None], np.arange(A))  # [N, A]
+    same = np.argmax(target[:, :, None] == target[:, None, :], axis=2)  # first such action
     node, action = np.nonzero(same == np.arange(A))
     q = np.zeros((N, A))
     q[node, action] = _turn_values(room, belief[node], head[node], target[node, action], horizon, discount)
     return q[np.arange(N)[:, None], same]
 
 
-def _turn_values(room: SocialRoom, belief: np.ndarray, head: np.ndarray, target: np.ndarray, horizon: int,
-                 discount: float) -> np.ndarray:
+def _turn_values(
+    room: SocialRoom, belief: np.ndarray, head: np.ndarray, target: np.ndarray, horizon: int, discount: float
+) -> np.ndarray:
     """``Q_horizon`` of turning each of the P beliefs' heads to ``target[P]``: the expectation over every
     camera report (or a blurred frame) and every sound pattern, recursing into the reports that can happen."""
     P, L, S = len(head), room.locations, room.states
-    reports = np.array(list(itertools.product(range(S), repeat=room.fov)))                    # [R, fov]
-    sounds = np.array(list(itertools.product((False, True), repeat=room.sectors)))             # [M, K]
+    reports = np.array(list(itertools.product(range(S), repeat=room.fov)))  # [R, fov]
+    sounds = np.array(list(itertools.product((False, True), repeat=room.sectors)))  # [M, K]
     R, M = len(reports), len(sounds)
     predicted = bm.predict(room, belief)
     places = target[:, None] + np.arange(room.fov)
-    report = (predicted @ room.camera_likelihood)[np.arange(P)[:, None], places]              # [P, fov, O]
-    blur = np.where(target != head, room.turn_blur, 0.0)[:, None]                             # [P, 1]
+    report = (predicted @ room.camera_likelihood)[np.arange(P)[:, None], places]  # [P, fov, O]
+    blur = np.where(target != head, room.turn_blur, 0.0)[:, None]  # [P, 1]
     camera_p = np.concatenate([report[:, np.arange(room.fov), reports].prod(axis=-1) * (1 - blur), blur], axis=1)
-    seen = bm.update_camera(room, np.repeat(predicted, R, axis=0), np.repeat(target, R),
-                            np.tile(reports, (P, 1))).reshape(P, R, L, S)
-    seen = np.concatenate([seen, predicted[:, None]], axis=1).reshape(P * (R + 1), L, S)      # the last: blurred
-    heard = bm.sound_probability(room, seen)                                                  # [P(R+1), K]
-    sound_p = np.prod(np.where(sounds[None], heard[:, None], 1 - heard[:, None]), axis=-1)    # [P(R+1), M]
-    posterior = np.stack([bm.update_sound(room, seen, np.broadcast_to(pattern, (len(seen), room.sectors)))
-                          for pattern in sounds], axis=1).reshape(-1, L, S)                   # [P(R+1)M, L, S]
+    seen = bm.update_camera(
+        room, np.repeat(predicted, R, axis=0), np.repeat(target, R), np.tile(reports, (P, 1))
+    ).reshape(P, R, L, S)
+    seen = np.concatenate([seen, predicted[:, None]], axis=1).reshape(P * (R + 1), L, S)  # the last: blurred
+    heard = bm.sound_probability(room, seen)  # [P(R+1), K]
+    sound_p = np.prod(np.where(sounds[None], heard[:, None], 1 - heard[:, None]), axis=-1)  # [P(R+1), M]
+    posterior = np.stack(
+        [bm.update_sound(room, seen, np.broadcast_to(pattern, (len(seen), room.sectors))) for pattern in sounds], axis=1
+    ).reshape(-1, L, S)  # [P(R+1)M, L, S]
     probability = (camera_p.reshape(-1, 1) * sound_p).reshape(-1)
     value = np.repeat(bm.entropy(belief), (R + 1) * M) - bm.entropy(posterior)
     if horizon > 1:
@@ -126,7 +129,9 @@ class DynamicProgramming(HeadPolicy):
             raise DPInfeasible(
                 f"dp: a room of {room.describe()} has {observations(room)} reports per step, so one decision of "
                 f"horizon {self.horizon} expands {count:.3g} belief states ({deepest_bytes(room, self.horizon) / 2**30:.3g} "
-                f"GiB), over max_beliefs={self.max_beliefs:.3g}: exact DP only works for tiny rooms; use the learned policy", count)
+                f"GiB), over max_beliefs={self.max_beliefs:.3g}: exact DP only works for tiny rooms; use the learned policy",
+                count,
+            )
 
     def fit(self, room):
         self.check(room)
@@ -138,10 +143,16 @@ def scaling_table(policy: DynamicProgramming, rooms: list[SocialRoom]) -> list[d
     not refuse it, the measured seconds and peak traced memory of one decision from the stationary belief."""
     rows = []
     for room in rooms:
-        row = {"locations": room.locations, "fov": room.fov, "expressions": room.expressions,
-               "sectors": room.sectors, "observations": observations(room),
-               "belief_states": belief_states(room, policy.horizon),
-               "deepest_mib": deepest_bytes(room, policy.horizon) / 2**20, "feasible": True}
+        row = {
+            "locations": room.locations,
+            "fov": room.fov,
+            "expressions": room.expressions,
+            "sectors": room.sectors,
+            "observations": observations(room),
+            "belief_states": belief_states(room, policy.horizon),
+            "deepest_mib": deepest_bytes(room, policy.horizon) / 2**20,
+            "feasible": True,
+        }
         try:
             actor = policy.fit(room)
         except DPInfeasible:

@@ -24,8 +24,9 @@ from plugins.infomax.policies import Actor
 from plugins.infomax.room import Observation, RoomState, SocialRoom
 
 
-def advance(room: SocialRoom, state: RoomState, belief: np.ndarray, action: np.ndarray,
-            rng: np.random.Generator) -> tuple[np.ndarray, Observation]:
+def advance(
+    room: SocialRoom, state: RoomState, belief: np.ndarray, action: np.ndarray, rng: np.random.Generator
+) -> tuple[np.ndarray, Observation]:
     """One step of B rooms: turn, people, sensors, filter; the new belief and what was sensed."""
     observation = room.step(state, action, rng)
     return bm.filter_step(room, belief, state.head, observation), observation
@@ -72,13 +73,13 @@ def rollout(room: SocialRoom, actor: Actor, n_rooms: int, steps: int, rng: np.ra
 def behaviours(room: SocialRoom, episode: Episode) -> dict[str, float | None]:
     """The behaviour numbers of an episode, averaged over its rooms (see the module docstring)."""
     T, B = episode.action.shape
-    visible = np.stack([room.visible(h) for h in episode.head])               # [T+1, B, L]
+    visible = np.stack([room.visible(h) for h in episode.head])  # [T+1, B, L]
     in_view = np.where(visible, episode.person, 0)
     centre = episode.head[..., None] + (room.fov - 1) / 2
     distance = np.where(in_view > 0, np.abs(np.arange(room.locations) - centre), np.inf)
     nearest = np.take_along_axis(in_view, distance.argmin(axis=-1)[..., None], axis=-1)[..., 0]  # 0: nobody
     dwell, switches, latency, sounds, reached = [], 0, [], 0, 0
-    sector_seen = (visible.astype(np.int64) @ room.in_sector) > 0            # [T+1, B, K]
+    sector_seen = (visible.astype(np.int64) @ room.in_sector) > 0  # [T+1, B, K]
     for b in range(B):
         since: dict[int, int] = {}
         for t in range(T + 1):
@@ -92,7 +93,7 @@ def behaviours(room: SocialRoom, episode: Episode) -> dict[str, float | None]:
         switches += int((attended[1:] != attended[:-1]).sum())
         for t, k in zip(*np.nonzero(episode.sound[:, b] & ~sector_seen[:, b])):
             sounds += 1
-            later = np.nonzero(sector_seen[t + 1:, b, k])[0]
+            later = np.nonzero(sector_seen[t + 1 :, b, k])[0]
             if len(later):
                 reached += 1
                 latency.append(later[0] + 1)

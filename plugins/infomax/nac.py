@@ -41,17 +41,19 @@ torch = lazy_module("torch")  # ~2 s to import: only when a policy is trained or
 
 @dataclass
 class NACConfig:
-    iterations: int = bounded(80, ge=0)     # policy updates
-    rooms: int = bounded(128, ge=1)         # rooms simulated side by side per iteration
-    steps: int = bounded(80, ge=1)          # steps per rollout
+    iterations: int = bounded(80, ge=0)  # policy updates
+    rooms: int = bounded(128, ge=1)  # rooms simulated side by side per iteration
+    steps: int = bounded(80, ge=1)  # steps per rollout
     discount: float = bounded(0.9, ge=0, lt=1)  # of the entropy reductions (an effective horizon of 10 steps)
-    step_kl: float = bounded(0.02, gt=0)    # KL divergence between successive policies
-    ridge: float = bounded(1e-4, ge=0)      # the critic's ridge regularisation (relative to the features' scale)
+    step_kl: float = bounded(0.02, gt=0)  # KL divergence between successive policies
+    ridge: float = bounded(1e-4, ge=0)  # the critic's ridge regularisation (relative to the features' scale)
 
     def __post_init__(self):
         if self.steps <= tail(self.discount):
-            raise ConfigError(f"steps: {self.steps} must exceed {tail(self.discount)}, the steps whose return a "
-                              f"discount of {self.discount} leaves incomplete (raise steps or lower discount)")
+            raise ConfigError(
+                f"steps: {self.steps} must exceed {tail(self.discount)}, the steps whose return a "
+                f"discount of {self.discount} leaves incomplete (raise steps or lower discount)"
+            )
 
 
 def tail(discount: float) -> int:
@@ -118,7 +120,9 @@ class NaturalActorCritic(HeadPolicy):
                 entropies.append(after.mean())
                 entropy = after
             history.append(float(np.mean(entropies)))
-            theta = theta + self._natural_step(torch.stack(x), torch.stack(psi), torch.stack(rewards)).reshape(theta.shape)
+            theta = theta + self._natural_step(torch.stack(x), torch.stack(psi), torch.stack(rewards)).reshape(
+                theta.shape
+            )
         return SoftmaxActor(room, theta, tuple(history))
 
     def _natural_step(self, x: torch.Tensor, psi: torch.Tensor, rewards: torch.Tensor) -> torch.Tensor:
@@ -134,8 +138,10 @@ class NaturalActorCritic(HeadPolicy):
         design = torch.cat([psi_used, x[:used].flatten(0, 1)], dim=1)
         gram = design.T @ design / len(design)
         scale = gram.diagonal().mean()
-        solution = torch.linalg.solve(gram + self.ridge * scale * torch.eye(len(gram), dtype=gram.dtype),
-                                      design.T @ returns[:used].flatten() / len(design))
+        solution = torch.linalg.solve(
+            gram + self.ridge * scale * torch.eye(len(gram), dtype=gram.dtype),
+            design.T @ returns[:used].flatten() / len(design),
+        )
         w = solution[: psi.shape[-1]]
         fisher_norm = w @ (psi_used.T @ (psi_used @ w)) / len(psi_used)  # w' F w with F = E[psi psi']
         if fisher_norm <= 1e-12:

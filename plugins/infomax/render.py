@@ -59,10 +59,13 @@ def belief_gif(room: SocialRoom, episode: Episode, path: Path, frames: int, fps:
     top.set(yticks=[], xticks=range(L), title="room (colour: expression)")
     mic = [top.text(i, 0, "", ha="center", va="center", fontsize=9) for i in range(L)]
     beliefs = bottom.imshow(np.zeros((S, L)), cmap="Greys", vmin=0, vmax=1, aspect="auto", origin="lower")
-    bottom.set(xticks=range(L), yticks=range(S), yticklabels=["nobody", *(f"expr {e}" for e in range(1, S))],
-               xlabel="place")
-    views = [ax.add_patch(Rectangle((-0.5, -0.5), room.fov, height, fill=False, color="tab:red", linewidth=2))
-             for ax, height in ((top, 1), (bottom, S))]
+    bottom.set(
+        xticks=range(L), yticks=range(S), yticklabels=["nobody", *(f"expr {e}" for e in range(1, S))], xlabel="place"
+    )
+    views = [
+        ax.add_patch(Rectangle((-0.5, -0.5), room.fov, height, fill=False, color="tab:red", linewidth=2))
+        for ax, height in ((top, 1), (bottom, S))
+    ]
     label = fig.suptitle("")
     fig.tight_layout()
 

@@ -29,10 +29,10 @@ from framework.schema import bounded, check_bounds, require_memory
 
 @dataclass
 class SocialRoomConfig:
-    locations: int = bounded(8, ge=2)               # discrete places in the head's panorama (Fig. 1.16, right)
-    fov: int = bounded(3, ge=1)                     # places the camera sees at once
-    max_turn: int = bounded(1, ge=1)                # orientations the head turns at most per step
-    expressions: int = bounded(2, ge=1)             # facial expressions a detected face is classified into
+    locations: int = bounded(8, ge=2)  # discrete places in the head's panorama (Fig. 1.16, right)
+    fov: int = bounded(3, ge=1)  # places the camera sees at once
+    max_turn: int = bounded(1, ge=1)  # orientations the head turns at most per step
+    expressions: int = bounded(2, ge=1)  # facial expressions a detected face is classified into
     arrival_rate: float = bounded(0.02, ge=0, le=1)  # P(someone enters an empty place) per step
     leave_rate: float = bounded(0.02, ge=0, le=1)  # P(a person leaves) per step
     move_rate: float = bounded(0.1, ge=0, le=1)  # P(a person steps to a neighbouring place, if free) per step
@@ -40,19 +40,22 @@ class SocialRoomConfig:
     miss_rate: float = bounded(0.2, ge=0, le=1)  # face detector: P(no detection | a face in view)
     false_alarm_rate: float = bounded(0.05, ge=0, le=1)  # face detector: P(a detection | an empty place in view)
     expression_accuracy: float = bounded(0.8, ge=0, le=1)  # P(the right expression | a detected face)
-    turn_blur: float = bounded(0.5, ge=0, le=1)  # P(the camera's frame is blurred and useless | the head turned this step)
-    speech_rate: float = bounded(0.05, ge=0, lt=1)        # P(a present person makes a sound) per step
-    mic_sector: int = bounded(2, ge=1)              # places per microphone-array sector (its coarse localisation)
+    turn_blur: float = bounded(
+        0.5, ge=0, le=1
+    )  # P(the camera's frame is blurred and useless | the head turned this step)
+    speech_rate: float = bounded(0.05, ge=0, lt=1)  # P(a present person makes a sound) per step
+    mic_sector: int = bounded(2, ge=1)  # places per microphone-array sector (its coarse localisation)
     mic_false_alarm: float = bounded(0.01, ge=0, le=1)  # P(a sound heard from a silent sector) per step
-    step_seconds: float = bounded(0.5, gt=0)        # duration of one step, for the behaviour numbers in seconds
+    step_seconds: float = bounded(0.5, gt=0)  # duration of one step, for the behaviour numbers in seconds
 
     def __post_init__(self):
         check_bounds(type(self), vars(self))  # a room sized by the runner (dp_sizes) is checked too
         if self.fov > self.locations:
             raise ConfigError(f"fov: at most locations ({self.locations}), got {self.fov}")
         if self.arrival_rate + self.leave_rate == 0:
-            raise ConfigError("arrival_rate: arrival_rate and leave_rate are both 0, so the room has no stationary "
-                              "occupancy")
+            raise ConfigError(
+                "arrival_rate: arrival_rate and leave_rate are both 0, so the room has no stationary occupancy"
+            )
         # the largest table a room holds: which of its places lie in which microphone sector
         sectors = -(-self.locations // self.mic_sector)
         require_memory("locations", self.locations, sectors * (sectors + self.locations), "the place-by-sector table")
@@ -118,7 +121,7 @@ class SocialRoom(Room):
         self.orientations = locations - fov + 1
         self.sectors = -(-locations // mic_sector)
         self.turns = np.arange(-max_turn, max_turn + 1)  # action i turns the head by turns[i] (clipped at the ends)
-        self.states = expressions + 1                     # per place: nobody, or a person with expression 1..E
+        self.states = expressions + 1  # per place: nobody, or a person with expression 1..E
         self.sector_of = np.arange(locations) // mic_sector
         self.in_sector = np.eye(self.sectors, dtype=bool)[self.sector_of]  # [L, K]: place i lies in sector k
         self.camera_likelihood = self._camera_likelihood()
@@ -128,8 +131,10 @@ class SocialRoom(Room):
         return len(self.turns)
 
     def describe(self) -> str:
-        return (f"{self.locations} places, field of view {self.fov}, {self.expressions} expression(s), "
-                f"{self.sectors} microphone sector(s), turns of up to {self.max_turn}")
+        return (
+            f"{self.locations} places, field of view {self.fov}, {self.expressions} expression(s), "
+            f"{self.sectors} microphone sector(s), turns of up to {self.max_turn}"
+        )
 
     def _camera_likelihood(self) -> np.ndarray:
         """``P(report o | place state s)`` as ``[S, S]``: row 0 an empty place, row e a face with expression e."""

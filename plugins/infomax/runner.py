@@ -45,18 +45,27 @@ def _node(plugin: str, schema: type | None = None, **changes: Any) -> dict[str, 
 class InfomaxConfig:
     room: Any = component_field("room", default_factory=lambda: _node("social_room", SocialRoomConfig))
     # Small enough for exact DP: 3 places, one seen at a time, faces without expressions, one sector.
-    tiny_room: Any = component_field("room", default_factory=lambda: _node(
-        "social_room", SocialRoomConfig, locations=3, fov=1, expressions=1, mic_sector=3))
-    policies: dict[str, Any] = component_field("head_policy", default_factory=lambda: {
-        "random": _node("random"), "greedy": _node("greedy"), "dp": _node("dp", DPConfig),
-        "learned": _node("nac", NACConfig)})
-    rooms: int = bounded(64, ge=1)   # evaluation rooms per policy
+    tiny_room: Any = component_field(
+        "room",
+        default_factory=lambda: _node("social_room", SocialRoomConfig, locations=3, fov=1, expressions=1, mic_sector=3),
+    )
+    policies: dict[str, Any] = component_field(
+        "head_policy",
+        default_factory=lambda: {
+            "random": _node("random"),
+            "greedy": _node("greedy"),
+            "dp": _node("dp", DPConfig),
+            "learned": _node("nac", NACConfig),
+        },
+    )
+    rooms: int = bounded(64, ge=1)  # evaluation rooms per policy
     steps: int = bounded(240, ge=1)  # evaluation steps (2 minutes at 0.5 s a step)
     tiny_rooms: int = bounded(32, ge=1)
     tiny_steps: int = bounded(100, ge=1)
     # Room sizes of the DP table, [locations, fov, expressions] (the tiny room's other settings).
-    dp_sizes: list[list[int]] = field(default_factory=lambda: [[3, 1, 1], [4, 1, 1], [4, 2, 1], [5, 2, 2],
-                                                                [6, 3, 2], [8, 3, 2]])
+    dp_sizes: list[list[int]] = field(
+        default_factory=lambda: [[3, 1, 1], [4, 1, 1], [4, 2, 1], [5, 2, 2], [6, 3, 2], [8, 3, 2]]
+    )
     gif_frames: int = bounded(40, ge=0)  # 0: no GIF
 
     def __post_init__(self):
@@ -77,8 +86,9 @@ class InfomaxConfig:
 class InfomaxRunner(Runner):
     """Fit random, greedy, DP and natural actor-critic head policies; compare their belief entropy and behaviours."""
 
-    def __init__(self, config: InfomaxConfig, *, room: SocialRoom, tiny_room: SocialRoom,
-                 policies: dict[str, HeadPolicy]):
+    def __init__(
+        self, config: InfomaxConfig, *, room: SocialRoom, tiny_room: SocialRoom, policies: dict[str, HeadPolicy]
+    ):
         c = self.config = config
         self.room, self.tiny_room, self.policies = room, tiny_room, policies
         self.rooms, self.steps, self.tiny_rooms, self.tiny_steps = c.rooms, c.steps, c.tiny_rooms, c.tiny_steps
@@ -112,18 +122,25 @@ class InfomaxRunner(Runner):
             "entropy_mean": {name: float(e.entropy[1:].mean()) for name, e in episodes.items()},
             "entropy_sem": {name: _sem(e) for name, e in episodes.items()},
             "behaviour": {name: behaviours(self.room, e) for name, e in episodes.items()},
-            "tiny": {"entropy_mean": {name: float(e.entropy[1:].mean()) for name, e in tiny.items()},
-                     "entropy_sem": {name: _sem(e) for name, e in tiny.items()}},
+            "tiny": {
+                "entropy_mean": {name: float(e.entropy[1:].mean()) for name, e in tiny.items()},
+                "entropy_sem": {name: _sem(e) for name, e in tiny.items()},
+            },
         }
         if "dp" in tiny:
-            metrics["tiny"]["agreement"] = {name: _agreement(self.tiny_room, tiny["dp"], actor)
-                                            for name, actor in tiny_actors.items() if name != "dp"}
+            metrics["tiny"]["agreement"] = {
+                name: _agreement(self.tiny_room, tiny["dp"], actor)
+                for name, actor in tiny_actors.items()
+                if name != "dp"
+            }
         metrics.update({f"{name}_refused_belief_states": count for name, count in refused.items()})
         timings: dict[str, Any] = {"main": seconds, "tiny": tiny_seconds}
         dp = next((p for p in self.policies.values() if isinstance(p, DynamicProgramming)), None)
         if dp is not None:
             table = scaling_table(dp, [self._sized(*size) for size in self.dp_sizes])
-            metrics["dp_scaling"] = [{k: v for k, v in row.items() if k not in ("seconds", "peak_mib")} for row in table]
+            metrics["dp_scaling"] = [
+                {k: v for k, v in row.items() if k not in ("seconds", "peak_mib")} for row in table
+            ]
             timings["dp_scaling"] = table
             ctx.write_text("dp_scaling.md", _scaling_markdown(dp, table))
         ctx.write_json("timings.json", timings)
@@ -132,14 +149,22 @@ class InfomaxRunner(Runner):
 
     def _sized(self, locations: int, fov: int, expressions: int) -> SocialRoom:
         settings = {f.name: getattr(self.tiny_room, f.name) for f in dataclasses.fields(SocialRoomConfig)}
-        return SocialRoom(SocialRoomConfig(**{**settings, "locations": locations, "fov": fov, "expressions": expressions}))
+        return SocialRoom(
+            SocialRoomConfig(**{**settings, "locations": locations, "fov": fov, "expressions": expressions})
+        )
 
     def _pictures(self, ctx, episodes: dict[str, Episode], tiny: dict[str, Episode], actors: dict) -> None:
         from plugins.infomax import render
 
-        ctx.save_figure(render.entropy_figure([(f"room:\n{self.room.describe()}", self.room, episodes),
-                                               (f"tiny room:\n{self.tiny_room.describe()}", self.tiny_room, tiny)]),
-                        "figures/entropy.png")
+        ctx.save_figure(
+            render.entropy_figure(
+                [
+                    (f"room:\n{self.room.describe()}", self.room, episodes),
+                    (f"tiny room:\n{self.tiny_room.describe()}", self.tiny_room, tiny),
+                ]
+            ),
+            "figures/entropy.png",
+        )
         curves = {name: actor.history for name, actor in actors.items() if actor.history}
         if curves:
             ctx.save_figure(render.learning_figure(curves), "figures/learning.png")
@@ -157,11 +182,18 @@ class InfomaxRunner(Runner):
         policies = sorted({k.split(".")[1] for r in done for k in r["metrics"] if k.startswith("entropy_mean.")})
         numbers = ["dwell_s", "switches_per_min", "sound_latency_s"]
         header = [*varied, *(f"H {p}" for p in policies), *(f"learned {n}" for n in numbers)]
-        lines = ["# Infomax head: entropy and behaviours per job", "",
-                 ("Mean belief-map entropy (bits, lower is better) of each policy, and the learned policy's "
-                  "behaviour numbers: dwell time on a face (tracking), attention switches per minute, latency "
-                  "to turn to a sound (thesis 1.6)."), "",
-                 "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+        lines = [
+            "# Infomax head: entropy and behaviours per job",
+            "",
+            (
+                "Mean belief-map entropy (bits, lower is better) of each policy, and the learned policy's "
+                "behaviour numbers: dwell time on a face (tracking), attention switches per minute, latency "
+                "to turn to a sound (thesis 1.6)."
+            ),
+            "",
+            "| " + " | ".join(header) + " |",
+            "|" + "---|" * len(header),
+        ]
         wins = 0
         for row in done:
             m = row["metrics"]
@@ -171,8 +203,11 @@ class InfomaxRunner(Runner):
             lines.append("| " + " | ".join(map(str, cells)) + " |")
             rivals = [m[f"entropy_mean.{p}"] for p in ("random", "greedy") if f"entropy_mean.{p}" in m]
             wins += bool(rivals) and m.get("entropy_mean.learned", np.inf) < min(rivals)
-        lines += ["", (f"The learned policy has the lowest entropy of learned, greedy and random in {wins} of "
-                       f"{len(done)} jobs."), ""]
+        lines += [
+            "",
+            (f"The learned policy has the lowest entropy of learned, greedy and random in {wins} of {len(done)} jobs."),
+            "",
+        ]
         sweep.write_text("behaviours.md", "\n".join(lines))
 
 
@@ -194,19 +229,32 @@ def _cell(value) -> str:
 
 
 def _scaling_markdown(dp: DynamicProgramming, table: list[dict]) -> str:
-    lines = [f"# Exact DP: cost of one decision (horizon {dp.horizon}, limit {dp.max_beliefs:.3g} belief states)", "",
-             ("Belief states are the tree's size before pruning impossible reports; memory is that of its deepest "
-              "level; seconds and peak traced memory are measured from the stationary belief where the DP runs."), "",
-             "| places | fov | expressions | sectors | reports/step | belief states | deepest level MiB | seconds | peak MiB |",
-             "|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        f"# Exact DP: cost of one decision (horizon {dp.horizon}, limit {dp.max_beliefs:.3g} belief states)",
+        "",
+        (
+            "Belief states are the tree's size before pruning impossible reports; memory is that of its deepest "
+            "level; seconds and peak traced memory are measured from the stationary belief where the DP runs."
+        ),
+        "",
+        "| places | fov | expressions | sectors | reports/step | belief states | deepest level MiB | seconds | peak MiB |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
     for row in table:
-        measured = (f"{row['seconds']:.3g} | {row['peak_mib']:.3g}" if row["feasible"] else "refused | refused")
-        lines.append(f"| {row['locations']} | {row['fov']} | {row['expressions']} | {row['sectors']} | "
-                     f"{row['observations']} | {row['belief_states']:.3g} | {row['deepest_mib']:.3g} | {measured} |")
+        measured = f"{row['seconds']:.3g} | {row['peak_mib']:.3g}" if row["feasible"] else "refused | refused"
+        lines.append(
+            f"| {row['locations']} | {row['fov']} | {row['expressions']} | {row['sectors']} | "
+            f"{row['observations']} | {row['belief_states']:.3g} | {row['deepest_mib']:.3g} | {measured} |"
+        )
     return "\n".join(lines) + "\n"
 
 
 @hookimpl
 def register_components(register):
-    register("runner", "infomax", InfomaxRunner, InfomaxConfig,
-             "fit and compare head policies in the social room: entropy, behaviours, DP scaling, figures and a GIF")
+    register(
+        "runner",
+        "infomax",
+        InfomaxRunner,
+        InfomaxConfig,
+        "fit and compare head policies in the social room: entropy, behaviours, DP scaling, figures and a GIF",
+    )

@@ -10,11 +10,32 @@ from plugins.learners.random_search import RandomSearch, RandomSearchConfig
 
 @hookimpl
 def register_components(register):
-    register("learner", "ga", GeneticAlgorithm, GAConfig,
-             "genetic algorithm (thesis Alg. 1): roulette selection, elites, one-point crossover, "
-             "additive mutation; RBF block operators (Alg. 4-5) for controllers with `blocks`")
-    register("learner", "cmaes", CMAES, CMAESConfig,
-             "CMA-ES (the `cma` package's ask/tell) from the controller's initial parameters")
-    register("learner", "random_search", RandomSearch, RandomSearchConfig,
-             "random search baseline: fresh uniform samples around the initial parameters, keeps the best")
-    register("learner", "qlearning", QLearning, QLearningConfig, "tabular Q-learning (thesis Alg. 7), batched over independent tables")
+    register(
+        "learner",
+        "ga",
+        GeneticAlgorithm,
+        GAConfig,
+        "genetic algorithm (thesis Alg. 1): roulette selection, elites, one-point crossover, "
+        "additive mutation; RBF block operators (Alg. 4-5) for controllers with `blocks`",
+    )
+    register(
+        "learner",
+        "cmaes",
+        CMAES,
+        CMAESConfig,
+        "CMA-ES (the `cma` package's ask/tell) from the controller's initial parameters",
+    )
+    register(
+        "learner",
+        "random_search",
+        RandomSearch,
+        RandomSearchConfig,
+        "random search baseline: fresh uniform samples around the initial parameters, keeps the best",
+    )
+    register(
+        "learner",
+        "qlearning",
+        QLearning,
+        QLearningConfig,
+        "tabular Q-learning (thesis Alg. 7), batched over independent tables",
+    )

@@ -54,7 +54,7 @@ class CMAESConfig:
     # number of evaluations, so curves and results compare generation by generation. 50 is well above
     # cma's default popsize for the RBF controller's 32 parameters (4 + 3 ln 32 = 14), which also
     # averages out more of the noise in the fitness.
-    population: int = bounded(50, ge=2)     # CMA-ES ranks its samples: at least two
+    population: int = bounded(50, ge=2)  # CMA-ES ranks its samples: at least two
     generations: int = bounded(200, ge=1)
     # Initial step size, the half-width of the GA's initial range (init_scale 1.0). Motor commands are
     # quantised, so small weights leave the robot standing still: on obstacle_avoidance (RBF, 32
@@ -82,9 +82,15 @@ class CMAES(GenerationalLearner):
 
     name = "cmaes"
 
-    def __init__(self, *, population: int, generations: int, sigma0: float,
-                 rng: np.random.Generator | None = None,
-                 checkpoint: Callable[[int, CMAES], None] | None = None):
+    def __init__(
+        self,
+        *,
+        population: int,
+        generations: int,
+        sigma0: float,
+        rng: np.random.Generator | None = None,
+        checkpoint: Callable[[int, CMAES], None] | None = None,
+    ):
         self.population, self.generations, self.sigma0 = int(population), int(generations), float(sigma0)
         self._strategy: Any = None
         self._solutions: list | None = None
@@ -98,8 +104,14 @@ class CMAES(GenerationalLearner):
         ``GeneratorNormal``, silent and writing no files."""
         import cma
 
-        options = {"popsize": self.population, "randn": GeneratorNormal(), "seed": math.nan,
-                   "verbose": -9, "verb_disp": 0, "verb_log": 0}
+        options = {
+            "popsize": self.population,
+            "randn": GeneratorNormal(),
+            "seed": math.nan,
+            "verbose": -9,
+            "verb_disp": 0,
+            "verb_log": 0,
+        }
         return cma.CMAEvolutionStrategy(start, self.sigma0, options)
 
     def start(self, controller: Controller, rng: np.random.Generator) -> None:
@@ -135,8 +147,12 @@ STATE_VERSION = 1
 def _is_object(value: Any) -> bool:
     """A ``cma`` object whose attributes are part of the state."""
     kind = type(value)
-    return (kind.__module__.split(".")[0] == "cma" and hasattr(value, "__dict__") and not isinstance(value, type)
-            and kind.__qualname__ not in NOT_STATE)
+    return (
+        kind.__module__.split(".")[0] == "cma"
+        and hasattr(value, "__dict__")
+        and not isinstance(value, type)
+        and kind.__qualname__ not in NOT_STATE
+    )
 
 
 def _is_data(value: Any) -> bool:
@@ -147,7 +163,7 @@ def _is_data(value: Any) -> bool:
         return value.dtype.kind in ARRAY_KINDS and value.dtype.fields is None
     if type(value) in (list, tuple):
         return all(_is_data(v) for v in value)
-    if type(value) is dict:   # keys may be strings too (never values: cma evaluates strings of its options)
+    if type(value) is dict:  # keys may be strings too (never values: cma evaluates strings of its options)
         return all((type(k) is str or _is_data(k)) and _is_data(v) for k, v in value.items())
     return False
 
@@ -169,8 +185,8 @@ def strategy_state(strategy: Any) -> dict[str, Any]:
     ``{"list"|"tuple": [...], "id"}``, ``{"dict": [[key, value], ...], "id"}``, keys strings or data) and ``{"ref": id}`` for a container or object met before;
     ``arrays[i]`` is ``{"data", "writeable"}`` or, for arrays sharing memory, ``{"block", "offset", "shape",
     "strides", "dtype", "writeable"}`` into ``blocks[block]`` (a ``uint8`` copy of their common memory)."""
-    ids: dict[int, int] = {}           # id(container or object) -> its ordinal
-    array_index: dict[int, int] = {}   # id(array) -> its index in ``found``
+    ids: dict[int, int] = {}  # id(container or object) -> its ordinal
+    array_index: dict[int, int] = {}  # id(array) -> its index in ``found``
     found: list[np.ndarray] = []
 
     def data(value):
@@ -204,8 +220,9 @@ def strategy_state(strategy: Any) -> dict[str, Any]:
                 attrs.append([name, data(value)])
         out = {"object": type(obj).__qualname__, "id": ids[id(obj)], "attrs": attrs}
         if isinstance(obj, (dict, list)) and _is_data(list(obj.items()) if isinstance(obj, dict) else list(obj)):
-            out["items"] = [[data(k), data(v)] for k, v in obj.items()] if isinstance(obj, dict) else \
-                [data(v) for v in obj]
+            out["items"] = (
+                [[data(k), data(v)] for k, v in obj.items()] if isinstance(obj, dict) else [data(v) for v in obj]
+            )
         return out
 
     root = node(strategy)
@@ -226,8 +243,14 @@ def strategy_state(strategy: Any) -> dict[str, Any]:
         blocks.append(np.frombuffer(memory.tobytes(), np.uint8).copy())
         for i in members:
             a = found[i]
-            arrays[i] = {"block": len(blocks) - 1, "offset": _address(a) - _address(base), "shape": list(a.shape),
-                         "strides": list(a.strides), "dtype": a.dtype.str, "writeable": bool(a.flags.writeable)}
+            arrays[i] = {
+                "block": len(blocks) - 1,
+                "offset": _address(a) - _address(base),
+                "shape": list(a.shape),
+                "strides": list(a.strides),
+                "dtype": a.dtype.str,
+                "writeable": bool(a.flags.writeable),
+            }
     return {"version": STATE_VERSION, "root": root, "arrays": arrays, "blocks": blocks}
 
 
@@ -235,14 +258,16 @@ def restore_strategy(strategy: Any, state: dict[str, Any], population: int) -> N
     """Write ``state`` (``strategy_state`` of a strategy with the same options) into the fresh ``strategy``,
     or a ``ValueError`` saying what does not fit. Only data is written, into objects the fresh strategy
     already has, of the classes the state names; nothing is created from or called by the data."""
+
     def fail(message):
         raise ValueError(f"learner 'cmaes': the state's strategy {message}")
 
     if not isinstance(state, dict) or state.get("version") != STATE_VERSION:
         fail(f"is not of this version's format (version {state.get('version') if isinstance(state, dict) else None!r})")
     blocks = state.get("blocks")
-    if type(blocks) is not list or not all(isinstance(b, np.ndarray) and b.dtype == np.uint8 and b.ndim == 1
-                                           for b in blocks):
+    if type(blocks) is not list or not all(
+        isinstance(b, np.ndarray) and b.dtype == np.uint8 and b.ndim == 1 for b in blocks
+    ):
         fail("has malformed memory blocks")
     blocks = [b.copy() for b in blocks]
     arrays = []
@@ -254,8 +279,13 @@ def restore_strategy(strategy: Any, state: dict[str, Any], population: int) -> N
                 dtype = np.dtype(spec["dtype"])
                 if dtype.kind not in ARRAY_KINDS or dtype.fields is not None:
                     fail(f"holds an array of dtype {dtype}")
-                array = np.ndarray(tuple(spec["shape"]), dtype, buffer=blocks[spec["block"]], offset=spec["offset"],
-                                   strides=tuple(spec["strides"]))
+                array = np.ndarray(
+                    tuple(spec["shape"]),
+                    dtype,
+                    buffer=blocks[spec["block"]],
+                    offset=spec["offset"],
+                    strides=tuple(spec["strides"]),
+                )
             if array.dtype.kind not in ARRAY_KINDS:
                 fail(f"holds an array of dtype {array.dtype}")
             array.flags.writeable = bool(spec["writeable"])
@@ -277,7 +307,12 @@ def restore_strategy(strategy: Any, state: dict[str, Any], population: int) -> N
             fail(f"holds a {type(item).__name__} where data belongs")
         if "range" in item:
             bounds = item["range"]
-            if type(bounds) is not list or len(bounds) != 3 or not all(type(b) is int for b in bounds) or bounds[2] == 0:
+            if (
+                type(bounds) is not list
+                or len(bounds) != 3
+                or not all(type(b) is int for b in bounds)
+                or bounds[2] == 0
+            ):
                 fail("holds a malformed range")
             return range(*bounds)
         if "numpy" in item:
@@ -317,13 +352,20 @@ def restore_strategy(strategy: Any, state: dict[str, Any], population: int) -> N
 
     def into(target, item, where):
         if type(item) is not dict or item.get("object") != type(target).__qualname__ or not _is_object(target):
-            fail(f"does not fit: {where} is a {type(target).__qualname__}, the state has "
-                 f"{item.get('object') if type(item) is dict else item!r}")
+            fail(
+                f"does not fit: {where} is a {type(target).__qualname__}, the state has "
+                f"{item.get('object') if type(item) is dict else item!r}"
+            )
         register(item.get("id"), target)
         attrs = vars(target)
         for pair in item.get("attrs") if type(item.get("attrs")) is list else fail(f"{where} has no attributes"):
-            if type(pair) is not list or len(pair) != 2 or type(pair[0]) is not str or not pair[0].isidentifier() \
-                    or pair[0].startswith("__"):
+            if (
+                type(pair) is not list
+                or len(pair) != 2
+                or type(pair[0]) is not str
+                or not pair[0].isidentifier()
+                or pair[0].startswith("__")
+            ):
                 fail(f"{where} has a malformed attribute {pair!r:.60}")
             name, sub = pair
             current = attrs.get(name)
@@ -339,8 +381,10 @@ def restore_strategy(strategy: Any, state: dict[str, Any], population: int) -> N
                     fail(f"does not fit: {where}.{name} is a {type(current).__qualname__} here, not data")
                 value = data(sub)
                 if isinstance(current, np.ndarray) and isinstance(value, np.ndarray) and current.shape != value.shape:
-                    fail(f"does not fit: {where}.{name} has shape {list(value.shape)}, expected {list(current.shape)} "
-                         "(another number of parameters?)")
+                    fail(
+                        f"does not fit: {where}.{name} has shape {list(value.shape)}, expected {list(current.shape)} "
+                        "(another number of parameters?)"
+                    )
                 attrs[name] = value
         if "items" in item:
             if isinstance(target, dict) and type(item["items"]) is list:
@@ -361,9 +405,11 @@ def restore_strategy(strategy: Any, state: dict[str, Any], population: int) -> N
     except RecursionError:
         fail("is nested too deeply")
     if (strategy.N, strategy.popsize) != (n, population):
-        fail(f"has {strategy.N} parameters and population {strategy.popsize}, expected {n} (the controller's "
-             f"n_params) and {population}")
-    if strategy.countiter > 0 and "timer" not in vars(strategy):   # made by the first ask, paused by tell
+        fail(
+            f"has {strategy.N} parameters and population {strategy.popsize}, expected {n} (the controller's "
+            f"n_params) and {population}"
+        )
+    if strategy.countiter > 0 and "timer" not in vars(strategy):  # made by the first ask, paused by tell
         from cma.utilities.utils import ElapsedWCTime
 
         strategy.timer = ElapsedWCTime()

@@ -50,18 +50,18 @@ SELECTIONS = ("roulette", "tournament")
 @dataclass
 class GAConfig:
     # The thesis names N, E and G_max but gives no N, E or probabilities in its text; ours:
-    population: int = bounded(50, ge=1)     # N: a common size for weight evolution; cheap with batched evaluation
-    elites: int = bounded(2, ge=0)          # E: keeps the best two (the best ever survives noise-free tasks)
-    generations: int = bounded(200, ge=1)   # G_max: the thesis' RBF exploration runs lasted 200 generations
-    crossover_probability: float = bounded(0.8, ge=0, le=1)   # per pair: the usual 0.6-0.9 range of GA practice
-    mutation_probability: float = bounded(0.1, ge=0, le=1)    # per gene (Alg. 3); per individual with block
-                                                               # operators (Alg. 4)
-    mutation_scale: float = bounded(1.0, ge=0, lt=math.inf)   # half-width s of delta ~ U(-s, s): Alg. 4's
-                                                               # random(-1.0, 1.0)
-    init_scale: float = bounded(1.0, ge=0, lt=math.inf)       # initial genes: initial_params() + U(-s, s)
-    selection: str = "roulette"             # roulette (the thesis) | tournament
+    population: int = bounded(50, ge=1)  # N: a common size for weight evolution; cheap with batched evaluation
+    elites: int = bounded(2, ge=0)  # E: keeps the best two (the best ever survives noise-free tasks)
+    generations: int = bounded(200, ge=1)  # G_max: the thesis' RBF exploration runs lasted 200 generations
+    crossover_probability: float = bounded(0.8, ge=0, le=1)  # per pair: the usual 0.6-0.9 range of GA practice
+    mutation_probability: float = bounded(0.1, ge=0, le=1)  # per gene (Alg. 3); per individual with block
+    # operators (Alg. 4)
+    mutation_scale: float = bounded(1.0, ge=0, lt=math.inf)  # half-width s of delta ~ U(-s, s): Alg. 4's
+    # random(-1.0, 1.0)
+    init_scale: float = bounded(1.0, ge=0, lt=math.inf)  # initial genes: initial_params() + U(-s, s)
+    selection: str = "roulette"  # roulette (the thesis) | tournament
     tournament_size: int = bounded(3, ge=1)  # only for selection=tournament
-    block_operators: bool = True            # Algorithms 4-5 when the controller exposes `blocks`
+    block_operators: bool = True  # Algorithms 4-5 when the controller exposes `blocks`
 
     def __post_init__(self):
         if self.elites > self.population:
@@ -121,8 +121,9 @@ def _block_index(blocks: Sequence[slice], n: int) -> list[np.ndarray]:
     return index
 
 
-def block_crossover(a: np.ndarray, b: np.ndarray, blocks: Sequence[slice],
-                    rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+def block_crossover(
+    a: np.ndarray, b: np.ndarray, blocks: Sequence[slice], rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
     """Alg. 5: ``k`` in ``1..h-1``; children keep blocks ``1..k`` of one parent and ``k+1..h`` of the
     other (genes outside every block stay with their parent). ``h < 2``: copies."""
     a, b = np.array(a, dtype=float), np.array(b, dtype=float)
@@ -136,9 +137,12 @@ def block_crossover(a: np.ndarray, b: np.ndarray, blocks: Sequence[slice],
     return a2, b2
 
 
-def crossover_population(parents: np.ndarray, probability: float, rng: np.random.Generator,
-                         crossover: Callable[[np.ndarray, np.ndarray, np.random.Generator], tuple] = one_point_crossover,
-                         ) -> np.ndarray:
+def crossover_population(
+    parents: np.ndarray,
+    probability: float,
+    rng: np.random.Generator,
+    crossover: Callable[[np.ndarray, np.ndarray, np.random.Generator], tuple] = one_point_crossover,
+) -> np.ndarray:
     """Alg. 1's crossover step: an odd ``P'`` puts its first chromosome into ``P''`` unchanged; then the
     consecutive pairs ``(C, D)`` are crossed, each with ``probability`` (else copied)."""
     parents = np.asarray(parents, dtype=float)
@@ -159,8 +163,9 @@ def additive_mutation(x: np.ndarray, probability: float, scale: float, rng: np.r
     return np.where(hit, x + delta, x)
 
 
-def block_mutation(population: np.ndarray, blocks: Sequence[slice], probability: float, scale: float,
-                   rng: np.random.Generator) -> np.ndarray:
+def block_mutation(
+    population: np.ndarray, blocks: Sequence[slice], probability: float, scale: float, rng: np.random.Generator
+) -> np.ndarray:
     """Alg. 4 per chromosome (row), with ``probability``: one block ``k`` chosen uniformly, every gene of
     it plus its own ``U(-scale, scale)``."""
     population = np.array(population, dtype=float, ndmin=2)
@@ -197,10 +202,22 @@ class GeneticAlgorithm(GenerationalLearner):
     name = "ga"
     array_keys = ("population", "fitness")
 
-    def __init__(self, *, population: int, elites: int, generations: int, crossover_probability: float,
-                 mutation_probability: float, mutation_scale: float, init_scale: float, selection: str,
-                 tournament_size: int, block_operators: bool, rng: np.random.Generator | None = None,
-                 checkpoint: Callable[[int, "GeneticAlgorithm"], None] | None = None):
+    def __init__(
+        self,
+        *,
+        population: int,
+        elites: int,
+        generations: int,
+        crossover_probability: float,
+        mutation_probability: float,
+        mutation_scale: float,
+        init_scale: float,
+        selection: str,
+        tournament_size: int,
+        block_operators: bool,
+        rng: np.random.Generator | None = None,
+        checkpoint: Callable[[int, "GeneticAlgorithm"], None] | None = None,
+    ):
         self.population, self.elites, self.generations = int(population), int(elites), int(generations)
         self.crossover_probability = float(crossover_probability)
         self.mutation_probability, self.mutation_scale = float(mutation_probability), float(mutation_scale)
@@ -225,8 +242,13 @@ class GeneticAlgorithm(GenerationalLearner):
             return tournament_select(fitness, k, self.tournament_size, rng)
         return roulette_select(fitness, k, rng)
 
-    def next_population(self, population: np.ndarray, fitness: np.ndarray, rng: np.random.Generator,
-                        blocks: Sequence[slice] | None = None) -> np.ndarray:
+    def next_population(
+        self,
+        population: np.ndarray,
+        fitness: np.ndarray,
+        rng: np.random.Generator,
+        blocks: Sequence[slice] | None = None,
+    ) -> np.ndarray:
         """Algorithm 1's creation of ``P(i+1)`` from ``P(i)`` and its fitness."""
         elites = population[elite_indices(fitness, self.elites)]
         parents = population[self.select(fitness, self.population - self.elites, rng)]
@@ -234,8 +256,9 @@ class GeneticAlgorithm(GenerationalLearner):
             children = crossover_population(parents, self.crossover_probability, rng)
             children = additive_mutation(children, self.mutation_probability, self.mutation_scale, rng)
         else:
-            children = crossover_population(parents, self.crossover_probability, rng,
-                                            lambda a, b, r: block_crossover(a, b, blocks, r))
+            children = crossover_population(
+                parents, self.crossover_probability, rng, lambda a, b, r: block_crossover(a, b, blocks, r)
+            )
             children = block_mutation(children, blocks, self.mutation_probability, self.mutation_scale, rng)
         return np.concatenate([elites, children.reshape(-1, population.shape[1])])
 
@@ -243,13 +266,15 @@ class GeneticAlgorithm(GenerationalLearner):
     def start(self, controller: Controller, rng: np.random.Generator) -> None:
         s, n = self.state, int(controller.n_params)
         self._blocks = self.blocks_of(controller)
-        if s["population"] is None:       # Alg. 1 "Start": P(0) random
+        if s["population"] is None:  # Alg. 1 "Start": P(0) random
             centre = np.asarray(controller.initial_params(), dtype=float).reshape(n)
             s["population"] = centre + rng.uniform(-self.init_scale, self.init_scale, (self.population, n))
             s["fitness"] = None
         if s["population"].shape != (self.population, n):
-            raise ValueError(f"learner 'ga': the state's population is {list(s['population'].shape)}, "
-                             f"expected [{self.population}, {n}] (population, the controller's n_params)")
+            raise ValueError(
+                f"learner 'ga': the state's population is {list(s['population'].shape)}, "
+                f"expected [{self.population}, {n}] (population, the controller's n_params)"
+            )
 
     def propose(self, rng: np.random.Generator) -> np.ndarray:
         s = self.state

@@ -30,8 +30,7 @@ import numpy as np
 from framework.errors import ComponentError
 from framework.interfaces import Controller, EpisodicLearner, LearnResult, Task
 
-
-BIT_GENERATORS = ("PCG64", "PCG64DXSM", "MT19937", "Philox", "SFC64")   # numpy's; a state names one of them
+BIT_GENERATORS = ("PCG64", "PCG64DXSM", "MT19937", "Philox", "SFC64")  # numpy's; a state names one of them
 
 
 def generator_from_state(state: dict[str, Any]) -> np.random.Generator:
@@ -51,8 +50,8 @@ class GenerationalLearner(EpisodicLearner):
     name = "learner"
     population: int
     generations: int
-    array_keys: tuple[str, ...] = ()   # the subclass' state keys holding arrays (restored as float arrays)
-    last_keys = ("last_population", "last_fitness")   # absent from checkpoints written before they were kept
+    array_keys: tuple[str, ...] = ()  # the subclass' state keys holding arrays (restored as float arrays)
+    last_keys = ("last_population", "last_fitness")  # absent from checkpoints written before they were kept
 
     def __init__(self, rng: np.random.Generator | None, checkpoint: Callable[[int, Any], None] | None):
         self.rng, self.checkpoint = rng, checkpoint
@@ -75,15 +74,27 @@ class GenerationalLearner(EpisodicLearner):
 
     # ---------------------------------------------------------------------------------- the loop
     def _fresh_state(self) -> dict[str, Any]:
-        return {"generation": 0, "best_params": None, "best_fitness": -math.inf, "history": [], "rng": None,
-                **dict.fromkeys(self.last_keys), **self.extra_state()}
+        return {
+            "generation": 0,
+            "best_params": None,
+            "best_fitness": -math.inf,
+            "history": [],
+            "rng": None,
+            **dict.fromkeys(self.last_keys),
+            **self.extra_state(),
+        }
 
-    def fit(self, task: Task, controller: Controller, rng: np.random.Generator | None = None,
-            callback: Callable[[int, dict[str, float]], None] | None = None,
-            checkpoint: Callable[[int, Any], None] | None = None) -> LearnResult:
+    def fit(
+        self,
+        task: Task,
+        controller: Controller,
+        rng: np.random.Generator | None = None,
+        callback: Callable[[int, dict[str, float]], None] | None = None,
+        checkpoint: Callable[[int, Any], None] | None = None,
+    ) -> LearnResult:
         s = self.state
         checkpoint = checkpoint if checkpoint is not None else self.checkpoint
-        if s["rng"] is not None:          # continuing: the generator exactly where it stopped
+        if s["rng"] is not None:  # continuing: the generator exactly where it stopped
             rng = generator_from_state(s["rng"])
         elif rng is None:
             rng = self.rng
@@ -91,8 +102,10 @@ class GenerationalLearner(EpisodicLearner):
             raise ValueError(f"learner '{self.name}': fit needs a generator (rng=) or one given at construction")
         n = int(controller.n_params)
         if s["best_params"] is not None and s["best_params"].shape != (n,):
-            raise ValueError(f"learner '{self.name}': the state's best has {s['best_params'].size} parameters, "
-                             f"expected {n} (the controller's n_params)")
+            raise ValueError(
+                f"learner '{self.name}': the state's best has {s['best_params'].size} parameters, "
+                f"expected {n} (the controller's n_params)"
+            )
         self.start(controller, rng)
         while s["generation"] < self.generations:
             g = s["generation"]
@@ -101,15 +114,20 @@ class GenerationalLearner(EpisodicLearner):
             fitness = np.asarray(task.evaluate(controller, rng), dtype=float)
             if fitness.shape != (self.population,) or not np.all(np.isfinite(fitness)):
                 got = f"shape {list(fitness.shape)}" if fitness.shape != (self.population,) else "non-finite values"
-                raise ComponentError(f"task {type(task).__name__}: evaluate must return a finite "
-                                     f"float[{self.population}], got {got}")
+                raise ComponentError(
+                    f"task {type(task).__name__}: evaluate must return a finite float[{self.population}], got {got}"
+                )
             self.learn(population, fitness, rng)
             s["last_population"], s["last_fitness"] = population.copy(), fitness.copy()
             i = int(np.argmax(fitness))
             if fitness[i] > s["best_fitness"]:
                 s["best_params"], s["best_fitness"] = population[i].copy(), float(fitness[i])
-            stats = {"best": float(fitness[i]), "mean": float(fitness.mean()), "min": float(fitness.min()),
-                     "best_ever": s["best_fitness"]}
+            stats = {
+                "best": float(fitness[i]),
+                "mean": float(fitness.mean()),
+                "min": float(fitness.min()),
+                "best_ever": s["best_fitness"],
+            }
             s["history"].append({"generation": g, **stats})
             s["generation"] = g + 1
             s["rng"] = copy.deepcopy(rng.bit_generator.state)
@@ -118,11 +136,18 @@ class GenerationalLearner(EpisodicLearner):
             if checkpoint is not None:
                 checkpoint(g, self)
         if s["best_params"] is None:
-            raise ValueError(f"learner '{self.name}': nothing evaluated (the state is already at its last "
-                             "generation but holds no best)")
+            raise ValueError(
+                f"learner '{self.name}': nothing evaluated (the state is already at its last "
+                "generation but holds no best)"
+            )
         last = [None if s[key] is None else s[key].copy() for key in self.last_keys]
-        return LearnResult(best_params=s["best_params"].copy(), best_fitness=s["best_fitness"],
-                           history=copy.deepcopy(s["history"]), final_population=last[0], final_fitness=last[1])
+        return LearnResult(
+            best_params=s["best_params"].copy(),
+            best_fitness=s["best_fitness"],
+            history=copy.deepcopy(s["history"]),
+            final_population=last[0],
+            final_fitness=last[1],
+        )
 
     # ---------------------------------------------------------------------------------- checkpoints
     def state_dict(self) -> dict[str, Any]:
@@ -145,7 +170,9 @@ class GenerationalLearner(EpisodicLearner):
         s, n, p = self.state, int(n_params), self.population
         g = s["generation"]
         if not 0 <= g <= self.generations:
-            raise ValueError(f"learner '{self.name}': the state is at generation {g}, this learner runs {self.generations}")
+            raise ValueError(
+                f"learner '{self.name}': the state is at generation {g}, this learner runs {self.generations}"
+            )
         if not isinstance(s["history"], list) or len(s["history"]) != g:
             raise ValueError(f"learner '{self.name}': the state's history does not have its {g} generations")
         shapes = {"best_params": (n,), "last_population": (p, n), "last_fitness": (p,)}
@@ -158,8 +185,10 @@ class GenerationalLearner(EpisodicLearner):
                     raise ValueError(f"learner '{self.name}': the state is at generation {g} but holds no {key}")
                 continue
             if shape is not None and value.shape != shape:
-                raise ValueError(f"learner '{self.name}': the state's {key} has shape {list(value.shape)}, expected "
-                                 f"{list(shape)} (population {p}, the controller's n_params {n})")
+                raise ValueError(
+                    f"learner '{self.name}': the state's {key} has shape {list(value.shape)}, expected "
+                    f"{list(shape)} (population {p}, the controller's n_params {n})"
+                )
             if not np.all(np.isfinite(value)):
                 raise ValueError(f"learner '{self.name}': the state's {key} holds non-finite values")
         if g > 0:

@@ -44,22 +44,21 @@ from framework.schema import bounded
 
 @dataclass
 class QLearningConfig:
-    alpha: float = bounded(0.1, gt=0, le=1)     # learning rate (thesis: "a small constant value is used")
-    gamma: float = bounded(0.9, ge=0, lt=1)     # discount factor
-    epsilon: float = bounded(0.1, ge=0, le=1)   # exploration: probability of a random action per row and step
+    alpha: float = bounded(0.1, gt=0, le=1)  # learning rate (thesis: "a small constant value is used")
+    gamma: float = bounded(0.9, ge=0, lt=1)  # discount factor
+    epsilon: float = bounded(0.1, ge=0, le=1)  # exploration: probability of a random action per row and step
     epsilon_final: Optional[float] = bounded(0.0, ge=0, le=1)  # epsilon of a row's last episode, linear from
-                                                                 # epsilon (None: constant)
-    speed_unit: float = 1000.0   # motor units of a wheel command of 1 (E-puck: effectors take -1000 .. 1000)
+    # epsilon (None: constant)
+    speed_unit: float = 1000.0  # motor units of a wheel command of 1 (E-puck: effectors take -1000 .. 1000)
     crash_penalty: float = 40000.0  # reward of the step that crashes (negated); ends the episode
-    proximity: float = 0.0       # weight of the nearest-obstacle term (1.4.1's i) in the reward
-    random_ties: bool = True     # greedy picks uniformly among equal best Q-values (False: the first)
+    proximity: float = 0.0  # weight of the nearest-obstacle term (1.4.1's i) in the reward
+    random_ties: bool = True  # greedy picks uniformly among equal best Q-values (False: the first)
 
 
 class QLearning(OnlineLearner):
     """Tabular Q-learning (thesis Alg. 7): epsilon-greedy, batched over independent tables (one per run)."""
 
-    def __init__(self, *, alpha, gamma, epsilon, epsilon_final, speed_unit, crash_penalty, proximity,
-                 random_ties, rng):
+    def __init__(self, *, alpha, gamma, epsilon, epsilon_final, speed_unit, crash_penalty, proximity, random_ties, rng):
         self.alpha, self.gamma, self.epsilon = float(alpha), float(gamma), float(epsilon)
         self.epsilon_final = None if epsilon_final is None else float(epsilon_final)
         self.speed_unit, self.crash_penalty, self.proximity = float(speed_unit), float(crash_penalty), float(proximity)
@@ -105,8 +104,9 @@ class QLearning(OnlineLearner):
         random = self.rng.integers(n_actions, size=len(greedy))
         return np.where(self.rng.random(len(greedy)) < epsilon, random, greedy)
 
-    def reward(self, commands: np.ndarray, crashed: np.ndarray, obs: np.ndarray | None = None,
-               n_levels: int = 7) -> np.ndarray:
+    def reward(
+        self, commands: np.ndarray, crashed: np.ndarray, obs: np.ndarray | None = None, n_levels: int = 7
+    ) -> np.ndarray:
         """``float[B]`` for wheel commands ``[B, 2]`` (fractions in [-1, 1]) and ``crashed[B]`` (see the
         module docstring); ``obs[B, n]`` are the perception codes the step started from."""
         c = np.asarray(commands, dtype=np.float64)
@@ -119,8 +119,13 @@ class QLearning(OnlineLearner):
 
     # ------------------------------------------------------------------------------ Learner contract
     def state_dict(self) -> dict[str, Any]:
-        return {"alpha": self.alpha, "gamma": self.gamma, "epsilon": self.epsilon, "updates": self.updates,
-                "rng": self.rng.bit_generator.state}
+        return {
+            "alpha": self.alpha,
+            "gamma": self.gamma,
+            "epsilon": self.epsilon,
+            "updates": self.updates,
+            "rng": self.rng.bit_generator.state,
+        }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         self.alpha, self.gamma, self.epsilon = float(state["alpha"]), float(state["gamma"]), float(state["epsilon"])

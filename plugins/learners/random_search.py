@@ -24,8 +24,8 @@ from plugins.learners.generational import GenerationalLearner
 
 @dataclass
 class RandomSearchConfig:
-    population: int = bounded(50, ge=1)     # the GA's: equal generations are then equal evaluations
-    generations: int = bounded(200, ge=1)   # the GA's
+    population: int = bounded(50, ge=1)  # the GA's: equal generations are then equal evaluations
+    generations: int = bounded(200, ge=1)  # the GA's
     init_scale: float = bounded(1.0, ge=0, lt=math.inf)  # the GA's initial genes: initial_params() + U(-s, s)
 
 
@@ -34,9 +34,15 @@ class RandomSearch(GenerationalLearner):
 
     name = "random_search"
 
-    def __init__(self, *, population: int, generations: int, init_scale: float,
-                 rng: np.random.Generator | None = None,
-                 checkpoint: Callable[[int, RandomSearch], None] | None = None):
+    def __init__(
+        self,
+        *,
+        population: int,
+        generations: int,
+        init_scale: float,
+        rng: np.random.Generator | None = None,
+        checkpoint: Callable[[int, RandomSearch], None] | None = None,
+    ):
         self.population, self.generations, self.init_scale = int(population), int(generations), float(init_scale)
         self._centre: np.ndarray | None = None
         super().__init__(rng, checkpoint)

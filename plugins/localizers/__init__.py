@@ -23,14 +23,39 @@ def register_kinds(register):
 
 @hookimpl
 def register_components(register):
-    register("localizer", "mcl", MonteCarloLocalizer, MCLConfig,
-             "Monte-Carlo localization (thesis Alg. 8): odometry motion model, fused measurement models, "
-             "low-variance resampling; global start, augmented-MCL recovery, KLD-adaptive size")
-    register("localizer", "ekf", EKFLocalizer, EKFConfig,
-             "EKF localization on landmark bearings (filterpy), from a known start: the baseline")
-    register("measurement", "landmark_bearings", LandmarkBearings, LandmarkBearingsConfig,
-             "bearings to coloured landmarks from the camera (no distance), Gaussian with a floor")
-    register("measurement", "ir_bumpers", IRBumpers, IRBumpersConfig,
-             "IR proximity sensors as bumpers against the map's distance field")
-    register("measurement", "laser_field", LaserLikelihoodField, LaserFieldConfig,
-             "laser likelihood field: beam end points scored by their distance to the nearest wall")
+    register(
+        "localizer",
+        "mcl",
+        MonteCarloLocalizer,
+        MCLConfig,
+        "Monte-Carlo localization (thesis Alg. 8): odometry motion model, fused measurement models, "
+        "low-variance resampling; global start, augmented-MCL recovery, KLD-adaptive size",
+    )
+    register(
+        "localizer",
+        "ekf",
+        EKFLocalizer,
+        EKFConfig,
+        "EKF localization on landmark bearings (filterpy), from a known start: the baseline",
+    )
+    register(
+        "measurement",
+        "landmark_bearings",
+        LandmarkBearings,
+        LandmarkBearingsConfig,
+        "bearings to coloured landmarks from the camera (no distance), Gaussian with a floor",
+    )
+    register(
+        "measurement",
+        "ir_bumpers",
+        IRBumpers,
+        IRBumpersConfig,
+        "IR proximity sensors as bumpers against the map's distance field",
+    )
+    register(
+        "measurement",
+        "laser_field",
+        LaserLikelihoodField,
+        LaserFieldConfig,
+        "laser likelihood field: beam end points scored by their distance to the nearest wall",
+    )

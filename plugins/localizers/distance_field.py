@@ -73,8 +73,10 @@ class DistanceField:
         x0, y0, x1, y1 = arena.bounds
         w, h = math.ceil((x1 - x0) / resolution), math.ceil((y1 - y0) / resolution)
         if w * h > MAX_CELLS:
-            raise ConfigError(f"localizer.field_resolution={resolution} m gives a {w} x {h} distance field over "
-                              f"{arena.source}; use a coarser one (at most {MAX_CELLS} cells)")
+            raise ConfigError(
+                f"localizer.field_resolution={resolution} m gives a {w} x {h} distance field over "
+                f"{arena.source}; use a coarser one (at most {MAX_CELLS} cells)"
+            )
         centres = cell_centres(arena.bounds, resolution, w, h)
         distance = np.maximum(geometry.clearance(centres), 0.0)
         distance[geometry.inside_solid(centres)] = 0.0

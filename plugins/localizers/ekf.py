@@ -32,13 +32,13 @@ from plugins.localizers.motion_model import OdometryMotionModel, check_alphas, w
 
 @dataclass
 class EKFConfig:
-    alpha1: float = bounded(0.1, ge=0)     # the motion model's noise, as MCL's (plugins/localizers/mcl.py)
+    alpha1: float = bounded(0.1, ge=0)  # the motion model's noise, as MCL's (plugins/localizers/mcl.py)
     alpha2: float = bounded(0.3, ge=0)
     alpha3: float = bounded(0.02, ge=0)
     alpha4: float = bounded(0.0001, ge=0)
     sensor: str = "camera"  # the landmark detector's name in robot.sensors
-    sigma: float = bounded(0.05, gt=0)     # rad, bearing noise
-    gate: float = bounded(3.0, gt=0)       # skip a bearing whose innovation exceeds this many standard deviations
+    sigma: float = bounded(0.05, gt=0)  # rad, bearing noise
+    gate: float = bounded(3.0, gt=0)  # skip a bearing whose innovation exceeds this many standard deviations
     init_sigma: list[float] = bounded(factory=lambda: [0.005, 0.005, 0.02], ge=0)  # m, m, rad at a known pose
 
     def __post_init__(self):
@@ -73,8 +73,9 @@ class EKFLocalizer(Localizer):
     def __init__(self, config: EKFConfig, *, world, robot):
         sensor = config.sensor
         if sensor not in robot.sensors:
-            raise ConfigError(f"localizer.sensor: the robot has no sensor '{sensor}' (its sensors: "
-                              f"{', '.join(robot.sensors)})")
+            raise ConfigError(
+                f"localizer.sensor: the robot has no sensor '{sensor}' (its sensors: {', '.join(robot.sensors)})"
+            )
         camera = robot.sensors[sensor]
         if not hasattr(camera, "colours") or not hasattr(camera, "offset"):
             raise ConfigError(f"localizer.sensor: '{sensor}' is not a landmark camera (no colours and offset)")
@@ -82,23 +83,28 @@ class EKFLocalizer(Localizer):
         self.sensor, self.sigma, self.gate = sensor, float(config.sigma), float(config.gate)
         self.colours, self.offset = list(camera.colours), np.asarray(camera.offset, dtype=np.float64).reshape(2)
         arena = world.arena
-        self.landmarks = {k: arena.landmarks[[i for i, c in enumerate(arena.landmark_colours) if c == colour], :2]
-                          for k, colour in enumerate(self.colours)}
+        self.landmarks = {
+            k: arena.landmarks[[i for i, c in enumerate(arena.landmark_colours) if c == colour], :2]
+            for k, colour in enumerate(self.colours)
+        }
         x0, y0, x1, y1 = arena.bounds
         self.centre = np.array([(x0 + x1) / 2, (y0 + y1) / 2, 0.0])
         self.global_sigma = np.array([x1 - x0, y1 - y0, math.pi])
         self.init_sigma = np.asarray(config.init_sigma, dtype=np.float64)
         self.kf = _odometry_ekf()(dim_x=3, dim_z=1)
-        self.kf.R = np.array([[self.sigma ** 2]])
+        self.kf.R = np.array([[self.sigma**2]])
         self.reset(None)
 
     def reset(self, rng: np.random.Generator | None, pose: np.ndarray | None = None) -> None:
         """Start at ``pose`` (``init_sigma``) or, for None, at the arena's centre with a huge covariance;
         the EKF draws no random numbers, so ``rng`` is not used."""
-        mean, sigma = (self.centre, self.global_sigma) if pose is None else \
-            (np.asarray(pose, dtype=np.float64).reshape(3), self.init_sigma)
+        mean, sigma = (
+            (self.centre, self.global_sigma)
+            if pose is None
+            else (np.asarray(pose, dtype=np.float64).reshape(3), self.init_sigma)
+        )
         self.kf.x = mean.reshape(3, 1).copy()
-        self.kf.P = np.diag(sigma ** 2)
+        self.kf.P = np.diag(sigma**2)
 
     def estimate(self) -> tuple[np.ndarray, np.ndarray]:
         return self.kf.x[:, 0].copy(), (self.kf.P + self.kf.P.T) / 2
@@ -130,8 +136,9 @@ class EKFLocalizer(Localizer):
     def update(self, observation: Mapping[str, Any]) -> None:
         """Correct by the bearings in ``observation[sensor]`` (skipped when the camera is not in it)."""
         if not isinstance(observation, Mapping):
-            raise ComponentError(f"localizer 'ekf': update takes a mapping sensor name -> reading, got "
-                                 f"{type(observation).__name__}")
+            raise ComponentError(
+                f"localizer 'ekf': update takes a mapping sensor name -> reading, got {type(observation).__name__}"
+            )
         reading = observation.get(self.sensor)
         if reading is None:
             return
@@ -139,14 +146,20 @@ class EKFLocalizer(Localizer):
         n = len(self.colours)
         for k in np.flatnonzero(reading[:n] > 0.5):
             z = reading[n + k]
-            best, best_distance = None, self.gate ** 2
+            best, best_distance = None, self.gate**2
             for landmark in self.landmarks[k]:
                 H = self._jacobian(self.kf.x, landmark)
                 innovation = float(wrap(z - self._bearing(self.kf.x, landmark)[0, 0]))
-                distance = innovation ** 2 / float((H @ self.kf.P @ H.T + self.kf.R)[0, 0])
+                distance = innovation**2 / float((H @ self.kf.P @ H.T + self.kf.R)[0, 0])
                 if distance <= best_distance:
                     best, best_distance = landmark, distance
             if best is not None:
-                self.kf.update(np.array([[z]]), self._jacobian, self._bearing, args=(best,), hx_args=(best,),
-                               residual=_angle_residual)
+                self.kf.update(
+                    np.array([[z]]),
+                    self._jacobian,
+                    self._bearing,
+                    args=(best,),
+                    hx_args=(best,),
+                    residual=_angle_residual,
+                )
                 self.kf.x[2, 0] = wrap(self.kf.x[2, 0])

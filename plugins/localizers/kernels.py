@@ -59,8 +59,25 @@ def sample_motion(particles, rot1, trans, rot2, s_rot1, s_trans, s_rot2, noise):
 @njit(cache=True, inline="always")
 def _bearings(x, y, c, s, model):
     """``LandmarkBearings.log_likelihood`` of one particle (``c, s``: cos, sin of its heading)."""
-    (offset_x, offset_y, landmark_x, landmark_y, landmark_channel, seen, cos_z, sin_z, kappa, floor, miss,
-     cos_half_fov, max_range, visible, vx0, vy0, v_inv_res) = model
+    (
+        offset_x,
+        offset_y,
+        landmark_x,
+        landmark_y,
+        landmark_channel,
+        seen,
+        cos_z,
+        sin_z,
+        kappa,
+        floor,
+        miss,
+        cos_half_fov,
+        max_range,
+        visible,
+        vx0,
+        vy0,
+        v_inv_res,
+    ) = model
     _, vh, vw = visible.shape
     cx = x + c * offset_x - s * offset_y
     cy = y + s * offset_x + c * offset_y
@@ -117,8 +134,15 @@ def _laser(x, y, c, s, model):
         r = ranges[k]
         if r >= max_range:
             continue
-        total += field_at(beam, x0, y0, inv_res, lx + r * (cos_a[k] * c - sin_a[k] * s),
-                          ly + r * (sin_a[k] * c + cos_a[k] * s), outside)
+        total += field_at(
+            beam,
+            x0,
+            y0,
+            inv_res,
+            lx + r * (cos_a[k] * c - sin_a[k] * s),
+            ly + r * (sin_a[k] * c + cos_a[k] * s),
+            outside,
+        )
     return total
 
 

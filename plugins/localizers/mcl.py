@@ -56,7 +56,6 @@ from plugins.localizers.measurement import MeasurementModel
 from plugins.localizers.motion_model import OdometryMotionModel, wrap
 from plugins.localizers.resampling import effective_size, kld_count, low_variance
 
-
 # Memory a particle takes at its largest: its pose, weight and log-likelihood, the resampling copies and
 # a scan's per-beam likelihoods (30 beams) in float64, with numpy's temporaries: about 100 floats.
 BYTES_PER_PARTICLE = 800
@@ -69,33 +68,43 @@ class MCLConfig:
     # (conf/robot/epuck_measured_odometry.yaml: 1 % axle, 0.1 % wheel mismatch) at ~2 mm per 32-ms step:
     # a random walk of n small steps grows as sqrt(n), so it must be sqrt(n) ~ 30 times the per-step
     # drift, e.g. sqrt(alpha1) ~ 0.01 * 30 (the axle error on rotation).
-    alpha1: float = 0.1                 # rotation noise from rotation
-    alpha2: float = 0.3                 # rotation noise from translation (rad^2 / m^2)
-    alpha3: float = 0.02                # translation noise from translation
-    alpha4: float = 0.0001              # translation noise from rotation (m^2 / rad^2)
-    measurements: dict[str, Any] = component_field("measurement", default_factory=lambda: {
-        "camera": {"plugin": "landmark_bearings"}, "ir": {"plugin": "ir_bumpers"}})
+    alpha1: float = 0.1  # rotation noise from rotation
+    alpha2: float = 0.3  # rotation noise from translation (rad^2 / m^2)
+    alpha3: float = 0.02  # translation noise from translation
+    alpha4: float = 0.0001  # translation noise from rotation (m^2 / rad^2)
+    measurements: dict[str, Any] = component_field(
+        "measurement",
+        default_factory=lambda: {"camera": {"plugin": "landmark_bearings"}, "ir": {"plugin": "ir_bumpers"}},
+    )
     field_resolution: float = bounded(0.005, gt=0)  # m: cell of the distance field the models look up
-    wall_weight: float = bounded(0.01, gt=0, le=1)  # likelihood factor of a particle whose body overlaps a wall (1: off)
+    wall_weight: float = bounded(
+        0.01, gt=0, le=1
+    )  # likelihood factor of a particle whose body overlaps a wall (1: off)
     init_sigma: list[float] = bounded(factory=lambda: [0.005, 0.005, 0.02], ge=0)  # m, m, rad around a known pose
     resample_threshold: float = bounded(0.5, ge=0, le=1)  # resample when the effective sample size < this * M
-    alpha_slow: float = 0.0             # augmented MCL: long-term likelihood average rate (0: off; Thrun: 0.001)
-    alpha_fast: float = 0.0             # short-term rate (Thrun: 0.1)
-    kld_epsilon: float = bounded(0.0, ge=0)       # KLD-sampling bound (0: fixed sample size; Fox: 0.05)
+    alpha_slow: float = 0.0  # augmented MCL: long-term likelihood average rate (0: off; Thrun: 0.001)
+    alpha_fast: float = 0.0  # short-term rate (Thrun: 0.1)
+    kld_epsilon: float = bounded(0.0, ge=0)  # KLD-sampling bound (0: fixed sample size; Fox: 0.05)
     kld_delta: float = bounded(0.01, gt=0, lt=1)  # ... with probability 1 - kld_delta
     kld_bins: list[float] = bounded(factory=lambda: [0.02, 0.02, 0.1], gt=0)  # m, m, rad
-    min_particles: int = bounded(100, ge=1)       # KLD-sampling's lower bound
-    min_ess: float = bounded(0.0, ge=0, lt=1)     # tempering: an update keeps the effective sample size >= this * M
-                                                   # (0: off)
-    compiled: bool = True               # numba kernels (false: the numpy path, same numbers)
+    min_particles: int = bounded(100, ge=1)  # KLD-sampling's lower bound
+    min_ess: float = bounded(0.0, ge=0, lt=1)  # tempering: an update keeps the effective sample size >= this * M
+    # (0: off)
+    compiled: bool = True  # numba kernels (false: the numpy path, same numbers)
 
     def __post_init__(self):
         if self.min_particles > self.particles:
             raise ConfigError(f"min_particles: at most particles ({self.particles}), got {self.min_particles}")
-        if not (0 <= self.alpha_slow < 1 and 0 <= self.alpha_fast < 1 and (self.alpha_slow == 0) == (self.alpha_fast == 0)
-                and self.alpha_slow <= self.alpha_fast):
-            raise ConfigError(f"alpha_slow: augmented MCL needs 0 < alpha_slow <= alpha_fast < 1 (both 0: off), got "
-                              f"{self.alpha_slow} and {self.alpha_fast}")
+        if not (
+            0 <= self.alpha_slow < 1
+            and 0 <= self.alpha_fast < 1
+            and (self.alpha_slow == 0) == (self.alpha_fast == 0)
+            and self.alpha_slow <= self.alpha_fast
+        ):
+            raise ConfigError(
+                f"alpha_slow: augmented MCL needs 0 < alpha_slow <= alpha_fast < 1 (both 0: off), got "
+                f"{self.alpha_slow} and {self.alpha_fast}"
+            )
         for name in ("init_sigma", "kld_bins"):
             if len(getattr(self, name)) != 3:
                 raise ConfigError(f"{name}: three values (m, m, rad), got {getattr(self, name)}")
@@ -105,14 +114,38 @@ class MCLConfig:
 class MonteCarloLocalizer(Localizer):
     """A particle filter over one robot's pose in ``world``'s arena, with ``robot``'s sensors."""
 
-    def __init__(self, *, particles, alpha1, alpha2, alpha3, alpha4, measurements: Mapping[str, MeasurementModel],
-                 field_resolution, wall_weight, init_sigma, resample_threshold, alpha_slow, alpha_fast, kld_epsilon,
-                 kld_delta, kld_bins, min_particles, min_ess, compiled, world, robot, rng: np.random.Generator):
+    def __init__(
+        self,
+        *,
+        particles,
+        alpha1,
+        alpha2,
+        alpha3,
+        alpha4,
+        measurements: Mapping[str, MeasurementModel],
+        field_resolution,
+        wall_weight,
+        init_sigma,
+        resample_threshold,
+        alpha_slow,
+        alpha_fast,
+        kld_epsilon,
+        kld_delta,
+        kld_bins,
+        min_particles,
+        min_ess,
+        compiled,
+        world,
+        robot,
+        rng: np.random.Generator,
+    ):
         where = "localizer 'mcl'"
         self.min_ess = float(min_ess)
         self.max_particles, self.min_particles = int(particles), int(min_particles)
         self.motion = OdometryMotionModel(alpha1, alpha2, alpha3, alpha4, where)
-        self.field = shared(world, ("distance", float(field_resolution)), lambda: DistanceField(world, field_resolution))
+        self.field = shared(
+            world, ("distance", float(field_resolution)), lambda: DistanceField(world, field_resolution)
+        )
         self.radius = float(world.robot_radius)
         self.log_wall = math.log(wall_weight)
         self.init_sigma = np.asarray(init_sigma, dtype=np.float64)
@@ -124,8 +157,10 @@ class MonteCarloLocalizer(Localizer):
         self.measurements = dict(measurements)
         for name, model in self.measurements.items():
             if name not in robot.sensors:
-                raise ConfigError(f"localizer.measurements.{name}: the robot has no sensor '{name}' (its sensors: "
-                                  f"{', '.join(robot.sensors)}); remove it with localizer.measurements.{name}=null")
+                raise ConfigError(
+                    f"localizer.measurements.{name}: the robot has no sensor '{name}' (its sensors: "
+                    f"{', '.join(robot.sensors)}); remove it with localizer.measurements.{name}=null"
+                )
             model.bind(robot.sensors[name], world, self.field, f"localizer.measurements.{name}")
         slots = [model.kernel for model in self.measurements.values()]
         # one compiled pass for every model and the prior, when each model has a slot of its own
@@ -149,8 +184,10 @@ class MonteCarloLocalizer(Localizer):
             if len(todo) == 0:
                 out[:, 2] = self.rng.uniform(-np.pi, np.pi, n)
                 return out
-        raise UserError(f"localizer 'mcl': found no place in the arena where the robot (radius {self.radius} m) fits "
-                        "clear of the walls, for the uniform belief")
+        raise UserError(
+            f"localizer 'mcl': found no place in the arena where the robot (radius {self.radius} m) fits "
+            "clear of the walls, for the uniform belief"
+        )
 
     def reset(self, rng: np.random.Generator, pose: np.ndarray | None = None) -> None:
         self.rng = rng
@@ -180,7 +217,7 @@ class MonteCarloLocalizer(Localizer):
     # ------------------------------------------------------------------------------------ the filter
     def predict(self, odometry: np.ndarray) -> None:
         motion = self.motion.decompose(odometry)
-        noise = self.rng.standard_normal(out=self.noise[:len(self.particles)])
+        noise = self.rng.standard_normal(out=self.noise[: len(self.particles)])
         if self.compiled:
             kernels.sample_motion(self.particles, motion.rot1, motion.trans, motion.rot2, *motion.sigmas, noise)
         else:
@@ -189,11 +226,16 @@ class MonteCarloLocalizer(Localizer):
     def log_likelihood(self, observation: Mapping[str, Any]) -> np.ndarray:
         """``log p(observation | particle)`` of every particle, the map prior included."""
         out = np.zeros(len(self.particles))
-        readings = {name: np.asarray(observation[name]).reshape(-1) for name in self.measurements
-                    if observation.get(name) is not None}
+        readings = {
+            name: np.asarray(observation[name]).reshape(-1)
+            for name in self.measurements
+            if observation.get(name) is not None
+        }
         if self.fused:
-            packed = {self.measurements[name].kernel: self.measurements[name].kernel_args(self.particles, reading)
-                      for name, reading in readings.items()}
+            packed = {
+                self.measurements[name].kernel: self.measurements[name].kernel_args(self.particles, reading)
+                for name, reading in readings.items()
+            }
             kernels.add_log_likelihood(self.particles, {**packed, "prior": self.prior}, out)
             return out
         for name, reading in readings.items():
@@ -208,8 +250,9 @@ class MonteCarloLocalizer(Localizer):
         """Weigh by the readings of ``observation`` (sensor name -> that robot's reading); a model whose
         sensor is absent from it is skipped. Resample when the weights have degenerated."""
         if not isinstance(observation, Mapping):
-            raise ComponentError(f"localizer 'mcl': update takes a mapping sensor name -> reading, got "
-                                 f"{type(observation).__name__}")
+            raise ComponentError(
+                f"localizer 'mcl': update takes a mapping sensor name -> reading, got {type(observation).__name__}"
+            )
         log_likelihood = self.log_likelihood(observation)
         if self.min_ess > 0:
             log_likelihood = self.temper(log_likelihood) * log_likelihood
@@ -251,6 +294,7 @@ class MonteCarloLocalizer(Localizer):
             log_w = self.log_weights + beta * log_likelihood
             w = np.exp(log_w - np.max(log_w))
             return float(w.sum() ** 2 / (w @ w))
+
         if ess(1.0) >= target:
             return 1.0
         low, high = 0.0, 1.0
@@ -266,7 +310,11 @@ class MonteCarloLocalizer(Localizer):
 
         def smoothed(log_w: float, rate: float) -> float:  # w + rate * (mean - w), in logs
             return float(np.logaddexp(math.log1p(-rate) + log_w, math.log(rate) + log_mean))
-        self.log_w_slow, self.log_w_fast = smoothed(self.log_w_slow, self.alpha_slow), smoothed(self.log_w_fast, self.alpha_fast)
+
+        self.log_w_slow, self.log_w_fast = (
+            smoothed(self.log_w_slow, self.alpha_slow),
+            smoothed(self.log_w_fast, self.alpha_fast),
+        )
 
     @property
     def injection_probability(self) -> float:
@@ -285,8 +333,9 @@ class MonteCarloLocalizer(Localizer):
             particles = self.particles[low_variance(weights, u, n)]
         if self.kld_epsilon > 0:
             particles = particles[self.rng.permutation(n)]
-            particles = particles[:kld_count(particles, self.kld_bins, self.kld_epsilon, self.kld_delta,
-                                             self.min_particles)]
+            particles = particles[
+                : kld_count(particles, self.kld_bins, self.kld_epsilon, self.kld_delta, self.min_particles)
+            ]
         inject = self.injection_probability
         if inject > 0:
             fresh = self.rng.random(len(particles)) < inject

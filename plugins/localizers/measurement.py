@@ -44,8 +44,10 @@ from plugins.localizers.distance_field import ContactTable, DistanceField, share
 def _attribute(sensor, names: tuple[str, ...], model: str, where: str):
     missing = [n for n in names if not hasattr(sensor, n)]
     if missing:
-        raise ConfigError(f"{where} ({model}): sensor {type(sensor).__name__} has no {', '.join(missing)}; "
-                          f"{model} needs a sensor that has")
+        raise ConfigError(
+            f"{where} ({model}): sensor {type(sensor).__name__} has no {', '.join(missing)}; "
+            f"{model} needs a sensor that has"
+        )
     return [getattr(sensor, n) for n in names]
 
 
@@ -70,12 +72,12 @@ class MeasurementModel(ABC):
 @dataclass
 class LandmarkBearingsConfig:
     sigma: float = bounded(0.05, gt=0)  # rad (kappa = 1 / sigma^2); the camera's noise (0.02) and 0.018-rad pixel,
-                                        # with margin
+    # with margin
     floor: float = bounded(0.01, ge=0, lt=1)  # likelihood of a bearing no landmark explains (a misdetection)
     miss_likelihood: float = bounded(0.1, gt=0, le=1)  # factor for a landmark expected in view but not seen
-                                                       # (1: no negative information)
+    # (1: no negative information)
     visibility_resolution: float = bounded(0.02, gt=0)  # m: cells of the table of which landmarks a wall hides
-                                                        # from where
+    # from where
 
 
 class LandmarkBearings(MeasurementModel):
@@ -86,11 +88,12 @@ class LandmarkBearings(MeasurementModel):
     def __init__(self, config: LandmarkBearingsConfig):
         self.sigma, self.floor = float(config.sigma), float(config.floor)
         self.visibility_resolution = float(config.visibility_resolution)
-        self.kappa, self.miss = 1.0 / self.sigma ** 2, float(config.miss_likelihood)
+        self.kappa, self.miss = 1.0 / self.sigma**2, float(config.miss_likelihood)
 
     def bind(self, sensor, world, field, where):
-        colours, offset, half_fov, max_range = _attribute(sensor, ("colours", "offset", "half_fov", "max_range"),
-                                                          "landmark_bearings", where)
+        colours, offset, half_fov, max_range = _attribute(
+            sensor, ("colours", "offset", "half_fov", "max_range"), "landmark_bearings", where
+        )
         self.half_fov, self.max_range = float(half_fov), float(max_range)
         self.cos_half_fov = math.cos(self.half_fov)
         self.n = len(colours)
@@ -130,13 +133,26 @@ class LandmarkBearings(MeasurementModel):
     def bearings(self, reading: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``seen`` flags and ``cos, sin`` of the bearings, per colour, of a camera ``reading``."""
         reading = np.asarray(reading, dtype=np.float64)
-        bearing = reading[self.n:2 * self.n]
-        return reading[:self.n] > 0.5, np.cos(bearing), np.sin(bearing)
+        bearing = reading[self.n : 2 * self.n]
+        return reading[: self.n] > 0.5, np.cos(bearing), np.sin(bearing)
 
     def kernel_args(self, particles, reading):
-        return (self.offset[0], self.offset[1], self.landmark_x, self.landmark_y, self.landmark_channel,
-                *self.bearings(reading), self.kappa, self.floor, self.miss, self.cos_half_fov, self.max_range,
-                self.visible, *self.visible_origin, self.visible_inv_res)
+        return (
+            self.offset[0],
+            self.offset[1],
+            self.landmark_x,
+            self.landmark_y,
+            self.landmark_channel,
+            *self.bearings(reading),
+            self.kappa,
+            self.floor,
+            self.miss,
+            self.cos_half_fov,
+            self.max_range,
+            self.visible,
+            *self.visible_origin,
+            self.visible_inv_res,
+        )
 
     def log_likelihood(self, particles, reading, out, compiled):
         if compiled:
@@ -165,10 +181,10 @@ class LandmarkBearings(MeasurementModel):
 
 @dataclass
 class IRBumpersConfig:
-    contact_distance: float = bounded(0.03, gt=0)   # m: a reading above the response at this distance is a contact
+    contact_distance: float = bounded(0.03, gt=0)  # m: a reading above the response at this distance is a contact
     false_rate: float = bounded(0.05, ge=0, lt=0.5)  # probability that a contact is missed or imagined
     directions: int = bounded(64, ge=1, le=ContactTable.MAX_DIRECTIONS)  # headings of the precomputed contact
-                                                                         # table (5.6 degrees apart)
+    # table (5.6 degrees apart)
 
 
 class IRBumpers(MeasurementModel):
@@ -182,15 +198,18 @@ class IRBumpers(MeasurementModel):
 
     def bind(self, sensor, world, field, where):
         offsets, angles, ray_angles, n_rays, response = _attribute(
-            sensor, ("offsets", "angles", "ray_angles", "n_rays", "response"), "ir_bumpers", where)
+            sensor, ("offsets", "angles", "ray_angles", "n_rays", "response"), "ir_bumpers", where
+        )
         self.threshold = float(response(np.array([self.contact_distance]))[0])
         if not self.threshold > 0:
-            raise ConfigError(f"{where}.contact_distance: {self.contact_distance} m is beyond the IR sensors' range "
-                              f"(their response there is 0)")
+            raise ConfigError(
+                f"{where}.contact_distance: {self.contact_distance} m is beyond the IR sensors' range "
+                f"(their response there is 0)"
+            )
         offsets = np.asarray(offsets, dtype=np.float64)
         self.sensor_x, self.sensor_y = np.ascontiguousarray(offsets[:, 0]), np.ascontiguousarray(offsets[:, 1])
         self.sensor_angle = np.ascontiguousarray(angles, dtype=np.float64)
-        fan = np.asarray(ray_angles, dtype=np.float64)[:int(n_rays)] - self.sensor_angle[0]  # the cone's rays
+        fan = np.asarray(ray_angles, dtype=np.float64)[: int(n_rays)] - self.sensor_angle[0]  # the cone's rays
         key = ("contact", field.resolution, self.contact_distance, self.directions, tuple(np.round(fan, 12)))
         self.table = shared(world, key, lambda: ContactTable(world, field, self.contact_distance, self.directions, fan))
 
@@ -199,8 +218,14 @@ class IRBumpers(MeasurementModel):
         return np.asarray(reading, dtype=np.float64) >= self.threshold
 
     def kernel_args(self, particles, reading):
-        return (self.sensor_x, self.sensor_y, self.sensor_angle, self.contacts(reading), *self.table.kernel_args(),
-                self.false_rate)
+        return (
+            self.sensor_x,
+            self.sensor_y,
+            self.sensor_angle,
+            self.contacts(reading),
+            *self.table.kernel_args(),
+            self.false_rate,
+        )
 
     def log_likelihood(self, particles, reading, out, compiled):
         if compiled:
@@ -209,8 +234,11 @@ class IRBumpers(MeasurementModel):
         bumped = self.contacts(reading)
         th = particles[:, 2:3]
         c, s = np.cos(th), np.sin(th)
-        expected = self.table.at(particles[:, 0:1] + c * self.sensor_x - s * self.sensor_y,
-                                 particles[:, 1:2] + s * self.sensor_x + c * self.sensor_y, th + self.sensor_angle)
+        expected = self.table.at(
+            particles[:, 0:1] + c * self.sensor_x - s * self.sensor_y,
+            particles[:, 1:2] + s * self.sensor_x + c * self.sensor_y,
+            th + self.sensor_angle,
+        )
         likelihood = np.where(expected == bumped, 1.0 - self.false_rate, self.false_rate)
         product = likelihood[:, 0].copy()
         for k in range(1, likelihood.shape[1]):  # in the kernel's order
@@ -220,11 +248,11 @@ class IRBumpers(MeasurementModel):
 
 @dataclass
 class LaserFieldConfig:
-    sigma: float = bounded(0.05, gt=0)     # m: spread of an end point around the nearest wall
-    z_hit: float = bounded(0.95, gt=0)     # weight of the Gaussian around the wall
+    sigma: float = bounded(0.05, gt=0)  # m: spread of an end point around the nearest wall
+    z_hit: float = bounded(0.95, gt=0)  # weight of the Gaussian around the wall
     z_random: float = bounded(0.05, gt=0)  # weight of a random reading (per beam, unnormalised)
-    beam_step: int = bounded(10, ge=1)     # use every beam_step-th beam (neighbouring beams are not independent)
-    anneal: float = bounded(0.0, ge=0)     # sigma at least anneal x the particles' position spread (0: sigma fixed)
+    beam_step: int = bounded(10, ge=1)  # use every beam_step-th beam (neighbouring beams are not independent)
+    anneal: float = bounded(0.0, ge=0)  # sigma at least anneal x the particles' position spread (0: sigma fixed)
 
 
 class LaserLikelihoodField(MeasurementModel):
@@ -272,7 +300,7 @@ class LaserLikelihoodField(MeasurementModel):
     def table(self, level: int) -> DistanceField:
         """log p of an end point per cell at ``sigma * 2^level``, computed once."""
         if level not in self.tables:
-            self.tables[level] = self.field.map(lambda d: self.beam_log_likelihood(d, self.sigma * 2.0 ** level))
+            self.tables[level] = self.field.map(lambda d: self.beam_log_likelihood(d, self.sigma * 2.0**level))
         return self.tables[level]
 
     def ranges(self, reading: np.ndarray) -> np.ndarray:
@@ -280,8 +308,16 @@ class LaserLikelihoodField(MeasurementModel):
         return np.asarray(reading, dtype=np.float64)[self.used]
 
     def kernel_args(self, particles, reading):
-        return (self.offset[0], self.offset[1], self.cos_a, self.sin_a, self.ranges(reading), self.max_range,
-                *self.table(self.level(particles)).kernel_args(), self.outside)
+        return (
+            self.offset[0],
+            self.offset[1],
+            self.cos_a,
+            self.sin_a,
+            self.ranges(reading),
+            self.max_range,
+            *self.table(self.level(particles)).kernel_args(),
+            self.outside,
+        )
 
     def log_likelihood(self, particles, reading, out, compiled):
         if compiled:

@@ -73,8 +73,11 @@ class OdometryMotionModel:
             rot1 = math.atan2(d_left, d_forward)
         rot2 = float(wrap(d_theta - rot1))
         a1, a2, a3, a4 = self.alphas
-        sigmas = (math.sqrt(a1 * rot1 ** 2 + a2 * trans ** 2), math.sqrt(a3 * trans ** 2 + a4 * (rot1 ** 2 + rot2 ** 2)),
-                  math.sqrt(a1 * rot2 ** 2 + a2 * trans ** 2))
+        sigmas = (
+            math.sqrt(a1 * rot1**2 + a2 * trans**2),
+            math.sqrt(a3 * trans**2 + a4 * (rot1**2 + rot2**2)),
+            math.sqrt(a1 * rot2**2 + a2 * trans**2),
+        )
         return Motion(rot1, trans, rot2, sigmas)
 
     @staticmethod

@@ -56,5 +56,3 @@ def kld_count(samples: np.ndarray, bins: np.ndarray, epsilon: float, delta: floa
 def effective_size(weights: np.ndarray) -> float:
     """``1 / sum(w^2)`` of normalised weights: how many equally weighted particles they are worth."""
     return 1.0 / float(np.sum(np.square(weights)))
-
-

@@ -14,5 +14,10 @@ def register_kinds(register):
 
 @hookimpl
 def register_components(register):
-    register("mapper", "occupancy", OccupancyMapper, OccupancyMapperConfig,
-             "log-odds occupancy grid of one range sensor (IR or laser) at known poses (thesis 2.2)")
+    register(
+        "mapper",
+        "occupancy",
+        OccupancyMapper,
+        OccupancyMapperConfig,
+        "log-odds occupancy grid of one range sensor (IR or laser) at known poses (thesis 2.2)",
+    )

@@ -63,8 +63,15 @@ class BeamModel:
         oy = poses[:, 1:2] + self.offsets[:, 0] * s + self.offsets[:, 1] * c
         heading = poses[:, 2:3] + self.angles
         saw = (d < self.max_range) & (d < self.useful_range)
-        return Beams(ox.reshape(-1), oy.reshape(-1), np.cos(heading).reshape(-1), np.sin(heading).reshape(-1),
-                     np.minimum(d, self.useful_range).reshape(-1), saw.reshape(-1), d.reshape(-1))
+        return Beams(
+            ox.reshape(-1),
+            oy.reshape(-1),
+            np.cos(heading).reshape(-1),
+            np.sin(heading).reshape(-1),
+            np.minimum(d, self.useful_range).reshape(-1),
+            saw.reshape(-1),
+            d.reshape(-1),
+        )
 
 
 class IRModel(BeamModel):
@@ -73,8 +80,10 @@ class IRModel(BeamModel):
     def __init__(self, sensor, useful_range: float):
         values, distances = np.asarray(sensor.values, np.float64), np.asarray(sensor.distances, np.float64)
         if (np.diff(values) >= 0).any():
-            raise ConfigError(f"mapper: the IR response table of sensor '{sensor.name}' does not fall with distance "
-                              f"(values {values.tolist()}); its readings cannot be turned back into distances")
+            raise ConfigError(
+                f"mapper: the IR response table of sensor '{sensor.name}' does not fall with distance "
+                f"(values {values.tolist()}); its readings cannot be turned back into distances"
+            )
         super().__init__(sensor.ray_offsets, sensor.ray_angles, sensor.n_rays, sensor.max_range, useful_range)
         self.table_values, self.table_distances = values[::-1], distances[::-1]
 
@@ -98,6 +107,8 @@ def beam_model(sensor, useful_range: float | None) -> BeamModel:
     """The inverse model of a mounted sensor; ``useful_range`` None: the sensor's own maximum range."""
     model = MODELS.get(getattr(sensor, "name", None))
     if model is None:
-        raise ConfigError(f"mapper: sensor '{getattr(sensor, 'name', type(sensor).__name__)}' has no inverse sensor "
-                          f"model; mapping reads one of: {', '.join(MODELS)}")
+        raise ConfigError(
+            f"mapper: sensor '{getattr(sensor, 'name', type(sensor).__name__)}' has no inverse sensor "
+            f"model; mapping reads one of: {', '.join(MODELS)}"
+        )
     return model(sensor, sensor.max_range if useful_range is None else useful_range)

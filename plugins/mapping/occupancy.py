@@ -42,8 +42,27 @@ def logit(p: float) -> float:
 
 
 @njit(cache=True)
-def _integrate(logodds, observed, ox, oy, dx, dy, free_to, hit, hit_range, x0, y0, res, step,
-               l_hit, l_miss, limit, hits, misses, touched):
+def _integrate(
+    logodds,
+    observed,
+    ox,
+    oy,
+    dx,
+    dy,
+    free_to,
+    hit,
+    hit_range,
+    x0,
+    y0,
+    res,
+    step,
+    l_hit,
+    l_miss,
+    limit,
+    hits,
+    misses,
+    touched,
+):
     """The compiled ``LogOddsGrid.integrate``: counts per cell into ``hits``/``misses`` (flat, zero on
     entry and on return), the touched cells listed in ``touched``; returns how many cells changed."""
     H, W = logodds.shape
@@ -93,8 +112,16 @@ class LogOddsGrid:
     """Log-odds occupancy ``logodds float64[H, W]`` and how often each cell was seen ``observed int64[H, W]``,
     on the frame of ``OccupancyGrid`` (row 0 at the bottom, cell ``(row, col)`` spans ``origin + (col, row) * res``)."""
 
-    def __init__(self, shape: tuple[int, int], resolution: float, origin: tuple[float, float],
-                 p_hit: float, p_miss: float, limit: float, fused: bool):
+    def __init__(
+        self,
+        shape: tuple[int, int],
+        resolution: float,
+        origin: tuple[float, float],
+        p_hit: float,
+        p_miss: float,
+        limit: float,
+        fused: bool,
+    ):
         self.logodds = np.zeros(shape, dtype=np.float64)
         self.observed = np.zeros(shape, dtype=np.int64)
         self.resolution, self.origin = float(resolution), (float(origin[0]), float(origin[1]))
@@ -113,9 +140,27 @@ class LogOddsGrid:
     def integrate(self, beams: Beams) -> None:
         """Add one batch of beams (module docstring)."""
         if self.fused:
-            _integrate(self.logodds, self.observed, beams.ox, beams.oy, beams.dx, beams.dy, beams.free_to,
-                       beams.hit, beams.hit_range, self.origin[0], self.origin[1], self.resolution, self.step,
-                       self.l_hit, self.l_miss, self.limit, self._hits, self._misses, self._touched)
+            _integrate(
+                self.logodds,
+                self.observed,
+                beams.ox,
+                beams.oy,
+                beams.dx,
+                beams.dy,
+                beams.free_to,
+                beams.hit,
+                beams.hit_range,
+                self.origin[0],
+                self.origin[1],
+                self.resolution,
+                self.step,
+                self.l_hit,
+                self.l_miss,
+                self.limit,
+                self._hits,
+                self._misses,
+                self._touched,
+            )
         else:
             self._integrate_numpy(beams)
 
@@ -127,10 +172,11 @@ class LogOddsGrid:
         return np.where((r >= 0) & (r < H) & (c >= 0) & (c < W), r * W + c, -1)
 
     def _integrate_numpy(self, beams: Beams) -> None:
-        hit_cell = np.where(beams.hit, self._cells(beams.ox + beams.hit_range * beams.dx,
-                                                   beams.oy + beams.hit_range * beams.dy), -1)
+        hit_cell = np.where(
+            beams.hit, self._cells(beams.ox + beams.hit_range * beams.dx, beams.oy + beams.hit_range * beams.dy), -1
+        )
         n_samples = int(np.ceil(beams.free_to.max() / self.step)) + 1 if len(beams.free_to) else 0
-        t = np.arange(n_samples) * self.step                                           # [J]
+        t = np.arange(n_samples) * self.step  # [J]
         cell = self._cells(beams.ox[:, None] + t * beams.dx[:, None], beams.oy[:, None] + t * beams.dy[:, None])
         prev = np.concatenate([np.full((len(cell), 1), -1), cell[:, :-1]], axis=1)
         free = (t < beams.free_to[:, None]) & (cell >= 0) & (cell != prev) & (cell != hit_cell[:, None])
@@ -160,14 +206,14 @@ class LogOddsGrid:
 
 @dataclass
 class OccupancyMapperConfig:
-    resolution: float = bounded(0.05, gt=0)       # m per cell (the Willow map's 5 cm; the E-puck arena: 1 cm)
-    p_hit: float = bounded(0.7, gt=0.5, lt=1)     # P(occupied | the beam ended in the cell) (ours, a common choice)
-    p_miss: float = bounded(0.4, gt=0, lt=0.5)    # P(occupied | the beam crossed the cell)
-    limit: float = bounded(5.0, gt=0)             # |log-odds| clamp: p stays within [0.007, 0.993]
+    resolution: float = bounded(0.05, gt=0)  # m per cell (the Willow map's 5 cm; the E-puck arena: 1 cm)
+    p_hit: float = bounded(0.7, gt=0.5, lt=1)  # P(occupied | the beam ended in the cell) (ours, a common choice)
+    p_miss: float = bounded(0.4, gt=0, lt=0.5)  # P(occupied | the beam crossed the cell)
+    limit: float = bounded(5.0, gt=0)  # |log-odds| clamp: p stays within [0.007, 0.993]
     useful_range: Optional[float] = bounded(None, gt=0)  # m; None: the sensor's maximum range (module inverse_models)
-    margin: int = bounded(2, ge=0)                # cells of grid beyond the arena's bounds (a wall on the boundary
-                                                  # is measured a hair outside it)
-    fused: bool = True                  # the compiled kernel; false: the plain numpy path (same numbers)
+    margin: int = bounded(2, ge=0)  # cells of grid beyond the arena's bounds (a wall on the boundary
+    # is measured a hair outside it)
+    fused: bool = True  # the compiled kernel; false: the plain numpy path (same numbers)
 
 
 class Mapper(ABC):
@@ -191,8 +237,12 @@ class OccupancyMapper(Mapper):
 
     def __init__(self, config: OccupancyMapperConfig):
         c = config
-        self.resolution, self.p_hit, self.p_miss, self.limit = float(c.resolution), float(c.p_hit), float(c.p_miss), \
-            float(c.limit)
+        self.resolution, self.p_hit, self.p_miss, self.limit = (
+            float(c.resolution),
+            float(c.p_hit),
+            float(c.p_miss),
+            float(c.limit),
+        )
         self.useful_range, self.margin, self.fused = c.useful_range, int(c.margin), bool(c.fused)
         self.grid: LogOddsGrid | None = None
         self.model = None
@@ -202,10 +252,13 @@ class OccupancyMapper(Mapper):
         self.model = beam_model(sensor, self.useful_range)
         x0, y0, x1, y1 = bounds
         pad = self.margin * self.resolution
-        shape = (math.ceil((y1 - y0) / self.resolution) + 2 * self.margin,
-                 math.ceil((x1 - x0) / self.resolution) + 2 * self.margin)
-        self.grid = LogOddsGrid(shape, self.resolution, (x0 - pad, y0 - pad), self.p_hit, self.p_miss,
-                                self.limit, self.fused)
+        shape = (
+            math.ceil((y1 - y0) / self.resolution) + 2 * self.margin,
+            math.ceil((x1 - x0) / self.resolution) + 2 * self.margin,
+        )
+        self.grid = LogOddsGrid(
+            shape, self.resolution, (x0 - pad, y0 - pad), self.p_hit, self.p_miss, self.limit, self.fused
+        )
 
     def update(self, poses: np.ndarray, reading: np.ndarray) -> None:
         """Integrate ``reading [B, R, C]`` of every episode, taken at the true ``poses [B, R, 3]``."""
@@ -240,8 +293,9 @@ def true_grid(arena, resolution: float) -> OccupancyGrid | None:
     blocked = grid.blocked(arena.unknown_blocked)
     open_cells = np.pad(~blocked, 1)
     H, W = blocked.shape
-    next_to_open = np.any([open_cells[1 + dr:1 + dr + H, 1 + dc:1 + dc + W]
-                           for dr, dc in ((-1, 0), (1, 0), (0, -1), (0, 1))], axis=0)
+    next_to_open = np.any(
+        [open_cells[1 + dr : 1 + dr + H, 1 + dc : 1 + dc + W] for dr, dc in ((-1, 0), (1, 0), (0, -1), (0, 1))], axis=0
+    )
     values = np.where(blocked & next_to_open, OCCUPIED, FREE).astype(np.int8)
     return OccupancyGrid(values, grid.resolution, grid.origin, source=f"{grid.source} (surfaces)")
 
@@ -250,7 +304,7 @@ def _within_one_cell(mask: np.ndarray) -> np.ndarray:
     """``mask`` grown by one cell in all eight directions."""
     padded = np.pad(mask, 1)
     H, W = mask.shape
-    return np.any([padded[1 + dr:1 + dr + H, 1 + dc:1 + dc + W] for dr in (-1, 0, 1) for dc in (-1, 0, 1)], axis=0)
+    return np.any([padded[1 + dr : 1 + dr + H, 1 + dc : 1 + dc + W] for dr in (-1, 0, 1) for dc in (-1, 0, 1)], axis=0)
 
 
 def agreement(built: OccupancyGrid, truth: OccupancyGrid) -> dict[str, float]:
@@ -266,8 +320,8 @@ def agreement(built: OccupancyGrid, truth: OccupancyGrid) -> dict[str, float]:
     if off_r < 0 or off_c < 0 or off_r + H > built.shape[0] or off_c + W > built.shape[1]:
         raise ConfigError("agreement: the true map does not lie within the built one")
     true_occupied = np.zeros(built.shape, dtype=bool)
-    true_occupied[off_r:off_r + H, off_c:off_c + W] = truth.values >= 50
-    occupied = built.values >= 65   # what write_map saves as occupied
+    true_occupied[off_r : off_r + H, off_c : off_c + W] = truth.values >= 50
+    occupied = built.values >= 65  # what write_map saves as occupied
     free = (built.values >= 0) & (built.values <= 19)
     n_occ, n_true, n_free = int(occupied.sum()), int(true_occupied.sum()), int(free.sum())
     return {

@@ -18,5 +18,13 @@ from plugins.navigation.map_updates import MapUpdates
 from plugins.navigation.recovery import BackOff, back_off_for
 from plugins.navigation.stack import NavigationStack, one_robot, particles, position_std
 
-__all__ = ["LASER_AVOIDANCE", "BackOff", "MapUpdates", "NavigationStack", "back_off_for", "one_robot", "particles",
-           "position_std"]
+__all__ = [
+    "LASER_AVOIDANCE",
+    "BackOff",
+    "MapUpdates",
+    "NavigationStack",
+    "back_off_for",
+    "one_robot",
+    "particles",
+    "position_std",
+]

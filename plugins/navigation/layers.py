@@ -7,8 +7,9 @@ import numpy as np
 from plugins.robots.hardware import LASER_BEAMS, LASER_FOV_DEG
 
 
-def front_sectors(beams: int = LASER_BEAMS, fov_deg: float = LASER_FOV_DEG, half_arc_deg: float = 36.0,
-                  sectors: int = 4) -> list:
+def front_sectors(
+    beams: int = LASER_BEAMS, fov_deg: float = LASER_FOV_DEG, half_arc_deg: float = 36.0, sectors: int = 4
+) -> list:
     """Beam indices of ``sectors`` equal sectors over the front ``+-half_arc_deg`` of a right-to-left scan
     (the Pioneer's SICK laser by default)."""
     angles = np.linspace(-fov_deg / 2, fov_deg / 2, beams)
@@ -24,8 +25,19 @@ def front_sectors(beams: int = LASER_BEAMS, fov_deg: float = LASER_FOV_DEG, half
 # what the body sweeps: a point 0.22 m (the radius) aside at 36 degrees is 0.38 m away. Low forward
 # bias, so near an obstacle it mostly turns; the near-left sector turns it right harder than the
 # near-right one turns it left, so a wall dead ahead is never a tie.
-LASER_AVOIDANCE = {"plugin": "avoid_obstacles", "sensor": "laser", "threshold": 0.55,
-                   "controller": {"plugin": "braitenberg", "weights_left": [-0.3, -0.7, 0.6, 0.3],
-                                  "weights_right": [0.3, 0.5, -0.7, -0.3], "bias": [0.15, 0.15], "input_scale": 1.0},
-                   "preprocess": [{"plugin": "proximity", "range": 1.0},
-                                  {"plugin": "pairing", "groups": front_sectors(), "reduce": "max"}]}
+LASER_AVOIDANCE = {
+    "plugin": "avoid_obstacles",
+    "sensor": "laser",
+    "threshold": 0.55,
+    "controller": {
+        "plugin": "braitenberg",
+        "weights_left": [-0.3, -0.7, 0.6, 0.3],
+        "weights_right": [0.3, 0.5, -0.7, -0.3],
+        "bias": [0.15, 0.15],
+        "input_scale": 1.0,
+    },
+    "preprocess": [
+        {"plugin": "proximity", "range": 1.0},
+        {"plugin": "pairing", "groups": front_sectors(), "reduce": "max"},
+    ],
+}

@@ -26,8 +26,20 @@ def nearest(points: np.ndarray, others: np.ndarray) -> np.ndarray:
 class MapUpdates:
     """When to burn laser hits into the planning grid (module docstring); ``updates`` counts the burns."""
 
-    def __init__(self, grid, mapped, laser, planner, robot_radius: float, *, reach: float, margin: float,
-                 min_hits: int, stuck_back_offs: int, stuck_radius: float):
+    def __init__(
+        self,
+        grid,
+        mapped,
+        laser,
+        planner,
+        robot_radius: float,
+        *,
+        reach: float,
+        margin: float,
+        min_hits: int,
+        stuck_back_offs: int,
+        stuck_radius: float,
+    ):
         self.obstacles = DiscoveredObstacles(grid, mapped, laser, reach, margin)
         self.planner, self.resolution = planner, float(grid.resolution)
         self.margin, self.min_hits = float(margin), int(min_hits)
@@ -42,9 +54,12 @@ class MapUpdates:
         self.back_offs_at.append(np.asarray(pose)[:2].copy())
 
     def stuck(self) -> bool:
-        recent = np.array(self.back_offs_at[-self.stuck_back_offs:]).reshape(-1, 2)
-        return self.stuck_back_offs > 0 and len(recent) == self.stuck_back_offs and \
-            float(np.hypot(*(recent - recent.mean(0)).T).max()) <= self.stuck_radius
+        recent = np.array(self.back_offs_at[-self.stuck_back_offs :]).reshape(-1, 2)
+        return (
+            self.stuck_back_offs > 0
+            and len(recent) == self.stuck_back_offs
+            and float(np.hypot(*(recent - recent.mean(0)).T).max()) <= self.stuck_radius
+        )
 
     def in_the_way(self, pose, std: float, ranges, values, keep: np.ndarray) -> np.ndarray:
         """``[N, 2]`` hits to burn in, seen from ``pose`` (position std ``std``) with laser ``ranges``, on the path

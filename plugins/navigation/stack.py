@@ -33,8 +33,9 @@ def one_robot(ctx, runner: str, sensors: list[str]):
     missing = [n for n in [*sensors, "odometry"] if n not in robot.sensors]
     if missing:
         raise ConfigError(f"runner.sensors: the robot has no sensor {missing}; it has {list(robot.sensors)}")
-    world = ctx.build("world", cfg.world, where="world", body=robot.body, n_envs=1, n_robots=1,
-                      mounted_lights=robot.mounted_lights)
+    world = ctx.build(
+        "world", cfg.world, where="world", body=robot.body, n_envs=1, n_robots=1, mounted_lights=robot.mounted_lights
+    )
     return robot, world
 
 
@@ -51,14 +52,15 @@ def particles(localizer) -> np.ndarray | None:
 
 @dataclass
 class Trajectory:
-    true: list = field(default_factory=list)       # true poses [x, y, theta]
-    estimate: list = field(default_factory=list)   # the belief's mean poses
-    std: list = field(default_factory=list)        # the belief's position std (m)
+    true: list = field(default_factory=list)  # true poses [x, y, theta]
+    estimate: list = field(default_factory=list)  # the belief's mean poses
+    std: list = field(default_factory=list)  # the belief's position std (m)
 
 
 @dataclass
 class Discovery:
     """Map updates' parameters (``MapUpdates``); ``reach`` m of laser and path ahead."""
+
     reach: float
     margin: float
     min_hits: int
@@ -71,32 +73,63 @@ class NavigationStack:
     the ``localize_layers`` that drive until the belief is localized, the ``BackOff`` recovery and, with
     ``discovery``, the map updates (module docstring)."""
 
-    def __init__(self, *, robot, world, localizer, planner, agent, wander, sensors: Sequence[str], back_off=None,
-                 map_updates: MapUpdates | None = None):
+    def __init__(
+        self,
+        *,
+        robot,
+        world,
+        localizer,
+        planner,
+        agent,
+        wander,
+        sensors: Sequence[str],
+        back_off=None,
+        map_updates: MapUpdates | None = None,
+    ):
         self.follower = next((layer for layer in agent.layers if isinstance(layer, PlanFollowingLayer)), None)
         if self.follower is None:
-            raise ConfigError("runner.layers: no layer follows a plan (a PlanFollowingLayer: add {plugin: follow_plan})")
+            raise ConfigError(
+                "runner.layers: no layer follows a plan (a PlanFollowingLayer: add {plugin: follow_plan})"
+            )
         self.robot, self.world, self.localizer, self.planner = robot, world, localizer, planner
         self.agent, self.wander, self.sensors = agent, wander, list(sensors)
         self.back_off, self.map_updates = back_off, map_updates
         self.loop = SensorimotorLoop(robot, self.sensors, [], [], where="runner")
         self.odometry = robot.sensors["odometry"]
         laser = ["laser"] if back_off is not None or map_updates is not None else []
-        self.names = list(dict.fromkeys([*self.sensors, *(s for layer in agent.layers
-                                                          for s in [getattr(layer, "sensor", None)] if s), *laser]))
+        self.names = list(
+            dict.fromkeys(
+                [*self.sensors, *(s for layer in agent.layers for s in [getattr(layer, "sensor", None)] if s), *laser]
+            )
+        )
         self.readings: dict = {}
         self.pose = self.cov = None
         self.trajectory = Trajectory()
 
     @classmethod
-    def build(cls, ctx, robot, world, *, sensors: Sequence[str], layers, localize_layers, back_off_distance: float,
-              back_off_steps: int, localizer_world=None, grid=None, mapped=None,
-              discovery: Discovery | None = None) -> NavigationStack:
+    def build(
+        cls,
+        ctx,
+        robot,
+        world,
+        *,
+        sensors: Sequence[str],
+        layers,
+        localize_layers,
+        back_off_distance: float,
+        back_off_steps: int,
+        localizer_world=None,
+        grid=None,
+        mapped=None,
+        discovery: Discovery | None = None,
+    ) -> NavigationStack:
         """The stack of the run's ``localizer`` and ``planner`` on ``robot`` in ``world``. The localizer weighs
         scans against ``localizer_world`` (default ``world``), the planner plans on ``grid`` (default the
         world's arena); ``discovery`` needs ``mapped`` (the map's geometry) and a laser."""
         cfg = ctx.cfg
-        localizer = ctx.build("localizer", cfg.localizer, where="localizer", world=localizer_world or world, robot=robot)
+        localizer = ctx.build(
+            "localizer", cfg.localizer, where="localizer", world=localizer_world or world, robot=robot
+        )
         planner = ctx.build("planner", cfg.planner, where="planner")
         grid = world.arena if grid is None else grid
         agent = build_agent(ctx, layers, "runner.layers", robot=robot, planner=planner, grid=grid)
@@ -104,11 +137,29 @@ class NavigationStack:
         back_off = back_off_for(robot, world, back_off_distance, back_off_steps)
         updates = None
         if discovery is not None and "laser" in robot.sensors:
-            updates = MapUpdates(grid, mapped, robot.sensors["laser"], planner, world.robot_radius,
-                                 reach=discovery.reach, margin=discovery.margin, min_hits=discovery.min_hits,
-                                 stuck_back_offs=discovery.stuck_back_offs, stuck_radius=discovery.stuck_radius)
-        return cls(robot=robot, world=world, localizer=localizer, planner=planner, agent=agent, wander=wander,
-                   sensors=sensors, back_off=back_off, map_updates=updates)
+            updates = MapUpdates(
+                grid,
+                mapped,
+                robot.sensors["laser"],
+                planner,
+                world.robot_radius,
+                reach=discovery.reach,
+                margin=discovery.margin,
+                min_hits=discovery.min_hits,
+                stuck_back_offs=discovery.stuck_back_offs,
+                stuck_radius=discovery.stuck_radius,
+            )
+        return cls(
+            robot=robot,
+            world=world,
+            localizer=localizer,
+            planner=planner,
+            agent=agent,
+            wander=wander,
+            sensors=sensors,
+            back_off=back_off,
+            map_updates=updates,
+        )
 
     # ------------------------------------------------------------------------------------------ a run
     def reset(self, ctx, known_start: bool = False) -> np.ndarray:

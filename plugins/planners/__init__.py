@@ -12,6 +12,11 @@ from plugins.planners.value_iteration import ValueIterationConfig, ValueIteratio
 
 @hookimpl
 def register_components(register):
-    register("planner", "value_iteration", ValueIterationPlanner, ValueIterationConfig,
-             "value iteration (thesis Alg. 6) on an 8-connected occupancy grid: metres x (1 + w P(occupied)), "
-             "clearance by inflation; numba Gauss-Seidel sweeps or plain numpy, anytime")
+    register(
+        "planner",
+        "value_iteration",
+        ValueIterationPlanner,
+        ValueIterationConfig,
+        "value iteration (thesis Alg. 6) on an 8-connected occupancy grid: metres x (1 + w P(occupied)), "
+        "clearance by inflation; numba Gauss-Seidel sweeps or plain numpy, anytime",
+    )

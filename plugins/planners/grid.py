@@ -59,8 +59,9 @@ class GridGeometry:
     def centre(self, row, col) -> np.ndarray:
         """Centres ``[..., 2]`` (m) of the cells ``(row, col)``."""
         row, col = np.asarray(row, dtype=np.float64), np.asarray(col, dtype=np.float64)
-        return np.stack([self.origin[0] + (col + 0.5) * self.resolution,
-                         self.origin[1] + (row + 0.5) * self.resolution], axis=-1)
+        return np.stack(
+            [self.origin[0] + (col + 0.5) * self.resolution, self.origin[1] + (row + 0.5) * self.resolution], axis=-1
+        )
 
 
 def inflate(blocked: np.ndarray, radius_m: float, resolution: float) -> np.ndarray:
@@ -93,8 +94,9 @@ def _burn_in(grid: OccupancyGrid, drawn: Arena) -> OccupancyGrid:
     # rasterize spans the same bounds; rounding in its ceil can add a cell, never remove one
     walls = rasterize(drawn, grid.resolution).values[:h, :w]
     rows, cols = np.mgrid[0:h, 0:w]
-    centres = np.stack([grid.origin[0] + (cols + 0.5) * grid.resolution,
-                        grid.origin[1] + (rows + 0.5) * grid.resolution], axis=-1)
+    centres = np.stack(
+        [grid.origin[0] + (cols + 0.5) * grid.resolution, grid.origin[1] + (rows + 0.5) * grid.resolution], axis=-1
+    )
     inside = StaticGeometry(drawn).inside_solid(centres)
     return dataclasses.replace(grid, values=np.where(inside, OCCUPIED, np.maximum(grid.values, walls)).astype(np.int8))
 
@@ -109,8 +111,14 @@ def _arena_grid(arena: Arena, resolution: float) -> OccupancyGrid:
     return _burn_in(arena.grid, dataclasses.replace(arena, segments=arena.segments[:n_drawn], grid=None))
 
 
-def planning_grid(source: OccupancyGrid | Arena, *, resolution: float, clearance: float, occupied_threshold: float,
-                  unknown_blocked: bool) -> tuple[np.ndarray, np.ndarray, GridGeometry]:
+def planning_grid(
+    source: OccupancyGrid | Arena,
+    *,
+    resolution: float,
+    clearance: float,
+    occupied_threshold: float,
+    unknown_blocked: bool,
+) -> tuple[np.ndarray, np.ndarray, GridGeometry]:
     """``(blocked bool[H, W], p_occupied float64[H, W], geometry)`` of ``source`` (module docstring).
 
     ``source`` is an ``OccupancyGrid`` or an ``Arena``: an arena's own map (``arena.grid``) keeps its cells,
@@ -125,6 +133,7 @@ def planning_grid(source: OccupancyGrid | Arena, *, resolution: float, clearance
     blocked, p_occupied = _occupancy(source, occupied_threshold, unknown_blocked)
     # outside the grid is blocked: pad with a blocked ring, inflate, drop the ring
     inflated = inflate(np.pad(blocked, 1, constant_values=True), clearance, source.resolution)[1:-1, 1:-1]
-    geometry = GridGeometry(tuple(blocked.shape), float(source.resolution),
-                            (float(source.origin[0]), float(source.origin[1])))
+    geometry = GridGeometry(
+        tuple(blocked.shape), float(source.resolution), (float(source.origin[0]), float(source.origin[1]))
+    )
     return inflated, p_occupied, geometry

@@ -46,12 +46,18 @@ from plugins.planners.kernels import NEIGHBOURS, gauss_seidel_sweeps
 
 @dataclass
 class ValueIterationConfig:
-    occupancy_weight: float = bounded(1.0, ge=0, lt=math.inf)  # cost per metre is 1 + this * P(occupied) of the cell entered
-    occupied_threshold: float = bounded(0.5, gt=0, le=1)  # P(occupied) at or above which a cell is impassable (map value >= 50)
-    unknown_blocked: bool = True      # unknown cells are impassable (else passable with P(occupied) 0.5)
+    occupancy_weight: float = bounded(
+        1.0, ge=0, lt=math.inf
+    )  # cost per metre is 1 + this * P(occupied) of the cell entered
+    occupied_threshold: float = bounded(
+        0.5, gt=0, le=1
+    )  # P(occupied) at or above which a cell is impassable (map value >= 50)
+    unknown_blocked: bool = True  # unknown cells are impassable (else passable with P(occupied) 0.5)
     clearance: float = bounded(0.0, ge=0, lt=math.inf)  # m: cells this close to an impassable one are impassable too
-    resolution: float = bounded(0.01, gt=0, lt=math.inf)  # m per cell where the source has no grid (an arena is rasterised)
-    fused: bool = True                # numba Gauss-Seidel sweeps; false: plain numpy synchronous sweeps
+    resolution: float = bounded(
+        0.01, gt=0, lt=math.inf
+    )  # m per cell where the source has no grid (an arena is rasterised)
+    fused: bool = True  # numba Gauss-Seidel sweeps; false: plain numpy synchronous sweeps
 
 
 @dataclass(frozen=True)
@@ -59,10 +65,10 @@ class PreparedGrid:
     """What planning on one grid needs whatever the goals: padded with a blocked ring (``kernels``)."""
 
     geometry: GridGeometry
-    blocked: np.ndarray          # bool[H, W]
-    p_occupied: np.ndarray       # float64[H, W]
-    passable: np.ndarray         # bool[H+2, W+2], the ring False
-    factor: np.ndarray           # float64[H+2, W+2]: cost per metre of entering each cell
+    blocked: np.ndarray  # bool[H, W]
+    p_occupied: np.ndarray  # float64[H, W]
+    passable: np.ndarray  # bool[H+2, W+2], the ring False
+    factor: np.ndarray  # float64[H+2, W+2]: cost per metre of entering each cell
     clearance: float
 
     @property
@@ -89,11 +95,14 @@ def step_graph(prepared: PreparedGrid):
         sources.append(index[r + d_row, c + d_col])
         targets.append(index[r, c])
         weights.append(step * prepared.factor[r + 1 + d_row, c + 1 + d_col])
-    return csr_matrix((np.concatenate(weights), (np.concatenate(sources), np.concatenate(targets))), shape=(h * w, h * w))
+    return csr_matrix(
+        (np.concatenate(weights), (np.concatenate(sources), np.concatenate(targets))), shape=(h * w, h * w)
+    )
 
 
-def numpy_sweeps(values: np.ndarray, passable: np.ndarray, factor: np.ndarray, straight: float, diagonal: float,
-                 budget: int) -> tuple[int, bool]:
+def numpy_sweeps(
+    values: np.ndarray, passable: np.ndarray, factor: np.ndarray, straight: float, diagonal: float, budget: int
+) -> tuple[int, bool]:
     """Synchronous Bellman updates of the padded ``values`` in place, as ``kernels.gauss_seidel_sweeps``
     takes them; returns ``(sweeps, converged)``."""
     h, w = values.shape
@@ -122,8 +131,9 @@ class GridValueFunction(ValueFunction):
     ``origin (x0, y0)``, ``sweeps`` done, ``converged``; ``goal_cells int[G, 2]`` (row, col).
     """
 
-    def __init__(self, prepared: PreparedGrid, padded_values: np.ndarray, goal_cells: np.ndarray, sweeps: int,
-                 converged: bool):
+    def __init__(
+        self, prepared: PreparedGrid, padded_values: np.ndarray, goal_cells: np.ndarray, sweeps: int, converged: bool
+    ):
         self.prepared, self.padded_values = prepared, padded_values
         self.values = padded_values[1:-1, 1:-1]
         self.blocked = prepared.blocked
@@ -147,7 +157,7 @@ class GridValueFunction(ValueFunction):
         reach = self.prepared.clearance + 2 * self.resolution
         k = math.ceil(reach / self.resolution)
         r0, c0 = max(row - k, 0), max(col - k, 0)
-        window = self.values[r0:row + k + 1, c0:col + k + 1]
+        window = self.values[r0 : row + k + 1, c0 : col + k + 1]
         rows, cols = np.nonzero(np.isfinite(window))
         distance = np.hypot(rows + r0 - row, cols + c0 - col) * self.resolution
         near = distance <= reach
@@ -218,13 +228,19 @@ class ValueIterationPlanner(Planner):
         """The planning grid of an ``OccupancyGrid``, an ``Arena`` or a world (its arena), padded for the sweeps."""
         source = grid.arena if hasattr(grid, "arena") else grid
         blocked, p_occupied, geometry = planning_grid(
-            source, resolution=self.resolution, clearance=self.clearance,
-            occupied_threshold=self.occupied_threshold, unknown_blocked=self.unknown_blocked)
+            source,
+            resolution=self.resolution,
+            clearance=self.clearance,
+            occupied_threshold=self.occupied_threshold,
+            unknown_blocked=self.unknown_blocked,
+        )
         if blocked.all():
             where = source.source if isinstance(source, OccupancyGrid) else getattr(source, "source", "the map")
-            raise UserError(f"{where}: no passable cell: all {blocked.shape[0]} x {blocked.shape[1]} cells are "
-                            f"occupied, unknown{'' if self.unknown_blocked else ' (and not blocked)'} or within the "
-                            f"clearance {self.clearance:g} m of an obstacle")
+            raise UserError(
+                f"{where}: no passable cell: all {blocked.shape[0]} x {blocked.shape[1]} cells are "
+                f"occupied, unknown{'' if self.unknown_blocked else ' (and not blocked)'} or within the "
+                f"clearance {self.clearance:g} m of an obstacle"
+            )
         passable = np.pad(~blocked, 1, constant_values=False)
         factor = np.pad(1.0 + self.occupancy_weight * p_occupied, 1, constant_values=1.0)
         return PreparedGrid(geometry, blocked, p_occupied, passable, factor, self.clearance)
@@ -242,8 +258,10 @@ class ValueIterationPlanner(Planner):
                 bounds = [round(b, 4) for b in prepared.geometry.bounds]
                 raise UserError(f"goal {goal} is outside the map {bounds} (x0, y0, x1, y1; m)")
             if prepared.blocked[row, col]:
-                raise UserError(f"goal {goal} is in an obstacle or within the clearance ({prepared.clearance:g} m) of one "
-                                f"(cell row {row}, col {col} is impassable); choose a goal in free space")
+                raise UserError(
+                    f"goal {goal} is in an obstacle or within the clearance ({prepared.clearance:g} m) of one "
+                    f"(cell row {row}, col {col} is impassable); choose a goal in free space"
+                )
         return np.stack([rows, cols], axis=1)
 
     def sweep(self, prepared: PreparedGrid, values: np.ndarray, budget: int | None) -> tuple[int, bool]:
@@ -252,14 +270,16 @@ class ValueIterationPlanner(Planner):
         cap = -1 if budget is None else int(budget)
         straight, diagonal = prepared.steps
         if self.fused:
-            sweeps, converged = gauss_seidel_sweeps(values, prepared.passable, prepared.factor, straight, diagonal,
-                                                    cap, 0)
+            sweeps, converged = gauss_seidel_sweeps(
+                values, prepared.passable, prepared.factor, straight, diagonal, cap, 0
+            )
         else:
             sweeps, converged = numpy_sweeps(values, prepared.passable, prepared.factor, straight, diagonal, cap)
         return int(sweeps), bool(converged)
 
-    def solve(self, prepared: PreparedGrid, cells: np.ndarray, budget: int | None, start: np.ndarray | None = None
-              ) -> GridValueFunction:
+    def solve(
+        self, prepared: PreparedGrid, cells: np.ndarray, budget: int | None, start: np.ndarray | None = None
+    ) -> GridValueFunction:
         """Sweep to the goal ``cells`` from ``start`` values (padded, upper bounds of the answer) or from the
         thesis' initialisation (0 at the goals, inf elsewhere)."""
         values = np.full(prepared.passable.shape, np.inf) if start is None else start.copy()
@@ -273,8 +293,9 @@ class ValueIterationPlanner(Planner):
         prepared = self.prepare(grid)
         return self.solve(prepared, self.goal_cells(prepared, goals), budget)
 
-    def replan(self, previous: GridValueFunction, grid: Any, goals: np.ndarray,
-               budget: int | None = None) -> GridValueFunction:
+    def replan(
+        self, previous: GridValueFunction, grid: Any, goals: np.ndarray, budget: int | None = None
+    ) -> GridValueFunction:
         """Values for new ``goals`` on ``previous``'s grid: its prepared grid is reused, and its values too
         when every previous goal is still a goal (then they remain upper bounds, and fewer sweeps remain)."""
         prepared = previous.prepared

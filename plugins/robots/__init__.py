@@ -46,6 +46,7 @@ def _sensors(*names: tuple[str, str]):
 # Every robot's body: radius, axle, wheel radius, speed limit, motor unit and mass positive, the
 # motor noise a fraction below 1, the bulb on robots 0, 1, ... (the world checks them against its robots).
 
+
 @dataclass
 class EPuckConfig:
     radius: float = bounded(hw.EPUCK_RADIUS, gt=0)
@@ -76,7 +77,7 @@ class KheperaConfig:
     # ~20 cm), the ground sensor (1 inside a floor zone, the home area)
     sensors: dict[str, Any] = _sensors(("ir", "ir_proximity"), ("light", "light"), ("ground", "ground"))
     light_bulb: Optional[list[int]] = bounded(None, ge=0)  # robot indices (in each episode) carrying the bulb
-                                                           # (thesis 1.5: [0])
+    # (thesis 1.5: [0])
 
 
 @dataclass

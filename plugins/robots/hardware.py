@@ -52,26 +52,44 @@ class ResponseTable:
 
 
 # ----------------------------------------------------------------------------------------------- E-puck
-EPUCK_RADIUS = 0.035          # thesis: "a diameter of 70 mm" (Attachment 1); Webots bounding r = 0.037
-EPUCK_AXLE = 0.053            # thesis: "Distance between tires 5.3 cm" (Attachment 1 table)
-EPUCK_WHEEL_RADIUS = 0.0205   # Webots docs/guide/epuck.md: wheel radius 20.5 mm
-EPUCK_STEPS_PER_TURN = 1000   # thesis: the stepper "can divide a full rotation into a 1000 steps"
-EPUCK_MAX_STEPS = 1000.0      # thesis: effectors accept [-1000, 1000]; 1000 steps/s = 12.8 cm/s (Attachment 1)
+EPUCK_RADIUS = 0.035  # thesis: "a diameter of 70 mm" (Attachment 1); Webots bounding r = 0.037
+EPUCK_AXLE = 0.053  # thesis: "Distance between tires 5.3 cm" (Attachment 1 table)
+EPUCK_WHEEL_RADIUS = 0.0205  # Webots docs/guide/epuck.md: wheel radius 20.5 mm
+EPUCK_STEPS_PER_TURN = 1000  # thesis: the stepper "can divide a full rotation into a 1000 steps"
+EPUCK_MAX_STEPS = 1000.0  # thesis: effectors accept [-1000, 1000]; 1000 steps/s = 12.8 cm/s (Attachment 1)
 EPUCK_METRES_PER_STEP = 2 * math.pi * EPUCK_WHEEL_RADIUS / EPUCK_STEPS_PER_TURN  # 1000 steps/s -> 0.1288 m/s
-EPUCK_MASS = 0.15             # Webots E-puck.proto v1 mass 0.15 kg (thesis says 50 g; Enki 152 g)
+EPUCK_MASS = 0.15  # Webots E-puck.proto v1 mass 0.15 kg (thesis says 50 g; Enki 152 g)
 
 # Webots E-puck.proto ps0..ps7, (x, y) in cm converted to m, directions decoded from the rotations.
 EPUCK_IR = IRLayout(
-    positions=((0.030, -0.010), (0.022, -0.025), (0.0, -0.031), (-0.030, -0.015),
-               (-0.030, 0.015), (0.0, 0.031), (0.022, 0.025), (0.030, 0.010)),
+    positions=(
+        (0.030, -0.010),
+        (0.022, -0.025),
+        (0.0, -0.031),
+        (-0.030, -0.015),
+        (-0.030, 0.015),
+        (0.0, 0.031),
+        (0.022, 0.025),
+        (0.030, 0.010),
+    ),
     directions_deg=(-17.2, -45.9, -90.0, -151.5, 151.2, 90.0, 45.8, 17.1),
 )
 # Webots E-puckDistanceSensor.proto lookupTable (distance m, value, relative noise). The last row
 # (8 cm -> 0) is ours: the thesis says the sensors see a white paper up to about 8 cm.
 EPUCK_IR_TABLE = ResponseTable(
-    rows=((0.0, 4095.0, 0.002), (0.005, 2133.33, 0.003), (0.01, 1465.73, 0.007), (0.015, 601.46, 0.0406),
-          (0.02, 383.84, 0.01472), (0.03, 234.93, 0.0241), (0.04, 158.03, 0.0287), (0.05, 120.0, 0.04225),
-          (0.06, 104.09, 0.03065), (0.07, 67.19, 0.04897), (0.08, 0.0, 0.04897)),
+    rows=(
+        (0.0, 4095.0, 0.002),
+        (0.005, 2133.33, 0.003),
+        (0.01, 1465.73, 0.007),
+        (0.015, 601.46, 0.0406),
+        (0.02, 383.84, 0.01472),
+        (0.03, 234.93, 0.0241),
+        (0.04, 158.03, 0.0287),
+        (0.05, 120.0, 0.04225),
+        (0.06, 104.09, 0.03065),
+        (0.07, 67.19, 0.04897),
+        (0.08, 0.0, 0.04897),
+    ),
     max_value=4095.0,  # thesis: "Sensors return values from interval [0, 4095]"
 )
 # Camera, thesis Attachment 1: 52 x 39 px; "a = 6 cm, b = 4.5 cm, c = 5.5 cm, alpha = 0.47 rad,
@@ -90,10 +108,10 @@ EPUCK_GROUND_OFFSETS = ((0.030, 0.010), (0.030, 0.0), (0.030, -0.010))
 EPUCK_LIGHT_RANGE = 0.20
 
 # ---------------------------------------------------------------------------------------------- Khepera
-KHEPERA_RADIUS = 0.035        # thesis: "a diameter of 70 mm" (section 1.3); KiKS: 70 mm for the Khepera II
-KHEPERA_AXLE = 0.053          # KiKS Khepera_II.sci: axle 53 mm (Webots 52 mm, Enki 5.2 cm)
-KHEPERA_WHEEL_RADIUS = 0.0075 # Webots Khepera1.proto: wheel r = 7.5 mm
-KHEPERA_MASS = 0.08           # thesis: "a weight of 80 g"
+KHEPERA_RADIUS = 0.035  # thesis: "a diameter of 70 mm" (section 1.3); KiKS: 70 mm for the Khepera II
+KHEPERA_AXLE = 0.053  # KiKS Khepera_II.sci: axle 53 mm (Webots 52 mm, Enki 5.2 cm)
+KHEPERA_WHEEL_RADIUS = 0.0075  # Webots Khepera1.proto: wheel r = 7.5 mm
+KHEPERA_MASS = 0.08  # thesis: "a weight of 80 g"
 # Motor units: K-Team's speed unit is encoder pulses per 10 ms, one pulse = 0.08 mm of wheel travel,
 # i.e. 8 mm/s per unit (K-Team Khepera user manual; not in robots.md). The limit of +-127 units
 # (about 1 m/s) matches Enki's Khepera maximum of 100 cm/s.
@@ -104,12 +122,16 @@ KHEPERA_MAX_UNITS = 127.0
 # the back pair. The back pair's lateral offsets (+-1 cm) are our assumption.
 _k = KHEPERA_RADIUS
 KHEPERA_IR = IRLayout(
-    positions=((_k * math.cos(math.radians(85)), _k * math.sin(math.radians(85))),
-               (_k * math.cos(math.radians(45)), _k * math.sin(math.radians(45))),
-               (math.sqrt(_k ** 2 - 0.0075 ** 2), 0.0075), (math.sqrt(_k ** 2 - 0.0075 ** 2), -0.0075),
-               (_k * math.cos(math.radians(-45)), _k * math.sin(math.radians(-45))),
-               (_k * math.cos(math.radians(-85)), _k * math.sin(math.radians(-85))),
-               (-math.sqrt(_k ** 2 - 0.01 ** 2), -0.010), (-math.sqrt(_k ** 2 - 0.01 ** 2), 0.010)),
+    positions=(
+        (_k * math.cos(math.radians(85)), _k * math.sin(math.radians(85))),
+        (_k * math.cos(math.radians(45)), _k * math.sin(math.radians(45))),
+        (math.sqrt(_k**2 - 0.0075**2), 0.0075),
+        (math.sqrt(_k**2 - 0.0075**2), -0.0075),
+        (_k * math.cos(math.radians(-45)), _k * math.sin(math.radians(-45))),
+        (_k * math.cos(math.radians(-85)), _k * math.sin(math.radians(-85))),
+        (-math.sqrt(_k**2 - 0.01**2), -0.010),
+        (-math.sqrt(_k**2 - 0.01**2), 0.010),
+    ),
     directions_deg=(85.0, 45.0, 0.0, 0.0, -45.0, -85.0, 180.0, 180.0),
 )
 # Webots Khepera1.proto lookupTable [0 1023 0, 0.05 0 0.01]: linear from 1023 at contact to 0 at 5 cm
@@ -122,10 +144,10 @@ KHEPERA_LIGHT_BULB_HEIGHT = 0.03
 KHEPERA_GROUND_OFFSETS = ((0.0, 0.0),)  # thesis 1.5: one ground sensor, 1 inside the home area
 
 # ------------------------------------------------------------------------------------------- Pioneer-2
-PIONEER_RADIUS = 0.219        # Webots Pioneer2.proto bounding cylinder r = 0.219 m
-PIONEER_AXLE = 0.3206         # Webots Pioneer2.proto: wheels at y = +-0.1603 m
-PIONEER_WHEEL_RADIUS = 0.0825 # Webots Pioneer2.proto: wheel r = 0.0825 m
-PIONEER_MASS = 9.0            # our assumption (a Pioneer 2-DX weighs about 9 kg; not in robots.md)
+PIONEER_RADIUS = 0.219  # Webots Pioneer2.proto bounding cylinder r = 0.219 m
+PIONEER_AXLE = 0.3206  # Webots Pioneer2.proto: wheels at y = +-0.1603 m
+PIONEER_WHEEL_RADIUS = 0.0825  # Webots Pioneer2.proto: wheel r = 0.0825 m
+PIONEER_MASS = 9.0  # our assumption (a Pioneer 2-DX weighs about 9 kg; not in robots.md)
 # Motor units: mm/s of wheel-surface speed, as the robot's own command protocol uses. The limit of
 # 1200 mm/s is our assumption (not in robots.md; the Pioneer 2 is specified around 1.2-1.6 m/s).
 PIONEER_METRES_PER_UNIT = 0.001
@@ -144,31 +166,60 @@ LASER_NOISE = 0.01
 _DOWN = "pointing down at the floor (direction unused)"
 
 EPUCK_MOUNTS = {
-    "ir": Mount(EPUCK_IR.positions, EPUCK_IR.angles, {"table": EPUCK_IR_TABLE},
-                source="Webots E-puck.proto ps0..ps7, E-puckDistanceSensor.proto lookupTable"),
-    "light": Mount(EPUCK_IR.positions, EPUCK_IR.angles, {"range": EPUCK_LIGHT_RANGE},
-                   source="the IR sensors in passive mode; range: our assumption (the Khepera's)"),
-    "camera": Mount((EPUCK_CAMERA_OFFSET,), (0.0,),
-                    {"half_fov": EPUCK_CAMERA_HALF_FOV, "width_px": EPUCK_CAMERA_WIDTH_PX,
-                     "height_px": EPUCK_CAMERA_HEIGHT_PX},
-                    source="thesis Attachment 1 (52 x 39 px, alpha = 0.47 rad); Webots E-puck.proto translation"),
-    "ground": Mount(EPUCK_GROUND_OFFSETS, (0.0,) * len(EPUCK_GROUND_OFFSETS), {},
-                    source=f"Webots E-puckGroundSensors.proto; {_DOWN}"),
+    "ir": Mount(
+        EPUCK_IR.positions,
+        EPUCK_IR.angles,
+        {"table": EPUCK_IR_TABLE},
+        source="Webots E-puck.proto ps0..ps7, E-puckDistanceSensor.proto lookupTable",
+    ),
+    "light": Mount(
+        EPUCK_IR.positions,
+        EPUCK_IR.angles,
+        {"range": EPUCK_LIGHT_RANGE},
+        source="the IR sensors in passive mode; range: our assumption (the Khepera's)",
+    ),
+    "camera": Mount(
+        (EPUCK_CAMERA_OFFSET,),
+        (0.0,),
+        {"half_fov": EPUCK_CAMERA_HALF_FOV, "width_px": EPUCK_CAMERA_WIDTH_PX, "height_px": EPUCK_CAMERA_HEIGHT_PX},
+        source="thesis Attachment 1 (52 x 39 px, alpha = 0.47 rad); Webots E-puck.proto translation",
+    ),
+    "ground": Mount(
+        EPUCK_GROUND_OFFSETS,
+        (0.0,) * len(EPUCK_GROUND_OFFSETS),
+        {},
+        source=f"Webots E-puckGroundSensors.proto; {_DOWN}",
+    ),
 }
 
 KHEPERA_MOUNTS = {
-    "ir": Mount(KHEPERA_IR.positions, KHEPERA_IR.angles, {"table": KHEPERA_IR_TABLE},
-                source="Webots Khepera1/2.proto directions and lookupTable; back pair offsets ours"),
-    "light": Mount(KHEPERA_IR.positions, KHEPERA_IR.angles, {"range": KHEPERA_LIGHT_RANGE},
-                   source="thesis section 1.5: the IR sensors in passive mode, ~20 cm"),
-    "ground": Mount(KHEPERA_GROUND_OFFSETS, (0.0,) * len(KHEPERA_GROUND_OFFSETS), {},
-                    source=f"thesis section 1.5: one ground sensor; {_DOWN}"),
+    "ir": Mount(
+        KHEPERA_IR.positions,
+        KHEPERA_IR.angles,
+        {"table": KHEPERA_IR_TABLE},
+        source="Webots Khepera1/2.proto directions and lookupTable; back pair offsets ours",
+    ),
+    "light": Mount(
+        KHEPERA_IR.positions,
+        KHEPERA_IR.angles,
+        {"range": KHEPERA_LIGHT_RANGE},
+        source="thesis section 1.5: the IR sensors in passive mode, ~20 cm",
+    ),
+    "ground": Mount(
+        KHEPERA_GROUND_OFFSETS,
+        (0.0,) * len(KHEPERA_GROUND_OFFSETS),
+        {},
+        source=f"thesis section 1.5: one ground sensor; {_DOWN}",
+    ),
 }
 
 # The laser at the centre of the body, looking forward (our assumption; the real one sits on top).
 PIONEER_LASER_OFFSET = (0.0, 0.0)
 PIONEER_MOUNTS = {
-    "laser": Mount((PIONEER_LASER_OFFSET,), (0.0,),
-                   {"beams": LASER_BEAMS, "fov_deg": LASER_FOV_DEG, "max_range": LASER_MAX_RANGE},
-                   source="Webots SickLms291.proto (180 deg, 180 beams, 80 m); position ours"),
+    "laser": Mount(
+        (PIONEER_LASER_OFFSET,),
+        (0.0,),
+        {"beams": LASER_BEAMS, "fov_deg": LASER_FOV_DEG, "max_range": LASER_MAX_RANGE},
+        source="Webots SickLms291.proto (180 deg, 180 beams, 80 m); position ours",
+    ),
 }

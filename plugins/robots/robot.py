@@ -35,9 +35,15 @@ class DifferentialRobot(Robot):
         """``config``: the robot's validated schema (its body's numbers, ``motor_noise``, ``light_bulb``);
         ``sensors``: the built sensors of its ``sensors`` field."""
         c = config
-        self.body = RobotBody(radius=float(c.radius), axle=float(c.axle), wheel_radius=float(c.wheel_radius),
-                              max_wheel_speed=float(c.max_wheel_speed), metres_per_unit=float(c.metres_per_unit),
-                              motor_units=c.motor_units, mass=float(c.mass))
+        self.body = RobotBody(
+            radius=float(c.radius),
+            axle=float(c.axle),
+            wheel_radius=float(c.wheel_radius),
+            max_wheel_speed=float(c.max_wheel_speed),
+            metres_per_unit=float(c.metres_per_unit),
+            motor_units=c.motor_units,
+            mass=float(c.mass),
+        )
         self.hardware = RobotHardware(name=self.model, body=self.body, mounts=self.mounts)
         self.motor_noise = float(c.motor_noise)
         self.mounted_lights = [int(i) for i in (c.light_bulb or [])]
@@ -50,8 +56,10 @@ class DifferentialRobot(Robot):
     def _mount(self, name: str, sensor: Sensor) -> Sensor:
         where = f"robot.sensors.{name}"
         if not isinstance(sensor, Sensor):
-            raise ComponentError(f"{where}: robot '{self.model}' carries Sensor objects, got {type(sensor).__name__} "
-                                 "(framework.build builds the nodes of a component field)")
+            raise ComponentError(
+                f"{where}: robot '{self.model}' carries Sensor objects, got {type(sensor).__name__} "
+                "(framework.build builds the nodes of a component field)"
+            )
         try:
             sensor.mount(self.hardware)
         except UserError as error:
@@ -61,8 +69,10 @@ class DifferentialRobot(Robot):
         except (AttributeError, ComponentError):
             spec = None
         if not isinstance(spec, SensorSpec) or not isinstance(spec.channels, (int, np.integer)) or spec.channels < 0:
-            raise ComponentError(f"{where}: sensor {type(sensor).__name__} has no SensorSpec after mount(hardware) "
-                                 f"(got {spec!r}); mount must set spec")
+            raise ComponentError(
+                f"{where}: sensor {type(sensor).__name__} has no SensorSpec after mount(hardware) "
+                f"(got {spec!r}); mount must set spec"
+            )
         return sensor
 
     def reset(self, rng: np.random.Generator) -> None:
@@ -73,19 +83,25 @@ class DifferentialRobot(Robot):
         commands = np.asarray(commands, dtype=np.float64)
         who = f" from {source}" if source else ""
         if commands.ndim != 3 or commands.shape[-1] != 2:
-            raise WheelCommandError(f"robot '{self.model}': wheel commands{who} must be [B, R, 2] (left, right), "
-                                    f"got shape {list(commands.shape)}")
+            raise WheelCommandError(
+                f"robot '{self.model}': wheel commands{who} must be [B, R, 2] (left, right), "
+                f"got shape {list(commands.shape)}"
+            )
         if not np.isfinite(commands).all():
             raise WheelCommandError(f"robot '{self.model}': wheel command{who} is NaN or infinite")
         limit = self.body.max_wheel_speed
         if (np.abs(commands) > limit * (1 + 1e-9)).any():
             worst = commands.flat[np.argmax(np.abs(commands))]
-            raise WheelCommandError(f"robot '{self.model}': wheel command {worst:g}{who} is outside "
-                                    f"[-{limit:g}, {limit:g}] {self.body.motor_units}")
+            raise WheelCommandError(
+                f"robot '{self.model}': wheel command {worst:g}{who} is outside "
+                f"[-{limit:g}, {limit:g}] {self.body.motor_units}"
+            )
         speeds = commands * self.body.metres_per_unit
         if self.motor_noise > 0:
             if self._motor_rng is None:
-                raise ComponentError(f"robot '{self.model}': motor_noise needs reset(rng) before wheel_speeds "
-                                     "(the motors draw their noise from the generator reset gives)")
+                raise ComponentError(
+                    f"robot '{self.model}': motor_noise needs reset(rng) before wheel_speeds "
+                    "(the motors draw their noise from the generator reset gives)"
+                )
             speeds = speeds * (1.0 + self._motor_rng.uniform(-self.motor_noise, self.motor_noise, speeds.shape))
         return speeds

@@ -34,12 +34,12 @@ from plugins.tasks.loop import SensorimotorLoop
 
 @dataclass
 class BuildMapConfig:
-    steps: int = bounded(3000, ge=1)         # world steps of every episode
-    n_envs: int = bounded(8, ge=1)           # random walks integrated into the one map
-    sensor: str = "ir"                       # the robot's range sensor the map is built from
-    map_every: int = bounded(1, ge=1)        # integrate a reading every this many steps
-    clearance: float = bounded(0.0, ge=0)    # m of side clearance in map_clearance.yaml (0: not written)
-    inputs: Optional[list[str]] = None       # robot sensors the controller sees (None: all, in order)
+    steps: int = bounded(3000, ge=1)  # world steps of every episode
+    n_envs: int = bounded(8, ge=1)  # random walks integrated into the one map
+    sensor: str = "ir"  # the robot's range sensor the map is built from
+    map_every: int = bounded(1, ge=1)  # integrate a reading every this many steps
+    clearance: float = bounded(0.0, ge=0)  # m of side clearance in map_clearance.yaml (0: not written)
+    inputs: Optional[list[str]] = None  # robot sensors the controller sees (None: all, in order)
     preprocess: list[Any] = component_field("preprocessor", default_factory=list)
     mapper: Any = component_field("mapper", default_factory=lambda: {"plugin": "occupancy"})
     figure: bool = True
@@ -60,8 +60,15 @@ class BuildMap(Runner):
         robot = ctx.build("robot", cfg.robot, where="robot")
         if self.sensor not in robot.sensors:
             raise ConfigError(f"runner.sensor: the robot has no sensor '{self.sensor}'; it has {list(robot.sensors)}")
-        world = ctx.build("world", cfg.world, where="world", body=robot.body, n_envs=self.n_envs, n_robots=1,
-                          mounted_lights=robot.mounted_lights)
+        world = ctx.build(
+            "world",
+            cfg.world,
+            where="world",
+            body=robot.body,
+            n_envs=self.n_envs,
+            n_robots=1,
+            mounted_lights=robot.mounted_lights,
+        )
         loop = SensorimotorLoop(robot, self.inputs, self.preprocess, [], where="runner")
         controller = ctx.build("controller", cfg.controller, where="controller", n_inputs=loop.n_inputs, n_outputs=2)
         controller.load(np.repeat(np.asarray(controller.initial_params(), np.float64)[None], self.n_envs, axis=0))
@@ -85,27 +92,40 @@ class BuildMap(Runner):
         write_map(built, ctx.path("map.yaml"))
         truth = true_grid(world.arena, built.resolution)
         if truth is None:
-            ctx.log(f"build_map: {world.arena.source} is a map of another resolution than the mapper's "
-                    f"{built.resolution:g} m; no agreement metrics")
-        metrics = {"arena": world.arena.name, "sensor": self.sensor, "steps": self.steps, "episodes": self.n_envs,
-                   "resolution": built.resolution, "cells": int(built.values.size),
-                   "distance_m": float(np.linalg.norm(np.diff(trajectory, axis=0), axis=-1).sum()),
-                   **(agreement(built, truth) if truth is not None else {})}
+            ctx.log(
+                f"build_map: {world.arena.source} is a map of another resolution than the mapper's "
+                f"{built.resolution:g} m; no agreement metrics"
+            )
+        metrics = {
+            "arena": world.arena.name,
+            "sensor": self.sensor,
+            "steps": self.steps,
+            "episodes": self.n_envs,
+            "resolution": built.resolution,
+            "cells": int(built.values.size),
+            "distance_m": float(np.linalg.norm(np.diff(trajectory, axis=0), axis=-1).sum()),
+            **(agreement(built, truth) if truth is not None else {}),
+        }
         grids = {"map": built}
         if self.clearance > 0:
             grids["map_clearance"] = with_clearance(built, self.clearance)
             write_map(grids["map_clearance"], ctx.path("map_clearance.yaml"))
             metrics["clearance_m"] = self.clearance
             metrics["cells_occupied_with_clearance"] = int((grids["map_clearance"].values >= 65).sum())
-        ctx.write_json("timings.json", {"seconds": seconds, "steps_per_s": self.steps * self.n_envs / max(seconds, 1e-9)})
+        ctx.write_json(
+            "timings.json", {"seconds": seconds, "steps_per_s": self.steps * self.n_envs / max(seconds, 1e-9)}
+        )
         if self.figure:
             for name, grid in grids.items():
-                title = (f"{world.arena.name}: {name.replace('_', ' ')} from {self.sensor} "
-                         f"({self.n_envs} x {self.steps} steps)")
+                title = (
+                    f"{world.arena.name}: {name.replace('_', ' ')} from {self.sensor} "
+                    f"({self.n_envs} x {self.steps} steps)"
+                )
                 # about two pixels a cell, so that a one-cell wall of a large map still shows
                 dpi = int(np.clip(2 * grid.shape[1] / 7, 100, 300))
-                ctx.save_figure(map_figure(grid, trajectory if name == "map" else None, title), f"figures/{name}.png",
-                                dpi=dpi)
+                ctx.save_figure(
+                    map_figure(grid, trajectory if name == "map" else None, title), f"figures/{name}.png", dpi=dpi
+                )
         return metrics
 
 
@@ -136,5 +156,10 @@ def map_figure(grid, trajectory: np.ndarray | None, title: str):
 
 @hookimpl
 def register_components(register):
-    register("runner", "build_map", BuildMap, BuildMapConfig,
-             "occupancy-grid mapping at known poses from a random walk (thesis 2.2, Figs. 2.6 left, 2.8, 2.9 left)")
+    register(
+        "runner",
+        "build_map",
+        BuildMap,
+        BuildMapConfig,
+        "occupancy-grid mapping at known poses from a random walk (thesis 2.2, Figs. 2.6 left, 2.8, 2.9 left)",
+    )

@@ -51,8 +51,14 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from framework.build import component_field, require_kind, resolve
-from framework.checkpoints import CheckpointError, check_old_pickle, clean_stale, config_hash, read_checkpoint, \
-    write_checkpoint
+from framework.checkpoints import (
+    CheckpointError,
+    check_old_pickle,
+    clean_stale,
+    config_hash,
+    read_checkpoint,
+    write_checkpoint,
+)
 from framework.config import NAME_PATTERN
 from framework.errors import ConfigError, UserError
 from framework.hookspecs import hookimpl
@@ -68,30 +74,31 @@ class Reselect:
     """``runner.reselect``: a run's best is, of its best-ever and its final population's ``candidates``
     fittest, the one with the highest mean fitness (``by: success``: success rate, ties by fitness) over
     ``trial_sets`` fresh trial sets."""
+
     candidates: int = bounded(ge=1)
     trial_sets: int = bounded(ge=1)
-    by: str = "fitness"                     # fitness or success
+    by: str = "fitness"  # fitness or success
 
 
 @dataclass
 class EvolveConfig:
-    runs: int = bounded(10, ge=1)           # thesis 1.4.1: "repeated 10 times"
+    runs: int = bounded(10, ge=1)  # thesis 1.4.1: "repeated 10 times"
     controllers: Optional[Any] = component_field("controller", built=False, default=None)  # label -> controller
-                                            # node: one variant each (Table 1.4)
+    # node: one variant each (Table 1.4)
     learners: Optional[Any] = component_field("learner", built=False, default=None)  # label -> learner node: one
-                                            # variant each (GA vs CMA-ES)
-    only: Optional[list[str]] = None        # run just these variant labels (e.g. [mlp5, rbf5])
+    # variant each (GA vs CMA-ES)
+    only: Optional[list[str]] = None  # run just these variant labels (e.g. [mlp5, rbf5])
     test_world: Optional[Any] = component_field("world", built=False, default=None)  # a world node: the best
-                                            # controllers re-evaluated there too
-    reference: Optional[Any] = None         # the thesis' numbers for table.md: {source, fitness: {label: {mean, std,
-                                            # min, max}}, runs_successful, note}
-    evaluate: Optional[str] = None          # a .npy/.json of saved parameters: score them instead of learning
-    checkpoint: bool = True                 # checkpoints/run<r>.npz after every generation; resume from them
+    # controllers re-evaluated there too
+    reference: Optional[Any] = None  # the thesis' numbers for table.md: {source, fitness: {label: {mean, std,
+    # min, max}}, runs_successful, note}
+    evaluate: Optional[str] = None  # a .npy/.json of saved parameters: score them instead of learning
+    checkpoint: bool = True  # checkpoints/run<r>.npz after every generation; resume from them
     workers: Optional[int] = bounded(None, ge=1)  # processes fitting runs side by side (same numbers for any
-                                            # count); null: one per CPU core this process may use, at most one per run
-    reselect: Optional[Reselect] = None     # {candidates: K, trial_sets: S, by: fitness|success} (Reselect)
-    success_sets: int = bounded(1, ge=1)    # trial sets the bests' success is judged on (success_rate)
-    figure: bool = True                     # figures/*.png
+    # count); null: one per CPU core this process may use, at most one per run
+    reselect: Optional[Reselect] = None  # {candidates: K, trial_sets: S, by: fitness|success} (Reselect)
+    success_sets: int = bounded(1, ge=1)  # trial sets the bests' success is judged on (success_rate)
+    figure: bool = True  # figures/*.png
 
     def __post_init__(self):
         if self.reselect is not None:
@@ -104,8 +111,9 @@ class EvolveConfig:
         for name in ("controllers", "learners"):
             value = getattr(self, name)
             if value is not None and (not isinstance(value, dict) or not value):
-                raise ConfigError(f"{name}: a mapping label -> node, e.g. {{mlp5: {{plugin: mlp, hidden: [5]}}}}; "
-                                  f"got {value!r}")
+                raise ConfigError(
+                    f"{name}: a mapping label -> node, e.g. {{mlp5: {{plugin: mlp, hidden: [5]}}}}; got {value!r}"
+                )
 
 
 # Per-episode numbers whose mean over the runs' bests and trials goes into the metrics, where a task has them.
@@ -123,7 +131,11 @@ class Evolve(Runner):
         c = self.config = config
         self.runs, self.workers, self.success_sets = c.runs, c.workers, c.success_sets
         self.reselect = None if c.reselect is None else dataclasses.asdict(c.reselect)
-        self.test_world, self.controllers, self.learners = _plain(c.test_world), _plain(c.controllers), _plain(c.learners)
+        self.test_world, self.controllers, self.learners = (
+            _plain(c.test_world),
+            _plain(c.controllers),
+            _plain(c.learners),
+        )
         self.only = None if c.only is None else [str(x) for x in c.only]
         self.reference = _plain(c.reference) or {}
         self.evaluate = None if c.evaluate is None else str(c.evaluate)
@@ -141,7 +153,9 @@ class Evolve(Runner):
         out = []
         for c_label, c_node in controllers.items():
             resolve("controller", c_node, ctx.registry, f"runner.controllers.{c_label}" if c_label else "controller")
-            out += [("+".join(x for x in (c_label, l_label) if x), c_node, l_node) for l_label, l_node in learners.items()]
+            out += [
+                ("+".join(x for x in (c_label, l_label) if x), c_node, l_node) for l_label, l_node in learners.items()
+            ]
         if self.only is not None:
             unknown = sorted(set(self.only) - {label for label, _, _ in out})
             if unknown:
@@ -186,8 +200,12 @@ class Evolve(Runner):
         else:
             means = np.mean([task.evaluate(controller, rng) for _ in sets], axis=0)
             rates, chosen = None, int(np.argmax(means))
-        shown = {"candidates": len(pool), "chosen": chosen, "chosen_mean": float(means[chosen]),
-                 "best_ever_mean": float(means[0])}
+        shown = {
+            "candidates": len(pool),
+            "chosen": chosen,
+            "chosen_mean": float(means[chosen]),
+            "best_ever_mean": float(means[0]),
+        }
         if rates is not None:
             shown.update(chosen_success=float(rates[chosen]), best_ever_success=float(rates[0]))
         return dataclasses.replace(result, best_params=pool[chosen].copy()), shown
@@ -205,8 +223,9 @@ class Evolve(Runner):
             learner.check_state(n_params)
         except Exception as error:  # noqa: BLE001 - a state that does not fit is the same user-facing problem
             detail = str(error).splitlines()[0] if str(error) else type(error).__name__
-            raise UserError(f"runner 'evolve': corrupt checkpoint {path} ({detail}); delete it to rerun that run "
-                            "from the start") from None
+            raise UserError(
+                f"runner 'evolve': corrupt checkpoint {path} ({detail}); delete it to rerun that run from the start"
+            ) from None
         return state
 
     def check_labels(self) -> None:
@@ -216,24 +235,34 @@ class Evolve(Runner):
             for label in labels or {}:
                 text = str(label)
                 if not NAME_PATTERN.fullmatch(text) or ".." in text or "+" in text:
-                    raise ConfigError(f"runner.{field}: the label {text!r} is not a name: use up to 100 letters, "
-                                      "digits and . _ - = , @ (no '/', no '..', no '+', not starting with '.'); it "
-                                      "names the variant's folders")
+                    raise ConfigError(
+                        f"runner.{field}: the label {text!r} is not a name: use up to 100 letters, "
+                        "digits and . _ - = , @ (no '/', no '..', no '+', not starting with '.'); it "
+                        "names the variant's folders"
+                    )
         for c_label in self.controllers or {"": None}:
             for l_label in self.learners or {"": None}:
                 label = "+".join(x for x in (str(c_label), str(l_label)) if x)
                 if label and not NAME_PATTERN.fullmatch(label):
-                    raise ConfigError(f"runner: the variant label {label!r} (runner.controllers key + runner.learners "
-                                      "key) is longer than 100 characters; it names the variant's folders")
+                    raise ConfigError(
+                        f"runner: the variant label {label!r} (runner.controllers key + runner.learners "
+                        "key) is longer than 100 characters; it names the variant's folders"
+                    )
 
     @staticmethod
     def binding(cfg, digest, label, r, learner, node, controller) -> dict[str, Any]:
         """What run ``r`` of variant ``label`` is (``digest``: ``config_hash(cfg)``): its checkpoint is
         refused by any run that differs in one of these."""
         plugin = node.get("plugin") if hasattr(node, "get") else None
-        return {"seed": int(cfg.seed), "variant": label, "run": int(r), "config": digest,
-                "learner": None if plugin is None else str(plugin),
-                "population": int(learner.population), "n_params": int(controller.n_params)}
+        return {
+            "seed": int(cfg.seed),
+            "variant": label,
+            "run": int(r),
+            "config": digest,
+            "learner": None if plugin is None else str(plugin),
+            "population": int(learner.population),
+            "n_params": int(controller.n_params),
+        }
 
     # ------------------------------------------------------------------------------------------ run
     def run(self, ctx):
@@ -256,7 +285,7 @@ class Evolve(Runner):
             folder = ctx.path("checkpoints")
             if folder.exists() and not folder.is_dir():
                 raise UserError(f"runner 'evolve': {folder} is not a folder; move it away to run into this folder")
-            clean_stale(folder)   # left by a kill during a write (the run holds its folder: nothing else writes)
+            clean_stale(folder)  # left by a kill during a write (the run holds its folder: nothing else writes)
         for label, r in jobs:
             fresh = ctx.build("learner", learner_nodes[label], where="learner")
             bindings[label, r] = self.binding(cfg, digest, label, r, fresh, learner_nodes[label], controllers[label])
@@ -267,11 +296,14 @@ class Evolve(Runner):
                 except CheckpointError as error:
                     raise UserError(f"runner 'evolve': {error}") from None
                 if path.exists() and not path.is_file():
-                    raise UserError(f"runner 'evolve': checkpoint {path} is not a file; move it away to rerun that "
-                                    "run from the start")
+                    raise UserError(
+                        f"runner 'evolve': checkpoint {path} is not a file; move it away to rerun that "
+                        "run from the start"
+                    )
                 if path.is_file():
-                    states[label, r] = self.load_checkpoint(path, bindings[label, r], fresh,
-                                                            int(controllers[label].n_params))
+                    states[label, r] = self.load_checkpoint(
+                        path, bindings[label, r], fresh, int(controllers[label].n_params)
+                    )
 
         def fit(job, send):
             """Run ``job`` = (variant, r) to its last generation; in a worker process when workers > 1."""
@@ -279,21 +311,25 @@ class Evolve(Runner):
             learner = ctx.build("learner", learner_nodes[label], where="learner")
             if job in states:
                 learner.load_state_dict(states[job])
-            send(("start", int(learner.generations) or None,
-                  int(states[job]["generation"]) if job in states else 0))
+            send(("start", int(learner.generations) or None, int(states[job]["generation"]) if job in states else 0))
             path = ctx.path(f"checkpoints/{prefix[label]}run{r}.npz")
             robot_steps = int(learner.population) * task.trials * task.steps * task.n_robots
 
             def save(g, lrn):
                 write_checkpoint(path, lrn.state_dict(), bindings[job])
 
-            result = learner.fit(task, controllers[label], ctx.rng(f"{prefix[label]}run{r}"),
-                                 callback=lambda g, stats: send(("generation", robot_steps, stats["best_ever"])),
-                                 checkpoint=save if self.checkpoint else None)
+            result = learner.fit(
+                task,
+                controllers[label],
+                ctx.rng(f"{prefix[label]}run{r}"),
+                callback=lambda g, stats: send(("generation", robot_steps, stats["best_ever"])),
+                checkpoint=save if self.checkpoint else None,
+            )
             reselection = None
             if self.reselect is not None:
-                result, reselection = self.reselect_best(task, controllers[label], result,
-                                                         ctx.rng(f"{prefix[label]}run{r}/reselect"))
+                result, reselection = self.reselect_best(
+                    task, controllers[label], result, ctx.rng(f"{prefix[label]}run{r}/reselect")
+                )
             ctx.write_npy(f"{prefix[label]}run{r}/best_params.npy", np.asarray(result.best_params, np.float64))
             send(("end",))
             return result, reselection
@@ -325,18 +361,23 @@ class Evolve(Runner):
         report: dict[str, dict[str, Any]] = {}
         for label, _, _ in variants:
             fitted_here = [fit for (job_label, _), fit in zip(jobs, fits) if job_label == label]
-            report[label] = self.evaluate_bests(ctx, label, task, test_task, controllers[label],
-                                                [result for result, _ in fitted_here])
+            report[label] = self.evaluate_bests(
+                ctx, label, task, test_task, controllers[label], [result for result, _ in fitted_here]
+            )
             if self.reselect is not None:
                 report[label]["reselection"] = [reselection for _, reselection in fitted_here]
         fit_seconds = time.perf_counter() - started
 
         metrics = self.metrics(report)
-        ctx.write_json("timings.json", {
-            "seconds": fit_seconds, "robot_steps_fitted": fitted[0],
-            "robot_steps_per_s": fitted[0] / max(fit_seconds, 1e-9),
-            "note": "resumed runs count only the generations fitted in this process; seconds include re-evaluation",
-        })
+        ctx.write_json(
+            "timings.json",
+            {
+                "seconds": fit_seconds,
+                "robot_steps_fitted": fitted[0],
+                "robot_steps_per_s": fitted[0] / max(fit_seconds, 1e-9),
+                "note": "resumed runs count only the generations fitted in this process; seconds include re-evaluation",
+            },
+        )
         write_table(ctx, metrics, report, self.reference, task, self.success_sets)
         if self.figure:
             figures(ctx, report, task, test_task, robot)
@@ -349,8 +390,10 @@ class Evolve(Runner):
         from plugins.controllers.params import load_params
 
         if len(variants) != 1:
-            raise ConfigError(f"runner.evaluate: the experiment has {len(variants)} variants; name one with "
-                              f"runner.only=[<label>] (labels: {[label for label, _, _ in variants]})")
+            raise ConfigError(
+                f"runner.evaluate: the experiment has {len(variants)} variants; name one with "
+                f"runner.only=[<label>] (labels: {[label for label, _, _ in variants]})"
+            )
         label, c_node, _ = variants[0]
         controller = self.controller(ctx, task, label, c_node)
         n = int(controller.n_params)
@@ -362,11 +405,15 @@ class Evolve(Runner):
                 continue
             controller.load(params)
             result = which.diagnostics(controller, ctx.rng(f"evaluate.{name or 'train'}"), episode=0)
-            metrics.update({f"{name}arena": which.world(len(params) * which.trials).arena.name,
-                            f"{name}fitness": result["fitness"].tolist(),
-                            f"{name}trial_fitness": result["trial_fitness"].tolist(),
-                            f"{name}crash_steps": result["crash_steps"].tolist(),
-                            f"{name}successful": int(which.success(result).sum())})
+            metrics.update(
+                {
+                    f"{name}arena": which.world(len(params) * which.trials).arena.name,
+                    f"{name}fitness": result["fitness"].tolist(),
+                    f"{name}trial_fitness": result["trial_fitness"].tolist(),
+                    f"{name}crash_steps": result["crash_steps"].tolist(),
+                    f"{name}successful": int(which.success(result).sum()),
+                }
+            )
             pictures[f"{name or 'best_'}run"] = (which, result, robot.mounted_lights)
         if self.figure:
             from plugins.runners.evolve_report import trajectory_pictures
@@ -397,8 +444,9 @@ class Evolve(Runner):
         entry["evaluations"] = {}
         for name, overrides in task.evaluations.items():
             controller.load(best)
-            entry["evaluations"][name] = task.diagnostics(controller, ctx.rng(f"{key}evaluate.{name}"), episode=0,
-                                                          world_overrides=overrides)
+            entry["evaluations"][name] = task.diagnostics(
+                controller, ctx.rng(f"{key}evaluate.{name}"), episode=0, world_overrides=overrides
+            )
         return entry
 
     @staticmethod
@@ -429,8 +477,10 @@ class Evolve(Runner):
         per_variant = {label: self.variant_metrics(entry) for label, entry in report.items()}
         if list(per_variant) == [""]:
             return {"runs": self.runs, **per_variant[""]}
-        table = {label: {k: m[k] for k in ("mean", "std", "min", "max", "runs_successful")}
-                 for label, m in per_variant.items()}
+        table = {
+            label: {k: m[k] for k in ("mean", "std", "min", "max", "runs_successful")}
+            for label, m in per_variant.items()
+        }
         return {"runs": self.runs, "table": table, "variants": per_variant}
 
     @staticmethod
@@ -442,7 +492,10 @@ class Evolve(Runner):
             "runs_successful": int(entry["success"].sum()),
             "fitness_best_mean": float(best.mean()),
             "fitness_best": best.tolist(),
-            "mean": float(best.mean()), "std": float(best.std()), "min": float(best.min()), "max": float(best.max()),
+            "mean": float(best.mean()),
+            "std": float(best.std()),
+            "min": float(best.min()),
+            "max": float(best.max()),
             "train_fitness": train["fitness"].tolist(),
             "train_crash_steps": train["crash_steps"].tolist(),
         }
@@ -456,9 +509,14 @@ class Evolve(Runner):
                 out[f"train_{key}"] = train[key].tolist()
         if "test" in entry:
             test = entry["test"]
-            out.update({"test_fitness": test["fitness"].tolist(), "test_fitness_mean": float(test["fitness"].mean()),
-                        "test_crash_steps": test["crash_steps"].tolist(),
-                        "test_runs_successful": int(entry["test_success"].sum())})
+            out.update(
+                {
+                    "test_fitness": test["fitness"].tolist(),
+                    "test_fitness_mean": float(test["fitness"].mean()),
+                    "test_crash_steps": test["crash_steps"].tolist(),
+                    "test_runs_successful": int(entry["test_success"].sum()),
+                }
+            )
             if "zones" in test:
                 out["test_zones"] = test["zones"].tolist()
         for name, result in {"train": train, **entry["evaluations"]}.items():

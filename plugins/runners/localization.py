@@ -45,15 +45,22 @@ from framework.schema import bounded
 # Thesis Table 2.1, "Average of a localization error from 30 runs" (cm).
 THESIS_CM = {"dead_reckoning": 4.9, "mcl_no_landmarks": 3.75, "mcl_landmarks": 1.43}
 LOOK_AROUND = np.array([-0.3, 0.3])  # wheel commands (fractions of the top speed): turn left on the spot
-LABELS = {"dead_reckoning": "Dead reckoning", "mcl_no_landmarks": "MCL (no landmarks)",
-          "mcl_landmarks": "MCL (3 landmarks)", "ekf": "EKF (3 landmarks)"}
+LABELS = {
+    "dead_reckoning": "Dead reckoning",
+    "mcl_no_landmarks": "MCL (no landmarks)",
+    "mcl_landmarks": "MCL (3 landmarks)",
+    "ekf": "EKF (3 landmarks)",
+}
 
 
 def rows(starts: dict[str, list[str]]) -> dict[str, tuple[str, str]]:
     """Row name -> (localizer, start protocol): the first protocol keeps the localizer's name (the row
     compared with the thesis), the others are ``<name>_<protocol>_start``."""
-    return {(name if i == 0 else f"{name}_{start}_start"): (name, start)
-            for name, protocols in starts.items() for i, start in enumerate(protocols)}
+    return {
+        (name if i == 0 else f"{name}_{start}_start"): (name, start)
+        for name, protocols in starts.items()
+        for i, start in enumerate(protocols)
+    }
 
 
 @dataclass
@@ -61,21 +68,33 @@ class LocalizationConfig:
     runs: int = bounded(30, ge=1)  # thesis 2.5: "put into the arena 30 times"
     max_steps: int = bounded(3000, ge=1)  # a run that has not reached its last waypoint by then stops
     settle_steps: int = bounded(50, ge=0)  # steps before the error counts (the global belief's convergence)
-    localizers: dict[str, Any] = component_field("localizer", built=False, default_factory=lambda: {
-        "mcl_no_landmarks": {"plugin": "mcl", "measurements": {"camera": None}},
-        "mcl_landmarks": {"plugin": "mcl"},
-        "ekf": {"plugin": "ekf"}})
+    localizers: dict[str, Any] = component_field(
+        "localizer",
+        built=False,
+        default_factory=lambda: {
+            "mcl_no_landmarks": {"plugin": "mcl", "measurements": {"camera": None}},
+            "mcl_landmarks": {"plugin": "mcl"},
+            "ekf": {"plugin": "ekf"},
+        },
+    )
     # each localizer's start protocols, the first one the row compared with the thesis: "unknown" (reset
     # with the uniform belief, the thesis protocol) or "known" (reset at the true start pose: tracking)
-    starts: dict[str, list[str]] = field(default_factory=lambda: {
-        "mcl_no_landmarks": ["unknown", "known"], "mcl_landmarks": ["unknown", "known"], "ekf": ["known"]})
-    follow: dict[str, Any] = component_field("layer", built=False, default_factory=lambda: {"plugin": "follow_waypoints"})
+    starts: dict[str, list[str]] = field(
+        default_factory=lambda: {
+            "mcl_no_landmarks": ["unknown", "known"],
+            "mcl_landmarks": ["unknown", "known"],
+            "ekf": ["known"],
+        }
+    )
+    follow: dict[str, Any] = component_field(
+        "layer", built=False, default_factory=lambda: {"plugin": "follow_waypoints"}
+    )
     route: Optional[list[list[float]]] = None  # [[x, y], ...] m; None: the arena's route
     passes: int = bounded(1, ge=1)  # drives along the route, alternating direction (2: there and back)
     look_around: int = bounded(0, ge=0)  # steps turning on the spot at the start (the camera sweeps the arena)
-    steer_by: str = "true"         # true: the true pose; or a row's name (see starts): its estimate
+    steer_by: str = "true"  # true: the true pose; or a row's name (see starts): its estimate
     start_spread: list[float] = bounded(factory=lambda: [0.02, 0.2], ge=0)  # m, rad around the start pose
-    odometry: str = "odometry"     # the wheel-encoder sensor in robot.sensors
+    odometry: str = "odometry"  # the wheel-encoder sensor in robot.sensors
     cloud_steps: int = bounded(50, ge=0)  # Fig. 2.3: "the state of particle filter 50 steps later"
     figures: bool = True
 
@@ -89,8 +108,10 @@ class LocalizationConfig:
         for name in localizers:
             protocols = list(self.starts.get(name) or ["unknown"])
             if not set(protocols) <= {"unknown", "known"} or len(set(protocols)) != len(protocols):
-                raise ConfigError(f"starts.{name}: a list of distinct 'unknown' (uniform belief) and 'known' "
-                                  f"(the true start pose), got {protocols}")
+                raise ConfigError(
+                    f"starts.{name}: a list of distinct 'unknown' (uniform belief) and 'known' "
+                    f"(the true start pose), got {protocols}"
+                )
         names = rows({name: list(self.starts.get(name) or ["unknown"]) for name in localizers})
         if self.steer_by != "true" and self.steer_by not in names:
             raise ConfigError(f"steer_by: 'true' or one of the rows {', '.join(names)}, got '{self.steer_by}'")
@@ -105,9 +126,19 @@ class Localization(Runner):
         c = self.config = config
         self.localizers = {name: node for name, node in c.localizers.items() if node is not None}
         self.starts = {name: list(c.starts.get(name) or ["unknown"]) for name in self.localizers}
-        self.runs, self.max_steps, self.settle_steps, self.cloud_steps = c.runs, c.max_steps, c.settle_steps, c.cloud_steps
+        self.runs, self.max_steps, self.settle_steps, self.cloud_steps = (
+            c.runs,
+            c.max_steps,
+            c.settle_steps,
+            c.cloud_steps,
+        )
         self.follow, self.route, self.passes, self.look_around = c.follow, c.route, c.passes, c.look_around
-        self.steer_by, self.start_spread, self.odometry, self.figures = c.steer_by, c.start_spread, c.odometry, c.figures
+        self.steer_by, self.start_spread, self.odometry, self.figures = (
+            c.steer_by,
+            c.start_spread,
+            c.odometry,
+            c.figures,
+        )
 
     def rows(self) -> dict[str, tuple[str, str]]:
         """Row name -> (localizer, start protocol) (``rows``)."""
@@ -118,8 +149,10 @@ class Localization(Runner):
         """The waypoints of ``passes`` drives along the route, every other one backwards."""
         route = np.asarray(self.route if self.route is not None else world.arena.route, dtype=np.float64)
         if route.ndim != 2 or route.shape[1] != 2 or len(route) == 0:
-            raise UserError(f"runner 'localization': {world.arena.source} has no route; give world.arena.route or "
-                            "runner.route=[[x, y], ...] (m)")
+            raise UserError(
+                f"runner 'localization': {world.arena.source} has no route; give world.arena.route or "
+                "runner.route=[[x, y], ...] (m)"
+            )
         legs = [route] + [(route[::-1] if k % 2 else route)[1:] for k in range(1, self.passes)]
         return np.concatenate(legs)
 
@@ -136,11 +169,14 @@ class Localization(Runner):
         filters, truth = {}, world.poses[:, 0]
         for row, (name, start) in self.rows().items():
             # one config path per row and run: build seeds each filter's generator from it, so they draw apart
-            filters[row] = [ctx.build("localizer", self.localizers[name], f"runner.localizers.{row}[{b}]",
-                                      world=world, robot=robot) for b in range(self.runs)]
+            filters[row] = [
+                ctx.build("localizer", self.localizers[name], f"runner.localizers.{row}[{b}]", world=world, robot=robot)
+                for b in range(self.runs)
+            ]
             for b, localizer in enumerate(filters[row]):
-                localizer.reset(ctx.rng(f"runner.localizers.{row}[{b}].run"),
-                                pose=truth[b].copy() if start == "known" else None)
+                localizer.reset(
+                    ctx.rng(f"runner.localizers.{row}[{b}].run"), pose=truth[b].copy() if start == "known" else None
+                )
         return filters
 
     # ------------------------------------------------------------------------------------------ run
@@ -149,10 +185,18 @@ class Localization(Runner):
         ctx.require("localization", "robot", "world")
         robot = ctx.build("robot", cfg.robot, where="robot")
         if self.odometry not in robot.sensors:
-            raise ConfigError(f"runner.odometry: the robot has no sensor '{self.odometry}' (its sensors: "
-                              f"{', '.join(robot.sensors)})")
-        world = ctx.build("world", cfg.world, where="world", body=robot.body, n_envs=self.runs, n_robots=1,
-                          mounted_lights=robot.mounted_lights)
+            raise ConfigError(
+                f"runner.odometry: the robot has no sensor '{self.odometry}' (its sensors: {', '.join(robot.sensors)})"
+            )
+        world = ctx.build(
+            "world",
+            cfg.world,
+            where="world",
+            body=robot.body,
+            n_envs=self.runs,
+            n_robots=1,
+            mounted_lights=robot.mounted_lights,
+        )
         route, B = self._route(world), self.runs
         world.reset(ctx.rng("world"), self._starts(ctx, world))
         robot.reset(ctx.rng("robot"))
@@ -204,8 +248,9 @@ class Localization(Runner):
         seconds = time.perf_counter() - started
         errors = {n: round(float(100.0 * error_sum[n].sum() / max(counted.sum(), 1)), 3) for n in names}
         # each run's mean error: a few runs whose global belief settled late can dominate a row's mean
-        ctx.write_json("runs.json", {n: np.round(100.0 * error_sum[n] / np.maximum(counted, 1), 3).tolist()
-                                     for n in names})
+        ctx.write_json(
+            "runs.json", {n: np.round(100.0 * error_sum[n] / np.maximum(counted, 1), 3).tolist() for n in names}
+        )
         metrics = {
             "error_cm": errors,
             "runs": B,
@@ -214,12 +259,15 @@ class Localization(Runner):
             "settle_steps": self.settle_steps,
             "recoveries": int(sum(getattr(f, "recoveries", 0) for runs in filters.values() for f in runs)),
         }
-        ctx.write_json("timings.json", {"seconds": seconds, "filter_updates_per_s":
-                                        float(steps.sum()) * len(filters) / max(seconds, 1e-9)})
+        ctx.write_json(
+            "timings.json",
+            {"seconds": seconds, "filter_updates_per_s": float(steps.sum()) * len(filters) / max(seconds, 1e-9)},
+        )
         ctx.write_text("table.md", self.table(errors, metrics))
         if self.figures:
-            ctx.save_figure(trajectory_figure(world.arena, {k: np.array(v) for k, v in trace.items()}),
-                            "figures/trajectory.png")
+            ctx.save_figure(
+                trajectory_figure(world.arena, {k: np.array(v) for k, v in trace.items()}), "figures/trajectory.png"
+            )
             panels = [(world.arena, c, f"{cloud_name}: step {s}") for c, s in zip(clouds, (0, self.cloud_steps))]
             panels += self.symmetric_clouds(ctx, robot, world.arena.size)
             if panels:
@@ -236,10 +284,12 @@ class Localization(Runner):
         compared = [n for n in THESIS_CM if n in errors]
         ordered = sorted(compared, key=errors.get) == sorted(compared, key=THESIS_CM.get)
         at_or_under = [LABELS[n] for n in compared if n != "dead_reckoning" and errors[n] <= THESIS_CM[n]]
-        verdict = (f"The thesis' ordering ({' > '.join(LABELS[n] for n in sorted(compared, key=THESIS_CM.get, reverse=True))}) "
-                   f"{'holds' if ordered else 'does NOT hold'} here; at or under the thesis' error: "
-                   f"{', '.join(at_or_under) or 'none'}. Dead reckoning's error depends on the odometry error model "
-                   "(the robot option) and the route's length, neither of which the thesis gives.")
+        verdict = (
+            f"The thesis' ordering ({' > '.join(LABELS[n] for n in sorted(compared, key=THESIS_CM.get, reverse=True))}) "
+            f"{'holds' if ordered else 'does NOT hold'} here; at or under the thesis' error: "
+            f"{', '.join(at_or_under) or 'none'}. Dead reckoning's error depends on the odometry error model "
+            "(the robot option) and the route's length, neither of which the thesis gives."
+        )
         definition = (
             f"Mean error: the distance between the true and the estimated position, averaged over every step from "
             f"step {metrics['settle_steps']} until the run reached its last waypoint, over all {metrics['runs']} runs "
@@ -247,13 +297,20 @@ class Localization(Runner):
             f"route driven {self.passes} time(s), every other one backwards). Start 'unknown': the filter was reset "
             f"to the uniform belief, the thesis' protocol (\"the localization algorithm was reset on each run, so that "
             f"the robot did not know its starting position\"); 'known': reset at the true start pose (tracking), as "
-            f"dead reckoning is. The thesis' number sits beside the row compared with it.")
+            f"dead reckoning is. The thesis' number sits beside the row compared with it."
+        )
         return "\n".join(["# Localization error (thesis Table 2.1)", "", *lines, "", definition, "", verdict, ""])
 
     def symmetric_clouds(self, ctx, robot, size: tuple[float, float]) -> list:
         """Fig. 2.3 bottom: an IR-only global-start MCL in an empty rectangle, turning in front of a wall."""
-        ir_only = next((node for node in self.localizers.values()
-                        if node.get("plugin") == "mcl" and (node.get("measurements") or {}).get("camera", 1) is None), None)
+        ir_only = next(
+            (
+                node
+                for node in self.localizers.values()
+                if node.get("plugin") == "mcl" and (node.get("measurements") or {}).get("camera", 1) is None
+            ),
+            None,
+        )
         if ir_only is None or self.cloud_steps == 0:
             return []
         width, height = size
@@ -321,5 +378,10 @@ def particle_figure(panels: list):
 
 @hookimpl
 def register_components(register):
-    register("runner", "localization", Localization, LocalizationConfig,
-             "thesis Table 2.1: dead reckoning, MCL and EKF errors over runs along a route")
+    register(
+        "runner",
+        "localization",
+        Localization,
+        LocalizationConfig,
+        "thesis Table 2.1: dead reckoning, MCL and EKF errors over runs along a route",
+    )

@@ -36,14 +36,20 @@ from plugins.navigation import LASER_AVOIDANCE, NavigationStack, one_robot, part
 class NavigateConfig:
     goals: list[Any] = field(default_factory=list)  # [[x, y], ...] m, visited in order; empty: the arena's route
     steps: int = bounded(3000, ge=1)  # the step budget of the whole run
-    known_start: bool = False         # true: the localizer starts at the true pose (tracking, not global)
+    known_start: bool = False  # true: the localizer starts at the true pose (tracking, not global)
     localized_std: float = bounded(0.25, gt=0)  # m: the belief counts as localized below this position std
     sensors: list[str] = field(default_factory=lambda: ["laser"])  # readings handed to localizer.update
-    layers: list[Any] = component_field("layer", built=False, default_factory=lambda: [
-        dict(LASER_AVOIDANCE), {"plugin": "follow_plan"}, {"plugin": "halt"}])
-    localize_layers: list[Any] = component_field("layer", built=False,
-                                                 default_factory=lambda: [{**LASER_AVOIDANCE, "threshold": 0.0}])
-    back_off_distance: float = bounded(0.1, gt=0)  # m ahead of the bumper: the laser sees this close -> reverse (BackOff)
+    layers: list[Any] = component_field(
+        "layer",
+        built=False,
+        default_factory=lambda: [dict(LASER_AVOIDANCE), {"plugin": "follow_plan"}, {"plugin": "halt"}],
+    )
+    localize_layers: list[Any] = component_field(
+        "layer", built=False, default_factory=lambda: [{**LASER_AVOIDANCE, "threshold": 0.0}]
+    )
+    back_off_distance: float = bounded(
+        0.1, gt=0
+    )  # m ahead of the bumper: the laser sees this close -> reverse (BackOff)
     back_off_steps: int = bounded(8, ge=0)  # steps of reversing (0: no back-off)
     figure: bool = True
 
@@ -51,7 +57,9 @@ class NavigateConfig:
         goal_points(self.goals)
         for name in ("layers", "localize_layers"):
             if not getattr(self, name):
-                raise ConfigError(f"{name}: an agent needs at least one layer, e.g. [{{plugin: follow_plan}}, {{plugin: halt}}]")
+                raise ConfigError(
+                    f"{name}: an agent needs at least one layer, e.g. [{{plugin: follow_plan}}, {{plugin: halt}}]"
+                )
 
 
 def goal_points(goals) -> np.ndarray | None:
@@ -80,9 +88,16 @@ class Navigate(Runner):
 
     def setup(self, ctx) -> tuple[NavigationStack, np.ndarray]:
         robot, world = one_robot(ctx, "navigate", self.sensors)
-        nav = NavigationStack.build(ctx, robot, world, sensors=self.sensors, layers=self.layers,
-                                    localize_layers=self.localize_layers, back_off_distance=self.back_off_distance,
-                                    back_off_steps=self.back_off_steps)
+        nav = NavigationStack.build(
+            ctx,
+            robot,
+            world,
+            sensors=self.sensors,
+            layers=self.layers,
+            localize_layers=self.localize_layers,
+            back_off_distance=self.back_off_distance,
+            back_off_steps=self.back_off_steps,
+        )
         goals = self.goals if self.goals is not None else world.arena.route
         if len(goals) == 0:
             raise ConfigError("runner.goals: give goals [[x, y], ...] (m); the world's arena has no route either")
@@ -100,12 +115,12 @@ class Navigate(Runner):
             if localized_at is None and nav.std < self.localized_std:
                 localized_at = t
                 clouds["localized"] = particles(nav.localizer)
-                value_functions.append(nav.go_to(goals[goal_index:goal_index + 1]))
+                value_functions.append(nav.go_to(goals[goal_index : goal_index + 1]))
             if localized_at is not None and nav.arrived():
                 goal_index += 1
                 if goal_index == len(goals):
                     break
-                value_functions.append(nav.go_to(goals[goal_index:goal_index + 1]))
+                value_functions.append(nav.go_to(goals[goal_index : goal_index + 1]))
             crashes += int(nav.step(localized=localized_at is not None))
             if localized_at is not None:
                 truth, estimate = nav.trajectory.true[-1], nav.trajectory.estimate[-1]
@@ -128,24 +143,38 @@ class Navigate(Runner):
         }
         ctx.write_json("trajectory.json", {"true": truth.round(4).tolist(), "estimate": estimates.round(4).tolist()})
         if self.figure:
-            ctx.save_figure(self._figure(world, truth, estimates, clouds, goals, value_functions, metrics), "figures/navigation.png")
+            ctx.save_figure(
+                self._figure(world, truth, estimates, clouds, goals, value_functions, metrics), "figures/navigation.png"
+            )
         return {k: v for k, v in metrics.items() if v is not None}
 
     @staticmethod
     def _figure(world, truth, estimates, clouds, goals, value_functions, metrics):
         from plugins.worlds.render import trajectory_figure
 
-        fig = trajectory_figure(world.arena, truth[:, None, :], world.body.radius, title=(
-            f"{world.arena.name}: {metrics['goals_reached']}/{metrics['goals']} goals, "
-            f"error {metrics.get('localization_error_m_mean') or float('nan'):.2f} m, {metrics['collisions']} collisions"))
+        fig = trajectory_figure(
+            world.arena,
+            truth[:, None, :],
+            world.body.radius,
+            title=(
+                f"{world.arena.name}: {metrics['goals_reached']}/{metrics['goals']} goals, "
+                f"error {metrics.get('localization_error_m_mean') or float('nan'):.2f} m, {metrics['collisions']} collisions"
+            ),
+        )
         ax = fig.axes[0]
         if value_functions:
             values = value_functions[-1]
             shown = np.where(np.isfinite(values.values), values.values, np.nan)
             x0, y0 = values.origin[:2]
             h, w = shown.shape
-            ax.imshow(shown, origin="lower", cmap="viridis", alpha=0.45, interpolation="nearest",
-                      extent=(x0, x0 + w * values.resolution, y0, y0 + h * values.resolution))
+            ax.imshow(
+                shown,
+                origin="lower",
+                cmap="viridis",
+                alpha=0.45,
+                interpolation="nearest",
+                extent=(x0, x0 + w * values.resolution, y0, y0 + h * values.resolution),
+            )
         ax.plot(estimates[:, 0], estimates[:, 1], color="tab:red", linewidth=0.8, linestyle="--", label="estimate")
         for label, colour in (("start", "0.5"), ("end", "tab:red")):
             if clouds.get(label) is not None:

@@ -33,7 +33,7 @@ DEFAULT_PLANNER = {"plugin": "value_iteration"}
 
 @dataclass
 class PlanConfig:
-    goal: Optional[list[float]] = None   # [x, y] m (the experiment's `goal=[x,y]`)
+    goal: Optional[list[float]] = None  # [x, y] m (the experiment's `goal=[x,y]`)
     figure: bool = True
 
     def __post_init__(self):
@@ -42,7 +42,6 @@ class PlanConfig:
         goal = np.asarray(self.goal, dtype=np.float64)
         if goal.shape != (2,) or not np.isfinite(goal).all():
             raise ConfigError(f"goal: a point [x, y] in metres, got {list(self.goal)!r}")
-
 
 
 def plan_figure(value_function, start: np.ndarray, goal: np.ndarray, path: np.ndarray, title: str):
@@ -81,8 +80,10 @@ def unreachable_reason(value_function, start: np.ndarray) -> str:
     if not geometry.contains(row, col):
         return f"the start is outside the map {[round(b, 4) for b in geometry.bounds]}"
     if value_function.blocked[row, col]:
-        return ("the start is in an obstacle or within the clearance of one, with no reachable cell within "
-                "the clearance and two cells")
+        return (
+            "the start is in an obstacle or within the clearance of one, with no reachable cell within "
+            "the clearance and two cells"
+        )
     return "no passable cells connect them (walls, unknown cells or the clearance close every way)"
 
 
@@ -114,8 +115,10 @@ class PlanRunner(Runner):
         path = value_function.path(start)
         start_text, goal_text = np.round(start, 4).tolist(), np.round(self.goal, 4).tolist()
         if len(path) == 0:
-            raise UserError(f"goal {goal_text} is unreachable from the start {start_text}: "
-                            f"{unreachable_reason(value_function, start)}")
+            raise UserError(
+                f"goal {goal_text} is unreachable from the start {start_text}: "
+                f"{unreachable_reason(value_function, start)}"
+            )
         values = value_function.values
         ctx.write_npy("grid.npy", np.asarray(value_function.blocked, dtype=bool))
         ctx.write_npy("values.npy", np.asarray(values, dtype=np.float64))
@@ -127,16 +130,32 @@ class PlanRunner(Runner):
             ctx.save_figure(plan_figure(value_function, start, self.goal, path, title), "figures/plan.png")
         passable = int((~value_function.blocked).sum())
         reachable = int(np.isfinite(values).sum())
-        ctx.log(f"path of {length:.3f} m from {start_text} to {goal_text} ({len(path)} cells, "
-                f"{value_function.sweeps} sweeps) -> {ctx.path('path.json')}")
-        return {"arena": world.arena.name, "grid": list(values.shape), "resolution": value_function.resolution,
-                "start": start_text, "goal": goal_text, "path_length_m": length, "path_cells": len(path),
-                "cost_to_go_m": float(values[value_function.entry_cell(start)]), "sweeps": value_function.sweeps,
-                "converged": value_function.converged, "reachable_cells": reachable,
-                "reachable_fraction": reachable / passable}
+        ctx.log(
+            f"path of {length:.3f} m from {start_text} to {goal_text} ({len(path)} cells, "
+            f"{value_function.sweeps} sweeps) -> {ctx.path('path.json')}"
+        )
+        return {
+            "arena": world.arena.name,
+            "grid": list(values.shape),
+            "resolution": value_function.resolution,
+            "start": start_text,
+            "goal": goal_text,
+            "path_length_m": length,
+            "path_cells": len(path),
+            "cost_to_go_m": float(values[value_function.entry_cell(start)]),
+            "sweeps": value_function.sweeps,
+            "converged": value_function.converged,
+            "reachable_cells": reachable,
+            "reachable_fraction": reachable / passable,
+        }
 
 
 @hookimpl
 def register_components(register):
-    register("runner", "plan", PlanRunner, PlanConfig,
-             "plan from the world's start pose to goal=[x,y]; writes grid.npy, values.npy, path.json, figures/plan.png")
+    register(
+        "runner",
+        "plan",
+        PlanRunner,
+        PlanConfig,
+        "plan from the world's start pose to goal=[x,y]; writes grid.npy, values.npy, path.json, figures/plan.png",
+    )

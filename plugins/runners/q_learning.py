@@ -59,13 +59,14 @@ TABLE_1_3 = [
 @dataclass
 class QLearningRunnerConfig:
     episodes: int = bounded(10000, ge=1)  # thesis 1.4.2: 10000 episodes
-    steps: int = bounded(800, ge=1)       # thesis 1.4.2: at most 800 simulation steps per episode
-    runs: int = bounded(30, ge=1)         # thesis Fig. 1.7-1.8: thirty runs (side by side: n_envs = runs)
-    starts: int = bounded(5, ge=1)        # thesis: one of 5 randomly chosen positions per episode
+    steps: int = bounded(800, ge=1)  # thesis 1.4.2: at most 800 simulation steps per episode
+    runs: int = bounded(30, ge=1)  # thesis Fig. 1.7-1.8: thirty runs (side by side: n_envs = runs)
+    starts: int = bounded(5, ge=1)  # thesis: one of 5 randomly chosen positions per episode
     test_steps: Optional[int] = bounded(None, ge=1)  # budget of a test episode (None: steps)
-    inputs: Optional[list[str]] = field(default_factory=lambda: ["ir"])   # robot sensors the states come from
-    preprocess: list[Any] = component_field(   # Table 1.1 perceptions of the pairs left, front, right
-        "preprocessor", default_factory=lambda: [{"plugin": "perception"}, {"plugin": "pairing"}])
+    inputs: Optional[list[str]] = field(default_factory=lambda: ["ir"])  # robot sensors the states come from
+    preprocess: list[Any] = component_field(  # Table 1.1 perceptions of the pairs left, front, right
+        "preprocessor", default_factory=lambda: [{"plugin": "perception"}, {"plugin": "pairing"}]
+    )
     postprocess: list[Any] = component_field("preprocessor", default_factory=list)  # on the motor commands
     figure: bool = True
 
@@ -85,12 +86,22 @@ class QLearningRunner(Runner):
         cfg = ctx.cfg
         ctx.require("q_learning", "robot", "world", "controller", "learner")
         self.robot = ctx.build("robot", cfg.robot, where="robot")
-        self.world = ctx.build("world", cfg.world, where="world", body=self.robot.body, n_envs=self.runs,
-                               n_robots=1, mounted_lights=self.robot.mounted_lights)
+        self.world = ctx.build(
+            "world",
+            cfg.world,
+            where="world",
+            body=self.robot.body,
+            n_envs=self.runs,
+            n_robots=1,
+            mounted_lights=self.robot.mounted_lights,
+        )
         self.loop = SensorimotorLoop(self.robot, self.inputs, self.preprocess, self.postprocess, where="runner")
-        self.controller = ctx.build("controller", cfg.controller, where="controller", n_inputs=self.loop.n_inputs,
-                                    n_outputs=2)
-        require_kind(self.controller, TabularController, "controller", "controller", "runner 'q_learning'", ctx.registry)
+        self.controller = ctx.build(
+            "controller", cfg.controller, where="controller", n_inputs=self.loop.n_inputs, n_outputs=2
+        )
+        require_kind(
+            self.controller, TabularController, "controller", "controller", "runner 'q_learning'", ctx.registry
+        )
         self.controller.load(np.zeros((self.runs, self.controller.n_params)))
         self.learner = ctx.build("learner", cfg.learner, where="learner")
         require_kind(self.learner, OnlineLearner, "learner", "learner", "runner 'q_learning'", ctx.registry)
@@ -175,7 +186,9 @@ class QLearningRunner(Runner):
         self.setup(ctx)
         self.robot.reset(ctx.rng("robot"))
         start_rng = ctx.rng("runner.starts")
-        starts = np.stack([self.world.draw_start_poses(start_rng) for _ in range(self.n_starts)], axis=1)  # [B, K, 1, 3]
+        starts = np.stack(
+            [self.world.draw_start_poses(start_rng) for _ in range(self.n_starts)], axis=1
+        )  # [B, K, 1, 3]
         started = time.perf_counter()
         lengths, returns, crashes, visits = self.learn(ctx, starts, ctx.rng("runner.episodes"))
         learn_s = time.perf_counter() - started
@@ -184,15 +197,28 @@ class QLearningRunner(Runner):
         seconds = time.perf_counter() - started
         tables = self.controller.table
         ctx.write_npy("q_tables.npy", tables)
-        atomic_write_bytes(ctx.path("episodes.npz"), _npz(lengths=lengths, returns=returns, crashed=crashes,
-                                                          test_learned=learned, test_random=random, starts=starts[:, :, 0]))
+        atomic_write_bytes(
+            ctx.path("episodes.npz"),
+            _npz(
+                lengths=lengths,
+                returns=returns,
+                crashed=crashes,
+                test_learned=learned,
+                test_random=random,
+                starts=starts[:, :, 0],
+            ),
+        )
         tenth = max(1, self.episodes // 10)
         per_run_learned = learned.mean(axis=1)
         best = int(np.argmax(per_run_learned))
         metrics = {
             "arena": self.world.arena.name,
-            "runs": self.runs, "episodes": self.episodes, "steps": self.steps, "starts": self.n_starts,
-            "states": int(self.controller.n_states), "actions": int(self.controller.n_actions),
+            "runs": self.runs,
+            "episodes": self.episodes,
+            "steps": self.steps,
+            "starts": self.n_starts,
+            "states": int(self.controller.n_states),
+            "actions": int(self.controller.n_actions),
             "episode_length_first10": float(lengths[:, :tenth].mean()),
             "episode_length_last10": float(lengths[:, -tenth:].mean()),
             "episode_return_first10": float(returns[:, :tenth].mean()),
@@ -207,8 +233,14 @@ class QLearningRunner(Runner):
             "states_visited_mean": float((visits > 0).sum(axis=1).mean()),
             "best_run": best,
         }
-        ctx.write_json("timings.json", {"seconds": seconds, "learning_seconds": learn_s,
-                                        "robot_steps_per_s": float(lengths.sum()) / max(learn_s, 1e-9)})
+        ctx.write_json(
+            "timings.json",
+            {
+                "seconds": seconds,
+                "learning_seconds": learn_s,
+                "robot_steps_per_s": float(lengths.sum()) / max(learn_s, 1e-9),
+            },
+        )
         ctx.write_text("table.md", self.table_md(tables[best], visits[best], best, metrics))
         if self.figure:
             ctx.save_figure(self.learning_figure(lengths, learned, random), "figures/learning.png")
@@ -230,27 +262,40 @@ class QLearningRunner(Runner):
             return [PERCEPTIONS[d] if ctrl.n_levels == len(PERCEPTIONS) else str(d) for d in digits]
 
         lines = [
-            "# Q-learning of obstacle avoidance (thesis 1.4.2)", "",
+            "# Q-learning of obstacle avoidance (thesis 1.4.2)",
+            "",
             f"{metrics['runs']} runs x {metrics['episodes']} episodes of at most {metrics['steps']} steps, "
-            f"{metrics['starts']} random starts per run.", "",
-            "| | thesis | ours |", "|---|---|---|",
+            f"{metrics['starts']} random starts per run.",
+            "",
+            "| | thesis | ours |",
+            "|---|---|---|",
             f"| mean episode length, first 10 % of episodes | (Fig. 1.7, curve only) | {metrics['episode_length_first10']:.1f} |",
             f"| mean episode length, last 10 % of episodes | (Fig. 1.7, curve only) | {metrics['episode_length_last10']:.1f} |",
             f"| greedy test episode length | (Fig. 1.8, curve only) | {metrics['test_length_learned']:.1f} |",
-            f"| random policy test episode length | - | {metrics['test_length_random']:.1f} |", "",
+            f"| random policy test episode length | - | {metrics['test_length_random']:.1f} |",
+            "",
             "The thesis shows curves only (learned episodes grow to the 800-step budget); ours: greedy test "
             f"episodes last {metrics['test_length_learned']:.0f} steps against {metrics['test_length_random']:.0f} "
             f"for a random policy, {100 * metrics['test_full_episodes_learned']:.0f} % of them the whole "
-            f"{self.test_steps}-step test budget" + (" (agreeing)." if metrics['test_length_learned'] > metrics['test_length_random']
-                                                 else " (not agreeing: no better than random).")
+            f"{self.test_steps}-step test budget"
+            + (
+                " (agreeing)."
+                if metrics["test_length_learned"] > metrics["test_length_random"]
+                else " (not agreeing: no better than random)."
+            )
             + f" The training episodes, exploring epsilon-greedily, go from {metrics['episode_length_first10']:.0f} to "
-            f"{metrics['episode_length_last10']:.0f} steps" + (
-                " (agreeing: Fig. 1.7's rise too)." if metrics['episode_length_last10'] > metrics['episode_length_first10']
-                else " (not agreeing: Fig. 1.7's rise)."), "",
-            f"## Table 1.3: 5 states with the biggest and smallest Q-values and their best actions",
+            f"{metrics['episode_length_last10']:.0f} steps"
+            + (
+                " (agreeing: Fig. 1.7's rise too)."
+                if metrics["episode_length_last10"] > metrics["episode_length_first10"]
+                else " (not agreeing: Fig. 1.7's rise)."
+            ),
+            "",
+            "## Table 1.3: 5 states with the biggest and smallest Q-values and their best actions",
             f"(ours: run {best}, the best greedy test, among the states it visited; actions in motor units; "
             "the learner's default reward is on the scale the thesis' Q-values imply: about the wheel-speed sum a step, "
-            "-4e4 a crash)", "",
+            "-4e4 a crash)",
+            "",
             "| thesis state (left, front, right) | action | Q-value | our state | action | Q-value |",
             "|---|---|---|---|---|---|",
         ]
@@ -277,18 +322,21 @@ class QLearningRunner(Runner):
         w = max(1, E // 100)
         smooth = np.convolve(mean, np.ones(w) / w, mode="valid")
         ax.plot(x, mean, color="0.8", lw=0.5, label=f"mean of {lengths.shape[0]} runs")
-        ax.plot(x[w - 1:], smooth, color="C0", label=f"moving mean ({w} episodes)")
+        ax.plot(x[w - 1 :], smooth, color="C0", label=f"moving mean ({w} episodes)")
         ax.set_xlabel("episode")
         ax.set_ylabel("steps per episode")
         ax.set_title("training (thesis Fig. 1.7)")
         ax.legend(loc="lower right")
-        bx.bar(["greedy\n(learned)", "random"], [learned.mean(), random.mean()], color=["C0", "C3"],
-               yerr=[learned.mean(axis=1).std(), random.mean(axis=1).std()])
+        bx.bar(
+            ["greedy\n(learned)", "random"],
+            [learned.mean(), random.mean()],
+            color=["C0", "C3"],
+            yerr=[learned.mean(axis=1).std(), random.mean(axis=1).std()],
+        )
         bx.set_ylabel("steps per test episode")
         bx.set_title("testing (Fig. 1.8)")
         fig.tight_layout()
         return fig
-
 
 
 def _npz(**arrays: np.ndarray) -> bytes:

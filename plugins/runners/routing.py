@@ -21,10 +21,15 @@ from framework.routing import RoutingInstance, check_plan, plan_notes, plan_to_d
 from framework.schema import bounded
 from plugins.runners import routing_report
 from plugins.task_planners.common import MAX_TIME_LIMIT, greedy_route
-from plugins.task_planners.instances import MAX_CAP, MAX_COLLECTORS, MAX_WASTES, generate_instance, instance_to_dict, \
-    load_instance
+from plugins.task_planners.instances import (
+    MAX_CAP,
+    MAX_COLLECTORS,
+    MAX_WASTES,
+    generate_instance,
+    instance_to_dict,
+    load_instance,
+)
 from plugins.task_planners.runs import build_planner, planner_metrics
-
 
 _KERNELS_WARM = False
 
@@ -78,13 +83,15 @@ def dp_cost(instance: RoutingInstance, max_wastes: int) -> float | None:
 # ------------------------------------------------------------------------------------------- route
 @dataclass
 class RouteConfig:
-    instance: str = ""      # an instance JSON file (the experiment's `instance=PATH`)
+    instance: str = ""  # an instance JSON file (the experiment's `instance=PATH`)
     time_limit: float = bounded(10.0, ge=0, le=MAX_TIME_LIMIT)
 
     def __post_init__(self):
         if not self.instance:
-            raise ConfigError("instance: none given; give an instance file, e.g. "
-                              "`embodied experiment=route instance=conf/instances/w7_c3.json`")
+            raise ConfigError(
+                "instance: none given; give an instance file, e.g. "
+                "`embodied experiment=route instance=conf/instances/w7_c3.json`"
+            )
 
 
 class RouteRunner(Runner):
@@ -102,11 +109,18 @@ class RouteRunner(Runner):
         ctx.write_json("timings.json", {k: v for k, v in timing.items() if k != "solutions"})
         for note in plan_notes(plan):
             ctx.log(f"note: {note}")
-        ctx.log(f"{instance.name}: cost {plan.cost:.4f} ({'optimal' if plan.optimal else 'best found'}) "
-                f"after {timing['seconds']:.3f} s -> {ctx.path('plan.json')}")
-        return {"instance": instance.name, **planner_metrics(planner), "n_wastes": instance.n_wastes,
-                "n_collectors": instance.n_collectors, "cap": instance.cap,
-                "greedy_cost": route_cost(instance, greedy_route(instance))}
+        ctx.log(
+            f"{instance.name}: cost {plan.cost:.4f} ({'optimal' if plan.optimal else 'best found'}) "
+            f"after {timing['seconds']:.3f} s -> {ctx.path('plan.json')}"
+        )
+        return {
+            "instance": instance.name,
+            **planner_metrics(planner),
+            "n_wastes": instance.n_wastes,
+            "n_collectors": instance.n_collectors,
+            "cap": instance.cap,
+            "greedy_cost": route_cost(instance, greedy_route(instance)),
+        }
 
 
 # ---------------------------------------------------------------------------- one generated instance
@@ -135,9 +149,15 @@ class GeneratedRunner(Runner):
         ctx.write_json("plan.json", plan_to_dict(plan))
         ctx.write_json("timings.json", timing)
         optimum = dp_cost(self.instance, self.oracle_max_wastes)
-        return {"instance": self.instance.name, **planner_metrics(planner), "n_wastes": self.instance.n_wastes,
-                "n_collectors": self.instance.n_collectors, "cap": self.instance.cap, "optimum": optimum,
-                "greedy_cost": route_cost(self.instance, greedy_route(self.instance))}
+        return {
+            "instance": self.instance.name,
+            **planner_metrics(planner),
+            "n_wastes": self.instance.n_wastes,
+            "n_collectors": self.instance.n_collectors,
+            "cap": self.instance.cap,
+            "optimum": optimum,
+            "greedy_cost": route_cost(self.instance, greedy_route(self.instance)),
+        }
 
 
 class ConvergenceRunner(GeneratedRunner):
@@ -171,7 +191,9 @@ class ScalingConfig:
     n_collectors: int = bounded(3, ge=1, le=MAX_COLLECTORS)
     cap: int = bounded(3, ge=1, le=MAX_CAP)
     instances: int = bounded(15, ge=1, le=10_000)
-    time_limit: float = bounded(10.0, ge=0, le=MAX_TIME_LIMIT)  # per instance; an instance not proven by then is a timeout
+    time_limit: float = bounded(
+        10.0, ge=0, le=MAX_TIME_LIMIT
+    )  # per instance; an instance not proven by then is a timeout
 
 
 class ScalingRunner(Runner):
@@ -191,8 +213,13 @@ class ScalingRunner(Runner):
             _, timing = solve_timed(planner, instance, self.time_limit)
             records.append({"instance": instance.name, **{k: v for k, v in timing.items() if k != "solutions"}})
         ctx.write_json("timings.json", {"instances": records, "time_limit": self.time_limit})
-        return {**planner_metrics(planner), "n_wastes": self.n_wastes, "n_collectors": self.n_collectors,
-                "cap": self.cap, "instances": self.count}
+        return {
+            **planner_metrics(planner),
+            "n_wastes": self.n_wastes,
+            "n_collectors": self.n_collectors,
+            "cap": self.cap,
+            "instances": self.count,
+        }
 
     @classmethod
     def report_sweep(cls, sweep) -> None:

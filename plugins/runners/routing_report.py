@@ -46,23 +46,31 @@ def _file_part(label: str) -> str:
 def _markdown(header: list[str], rows: list[list[Any]]) -> str:
     def cell(v):
         return f"{v:.4g}" if isinstance(v, float) else str(v)
-    return "\n".join(["| " + " | ".join(map(str, header)) + " |", "|" + "---|" * len(header),
-                      *("| " + " | ".join(cell(v) for v in r) + " |" for r in rows)]) + "\n"
+
+    return (
+        "\n".join(
+            [
+                "| " + " | ".join(map(str, header)) + " |",
+                "|" + "---|" * len(header),
+                *("| " + " | ".join(cell(v) for v in r) + " |" for r in rows),
+            ]
+        )
+        + "\n"
+    )
 
 
 # What the thesis reports for each figure (section 3.3; its figures carry no printed numbers, so its
 # findings are quoted), set beside what this sweep measured.
 THESIS = {
     "3.4": "Fig. 3.4 (network flow, Choco): runtime grows exponentially with the number of wastes and is "
-           "not significantly affected by the number of collectors.",
+    "not significantly affected by the number of collectors.",
     "3.5": "Fig. 3.5 (7 + 3): even the greedy heuristic does well; the difference from the optimum was "
-           "less than 5 % within the first 6 seconds.",
+    "less than 5 % within the first 6 seconds.",
     "3.6": "Fig. 3.6 (50 instances of 20 + 3, cap 7; remove 5 consecutive edges, 1 s repair): CP beat LS "
-           "in the first seconds, LS performed better in the long run.",
+    "in the first seconds, LS performed better in the long run.",
     "3.8": "Fig. 3.8: the automaton model (SICStus) is visibly better for few collectors; the network-flow "
-           "model is better when the number of collectors grows.",
-    "large": "Section 3.3.3 (40 + 3): LS was not able to improve the automaton model's solution within "
-             "2 minutes.",
+    "model is better when the number of collectors grows.",
+    "large": "Section 3.3.3 (40 + 3): LS was not able to improve the automaton model's solution within 2 minutes.",
 }
 
 
@@ -86,8 +94,17 @@ def convergence(sweep) -> None:
         cs = [s["cost"] for s in j["solutions"]] + [j["solutions"][-1]["cost"]]
         ax.step(np.maximum(ts, 1e-5), cs, where="post", label=j["planner"])
         gap6 = (_cost_at(j["solutions"], 6.0) / optimum - 1) * 100 if optimum else None
-        rows.append([j["planner"], j["greedy_cost"], j["cost"], j["optimal"], j["proof_s"] or "-",
-                     j["best_plan_s"], gap6 if gap6 is not None else "-"])
+        rows.append(
+            [
+                j["planner"],
+                j["greedy_cost"],
+                j["cost"],
+                j["optimal"],
+                j["proof_s"] or "-",
+                j["best_plan_s"],
+                gap6 if gap6 is not None else "-",
+            ]
+        )
     if optimum:
         ax.axhline(optimum, color="k", ls=":", label="optimum (DP)")
     ax.set_xscale("log")
@@ -101,9 +118,12 @@ def convergence(sweep) -> None:
     greedy_gap = (jobs[0]["greedy_cost"] / optimum - 1) * 100 if optimum else None
     if greedy_gap is not None:
         ours.append(f"the greedy plan alone is {greedy_gap:.1f} % above the optimum")
-    sweep.write_text("table.md", f"# Convergence (Fig. 3.5) on {jobs[0]['instance']}, optimum {optimum}\n\n" + _markdown(
-        ["planner", "greedy", "final cost", "proven", "proof s", "best found at s", "gap % at 6 s"], rows)
-        + _beside_thesis(["3.5"], ours))
+    sweep.write_text(
+        "table.md",
+        f"# Convergence (Fig. 3.5) on {jobs[0]['instance']}, optimum {optimum}\n\n"
+        + _markdown(["planner", "greedy", "final cost", "proven", "proof s", "best found at s", "gap % at 6 s"], rows)
+        + _beside_thesis(["3.5"], ours),
+    )
 
 
 def lns_gap(sweep) -> None:
@@ -129,14 +149,30 @@ def lns_gap(sweep) -> None:
             pairs = [(v[cp], v[ls]) for v in by.values() if cp in v and ls in v]
             if not pairs:  # no instance finished under both planners
                 continue
-            gaps = np.array([[(_cost_at(a["solutions"], t) - _cost_at(b["solutions"], t)) / _cost_at(b["solutions"], t)
-                              * 100 for t in grid] for a, b in pairs])
+            gaps = np.array(
+                [
+                    [
+                        (_cost_at(a["solutions"], t) - _cost_at(b["solutions"], t)) / _cost_at(b["solutions"], t) * 100
+                        for t in grid
+                    ]
+                    for a, b in pairs
+                ]
+            )
             ax.plot(grid, gaps.mean(0), label=f"{cp} vs {ls} (n={len(pairs)})")
             # the thesis' moments that the jobs reached; the last moment where every job ended within a second
             for t in [t for t in (1, 5, 10, 30, 60) if t <= horizon] or [horizon]:
                 k = int(np.argmin(abs(grid - t)))
-                rows.append([cp, ls, len(pairs), f"{grid[k]:.2g}", float(gaps[:, k].mean()),
-                             int((gaps[:, k] > 0).sum()), int((gaps[:, k] < 0).sum())])
+                rows.append(
+                    [
+                        cp,
+                        ls,
+                        len(pairs),
+                        f"{grid[k]:.2g}",
+                        float(gaps[:, k].mean()),
+                        int((gaps[:, k] > 0).sum()),
+                        int((gaps[:, k] < 0).sum()),
+                    ]
+                )
     ax.axhline(0, color="k", lw=0.5)
     ax.set_xscale("log")
     ax.set_xlabel("time (s)")
@@ -144,12 +180,17 @@ def lns_gap(sweep) -> None:
     ax.set_title("Pure CP versus LNS (positive: LNS better)")
     ax.legend(fontsize=8)
     sweep.save_figure(fig, "lns_gap.png")
-    ours = [f"{r[0]} vs {r[1]} at {r[3]} s: {'LNS' if r[4] > 0 else 'CP'} ahead by {abs(r[4]):.1f} % on average"
-            for r in rows]
-    sweep.write_text("table.md", "# Pure CP versus LNS (Fig. 3.6)\n\nMean relative gap (CP - LNS)/LNS in %; "
-                     "positive means the LNS plan is shorter.\n\n" + _markdown(
-                         ["CP", "LNS", "instances", "t (s)", "mean gap %", "LNS better", "CP better"], rows)
-                     + _beside_thesis(["3.6"], ours))
+    ours = [
+        f"{r[0]} vs {r[1]} at {r[3]} s: {'LNS' if r[4] > 0 else 'CP'} ahead by {abs(r[4]):.1f} % on average"
+        for r in rows
+    ]
+    sweep.write_text(
+        "table.md",
+        "# Pure CP versus LNS (Fig. 3.6)\n\nMean relative gap (CP - LNS)/LNS in %; "
+        "positive means the LNS plan is shorter.\n\n"
+        + _markdown(["CP", "LNS", "instances", "t (s)", "mean gap %", "LNS better", "CP better"], rows)
+        + _beside_thesis(["3.6"], ours),
+    )
 
 
 def large(sweep) -> None:
@@ -174,12 +215,23 @@ def large(sweep) -> None:
                 continue
             horizon = max(j["seconds"] for j in mine)
             grid = np.geomspace(1e-3, horizon, 60)
-            gaps = np.array([[(_cost_at(j["solutions"], t) / best[j["instance"]] - 1) * 100 for t in grid] for j in mine])
+            gaps = np.array(
+                [[(_cost_at(j["solutions"], t) / best[j["instance"]] - 1) * 100 for t in grid] for j in mine]
+            )
             ax.plot(grid, np.median(gaps, 0), label=p)
             first = float(np.median([j["first_plan_s"] for j in mine]))
-            rows.append([f"{k}+{n_col}", p, len(mine), first * 1e3,
-                         *(float(np.median([(_cost_at(j["solutions"], t) / best[j["instance"]] - 1) * 100 for j in mine]))
-                           for t in (1, 10, horizon))])
+            rows.append(
+                [
+                    f"{k}+{n_col}",
+                    p,
+                    len(mine),
+                    first * 1e3,
+                    *(
+                        float(np.median([(_cost_at(j["solutions"], t) / best[j["instance"]] - 1) * 100 for j in mine]))
+                        for t in (1, 10, horizon)
+                    ),
+                ]
+            )
         ax.set_xscale("log")
         ax.set_title(f"{k} wastes + {n_col} collectors")
         ax.set_xlabel("time (s)")
@@ -187,10 +239,13 @@ def large(sweep) -> None:
         ax.legend(fontsize=8)
     sweep.save_figure(fig, "large.png")
     ours = [f"{r[0]}: {r[1]} ends {r[6]:.1f} % above the best known (median of {r[2]})" for r in rows]
-    sweep.write_text("table.md", "# Large instances: automaton model with and without LNS\n\nGap to the best cost "
-                     "any planner of this sweep found on the instance, median over instances.\n\n" + _markdown(
-                         ["size", "planner", "instances", "first plan ms", "gap % 1 s", "gap % 10 s", "gap % end"],
-                         rows) + _beside_thesis(["large"], ours))
+    sweep.write_text(
+        "table.md",
+        "# Large instances: automaton model with and without LNS\n\nGap to the best cost "
+        "any planner of this sweep found on the instance, median over instances.\n\n"
+        + _markdown(["size", "planner", "instances", "first plan ms", "gap % 1 s", "gap % 10 s", "gap % end"], rows)
+        + _beside_thesis(["large"], ours),
+    )
 
 
 def scaling(sweep) -> None:
@@ -236,7 +291,9 @@ def scaling(sweep) -> None:
             for x in range(len(ks)):
                 if np.isnan(values[y, x]):
                     continue
-                label = f"{values[y, x]:.2g}" + (f"\n{timeouts[y, x]} T/O" if timeouts is not None and timeouts[y, x] else "")
+                label = f"{values[y, x]:.2g}" + (
+                    f"\n{timeouts[y, x]} T/O" if timeouts is not None and timeouts[y, x] else ""
+                )
                 ax.text(x, y, label, ha="center", va="center", fontsize=7, color="w" if not center else "k")
         ax.set_xticks(range(len(ks)), ks)
         ax.set_yticks(range(len(ls)), ls)
@@ -246,16 +303,26 @@ def scaling(sweep) -> None:
         fig.colorbar(im, ax=ax, label="log10 seconds" if log else "seconds")
         sweep.save_figure(fig, path)
 
-    lines = [f"# Runtime to prove optimality (Fig. 3.4, 3.7, 3.8)\n\nMean seconds over the instances of each size; "
-             f"an instance not proven within {limit} s counts as {limit} s and is listed as a timeout (T/O).\n"]
+    lines = [
+        f"# Runtime to prove optimality (Fig. 3.4, 3.7, 3.8)\n\nMean seconds over the instances of each size; "
+        f"an instance not proven within {limit} s counts as {limit} s and is listed as a timeout (T/O).\n"
+    ]
     grids = {}
     for p in planners:
         g, t = grid(p)
         grids[p] = g
         heatmap(g, t, f"{p}: seconds to prove optimality (mean; T/O = timeouts)", f"runtime_{_file_part(p)}.png")
         header = ["collectors \\ wastes", *ks]
-        body = [[n, *(f"{g[y, x]:.3g}" + (f" ({t[y, x]} T/O)" if t[y, x] else "") if not np.isnan(g[y, x]) else "-"
-                      for x in range(len(ks)))] for y, n in enumerate(ls)]
+        body = [
+            [
+                n,
+                *(
+                    f"{g[y, x]:.3g}" + (f" ({t[y, x]} T/O)" if t[y, x] else "") if not np.isnan(g[y, x]) else "-"
+                    for x in range(len(ks))
+                ),
+            ]
+            for y, n in enumerate(ls)
+        ]
         lines += [f"\n## {p}\n", _markdown(header, body)]
     # The thesis compares the two formulations on one solver: one difference per backend with both.
     pairs = []
@@ -267,16 +334,32 @@ def scaling(sweep) -> None:
     for number, (backend, flow, automaton) in enumerate(pairs):
         diff = grids[flow] - grids[automaton]
         name = "runtime_difference.png" if number == 0 else f"runtime_difference_{_file_part(backend)}.png"
-        heatmap(diff, None, f"{flow} - {automaton} (s); positive: automaton faster", name,
-                log=False, cmap="RdBu", center=True)
-        body = [[n, *(f"{diff[y, x]:+.3g}" if not np.isnan(diff[y, x]) else "-" for x in range(len(ks)))]
-                for y, n in enumerate(ls)]
-        lines += [f"\n## Difference {flow} - {automaton} (s; positive: automaton faster)\n",
-                  _markdown(["collectors \\ wastes", *ks], body)]
+        heatmap(
+            diff,
+            None,
+            f"{flow} - {automaton} (s); positive: automaton faster",
+            name,
+            log=False,
+            cmap="RdBu",
+            center=True,
+        )
+        body = [
+            [n, *(f"{diff[y, x]:+.3g}" if not np.isnan(diff[y, x]) else "-" for x in range(len(ks)))]
+            for y, n in enumerate(ls)
+        ]
+        lines += [
+            f"\n## Difference {flow} - {automaton} (s; positive: automaton faster)\n",
+            _markdown(["collectors \\ wastes", *ks], body),
+        ]
         faster = np.nanmean(diff, axis=1)  # by number of collectors
-        lines.append(_beside_thesis(["3.4", "3.8"], [
-            f"mean over wastes of {flow} - {automaton} by collectors: "
-            + ", ".join(f"{n}: {v:+.3g} s" for n, v in zip(ls, faster)),
-            f"the automaton model is faster in {int((diff > 0).sum())} of {int(np.isfinite(diff).sum())} cells",
-        ]))
+        lines.append(
+            _beside_thesis(
+                ["3.4", "3.8"],
+                [
+                    f"mean over wastes of {flow} - {automaton} by collectors: "
+                    + ", ".join(f"{n}: {v:+.3g} s" for n, v in zip(ls, faster)),
+                    f"the automaton model is faster in {int((diff > 0).sum())} of {int(np.isfinite(diff).sum())} cells",
+                ],
+            )
+        )
     sweep.write_text("table.md", "\n".join(lines))

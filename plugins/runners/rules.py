@@ -53,7 +53,9 @@ def nearest_level(values: np.ndarray, levels: np.ndarray) -> tuple[int, ...]:
     return tuple(int(levels[np.argmin(np.abs(levels - v))]) for v in values)
 
 
-def unit_rules(controller, row: int, limit: float, levels: np.ndarray) -> list[tuple[tuple[str, ...], float, tuple[int, ...]]]:
+def unit_rules(
+    controller, row: int, limit: float, levels: np.ndarray
+) -> list[tuple[tuple[str, ...], float, tuple[int, ...]]]:
     """Table 1.2 for policy ``row`` of an RBF controller: ``[(perceptions, width, motor levels)]`` per unit,
     widest first (the thesis' order is not explained; the widest units cover most of the input space)."""
     centres = np.asarray(controller.centres[row]) * controller.input_scale
@@ -63,25 +65,43 @@ def unit_rules(controller, row: int, limit: float, levels: np.ndarray) -> list[t
     return sorted(rows, key=lambda r: -r[1])
 
 
-def rules_in_use(inputs: np.ndarray, commands: np.ndarray, limit: float) -> list[tuple[int, tuple[str, ...], tuple[int, ...]]]:
+def rules_in_use(
+    inputs: np.ndarray, commands: np.ndarray, limit: float
+) -> list[tuple[int, tuple[str, ...], tuple[int, ...]]]:
     """Appendix 2 from one episode's controller ``inputs[T, 3]`` (perception codes) and ``commands[T, 2]``
     sent (fractions of the maximum): ``[(count, perceptions, motor command)]``, most frequent first."""
-    counts = Counter((perception_names(x), tuple(int(round(v)) for v in np.asarray(c) * limit))
-                     for x, c in zip(inputs, commands))
+    counts = Counter(
+        (perception_names(x), tuple(int(round(v)) for v in np.asarray(c) * limit)) for x, c in zip(inputs, commands)
+    )
     return [(n, state, command) for (state, command), n in counts.most_common()]
 
 
 def rules_markdown(units, used, top: int = 9) -> str:
-    lines = ["## Rules (thesis 1.4.1)", "", "Table 1.2: run 0's best RBF network, each unit discretised (ours), then the "
-             "thesis' units:", "", "| | left | front | right | width | motor left | motor right |", "|---|---|---|---|---|---|---|"]
+    lines = [
+        "## Rules (thesis 1.4.1)",
+        "",
+        "Table 1.2: run 0's best RBF network, each unit discretised (ours), then the thesis' units:",
+        "",
+        "| | left | front | right | width | motor left | motor right |",
+        "|---|---|---|---|---|---|---|",
+    ]
     lines += [f"| ours | {' | '.join(p)} | {w:.2f} | {m[0]} | {m[1]} |" for p, w, m in units]
     lines += [f"| thesis | {' | '.join(p)} | {w:.2f} | {m[0]} | {m[1]} |" for p, w, m in TABLE_1_2]
     steps = sum(n for n, _, _ in used)
-    lines += ["", f"Appendix 2: the {top} most frequent rules of one episode in the training maze ({steps} steps; "
-              "ours, then the thesis'):", "", "| | count | left | front | right | motor left | motor right |",
-              "|---|---|---|---|---|---|---|"]
+    lines += [
+        "",
+        f"Appendix 2: the {top} most frequent rules of one episode in the training maze ({steps} steps; "
+        "ours, then the thesis'):",
+        "",
+        "| | count | left | front | right | motor left | motor right |",
+        "|---|---|---|---|---|---|---|",
+    ]
     lines += [f"| ours | {n} | {' | '.join(p)} | {m[0]} | {m[1]} |" for n, p, m in used[:top]]
     lines += [f"| thesis | {n} | {' | '.join(p)} | {m[0]} | {m[1]} |" for n, p, m in APPENDIX_2_TOP]
-    lines += ["", "The thesis' text gives the motor levels as [-500, -100, 200, 300, 500] (ours); its Appendix 2 and "
-              "Table 1.3 also show 100.", ""]
+    lines += [
+        "",
+        "The thesis' text gives the motor levels as [-500, -100, 200, 300, 500] (ours); its Appendix 2 and "
+        "Table 1.3 also show 100.",
+        "",
+    ]
     return "\n".join(lines)

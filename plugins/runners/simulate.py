@@ -40,20 +40,20 @@ POLICIES = ("per_episode", "per_robot")
 
 @dataclass
 class SimulateConfig:
-    steps: int = bounded(800, ge=0)          # thesis 1.4: N_S = 800 simulation steps per trial
-    n_envs: int = bounded(1, ge=1)           # independent episodes run side by side
-    n_robots: int = bounded(1, ge=1)         # robots per episode
-    policy: str = "per_episode"              # per_episode: the episode's robots share one policy; per_robot
-    params: Optional[str] = None             # .npy/.json of [n_params] or [policies, n_params]; None: the
-                                             # controller's own (initial_params)
-    inputs: Optional[list[str]] = None       # robot sensors the controller sees (None: all, in order)
-    preprocess: list[Any] = component_field("preprocessor", default_factory=list)   # on the observations
+    steps: int = bounded(800, ge=0)  # thesis 1.4: N_S = 800 simulation steps per trial
+    n_envs: int = bounded(1, ge=1)  # independent episodes run side by side
+    n_robots: int = bounded(1, ge=1)  # robots per episode
+    policy: str = "per_episode"  # per_episode: the episode's robots share one policy; per_robot
+    params: Optional[str] = None  # .npy/.json of [n_params] or [policies, n_params]; None: the
+    # controller's own (initial_params)
+    inputs: Optional[list[str]] = None  # robot sensors the controller sees (None: all, in order)
+    preprocess: list[Any] = component_field("preprocessor", default_factory=list)  # on the observations
     postprocess: list[Any] = component_field("preprocessor", default_factory=list)  # on the motor commands
-    stop_on_crash: bool = False              # freeze an episode at its first crash (thesis 1.5)
+    stop_on_crash: bool = False  # freeze an episode at its first crash (thesis 1.5)
     figure: bool = True
     gif: bool = False
-    gif_every: int = bounded(4, ge=1)        # one GIF frame per this many steps
-    episode: int = 0                         # which episode the pictures show
+    gif_every: int = bounded(4, ge=1)  # one GIF frame per this many steps
+    episode: int = 0  # which episode the pictures show
 
     def __post_init__(self):
         if self.policy not in POLICIES:
@@ -64,8 +64,10 @@ def read_params(path: str, n_params: int, policies: int, where: str = "runner.pa
     """``float[policies, n_params]`` from a file of ``[n_params]`` (broadcast) or ``[policies, n_params]``."""
     values = load_params(path, n_params, where, rows=str(policies))
     if len(values) not in (1, policies):
-        raise UserError(f"{where}: {path} has {len(values)} parameter rows; this run has {policies} policies "
-                        f"([{n_params}] or [{policies}, {n_params}])")
+        raise UserError(
+            f"{where}: {path} has {len(values)} parameter rows; this run has {policies} policies "
+            f"([{n_params}] or [{policies}, {n_params}])"
+        )
     return np.broadcast_to(values, (policies, n_params)).copy()
 
 
@@ -74,11 +76,22 @@ class Simulate(Runner):
 
     def __init__(self, config: SimulateConfig, *, preprocess: list[Preprocessor], postprocess: list[Preprocessor]):
         c = self.config = config
-        self.steps, self.n_envs, self.n_robots, self.policy, self.params = c.steps, c.n_envs, c.n_robots, c.policy, c.params
+        self.steps, self.n_envs, self.n_robots, self.policy, self.params = (
+            c.steps,
+            c.n_envs,
+            c.n_robots,
+            c.policy,
+            c.params,
+        )
         self.inputs = None if c.inputs is None else list(c.inputs)
         self.preprocess, self.postprocess = list(preprocess), list(postprocess)
-        self.stop_on_crash, self.figure, self.gif, self.gif_every, self.episode = \
-            c.stop_on_crash, c.figure, c.gif, c.gif_every, c.episode
+        self.stop_on_crash, self.figure, self.gif, self.gif_every, self.episode = (
+            c.stop_on_crash,
+            c.figure,
+            c.gif,
+            c.gif_every,
+            c.episode,
+        )
 
     @property
     def policies(self) -> int:
@@ -91,10 +104,19 @@ class Simulate(Runner):
         cfg = ctx.cfg
         ctx.require("simulate", "robot", "world", "controller")
         robot = ctx.build("robot", cfg.robot, where="robot")
-        world = ctx.build("world", cfg.world, where="world", body=robot.body, n_envs=self.n_envs,
-                          n_robots=self.n_robots, mounted_lights=robot.mounted_lights)
+        world = ctx.build(
+            "world",
+            cfg.world,
+            where="world",
+            body=robot.body,
+            n_envs=self.n_envs,
+            n_robots=self.n_robots,
+            mounted_lights=robot.mounted_lights,
+        )
         self.loop = SensorimotorLoop(robot, self.inputs, self.preprocess, self.postprocess, where="runner")
-        controller = ctx.build("controller", cfg.controller, where="controller", n_inputs=self.loop.n_inputs, n_outputs=2)
+        controller = ctx.build(
+            "controller", cfg.controller, where="controller", n_inputs=self.loop.n_inputs, n_outputs=2
+        )
         self.controller_name = f"controller '{cfg.controller.get('plugin')}'"
         controller.load(self.policy_rows(controller))
         return robot, world, controller
@@ -107,8 +129,10 @@ class Simulate(Runner):
         else:
             initial = np.asarray(controller.initial_params(), dtype=np.float64)
             if initial.shape != (n,):
-                raise ComponentError(f"{self.controller_name}: initial_params() returned shape {list(initial.shape)}, "
-                                     f"expected [{n}] (n_params)")
+                raise ComponentError(
+                    f"{self.controller_name}: initial_params() returned shape {list(initial.shape)}, "
+                    f"expected [{n}] (n_params)"
+                )
             params = np.broadcast_to(initial, (self.policies, n))
         return params if self.policy == "per_robot" else np.repeat(params, self.n_robots, axis=0)
 
@@ -159,19 +183,35 @@ class Simulate(Runner):
             "final_pose": np.round(world.poses[e], 4).tolist(),
         }
         # Wall-clock speed varies from run to run, so it stays out of the (deterministic) metrics.
-        ctx.write_json("timings.json", {"seconds": seconds, "robot_steps_per_s": B * R * self.steps / max(seconds, 1e-9)})
+        ctx.write_json(
+            "timings.json", {"seconds": seconds, "robot_steps_per_s": B * R * self.steps / max(seconds, 1e-9)}
+        )
         if self.figure:
             from plugins.worlds.render import trajectory_figure
 
             title = f"{world.arena.name}: {ctx.cfg.controller.get('plugin')} ({metrics['engine']}, {self.steps} steps)"
-            fig = trajectory_figure(world.arena, trajectory, robot.body.radius, world.zone_centres[e], crash_trace, title,
-                                    bulbs=robot.mounted_lights)
+            fig = trajectory_figure(
+                world.arena,
+                trajectory,
+                robot.body.radius,
+                world.zone_centres[e],
+                crash_trace,
+                title,
+                bulbs=robot.mounted_lights,
+            )
             ctx.save_figure(fig, "figures/trajectory.png")
         if self.gif:
             from plugins.worlds.render import episode_gif
 
-            episode_gif(world.arena, trajectory, robot.body.radius, ctx.path("figures/episode.gif"),
-                        every=self.gif_every, zone_centres=world.zone_centres[e], bulbs=robot.mounted_lights)
+            episode_gif(
+                world.arena,
+                trajectory,
+                robot.body.radius,
+                ctx.path("figures/episode.gif"),
+                every=self.gif_every,
+                zone_centres=world.zone_centres[e],
+                bulbs=robot.mounted_lights,
+            )
         return {k: v for k, v in metrics.items() if v is not None}
 
 

@@ -90,50 +90,68 @@ def points(value, what: str) -> np.ndarray:
 def arrival(entry) -> tuple[float, np.ndarray | None]:
     """``(t_s, [x, y] or None)`` of an ``arrivals`` entry, or ``ConfigError("arrivals: ...")``."""
     values = list(entry) if isinstance(entry, (list, tuple)) or hasattr(entry, "__len__") else [entry]
-    if len(values) not in (1, 3) or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in values) \
-            or values[0] < 0:
+    if (
+        len(values) not in (1, 3)
+        or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in values)
+        or values[0] < 0
+    ):
         raise ConfigError(f"arrivals: each entry is [t_s] or [t_s, x, y] with t_s >= 0, got {entry!r}")
     return float(values[0]), None if len(values) == 1 else np.array(values[1:], dtype=np.float64)
 
 
 @dataclass
 class WasteCollectionConfig:
-    wastes: list[Any] = field(default_factory=list)   # [[x, y], ...] m; empty: n_wastes random free places
+    wastes: list[Any] = field(default_factory=list)  # [[x, y], ...] m; empty: n_wastes random free places
     n_wastes: int = bounded(6, ge=0)
     collectors: list[Any] = field(default_factory=list)  # [[x, y], ...] m; empty: n_collectors random
     n_collectors: int = bounded(2, ge=0)
-    capacity: int = bounded(2, ge=1)                  # wastes the robot holds at most (thesis 3.1's cap)
-    placement_radius: float = bounded(15.0, gt=0)     # m: random targets lie within this geodesic distance of the start
+    capacity: int = bounded(2, ge=1)  # wastes the robot holds at most (thesis 3.1's cap)
+    placement_radius: float = bounded(15.0, gt=0)  # m: random targets lie within this geodesic distance of the start
     arrivals: list[Any] = field(default_factory=list)  # wastes appearing: [t_s] (random place) or [t_s, x, y]
-    steps: int = bounded(6000, ge=1)                  # step budget of the run (world.dt each)
-    pickup_radius: float = bounded(0.5, gt=0)         # m: a pickup counts only if the true position is this close
-    plan_time_limit: float = bounded(1.0, ge=0)       # s: each background solve of what follows the current target
-    replan_time_limit: float = bounded(0.5, ge=0)     # s: a replan after an event, while the robot waits
-    deterministic: bool = True                        # switch to a background plan only once its solve has finished
-    known_start: bool = False                         # true: the localizer starts around the true pose (localizer.init_sigma)
-    localized_std: float = bounded(0.3, gt=0)         # m: the mission starts once the belief's position std is below this
+    steps: int = bounded(6000, ge=1)  # step budget of the run (world.dt each)
+    pickup_radius: float = bounded(0.5, gt=0)  # m: a pickup counts only if the true position is this close
+    plan_time_limit: float = bounded(1.0, ge=0)  # s: each background solve of what follows the current target
+    replan_time_limit: float = bounded(0.5, ge=0)  # s: a replan after an event, while the robot waits
+    deterministic: bool = True  # switch to a background plan only once its solve has finished
+    known_start: bool = False  # true: the localizer starts around the true pose (localizer.init_sigma)
+    localized_std: float = bounded(0.3, gt=0)  # m: the mission starts once the belief's position std is below this
     uncertainty_bound: float | None = bounded(None, gt=0)  # m: insert a re-localization move above it; null: blind
-    spot_spacing: float = bounded(1.0, gt=0)          # m: lattice of candidate re-localization places
-    spot_share: float = bounded(0.1, gt=0, le=1)      # the best share of them by scan information
+    spot_spacing: float = bounded(1.0, gt=0)  # m: lattice of candidate re-localization places
+    spot_share: float = bounded(0.1, gt=0, le=1)  # the best share of them by scan information
     dark_zones: list[Any] = field(default_factory=list)  # [[x, y, w, h], ...] m: no laser update for the localizer
     sensors: list[str] = field(default_factory=lambda: ["laser"])
-    layers: list[Any] = component_field("layer", built=False, default_factory=lambda: [
-        dict(LASER_AVOIDANCE), {"plugin": "follow_plan", "reach": 0.3}, {"plugin": "halt"}])
-    localize_layers: list[Any] = component_field("layer", built=False, default_factory=lambda: [{**LASER_AVOIDANCE, "threshold": 0.0}])
-    back_off_distance: float = bounded(0.1, gt=0)     # m ahead of the bumper: reverse when the laser sees this close (plugins.navigation.BackOff)
-    back_off_steps: int = bounded(8, ge=0)            # steps of reversing (0: no back-off)
-    discover_obstacles: bool = True                   # burn laser hits the map does not explain into the planning grid, replan
-    discovery_range: float = bounded(2.0, gt=0)       # m: hits this close count, and the planned path this far ahead is checked
-    discovery_margin: float = bounded(0.2, ge=0)      # m: a hit this close to a mapped wall is that wall (localization error, noise)
-    discovery_min_hits: int = bounded(3, ge=1)        # unexplained beams near the path that make it blocked (fewer: noise)
-    stuck_back_offs: int = bounded(3, ge=0)           # this many back-offs within stuck_radius burn what the laser sees (0: never)
-    stuck_radius: float = bounded(0.5, gt=0)          # m
+    layers: list[Any] = component_field(
+        "layer",
+        built=False,
+        default_factory=lambda: [dict(LASER_AVOIDANCE), {"plugin": "follow_plan", "reach": 0.3}, {"plugin": "halt"}],
+    )
+    localize_layers: list[Any] = component_field(
+        "layer", built=False, default_factory=lambda: [{**LASER_AVOIDANCE, "threshold": 0.0}]
+    )
+    back_off_distance: float = bounded(
+        0.1, gt=0
+    )  # m ahead of the bumper: reverse when the laser sees this close (plugins.navigation.BackOff)
+    back_off_steps: int = bounded(8, ge=0)  # steps of reversing (0: no back-off)
+    discover_obstacles: bool = True  # burn laser hits the map does not explain into the planning grid, replan
+    discovery_range: float = bounded(
+        2.0, gt=0
+    )  # m: hits this close count, and the planned path this far ahead is checked
+    discovery_margin: float = bounded(
+        0.2, ge=0
+    )  # m: a hit this close to a mapped wall is that wall (localization error, noise)
+    discovery_min_hits: int = bounded(3, ge=1)  # unexplained beams near the path that make it blocked (fewer: noise)
+    stuck_back_offs: int = bounded(
+        3, ge=0
+    )  # this many back-offs within stuck_radius burn what the laser sees (0: never)
+    stuck_radius: float = bounded(0.5, gt=0)  # m
     figure: bool = True
-    gif_frames: int = bounded(60, ge=0)               # frames of the GIF (0: none)
+    gif_frames: int = bounded(60, ge=0)  # frames of the GIF (0: none)
 
     def __post_init__(self):
         if (len(self.wastes) or self.n_wastes) < 1 or (len(self.collectors) or self.n_collectors) < 1:
-            raise ConfigError("n_wastes: at least one waste and one collector (wastes/n_wastes, collectors/n_collectors)")
+            raise ConfigError(
+                "n_wastes: at least one waste and one collector (wastes/n_wastes, collectors/n_collectors)"
+            )
         points(self.wastes, "wastes")
         points(self.collectors, "collectors")
         for entry in self.arrivals:
@@ -198,30 +216,57 @@ class WasteCollection(Runner):
             if len(out) == n:
                 return np.array(out).reshape(-1, 2)
             p = self.rng.uniform((x0, y0), (x1, y1))
-            if np.isfinite(start_field.value_at(p)) and start_field.value_at(p) <= self.placement_radius \
-                    and all(np.hypot(*(p - q)) >= 1.0 for q in [*taken, *out]):
+            if (
+                np.isfinite(start_field.value_at(p))
+                and start_field.value_at(p) <= self.placement_radius
+                and all(np.hypot(*(p - q)) >= 1.0 for q in [*taken, *out])
+            ):
                 out.append(p)
-        raise UserError(f"{WHERE}: found no {n} free places within {self.placement_radius:g} m of the start on the "
-                        "map; give runner.wastes/collectors or a larger placement_radius")
+        raise UserError(
+            f"{WHERE}: found no {n} free places within {self.placement_radius:g} m of the start on the "
+            "map; give runner.wastes/collectors or a larger placement_radius"
+        )
 
     def run(self, ctx) -> dict[str, Any]:
         robot, world = one_robot(ctx, "waste_collection", self.sensors)
         the_map = map_of(world.arena, "world.arena")
         known = map_world(world, "world.arena")  # what the localizer and the map checks see: the map only
-        discovery = Discovery(self.discovery_range, self.discovery_margin, self.discovery_min_hits, self.stuck_back_offs,
-                              self.stuck_radius) if self.discover_obstacles else None
-        nav = NavigationStack.build(ctx, robot, world, sensors=self.sensors, layers=self.layers,
-                                    localize_layers=self.localize_layers, back_off_distance=self.back_off_distance,
-                                    back_off_steps=self.back_off_steps, localizer_world=known, grid=the_map,
-                                    mapped=known.geometry, discovery=discovery)
+        discovery = (
+            Discovery(
+                self.discovery_range,
+                self.discovery_margin,
+                self.discovery_min_hits,
+                self.stuck_back_offs,
+                self.stuck_radius,
+            )
+            if self.discover_obstacles
+            else None
+        )
+        nav = NavigationStack.build(
+            ctx,
+            robot,
+            world,
+            sensors=self.sensors,
+            layers=self.layers,
+            localize_layers=self.localize_layers,
+            back_off_distance=self.back_off_distance,
+            back_off_steps=self.back_off_steps,
+            localizer_world=known,
+            grid=the_map,
+            mapped=known.geometry,
+            discovery=discovery,
+        )
         task_planner = build_planner(ctx)
         true_start = nav.reset(ctx, known_start=self.known_start)
 
         fields = GeodesicFields(nav.planner, the_map)
         fields.add("start", true_start[:2])
         wastes = self.wastes if len(self.wastes) else self.place(fields, true_start[:2], self.n_wastes, [])
-        collectors = self.collectors if len(self.collectors) else \
-            self.place(fields, true_start[:2], self.n_collectors, list(wastes))
+        collectors = (
+            self.collectors
+            if len(self.collectors)
+            else self.place(fields, true_start[:2], self.n_collectors, list(wastes))
+        )
         targets = {**{f"w{i}": p for i, p in enumerate(wastes)}, **{f"c{j}": p for j, p in enumerate(collectors)}}
         for name, xy in ctx.progress(targets.items(), total=len(targets), desc="geodesic fields"):
             try:
@@ -280,22 +325,56 @@ class WasteCollection(Runner):
         }
         timing = run.timing
         latencies = timing["replan_latency_s"]
-        ctx.write_json("timings.json", {**timing, "replan_latency_s_max": max(latencies) if latencies else None,
-                                        "plan_wait_s_max": max(timing["plan_wait_s"], default=None)})
-        ctx.write_json("mission.json", {"targets": {k: np.asarray(v).round(3).tolist() for k, v in targets.items()},
-                                        "visits": run.visits, "arrivals": run.arrival_log,
-                                        "relocalizations": run.relocalization_log,
-                                        "trajectory": {"true": truth.round(3).tolist(), "estimate": estimates.round(3).tolist(),
-                                                       "position_std": np.round(nav.trajectory.std, 3).tolist()}})
+        ctx.write_json(
+            "timings.json",
+            {
+                **timing,
+                "replan_latency_s_max": max(latencies) if latencies else None,
+                "plan_wait_s_max": max(timing["plan_wait_s"], default=None),
+            },
+        )
+        ctx.write_json(
+            "mission.json",
+            {
+                "targets": {k: np.asarray(v).round(3).tolist() for k, v in targets.items()},
+                "visits": run.visits,
+                "arrivals": run.arrival_log,
+                "relocalizations": run.relocalization_log,
+                "trajectory": {
+                    "true": truth.round(3).tolist(),
+                    "estimate": estimates.round(3).tolist(),
+                    "position_std": np.round(nav.trajectory.std, 3).tolist(),
+                },
+            },
+        )
         if self.figure:
-            figure = ctx.save_figure(self._figure(world, self.dark_zones, truth, estimates, clouds, targets, run.visits,
-                                                  run.spots, nav.obstacles_found(), metrics), "figures/waste_collection.png")
+            figure = ctx.save_figure(
+                self._figure(
+                    world,
+                    self.dark_zones,
+                    truth,
+                    estimates,
+                    clouds,
+                    targets,
+                    run.visits,
+                    run.spots,
+                    nav.obstacles_found(),
+                    metrics,
+                ),
+                "figures/waste_collection.png",
+            )
             ctx.log(f"figure: {figure}")
         if self.gif_frames > 0:
             from plugins.worlds.render import episode_gif
 
-            gif = episode_gif(world.arena, truth[:, None, :], world.robot_radius, ctx.path("figures/waste_collection.gif"),
-                              every=max(1, len(truth) // self.gif_frames), fps=8)
+            gif = episode_gif(
+                world.arena,
+                truth[:, None, :],
+                world.robot_radius,
+                ctx.path("figures/waste_collection.gif"),
+                every=max(1, len(truth) // self.gif_frames),
+                fps=8,
+            )
             ctx.log(f"animation: {gif}")
         return {k: v for k, v in metrics.items() if v is not None}
 
@@ -309,9 +388,15 @@ class WasteCollection(Runner):
 
         from plugins.worlds.render import trajectory_figure
 
-        fig = trajectory_figure(world.arena, truth[:, None, :], world.robot_radius, title=(
-            f"{world.arena.name}: {metrics['wastes_collected']}/{metrics['wastes_total']} wastes, cap "
-            f"{metrics['capacity']}, {metrics['distance_m']:.0f} m, {metrics['replans']} replans"))
+        fig = trajectory_figure(
+            world.arena,
+            truth[:, None, :],
+            world.robot_radius,
+            title=(
+                f"{world.arena.name}: {metrics['wastes_collected']}/{metrics['wastes_total']} wastes, cap "
+                f"{metrics['capacity']}, {metrics['distance_m']:.0f} m, {metrics['replans']} replans"
+            ),
+        )
         ax = fig.axes[0]
         for i, (x, y, w, h) in enumerate(dark_zones.boxes):
             ax.add_patch(Rectangle((x, y), w, h, color="tab:blue", alpha=0.2, label=None if i else "dark zones"))
@@ -343,11 +428,26 @@ class WasteCollection(Runner):
             if row["status"] == "COMPLETED":
                 key = "aware" if row["metrics"].get("uncertainty_aware") else "blind"
                 groups.setdefault(key, []).append(row["metrics"])
-        columns = ("wastes_collected", "wastes_total", "failed_pickups", "completed", "distance_m",
-                   "localization_error_m_mean", "relocalizations", "collisions", "dark_zone_time_s", "time_s")
-        lines = ["# Uncertainty-aware against uncertainty-blind task planning", "",
-                 "Means over the completed jobs (seeds) of each variant.", "",
-                 "| variant | jobs | " + " | ".join(columns) + " |", "|---|---|" + "---|" * len(columns)]
+        columns = (
+            "wastes_collected",
+            "wastes_total",
+            "failed_pickups",
+            "completed",
+            "distance_m",
+            "localization_error_m_mean",
+            "relocalizations",
+            "collisions",
+            "dark_zone_time_s",
+            "time_s",
+        )
+        lines = [
+            "# Uncertainty-aware against uncertainty-blind task planning",
+            "",
+            "Means over the completed jobs (seeds) of each variant.",
+            "",
+            "| variant | jobs | " + " | ".join(columns) + " |",
+            "|---|---|" + "---|" * len(columns),
+        ]
         for key, rows in sorted(groups.items()):
             means = [np.mean([float(r[c]) for r in rows if r.get(c) is not None] or [np.nan]) for c in columns]
             lines.append(f"| {key} | {len(rows)} | " + " | ".join(f"{m:.3g}" for m in means) + " |")
@@ -358,14 +458,35 @@ class Collection:
     """One run's mission on top of its navigation stack: the task layer's state (``Mission``), the plan followed
     and the one being solved in the background, re-localization moves, and what the run counts and logs."""
 
-    def __init__(self, runner: WasteCollection, nav: NavigationStack, task_planner, fields: GeodesicFields,
-                 targets: dict, start_xy: np.ndarray, mapped):
+    def __init__(
+        self,
+        runner: WasteCollection,
+        nav: NavigationStack,
+        task_planner,
+        fields: GeodesicFields,
+        targets: dict,
+        start_xy: np.ndarray,
+        mapped,
+    ):
         self.runner, self.nav, self.task_planner, self.fields = runner, nav, task_planner, fields
         self.targets, self.start_xy = targets, start_xy
-        self.mission = Mission(fields, {k: v for k, v in targets.items() if k[0] == "w"},
-                               {k: v for k, v in targets.items() if k[0] == "c"}, runner.capacity)
-        self.counts = dict(replans=0, plan_switches=0, relocalizations=0, failed_pickups=0, collected=0, max_load=0,
-                           collisions=0, collisions_with_map=0, dark_steps=0)
+        self.mission = Mission(
+            fields,
+            {k: v for k, v in targets.items() if k[0] == "w"},
+            {k: v for k, v in targets.items() if k[0] == "c"},
+            runner.capacity,
+        )
+        self.counts = dict(
+            replans=0,
+            plan_switches=0,
+            relocalizations=0,
+            failed_pickups=0,
+            collected=0,
+            max_load=0,
+            collisions=0,
+            collisions_with_map=0,
+            dark_steps=0,
+        )
         self.timing = dict(replan_latency_s=[], plan_wait_s=[], first_plan_s=None)
         self.background: tuple | None = None  # (StateInstance, BackgroundSolve) of what follows the target
         self.planned_cost = None
@@ -374,8 +495,12 @@ class Collection:
         self.relocalizing = False
         self.spots = np.zeros((0, 2))
         if runner.uncertainty_bound is not None:
-            self.spots = relocalization_spots(mapped, lambda p: self.passable(p) & ~runner.dark_zones.contains(p),
-                                              runner.spot_spacing, runner.spot_share)
+            self.spots = relocalization_spots(
+                mapped,
+                lambda p: self.passable(p) & ~runner.dark_zones.contains(p),
+                runner.spot_spacing,
+                runner.spot_share,
+            )
 
     def passable(self, points) -> np.ndarray:
         """Whether the robot can drive to each point on its planning grid now (the start's field is recomputed
@@ -434,7 +559,11 @@ class Collection:
         while self.arrivals and self.arrivals[0][0] <= t_s:
             _, at = self.arrivals.pop(0)
             name = f"w{len(self.targets)}"
-            at = at if at is not None else self.runner.place(self.fields, self.start_xy, 1, list(self.targets.values()))[0]
+            at = (
+                at
+                if at is not None
+                else self.runner.place(self.fields, self.start_xy, 1, list(self.targets.values()))[0]
+            )
             self.targets[name] = self.mission.wastes[name] = at
             self.fields.add(name, at)
             self.arrival_log.append({"t_s": round(t_s, 3), "waste": name, "at": at.round(3).tolist()})
@@ -447,8 +576,9 @@ class Collection:
         if bound is not None and not self.relocalizing and std > bound:
             self.relocalizing = True
             self.counts["relocalizations"] += 1
-            self.relocalization_log.append({"t_s": round(t_s, 3), "at": nav.pose[:2].round(3).tolist(),
-                                            "std": round(std, 3)})
+            self.relocalization_log.append(
+                {"t_s": round(t_s, 3), "at": nav.pose[:2].round(3).tolist(), "std": round(std, 3)}
+            )
             nav.go_to(self.spots[self.passable(self.spots)])
         elif self.relocalizing and (std < bound / 2 or nav.arrived()):
             try:
@@ -522,5 +652,10 @@ class Collection:
 
 @hookimpl
 def register_components(register):
-    register("runner", "waste_collection", WasteCollection, WasteCollectionConfig,
-             "the waste-collection robot: MCL, anytime task planning over geodesic distances, value iteration, avoidance")
+    register(
+        "runner",
+        "waste_collection",
+        WasteCollection,
+        WasteCollectionConfig,
+        "the waste-collection robot: MCL, anytime task planning over geodesic distances, value iteration, avoidance",
+    )

@@ -11,7 +11,13 @@ from plugins.sensors.laser import Laser, LaserConfig
 from plugins.sensors.light import PassiveLight, PassiveLightConfig
 from plugins.sensors.odometry import Odometry, OdometryConfig
 from plugins.sensors.preprocess import (
-    MotorQuantise, MotorQuantiseConfig, Pairing, PairingConfig, Perception, PerceptionConfig, Proximity,
+    MotorQuantise,
+    MotorQuantiseConfig,
+    Pairing,
+    PairingConfig,
+    Perception,
+    PerceptionConfig,
+    Proximity,
     ProximityConfig,
 )
 

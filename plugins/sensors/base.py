@@ -25,8 +25,10 @@ def check_poses(positions: Any, angles_deg: Any) -> None:
 
 def pose_arrays(positions: Any, angles_deg: Any) -> tuple[np.ndarray, np.ndarray]:
     """``(offsets [K, 2] m, angles [K] rad)`` from config lists that ``check_poses`` accepted."""
-    return (np.asarray(positions, dtype=np.float64).reshape(-1, 2),
-            np.deg2rad(np.asarray(angles_deg, dtype=np.float64).reshape(-1)))
+    return (
+        np.asarray(positions, dtype=np.float64).reshape(-1, 2),
+        np.deg2rad(np.asarray(angles_deg, dtype=np.float64).reshape(-1)),
+    )
 
 
 class MountedSensor(Sensor):
@@ -45,8 +47,10 @@ class MountedSensor(Sensor):
     @property
     def spec(self) -> SensorSpec:
         if self._spec is None:
-            raise ComponentError(f"sensor '{self.name}' is not mounted: its spec and layout are known only after "
-                                 "mount(hardware) (a robot mounts every sensor it carries when it is built)")
+            raise ComponentError(
+                f"sensor '{self.name}' is not mounted: its spec and layout are known only after "
+                "mount(hardware) (a robot mounts every sensor it carries when it is built)"
+            )
         return self._spec
 
     @spec.setter
@@ -69,6 +73,8 @@ class MountedSensor(Sensor):
 
     def _rng(self) -> np.random.Generator:
         if self.rng is None:
-            raise ComponentError(f"sensor '{self.name}' drew noise before reset(rng): reset it (a robot's reset "
-                                 "gives each sensor its own generator) before reading")
+            raise ComponentError(
+                f"sensor '{self.name}' drew noise before reset(rng): reset it (a robot's reset "
+                "gives each sensor its own generator) before reading"
+            )
         return self.rng

@@ -31,13 +31,13 @@ EXPLICIT = "position=[x, y] (m), half_fov (rad) and width_px"
 @dataclass
 class CameraConfig:
     colours: list[str] = field(default_factory=lambda: ["red", "green", "blue"])
-    bearing_noise: float = bounded(0.02, ge=0)        # rad
+    bearing_noise: float = bounded(0.02, ge=0)  # rad
     miss_probability: float = bounded(0.0, ge=0, le=1)
-    max_range: float = bounded(1.5, gt=0)             # m
+    max_range: float = bounded(1.5, gt=0)  # m
     min_pixels: float = bounded(2.0, ge=0)
     position: Optional[list[float]] = None  # [x, y] m in the robot frame; None: the robot's 'camera' mount
     half_fov: Optional[float] = bounded(None, gt=0, lt=math.pi)  # rad; None: the mount's (E-puck: 0.47)
-    width_px: Optional[int] = bounded(None, ge=1)                # columns; None: the mount's (E-puck: 52)
+    width_px: Optional[int] = bounded(None, ge=1)  # columns; None: the mount's (E-puck: 52)
 
     def __post_init__(self):
         if not self.colours:
@@ -61,20 +61,29 @@ class Camera(MountedSensor):
         given = self.given
         if any(v is None for v in given.values()):
             mount = hardware.require("camera", self.name, EXPLICIT)
-            given = {"position": mount.positions[0].tolist(), "half_fov": mount.properties.get("half_fov"),
-                     "width_px": mount.properties.get("width_px"), **{k: v for k, v in given.items() if v is not None}}
+            given = {
+                "position": mount.positions[0].tolist(),
+                "half_fov": mount.properties.get("half_fov"),
+                "width_px": mount.properties.get("width_px"),
+                **{k: v for k, v in given.items() if v is not None},
+            }
             missing = [k for k, v in given.items() if v is None]
             if missing:
-                raise ConfigError(f"sensor 'camera': robot '{hardware.name}' has a 'camera' mount without "
-                                  f"{', '.join(missing)}; give the sensor {EXPLICIT}")
+                raise ConfigError(
+                    f"sensor 'camera': robot '{hardware.name}' has a 'camera' mount without "
+                    f"{', '.join(missing)}; give the sensor {EXPLICIT}"
+                )
         self.offset = np.asarray(given["position"], dtype=np.float64).reshape(1, 2)
         self.half_fov, self.width_px = float(given["half_fov"]), int(given["width_px"])
         if not 0 < self.half_fov < np.pi or self.width_px < 1:  # the mount's numbers (the config's are checked)
-            raise ConfigError(f"sensor 'camera': robot '{hardware.name}' has a 'camera' mount with half_fov "
-                              f"{self.half_fov} rad and width_px {self.width_px}; need (0, pi) and at least 1")
+            raise ConfigError(
+                f"sensor 'camera': robot '{hardware.name}' has a 'camera' mount with half_fov "
+                f"{self.half_fov} rad and width_px {self.width_px}; need (0, pi) and at least 1"
+            )
         self.pixel = 2 * self.half_fov / self.width_px
-        self.spec = SensorSpec(self.name, 2 * len(self.colours), -self.half_fov, 1.0,
-                               "seen 0/1 per colour, then bearing rad")
+        self.spec = SensorSpec(
+            self.name, 2 * len(self.colours), -self.half_fov, 1.0, "seen 0/1 per colour, then bearing rad"
+        )
 
     def detect(self, world) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(seen bool[B, R, L], bearing [B, R, L] rad, distance [B, R, L] m)`` per landmark, noiseless."""

@@ -25,14 +25,14 @@ EXPLICIT = "positions=[[x, y], ...] (m), angles_deg=[...] and table=[[distance m
 
 @dataclass
 class IRProximityConfig:
-    positions: Optional[list[list[float]]] = None     # [K, 2] m in the robot frame; None: the robot's 'ir' mount
-    angles_deg: Optional[list[float]] = None          # [K] directions; None: the mount's
-    table: Optional[list[list[float]]] = None         # rows (distance m, value, relative sigma); None: the mount's
-    noise_scale: float = bounded(1.0, ge=0)           # multiplies the table's noise; 0 = noiseless
+    positions: Optional[list[list[float]]] = None  # [K, 2] m in the robot frame; None: the robot's 'ir' mount
+    angles_deg: Optional[list[float]] = None  # [K] directions; None: the mount's
+    table: Optional[list[list[float]]] = None  # rows (distance m, value, relative sigma); None: the mount's
+    noise_scale: float = bounded(1.0, ge=0)  # multiplies the table's noise; 0 = noiseless
     channels: Optional[list[int]] = bounded(None, ge=0)  # keep only these sensors (e.g. the 6 front ones)
-    rays_per_sensor: int = bounded(3, ge=1)           # rays in each sensor's cone (1: a single ray)
-    spread_deg: float = bounded(20.0, ge=0)           # half-angle of the cone (Enki: 15 deg; ours 20 closes
-                                                      # the gaps between the Khepera's 45-degree-apart sensors)
+    rays_per_sensor: int = bounded(3, ge=1)  # rays in each sensor's cone (1: a single ray)
+    spread_deg: float = bounded(20.0, ge=0)  # half-angle of the cone (Enki: 15 deg; ours 20 closes
+    # the gaps between the Khepera's 45-degree-apart sensors)
 
     def __post_init__(self):
         check_poses(self.positions, self.angles_deg)
@@ -58,27 +58,32 @@ class IRProximity(MountedSensor):
         mount = None
         if self.explicit is None or self.table is None:
             mount = hardware.require("ir", self.name, EXPLICIT)
-        offsets, angles = self.explicit if self.explicit is not None else (np.array(mount.positions),
-                                                                           np.array(mount.directions))
+        offsets, angles = (
+            self.explicit if self.explicit is not None else (np.array(mount.positions), np.array(mount.directions))
+        )
         if self.table is not None:
             rows = self.table
         else:
             response = mount.properties.get("table")
             if not isinstance(response, ResponseTable):
-                raise ConfigError(f"sensor '{self.name}': robot '{hardware.name}' has an 'ir' mount without a "
-                                  "response table; give the sensor table=[[distance m, value, relative sigma], ...]")
+                raise ConfigError(
+                    f"sensor '{self.name}': robot '{hardware.name}' has an 'ir' mount without a "
+                    "response table; give the sensor table=[[distance m, value, relative sigma], ...]"
+                )
             rows = _table(response.rows, f"sensor '{self.name}': the 'ir' mount table of robot '{hardware.name}'")
         if self.keep is not None:
             bad = [c for c in self.keep if not 0 <= c < len(angles)]
             if bad:
-                raise ConfigError(f"sensor '{self.name}': channels {bad} outside 0..{len(angles) - 1} "
-                                  f"(robot '{hardware.name}' has {len(angles)} IR sensors)")
+                raise ConfigError(
+                    f"sensor '{self.name}': channels {bad} outside 0..{len(angles) - 1} "
+                    f"(robot '{hardware.name}' has {len(angles)} IR sensors)"
+                )
             offsets, angles = offsets[self.keep], angles[self.keep]
         self.offsets, self.angles = offsets, angles
         n = self.n_rays
         fan = np.deg2rad(np.linspace(-self.spread_deg, self.spread_deg, n)) if n > 1 else np.zeros(1)
-        self.ray_angles = (angles[:, None] + fan[None, :]).reshape(-1)   # [K * n]
-        self.ray_offsets = np.repeat(offsets, n, axis=0)                 # [K * n, 2]
+        self.ray_angles = (angles[:, None] + fan[None, :]).reshape(-1)  # [K * n]
+        self.ray_offsets = np.repeat(offsets, n, axis=0)  # [K * n, 2]
         self.distances, self.values, self.sigmas = rows[:, 0], rows[:, 1], rows[:, 2]
         self.max_range = float(rows[-1, 0])
         self.max_value = float(rows[:, 1].max())
@@ -106,8 +111,15 @@ def _table(table, where: str = "table") -> np.ndarray:
         rows = np.asarray(table, dtype=np.float64)
     except (TypeError, ValueError):
         rows = None
-    if rows is None or rows.ndim != 2 or rows.shape[1] != 3 or len(rows) < 1 or not np.isfinite(rows).all() \
-            or (np.diff(rows[:, 0]) <= 0).any():
-        raise ConfigError(f"{where}: rows of [distance m, value, relative sigma] with increasing distances, "
-                          f"got {table!r}")
+    if (
+        rows is None
+        or rows.ndim != 2
+        or rows.shape[1] != 3
+        or len(rows) < 1
+        or not np.isfinite(rows).all()
+        or (np.diff(rows[:, 0]) <= 0).any()
+    ):
+        raise ConfigError(
+            f"{where}: rows of [distance m, value, relative sigma] with increasing distances, got {table!r}"
+        )
     return rows

@@ -21,10 +21,10 @@ EXPLICIT = "position=[x, y] (m), beams, fov_deg and max_range (m)"
 
 @dataclass
 class LaserConfig:
-    beams: Optional[int] = bounded(None, ge=1)          # None: the robot's 'laser' mount (Pioneer-2: SICK LMS, 180)
+    beams: Optional[int] = bounded(None, ge=1)  # None: the robot's 'laser' mount (Pioneer-2: SICK LMS, 180)
     fov_deg: Optional[float] = bounded(None, gt=0, le=360)  # None: the mount's (180 deg)
-    max_range: Optional[float] = bounded(None, gt=0)    # m; None: the mount's (80 m)
-    noise: float = bounded(hw.LASER_NOISE, ge=0)        # Gaussian sigma of each range (m)
+    max_range: Optional[float] = bounded(None, gt=0)  # m; None: the mount's (80 m)
+    noise: float = bounded(hw.LASER_NOISE, ge=0)  # Gaussian sigma of each range (m)
     position: Optional[list[float]] = None  # [x, y] m in the robot frame; None: the mount's
 
     def __post_init__(self):
@@ -38,25 +38,35 @@ class Laser(MountedSensor):
     name = "laser"
 
     def __init__(self, config: LaserConfig):
-        self.given = {"beams": config.beams, "fov_deg": config.fov_deg, "max_range": config.max_range,
-                      "position": config.position}
+        self.given = {
+            "beams": config.beams,
+            "fov_deg": config.fov_deg,
+            "max_range": config.max_range,
+            "position": config.position,
+        }
         self.noise = float(config.noise)
 
     def _mount(self, hardware: RobotHardware) -> None:
         given = self.given
         if any(v is None for v in given.values()):
             mount = hardware.require("laser", self.name, EXPLICIT)
-            found = {"position": mount.positions[0].tolist(), **{k: mount.properties.get(k) for k in
-                                                                  ("beams", "fov_deg", "max_range")}}
+            found = {
+                "position": mount.positions[0].tolist(),
+                **{k: mount.properties.get(k) for k in ("beams", "fov_deg", "max_range")},
+            }
             given = {k: found[k] if v is None else v for k, v in given.items()}
             missing = [k for k, v in given.items() if v is None]
             if missing:
-                raise ConfigError(f"sensor 'laser': robot '{hardware.name}' has a 'laser' mount without "
-                                  f"{', '.join(missing)}; give the sensor {EXPLICIT}")
+                raise ConfigError(
+                    f"sensor 'laser': robot '{hardware.name}' has a 'laser' mount without "
+                    f"{', '.join(missing)}; give the sensor {EXPLICIT}"
+                )
         beams = int(given["beams"])
         if beams < 1:  # the mount's number (the config's is checked)
-            raise ConfigError(f"sensor 'laser': robot '{hardware.name}' has a 'laser' mount of {beams} beams; "
-                              "give the sensor beams (at least 1)")
+            raise ConfigError(
+                f"sensor 'laser': robot '{hardware.name}' has a 'laser' mount of {beams} beams; "
+                "give the sensor beams (at least 1)"
+            )
         half = np.deg2rad(float(given["fov_deg"])) / 2
         self.angles = np.linspace(-half, half, beams) if beams > 1 else np.zeros(1)
         self.offsets = np.tile(np.asarray(given["position"], dtype=np.float64).reshape(1, 2), (beams, 1))

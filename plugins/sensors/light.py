@@ -24,8 +24,8 @@ EXPLICIT = "positions=[[x, y], ...] (m), angles_deg=[...] and range (m)"
 @dataclass
 class PassiveLightConfig:
     positions: Optional[list[list[float]]] = None  # [K, 2] m in the robot frame; None: the robot's 'light' mount
-    angles_deg: Optional[list[float]] = None       # [K] directions; None: the mount's
-    range: Optional[float] = bounded(None, gt=0)   # m, nothing measured beyond; None: the mount's (Khepera: 20 cm)
+    angles_deg: Optional[list[float]] = None  # [K] directions; None: the mount's
+    range: Optional[float] = bounded(None, gt=0)  # m, nothing measured beyond; None: the mount's (Khepera: 20 cm)
     sensor_height: float = 0.0
     noise: float = bounded(0.01, ge=0)
 
@@ -47,12 +47,15 @@ class PassiveLight(MountedSensor):
         mount = None
         if self.explicit is None or self.given_range is None:
             mount = hardware.require("light", self.name, EXPLICIT)
-        self.offsets, self.angles = self.explicit if self.explicit is not None else (
-            np.array(mount.positions), np.array(mount.directions))
+        self.offsets, self.angles = (
+            self.explicit if self.explicit is not None else (np.array(mount.positions), np.array(mount.directions))
+        )
         self.range = self.given_range if self.given_range is not None else mount.properties.get("range")
         if self.range is None:
-            raise ConfigError(f"sensor 'light': robot '{hardware.name}' has a 'light' mount without a range; "
-                              "give the sensor range (m)")
+            raise ConfigError(
+                f"sensor 'light': robot '{hardware.name}' has a 'light' mount without a range; "
+                "give the sensor range (m)"
+            )
         self.range = float(self.range)
         self.spec = SensorSpec(self.name, len(self.angles), 0.0, 1.0, "relative irradiance")
 
@@ -66,10 +69,11 @@ class PassiveLight(MountedSensor):
             pts = world.sensor_points(self.offsets)  # [B, R, K, 2]
             rel = positions[:, None, None, :, :2] - pts[:, :, :, None, :]  # [B, R, K, Q, 2]
             dz = positions[:, None, None, :, 2] - self.height
-            dist = np.sqrt((rel ** 2).sum(-1) + dz ** 2)
+            dist = np.sqrt((rel**2).sum(-1) + dz**2)
             heading = world.poses[..., 2][:, :, None] + self.angles  # [B, R, K]
-            cos_phi = (rel[..., 0] * np.cos(heading)[..., None] + rel[..., 1] * np.sin(heading)[..., None]) / \
-                np.maximum(np.hypot(rel[..., 0], rel[..., 1]), 1e-9)
+            cos_phi = (
+                rel[..., 0] * np.cos(heading)[..., None] + rel[..., 1] * np.sin(heading)[..., None]
+            ) / np.maximum(np.hypot(rel[..., 0], rel[..., 1]), 1e-9)
             gain = intensity * np.maximum(cos_phi, 0.0) * np.clip(1.0 - dist / self.range, 0.0, 1.0) ** 2
             own = carrier[None, None, None, :] == np.arange(R)[None, :, None, None]
             gain = np.where(own, 0.0, gain)

@@ -26,8 +26,8 @@ from plugins.sensors.base import MountedSensor
 @dataclass
 class OdometryConfig:
     diameter_mismatch: float = bounded(0.0, gt=-2, lt=2)  # relative; e.g. 0.01 = right wheel 1 % bigger than left
-    random_error: float = bounded(0.0, ge=0)    # sqrt(m): sigma of an increment ds is random_error * sqrt(|ds|)
-    axle_error: float = bounded(0.0, gt=-1)     # relative error of the axle length used for dead reckoning
+    random_error: float = bounded(0.0, ge=0)  # sqrt(m): sigma of an increment ds is random_error * sqrt(|ds|)
+    axle_error: float = bounded(0.0, gt=-1)  # relative error of the axle length used for dead reckoning
 
 
 class Odometry(MountedSensor):
@@ -62,8 +62,9 @@ class Odometry(MountedSensor):
         ds_wheels = (travel - self._last) * self.scale
         self._last = travel.copy()
         if self.random_error > 0:
-            ds_wheels = ds_wheels + self.random_error * np.sqrt(np.abs(ds_wheels)) * \
-                self._rng().standard_normal(ds_wheels.shape)
+            ds_wheels = ds_wheels + self.random_error * np.sqrt(np.abs(ds_wheels)) * self._rng().standard_normal(
+                ds_wheels.shape
+            )
         axle = self.axle * (1.0 + self.axle_error)
         ds = 0.5 * (ds_wheels[..., 0] + ds_wheels[..., 1])
         dth = (ds_wheels[..., 1] - ds_wheels[..., 0]) / axle

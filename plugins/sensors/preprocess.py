@@ -53,9 +53,9 @@ class PairingConfig:
     # E-puck ps0..ps7 (directions -17, -46, -90, -152, 151, 90, 46, 17 deg): left = ps5+ps6,
     # front = ps7+ps0, right = ps1+ps2; the back sensors ps3, ps4 are not used (thesis 1.4).
     groups: list[list[int]] = bounded(factory=lambda: [[5, 6], [7, 0], [1, 2]], ge=0)
-    reduce: str = "max"   # max or mean
+    reduce: str = "max"  # max or mean
     sectors: Optional[int] = bounded(None, ge=1)  # instead of groups: this many equal runs of consecutive inputs
-                                                  # (laser sectors)
+    # (laser sectors)
 
     def __post_init__(self):
         if self.reduce not in REDUCTIONS:
@@ -118,7 +118,7 @@ class MotorQuantise(Preprocessor):
 
 @dataclass
 class ProximityConfig:
-    range: float = bounded(1.0, gt=0)   # m; a range of 0 gives 1, ``range`` or more gives 0
+    range: float = bounded(1.0, gt=0)  # m; a range of 0 gives 1, ``range`` or more gives 0
 
 
 class Proximity(Preprocessor):

@@ -68,8 +68,13 @@ class AnytimeRecorder:
     def plan(self, optimal: bool = False) -> Plan:
         if self.best_route is None:
             raise PlanError(f"no plan was found for {self.instance.name}")
-        plan = RoutingPlan(route=list(self.best_route), cost=self.best_cost, optimal=optimal,
-                           solutions=list(self.solutions), notes=list(self.notes))
+        plan = RoutingPlan(
+            route=list(self.best_route),
+            cost=self.best_cost,
+            optimal=optimal,
+            solutions=list(self.solutions),
+            notes=list(self.notes),
+        )
         check_plan(self.instance, plan)
         return plan
 

@@ -25,8 +25,8 @@ def greedy_route(instance: RoutingInstance) -> list[int]:
     nearest unvisited waste while the robot has room, else to the nearest collector; from a collector
     to the nearest waste; after the last waste, to the nearest collector. Ties: the lowest index."""
     d, k, cap = instance.distance, instance.n_wastes, instance.cap
-    to_waste = np.array(d[:, 1:k + 1])  # writable copy; a collected waste's column becomes inf
-    nearest_collector = k + 1 + np.argmin(d[:, k + 1:], axis=1)
+    to_waste = np.array(d[:, 1 : k + 1])  # writable copy; a collected waste's column becomes inf
+    nearest_collector = k + 1 + np.argmin(d[:, k + 1 :], axis=1)
     collected = np.zeros(k, dtype=bool)
     route, here, load = [], 0, 0
     for _ in range(k):
@@ -67,7 +67,9 @@ def check_time_limit(time_limit: float, where: str = "time_limit") -> float:
     if not math.isfinite(seconds) or seconds < 0:
         raise UserError(f"{where} must be a non-negative number of seconds, got {time_limit!r}")
     if seconds > MAX_TIME_LIMIT:
-        raise UserError(f"{where} = {seconds:.3g} s is more than the {MAX_TIME_LIMIT:g} s (11.6 days) a planner may be given")
+        raise UserError(
+            f"{where} = {seconds:.3g} s is more than the {MAX_TIME_LIMIT:g} s (11.6 days) a planner may be given"
+        )
     return seconds
 
 
@@ -95,10 +97,12 @@ def check_resolution(resolution: float) -> float:
 
 def require_symmetric_wastes(cost: np.ndarray, k: int, planner: str) -> None:
     """``UserError`` unless waste-to-waste costs are symmetric: the flow models' waste edges are undirected."""
-    sub = cost[1:k + 1, 1:k + 1]
+    sub = cost[1 : k + 1, 1 : k + 1]
     if not np.array_equal(sub, sub.T):
-        raise UserError(f"{planner}: the network-flow model has undirected edges between wastes and needs "
-                        "symmetric waste-to-waste distances; use cpsat_circuit, cpsat_automaton or dp instead")
+        raise UserError(
+            f"{planner}: the network-flow model has undirected edges between wastes and needs "
+            "symmetric waste-to-waste distances; use cpsat_circuit, cpsat_automaton or dp instead"
+        )
 
 
 class AnytimePlanner(TaskPlanner):
@@ -110,8 +114,9 @@ class AnytimePlanner(TaskPlanner):
     included; what it gave up for lack of time it says with ``recorder.note`` (the plan's ``notes``).
     """
 
-    def solve(self, instance: RoutingInstance, time_limit: float,
-              on_solution: Callable[[Plan], None] | None = None) -> Plan:
+    def solve(
+        self, instance: RoutingInstance, time_limit: float, on_solution: Callable[[Plan], None] | None = None
+    ) -> Plan:
         time_limit = check_time_limit(time_limit)
         recorder = AnytimeRecorder(instance, on_solution)
         recorder.offer(greedy_route(instance))

@@ -25,7 +25,13 @@ import numpy as np
 from framework.routing import RoutingInstance
 from plugins.task_planners.common import END
 from plugins.task_planners.cpsat_base import (
-    TABLE_LOAD_SECONDS_PER_ROW, BuiltModel, CpSatConfig, CpSatPlanner, Neighbourhood, ValueFn, cp_model,
+    TABLE_LOAD_SECONDS_PER_ROW,
+    BuiltModel,
+    CpSatConfig,
+    CpSatPlanner,
+    Neighbourhood,
+    ValueFn,
+    cp_model,
 )
 
 
@@ -42,7 +48,8 @@ def capa_table(k: int, n_collectors: int, cap: int) -> list[tuple[int, int, int]
     """(3.21): ``(p, q, r)``: a collector or the dummy q empties the robot, a waste adds one."""
     empties = (0, *range(k + 1, k + n_collectors + 1))
     return [(p, q, 0) for p in range(cap + 1) for q in empties] + [
-        (p, q, p + 1) for p in range(cap) for q in range(1, k + 1)]
+        (p, q, p + 1) for p in range(cap) for q in range(1, k + 1)
+    ]
 
 
 def min_path_length(k: int, cap: int) -> int:
@@ -133,7 +140,6 @@ class AutomatonModel(BuiltModel):
         m.AddHint(self.last_index, len(route))
 
 
-
 DUMMY, TARGET = -1, -2  # window-model values besides matrix indices (0 is the start there)
 
 
@@ -144,15 +150,16 @@ class WindowModel(BuiltModel):
     structure and the load the fixed parts impose at both ends. Far smaller than the whole model.
     """
 
-    def __init__(self, instance: RoutingInstance, resolution: float, move: Neighbourhood,
-                 deadline: float = float("inf")):
+    def __init__(
+        self, instance: RoutingInstance, resolution: float, move: Neighbourhood, deadline: float = float("inf")
+    ):
         super().__init__(instance, resolution, deadline)
         m, c, k = self.model, self.cost, instance.n_wastes
         cap = min(instance.cap, k)
         self.move, self.k = move, k
         prefix, suffix = move.prefix, move.suffix
         p, s = prefix[-1], suffix[0]
-        gap = move.path[move.cut + 1:move.cut + move.length]
+        gap = move.path[move.cut + 1 : move.cut + move.length]
         R = [v for v in gap if 1 <= v <= k]
         C = list(range(k + 1, instance.n_vertices))
         load = 0
@@ -177,13 +184,17 @@ class WindowModel(BuiltModel):
         values = [*R, *C, TARGET, DUMMY]
         capa = [(l, v, l + 1) for l in range(cap) for v in R]
         capa += [(l, v, 0) for l in range(cap + 1) for v in [*C, DUMMY]]
-        capa += ([(l, TARGET, l + 1) for l in range(room)] if s != END and s <= k
-                 else [(l, TARGET, 0) for l in range(cap + 1)])
+        capa += (
+            [(l, TARGET, l + 1) for l in range(room)]
+            if s != END and s <= k
+            else [(l, TARGET, 0) for l in range(cap + 1)]
+        )
         M = 2 * len(R) + 2
         self.table_rows = M * (len(link) + len(capa))
         top = int(c.max())
-        self.node = [m.NewConstant(p)] + [m.NewIntVarFromDomain(cp_model.Domain.FromValues(values), f"n{j}")
-                                          for j in range(1, M + 1)]
+        self.node = [m.NewConstant(p)] + [
+            m.NewIntVarFromDomain(cp_model.Domain.FromValues(values), f"n{j}") for j in range(1, M + 1)
+        ]
         self.load = [m.NewConstant(load)] + [m.NewIntVar(0, cap, f"l{j}") for j in range(1, M + 1)]
         self.cost_var = [m.NewIntVar(0, top, f"q{j}") for j in range(M)]
         for j in range(M):
@@ -219,7 +230,7 @@ class WindowModel(BuiltModel):
         move = self.move
         if list(route) != list(move.route):
             return  # only the move's own route is a completion we can spell out
-        inner = move.path[move.cut + 1:move.cut + move.length]
+        inner = move.path[move.cut + 1 : move.cut + move.length]
         nodes = [move.prefix[-1], *inner, TARGET] + [DUMMY] * (len(self.node) - len(inner) - 2)
         for j in range(1, len(self.node)):
             self.model.AddHint(self.node[j], nodes[j])
@@ -255,14 +266,17 @@ class AutomatonPlanner(CpSatPlanner):
         # about 100+5 wastes take 30-45 s there. Where that alone would overrun the limit, keep greedy.
         rows = 2 * instance.n_wastes * (instance.n_wastes + instance.n_collectors) ** 2
         if rows * TABLE_LOAD_SECONDS_PER_ROW > recorder.remaining(time_limit):
-            recorder.note(f"{self.label}: loading its {rows:.3g} table rows would take about "
-                          f"{rows * TABLE_LOAD_SECONDS_PER_ROW:.0f} s, more than the time limit of {time_limit:g} s; "
-                          "the model was not built (the plan is the incumbent)")
+            recorder.note(
+                f"{self.label}: loading its {rows:.3g} table rows would take about "
+                f"{rows * TABLE_LOAD_SECONDS_PER_ROW:.0f} s, more than the time limit of {time_limit:g} s; "
+                "the model was not built (the plan is the incumbent)"
+            )
             return False
         return super().improve(instance, recorder, time_limit)
 
-    def build(self, instance: RoutingInstance, move: Neighbourhood | None = None,
-              deadline: float = float("inf")) -> BuiltModel:
+    def build(
+        self, instance: RoutingInstance, move: Neighbourhood | None = None, deadline: float = float("inf")
+    ) -> BuiltModel:
         if move is None:
             return AutomatonModel(instance, self.resolution, deadline)
         return WindowModel(instance, self.resolution, move, deadline)

@@ -58,18 +58,21 @@ MAX_WORKERS = 256
 
 @dataclass
 class CpSatConfig:
-    num_workers: int = bounded(1, ge=1, le=MAX_WORKERS)  # CP-SAT search workers; 1 is deterministic up to the time limit
+    num_workers: int = bounded(
+        1, ge=1, le=MAX_WORKERS
+    )  # CP-SAT search workers; 1 is deterministic up to the time limit
     resolution: float = bounded(100000.0, ge=1, lt=MAX_RESOLUTION)  # the longest arc in integer units
-                                  # (framework.routing.integer_distances)
-    log: bool = False             # CP-SAT's search log on stdout
+    # (framework.routing.integer_distances)
+    log: bool = False  # CP-SAT's search log on stdout
 
 
 class ModelTimeout(Exception):
     """The model could not be built before its deadline (the caller keeps its incumbent and says so)."""
 
 
-def run_solver(solver: cp_model.CpSolver, model: cp_model.CpModel,
-               callback: cp_model.CpSolverSolutionCallback | None = None):
+def run_solver(
+    solver: cp_model.CpSolver, model: cp_model.CpModel, callback: cp_model.CpSolverSolutionCallback | None = None
+):
     """``solver.Solve(model, callback)`` in a worker thread, the caller waiting interruptibly.
 
     CP-SAT holds the calling thread inside C++ for the whole search, where Python cannot raise
@@ -136,21 +139,21 @@ class Neighbourhood:
     @property
     def kept_arcs(self) -> list[Arc]:
         arcs = route_arcs(self.route)
-        return arcs[:self.cut] + arcs[self.cut + self.length:]
+        return arcs[: self.cut] + arcs[self.cut + self.length :]
 
     @property
     def removed_arcs(self) -> list[Arc]:
-        return route_arcs(self.route)[self.cut:self.cut + self.length]
+        return route_arcs(self.route)[self.cut : self.cut + self.length]
 
     @property
     def prefix(self) -> list[int]:
         """The path from the start to the vertex before the gap (the start included)."""
-        return self.path[:self.cut + 1]
+        return self.path[: self.cut + 1]
 
     @property
     def suffix(self) -> list[int]:
         """The path from the vertex after the gap to END (END included)."""
-        return self.path[self.cut + self.length:]
+        return self.path[self.cut + self.length :]
 
 
 class BuiltModel:
@@ -175,8 +178,10 @@ class BuiltModel:
 
     def load_seconds(self) -> float:
         """About how long CP-SAT takes to load this model before its time limit applies."""
-        return (LOAD_SECONDS_PER_CONSTRAINT * len(self.model.Proto().constraints)
-                + TABLE_LOAD_SECONDS_PER_ROW * self.table_rows)
+        return (
+            LOAD_SECONDS_PER_CONSTRAINT * len(self.model.Proto().constraints)
+            + TABLE_LOAD_SECONDS_PER_ROW * self.table_rows
+        )
 
     @abstractmethod
     def decode(self, value: ValueFn) -> list[int] | None:
@@ -246,19 +251,27 @@ class CpSatPlanner(AnytimePlanner):
         _ = cp_model.CpSolver  # load OR-Tools now: a solve's time limit must not pay for the import
 
     @abstractmethod
-    def build(self, instance: RoutingInstance, move: Neighbourhood | None = None,
-              deadline: float = float("inf")) -> BuiltModel:
+    def build(
+        self, instance: RoutingInstance, move: Neighbourhood | None = None, deadline: float = float("inf")
+    ) -> BuiltModel:
         """The model of the instance, or of the completions of ``move`` (its kept arcs fixed);
         ``ModelTimeout`` where it cannot be built before ``deadline``."""
 
     def improve(self, instance: RoutingInstance, recorder: AnytimeRecorder, time_limit: float) -> bool:
         best = recorder.best_indices()
         try:
-            return self.search(instance, lambda: recorder.remaining(time_limit), best, recorder.offer,
-                               deadline=recorder.deadline(time_limit))
+            return self.search(
+                instance,
+                lambda: recorder.remaining(time_limit),
+                best,
+                recorder.offer,
+                deadline=recorder.deadline(time_limit),
+            )
         except ModelTimeout:
-            recorder.note(f"{self.label}: the model could not be built and loaded within the time limit of "
-                          f"{time_limit:g} s (the plan is the incumbent)")
+            recorder.note(
+                f"{self.label}: the model could not be built and loaded within the time limit of "
+                f"{time_limit:g} s (the plan is the incumbent)"
+            )
             return False
 
     def make_solver(self, time_limit: float) -> cp_model.CpSolver:
@@ -270,9 +283,16 @@ class CpSatPlanner(AnytimePlanner):
         solver.parameters.catch_sigint_signal = False  # Ctrl-C is the caller's (run_solver), never a result
         return solver
 
-    def search(self, instance: RoutingInstance, remaining: Callable[[], float], hint: Sequence[int] | None,
-               on_route: Callable[[list[int]], object], move: Neighbourhood | None = None,
-               differ: bool = False, deadline: float | None = None) -> bool:
+    def search(
+        self,
+        instance: RoutingInstance,
+        remaining: Callable[[], float],
+        hint: Sequence[int] | None,
+        on_route: Callable[[list[int]], object],
+        move: Neighbourhood | None = None,
+        differ: bool = False,
+        deadline: float | None = None,
+    ) -> bool:
         """Solve (re-solving after cuts where the model needs them) while ``remaining() > 0``; every
         route found goes to ``on_route``. With ``move``, only its completions; with ``differ`` too,
         not the removed path itself (then ``hint`` should be None). True when the last solve proved
@@ -311,8 +331,10 @@ class CpSatPlanner(AnytimePlanner):
                 return False  # the time ran out before a solution (a short LNS slice, a large model)
             if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
                 why = built.model.Validate() or solver.SolutionInfo() or "no reason given"
-                raise ComponentError(f"{self.label}: CP-SAT answered {solver.StatusName(status)} for the model of "
-                                     f"{instance.name} ({why}); a bug in the model, not in the instance")
+                raise ComponentError(
+                    f"{self.label}: CP-SAT answered {solver.StatusName(status)} for the model of "
+                    f"{instance.name} ({why}); a bug in the model, not in the instance"
+                )
             route = built.decode(solver.Value)
             if route is not None:
                 found(route)

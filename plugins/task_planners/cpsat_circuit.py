@@ -17,24 +17,33 @@ import numpy as np
 
 from framework.routing import RoutingInstance
 from plugins.task_planners.common import END
-from plugins.task_planners.cpsat_base import Arc, BuiltModel, CpSatConfig, CpSatPlanner, Neighbourhood, ValueFn, cp_model
+from plugins.task_planners.cpsat_base import (
+    Arc,
+    BuiltModel,
+    CpSatConfig,
+    CpSatPlanner,
+    Neighbourhood,
+    ValueFn,
+    cp_model,
+)
 
 
 class CircuitModel(BuiltModel):
-    def __init__(self, instance: RoutingInstance, resolution: float, fixed_arcs: Sequence[Arc],
-                 deadline: float = float("inf")):
+    def __init__(
+        self, instance: RoutingInstance, resolution: float, fixed_arcs: Sequence[Arc], deadline: float = float("inf")
+    ):
         super().__init__(instance, resolution, deadline)
         m, c, k, cap = self.model, self.cost, instance.n_wastes, instance.cap
         self.k = k
         W = range(1, k + 1)
         C = np.arange(k + 1, instance.n_vertices)
-        through = c[1:k + 1, C][:, :, None] + c[C][:, 1:k + 1][None, :, :]
-        self.via_cost, self.via_c = through.min(1), C[through.argmin(1)]          # [u-1, v-1]
-        self.end_cost, self.end_c = c[1:k + 1, C].min(1), C[c[1:k + 1, C].argmin(1)]
+        through = c[1 : k + 1, C][:, :, None] + c[C][:, 1 : k + 1][None, :, :]
+        self.via_cost, self.via_c = through.min(1), C[through.argmin(1)]  # [u-1, v-1]
+        self.end_cost, self.end_c = c[1 : k + 1, C].min(1), C[c[1 : k + 1, C].argmin(1)]
 
         self.load = {w: m.NewIntVar(1, min(cap, k), f"load{w}") for w in W}
         self.first = {w: m.NewBoolVar(f"first{w}") for w in W}  # hub -> w
-        self.last = {w: m.NewBoolVar(f"last{w}") for w in W}    # w -> collector -> end
+        self.last = {w: m.NewBoolVar(f"last{w}") for w in W}  # w -> collector -> end
         self.arc, self.via = {}, {}
         arcs, lits, weights = [], [], []
         for w in W:
@@ -130,8 +139,9 @@ class CircuitPlanner(CpSatPlanner):
 
     label, formulation = "cpsat_circuit", "circuit"
 
-    def build(self, instance: RoutingInstance, move: Neighbourhood | None = None,
-              deadline: float = float("inf")) -> CircuitModel:
+    def build(
+        self, instance: RoutingInstance, move: Neighbourhood | None = None, deadline: float = float("inf")
+    ) -> CircuitModel:
         return CircuitModel(instance, self.resolution, move.kept_arcs if move else (), deadline)
 
 

@@ -16,7 +16,15 @@ from collections.abc import Sequence
 
 from framework.routing import RoutingInstance
 from plugins.task_planners.common import END, require_symmetric_wastes
-from plugins.task_planners.cpsat_base import Arc, BuiltModel, CpSatConfig, CpSatPlanner, Neighbourhood, ValueFn, cp_model
+from plugins.task_planners.cpsat_base import (
+    Arc,
+    BuiltModel,
+    CpSatConfig,
+    CpSatPlanner,
+    Neighbourhood,
+    ValueFn,
+    cp_model,
+)
 
 
 def flow_loops(used: Sequence[tuple[int, int]]) -> list[set[int]]:
@@ -82,8 +90,9 @@ def flow_route(k: int, used: Sequence[tuple[int, int]]) -> list[int] | None:
 
 
 class FlowModel(BuiltModel):
-    def __init__(self, instance: RoutingInstance, resolution: float, fixed_arcs: Sequence[Arc],
-                 deadline: float = float("inf")):
+    def __init__(
+        self, instance: RoutingInstance, resolution: float, fixed_arcs: Sequence[Arc], deadline: float = float("inf")
+    ):
         super().__init__(instance, resolution, deadline)
         m, c, k, cap = self.model, self.cost, instance.n_wastes, instance.cap
         require_symmetric_wastes(c, k, "cpsat_flow")
@@ -99,27 +108,27 @@ class FlowModel(BuiltModel):
         def incident(w):
             return [x for (u, v), x in self.edge.items() if w in (u, v)]
 
-        m.AddExactlyOne(self.start.values())                         # (3.1)
+        m.AddExactlyOne(self.start.values())  # (3.1)
         m.AddExactlyOne(self.end.values())
-        for j in C:                                                  # (3.2)
+        for j in C:  # (3.2)
             m.Add(sum(self.into[j, w] for w in W) + self.end[j] == sum(self.out[w, j] for w in W))
         for w in W:
             self.on_time()
             ins = [self.start[w], *(self.into[j, w] for j in C)]
             outs = [self.out[w, j] for j in C]
-            m.Add(sum(ins) + sum(outs) + sum(incident(w)) == 2)      # (3.3)
-            m.AddAtMostOne(outs)                                     # (3.4)
-            m.AddAtMostOne(ins)                                      # (3.5)
-            for lit in ins:                                          # (3.8)
+            m.Add(sum(ins) + sum(outs) + sum(incident(w)) == 2)  # (3.3)
+            m.AddAtMostOne(outs)  # (3.4)
+            m.AddAtMostOne(ins)  # (3.5)
+            for lit in ins:  # (3.8)
                 m.Add(self.load[w] == 1).OnlyEnforceIf(lit)
-        for (u, v), x in self.edge.items():                          # (3.10): |C_u - C_v| = 1
+        for (u, v), x in self.edge.items():  # (3.10): |C_u - C_v| = 1
             if v == u + 1:
                 self.on_time()
             up = m.NewBoolVar(f"up{u}_{v}")
             m.Add(self.load[v] == self.load[u] + 1).OnlyEnforceIf([x, up])
             m.Add(self.load[u] == self.load[v] + 1).OnlyEnforceIf([x, up.Not()])
-        for w in W:                                                  # (3.9): u and v on both sides of w
-            for u in W:                                              # (about K^3 / 2: the bulk of the build)
+        for w in W:  # (3.9): u and v on both sides of w
+            for u in W:  # (about K^3 / 2: the bulk of the build)
                 self.on_time()
                 for v in W:
                     if u < v and w not in (u, v):
@@ -195,8 +204,9 @@ class FlowPlanner(CpSatPlanner):
 
     label, formulation = "cpsat_flow", "flow"
 
-    def build(self, instance: RoutingInstance, move: Neighbourhood | None = None,
-              deadline: float = float("inf")) -> FlowModel:
+    def build(
+        self, instance: RoutingInstance, move: Neighbourhood | None = None, deadline: float = float("inf")
+    ) -> FlowModel:
         return FlowModel(instance, self.resolution, move.kept_arcs if move else (), deadline)
 
 

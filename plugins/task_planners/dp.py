@@ -74,8 +74,9 @@ ALLOC_SECONDS_PER_STATE = 1.2e-8
 MAX_STATES = 1e10
 
 
-def dp_route(instance: RoutingInstance, max_states: float, bound: float = np.inf,
-             deadline: float = np.inf) -> list[int] | None:
+def dp_route(
+    instance: RoutingInstance, max_states: float, bound: float = np.inf, deadline: float = np.inf
+) -> list[int] | None:
     """An optimal route (matrix indices); ``UserError`` when ``2^K K cap`` exceeds ``max_states``.
 
     With a finite ``bound`` (the cost of a known route, slightly inflated), states that cannot lead
@@ -86,12 +87,18 @@ def dp_route(instance: RoutingInstance, max_states: float, bound: float = np.inf
     cap = min(cap, k)  # a load above K never occurs
     states = (1 << k) * k * cap
     if states > max_states:
-        raise UserError(f"dp: {k} wastes with cap {cap} need {states:.3g} states (> max_states={max_states:.3g}); "
-                        "use an anytime planner such as cpsat_circuit for instances this large")
+        raise UserError(
+            f"dp: {k} wastes with cap {cap} need {states:.3g} states (> max_states={max_states:.3g}); "
+            "use an anytime planner such as cpsat_circuit for instances this large"
+        )
     wastes = np.arange(1, k + 1)
     start, direct, via, via_c, end, end_c = reload_tables(instance)
-    min_in = np.minimum(np.minimum(np.where(np.eye(k, dtype=bool), np.inf, direct).min(0),
-                                   np.where(np.eye(k, dtype=bool), np.inf, via).min(0)), start)
+    min_in = np.minimum(
+        np.minimum(
+            np.where(np.eye(k, dtype=bool), np.inf, direct).min(0), np.where(np.eye(k, dtype=bool), np.inf, via).min(0)
+        ),
+        start,
+    )
     if time.perf_counter() + states * ALLOC_SECONDS_PER_STATE > deadline:
         raise DpTimeout  # the table alone could not be allocated in time
     f = np.full((1 << k, k, cap), np.inf)
@@ -148,8 +155,10 @@ class DpPlanner(AnytimePlanner):
         try:
             route = dp_route(instance, self.max_states, deadline=recorder.deadline(time_limit))
         except DpTimeout:
-            recorder.note(f"dp: the subset DP did not finish within the time limit of {time_limit:g} s "
-                          "(the plan is the greedy one)")
+            recorder.note(
+                f"dp: the subset DP did not finish within the time limit of {time_limit:g} s "
+                "(the plan is the greedy one)"
+            )
             return False
         recorder.offer(route)
         return True

@@ -83,14 +83,20 @@ class HybridPlanner(AnytimePlanner):
                 recorder.note("hybrid: the subset DP did not finish in the time it was given")
         share = 1.0 if instance.n_wastes > self.ls_only_above else self.ls_share
         best = recorder.best_indices()
-        iterated_local_search(instance, best, min(deadline, recorder.started + share * time_limit), recorder.offer,
-                              rng=np.random.default_rng(self.seed))
+        iterated_local_search(
+            instance,
+            best,
+            min(deadline, recorder.started + share * time_limit),
+            recorder.offer,
+            rng=np.random.default_rng(self.seed),
+        )
         if share >= 1.0 or recorder.remaining(time_limit) <= 0:
             return False
         if self.use_bounded_dp(instance, recorder.remaining(time_limit)):
             try:
-                better = dp_route(instance, self.proof_max_states, bound=recorder.best_cost * (1 + 1e-9),
-                                  deadline=deadline)
+                better = dp_route(
+                    instance, self.proof_max_states, bound=recorder.best_cost * (1 + 1e-9), deadline=deadline
+                )
             except DpTimeout:
                 recorder.note("hybrid: the bounded DP proof did not finish within the time limit")
                 return False

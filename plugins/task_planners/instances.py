@@ -42,7 +42,7 @@ MAX_CAP = 10**6
 def _show(value: Any, limit: int = 60) -> str:
     """``repr(value)`` cut to ``limit`` characters: messages stay one short line whatever the input."""
     text = repr(value)
-    return text if len(text) <= limit else text[:limit - 3] + "..."
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def _is_number(value: Any) -> bool:
@@ -80,13 +80,18 @@ def _points(value: Any, what: str, source: str, limit: int) -> tuple[tuple[float
 
 def _count(value: Any, what: str, source: str, low: int, high: int) -> int:
     """An integer in ``[low, high]`` (an integral float such as ``3.0`` counts; a bool does not)."""
-    if not _is_number(value) or (isinstance(value, (float, np.floating)) and not math.isfinite(value)) \
-            or int(value) != value:
+    if (
+        not _is_number(value)
+        or (isinstance(value, (float, np.floating)) and not math.isfinite(value))
+        or int(value) != value
+    ):
         raise UserError(f"{source}: '{what}' must be an integer, got {_show(value)}")
     if not low <= value <= high:
-        raise UserError(f"{source}: '{what}' must be at least {low}"
-                        f"{' (the robot carries at least one waste)' if what == 'cap' else ''} and at most "
-                        f"{high}, got {_show(value)}")
+        raise UserError(
+            f"{source}: '{what}' must be at least {low}"
+            f"{' (the robot carries at least one waste)' if what == 'cap' else ''} and at most "
+            f"{high}, got {_show(value)}"
+        )
     return int(value)
 
 
@@ -103,8 +108,9 @@ def _distances(value: Any, n: int, counts: str, source: str) -> np.ndarray:
     for i, row in enumerate(value):
         for j, entry in enumerate(row):
             if not _is_number(entry):
-                raise UserError(f"{source}: 'distances'[{i}][{j}] must be a number, got "
-                                f"{type(entry).__name__} {_show(entry)}")
+                raise UserError(
+                    f"{source}: 'distances'[{i}][{j}] must be a number, got {type(entry).__name__} {_show(entry)}"
+                )
     try:
         distance = np.array(value, dtype=np.float64)
     except OverflowError:
@@ -116,8 +122,10 @@ def _distances(value: Any, n: int, counts: str, source: str) -> np.ndarray:
         raise UserError(f"{source}: 'distances' has a negative entry {distance[i, j]:.6g} at [{i}][{j}]")
     if (distance > MAX_DISTANCE).any():
         i, j = np.argwhere(distance > MAX_DISTANCE)[0]
-        raise UserError(f"{source}: 'distances' has an entry {distance[i, j]:.3g} at [{i}][{j}], above the sane "
-                        f"bound {MAX_DISTANCE:g} m")
+        raise UserError(
+            f"{source}: 'distances' has an entry {distance[i, j]:.3g} at [{i}][{j}], above the sane "
+            f"bound {MAX_DISTANCE:g} m"
+        )
     return distance
 
 
@@ -138,7 +146,9 @@ def instance_from_dict(d: Mapping[str, Any], source: str = "<dict>") -> RoutingI
         raise UserError(f"{source}: an instance must be a JSON object, got {type(d).__name__}")
     for key in ("start", "wastes", "collectors", "cap"):
         if key not in d:
-            raise UserError(f"{source}: missing key '{key}' (an instance has name, arena, start, wastes, collectors, cap)")
+            raise UserError(
+                f"{source}: missing key '{key}' (an instance has name, arena, start, wastes, collectors, cap)"
+            )
     name = d.get("name", Path(source).stem)
     if not isinstance(name, str) or len(name) > 200 or not name.isprintable():
         raise UserError(f"{source}: 'name' must be a printable string of at most 200 characters, got {_show(name)}")
@@ -168,8 +178,14 @@ def instance_from_dict(d: Mapping[str, Any], source: str = "<dict>") -> RoutingI
         geodesic = False
     distance.setflags(write=False)
     return RoutingInstance(
-        name=name, arena=arena, start=start, wastes=wastes,
-        collectors=collectors, cap=cap, distance=distance, geodesic=geodesic,
+        name=name,
+        arena=arena,
+        start=start,
+        wastes=wastes,
+        collectors=collectors,
+        cap=cap,
+        distance=distance,
+        geodesic=geodesic,
     )
 
 
@@ -181,8 +197,10 @@ def load_instance(path: str | Path) -> RoutingInstance:
         if not path.is_file():
             raise UserError(f"instance file '{path}' is not a file")
         if size > MAX_FILE_BYTES:
-            raise UserError(f"instance file '{path}' is {size / 2**20:.1f} MB, more than the "
-                            f"{MAX_FILE_BYTES / 2**20:.0f} MB an instance may have")
+            raise UserError(
+                f"instance file '{path}' is {size / 2**20:.1f} MB, more than the "
+                f"{MAX_FILE_BYTES / 2**20:.0f} MB an instance may have"
+            )
         data = json.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise UserError(f"instance file '{path}' does not exist") from None
@@ -213,8 +231,9 @@ def instance_to_dict(instance: RoutingInstance) -> dict[str, Any]:
     return out
 
 
-def generate_instance(n_wastes: int, n_collectors: int, cap: int, seed: int, size: float = 10.0,
-                      name: str | None = None) -> RoutingInstance:
+def generate_instance(
+    n_wastes: int, n_collectors: int, cap: int, seed: int, size: float = 10.0, name: str | None = None
+) -> RoutingInstance:
     """Section 3.3: start and wastes uniform in a ``size`` square, collectors uniform along its boundary."""
     if isinstance(n_wastes, int) and isinstance(n_collectors, int) and (n_wastes < 0 or n_collectors < 0):
         raise UserError(f"cannot generate {n_wastes} wastes and {n_collectors} collectors: counts cannot be negative")
@@ -226,12 +245,20 @@ def generate_instance(n_wastes: int, n_collectors: int, cap: int, seed: int, siz
     wastes = rng.uniform(0, size, (n_wastes, 2))
     s = rng.uniform(0, 4 * size, n_collectors)  # arc length along the perimeter
     side, t = np.floor(s / size), s % size
-    collectors = np.stack([
-        np.select([side == 0, side == 1, side == 2], [t, size, size - t], 0.0),
-        np.select([side == 0, side == 1, side == 2], [0.0, t, size], size - t),
-    ], axis=1)
-    return instance_from_dict({
-        "name": name or f"w{n_wastes}_c{n_collectors}_cap{cap}_s{seed}",
-        "arena": [size, size], "start": start.tolist(), "wastes": wastes.tolist(),
-        "collectors": collectors.tolist(), "cap": cap,
-    })
+    collectors = np.stack(
+        [
+            np.select([side == 0, side == 1, side == 2], [t, size, size - t], 0.0),
+            np.select([side == 0, side == 1, side == 2], [0.0, t, size], size - t),
+        ],
+        axis=1,
+    )
+    return instance_from_dict(
+        {
+            "name": name or f"w{n_wastes}_c{n_collectors}_cap{cap}_s{seed}",
+            "arena": [size, size],
+            "start": start.tolist(),
+            "wastes": wastes.tolist(),
+            "collectors": collectors.tolist(),
+            "cap": cap,
+        }
+    )

@@ -38,12 +38,14 @@ class LnsConfig:
     # nested component, built by framework.build at task_planner.inner with its own seeded generator.
     inner: Any = component_field("task_planner", default_factory=lambda: {"plugin": "cpsat_flow"})
     path_length: int = bounded(5, ge=1)  # arcs removed per move (5 in the thesis)
-    slice_s: float = bounded(1.0, gt=0, le=MAX_TIME_LIMIT)  # seconds per repair (1 s in the thesis), model building included
+    slice_s: float = bounded(
+        1.0, gt=0, le=MAX_TIME_LIMIT
+    )  # seconds per repair (1 s in the thesis), model building included
     temperature: float = bounded(0.01, ge=0, lt=math.inf)  # initial temperature as a fraction of the first route's cost
     cooling: float = bounded(0.95, gt=0, le=1)
-    diversify: bool = True   # a repair must differ from the removed path, so annealing can accept worse
+    diversify: bool = True  # a repair must differ from the removed path, so annealing can accept worse
     max_moves: int = bounded(0, ge=0)  # stop after this many repairs (0: at the time limit only); with slices long
-                             # enough to prove each repair, a run is then the same on any machine
+    # enough to prove each repair, a run is then the same on any machine
 
 
 class LnsPlanner(AnytimePlanner):
@@ -54,8 +56,10 @@ class LnsPlanner(AnytimePlanner):
     def __init__(self, config: LnsConfig, *, inner: Any, rng: np.random.Generator):
         # inner: the nested model built by framework.build; what it is is known once it is built
         if not isinstance(inner, CpSatPlanner):
-            raise ConfigError(f"task_planner.inner: the LNS repairs with a CP-SAT model (cpsat_flow, "
-                              f"cpsat_automaton, cpsat_circuit), not {type(inner).__name__}")
+            raise ConfigError(
+                f"task_planner.inner: the LNS repairs with a CP-SAT model (cpsat_flow, "
+                f"cpsat_automaton, cpsat_circuit), not {type(inner).__name__}"
+            )
         c = self.config = config
         self.max_moves, self.inner = c.max_moves, inner
         self.path_length, self.slice_s = c.path_length, c.slice_s
@@ -103,8 +107,14 @@ class LnsPlanner(AnytimePlanner):
             deadline = min(time.perf_counter() + self.slice_s, end)
             try:
                 proven = self.inner.search(
-                    instance, lambda: deadline - time.perf_counter(),
-                    None if self.diversify else current, repaired, move, differ=self.diversify, deadline=deadline)
+                    instance,
+                    lambda: deadline - time.perf_counter(),
+                    None if self.diversify else current,
+                    repaired,
+                    move,
+                    differ=self.diversify,
+                    deadline=deadline,
+                )
             except ModelTimeout:  # counted where the model had its whole slice (not cut short by the limit)
                 proven, unbuilt = False, unbuilt + (deadline < end or self.moves == 0)
             self.moves += 1
@@ -117,6 +127,8 @@ class LnsPlanner(AnytimePlanner):
                 current, current_cost = best
             temperature *= self.cooling
         if unbuilt:
-            recorder.note(f"{self.label}: {unbuilt} of {self.moves} repair models could not be built and loaded "
-                          f"within their {min(self.slice_s, time_limit):g} s slice")
+            recorder.note(
+                f"{self.label}: {unbuilt} of {self.moves} repair models could not be built and loaded "
+                f"within their {min(self.slice_s, time_limit):g} s slice"
+            )
         return False

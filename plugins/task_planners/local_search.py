@@ -26,9 +26,14 @@ def reload_tables(instance: RoutingInstance):
     W, C = np.arange(1, k + 1), np.arange(k + 1, instance.n_vertices)
     through = d[W][:, C][:, :, None] + d[C][:, W][None, :, :]
     to_c = d[np.ix_(W, C)]
-    return (np.ascontiguousarray(d[0, W]), np.ascontiguousarray(d[np.ix_(W, W)]),
-            np.ascontiguousarray(through.min(1)), C[through.argmin(1)],
-            np.ascontiguousarray(to_c.min(1)), C[to_c.argmin(1)])
+    return (
+        np.ascontiguousarray(d[0, W]),
+        np.ascontiguousarray(d[np.ix_(W, W)]),
+        np.ascontiguousarray(through.min(1)),
+        C[through.argmin(1)],
+        np.ascontiguousarray(to_c.min(1)),
+        C[to_c.argmin(1)],
+    )
 
 
 @numba.njit(cache=True)
@@ -63,15 +68,15 @@ def _trial_of(order, trial, phase, i, j):
     n = order.shape[0]
     trial[:] = order
     if phase == 0:
-        trial[i:j + 1] = order[i:j + 1][::-1]
+        trial[i : j + 1] = order[i : j + 1][::-1]
     elif phase == 1:
         x = order[i]
         if i < j:
-            trial[i:j] = order[i + 1:j + 1]
+            trial[i:j] = order[i + 1 : j + 1]
             trial[j] = x
         else:
             trial[j] = x
-            trial[j + 1:i + 1] = order[j:i]
+            trial[j + 1 : i + 1] = order[j:i]
     else:
         trial[i], trial[j] = order[j], order[i]
     return n
@@ -167,8 +172,13 @@ def split_route(order: np.ndarray, tables, cap: int) -> list[int]:
     return reversed_route[::-1]
 
 
-def iterated_local_search(instance: RoutingInstance, initial: list[int], deadline: float,
-                          on_route: Callable[[list[int]], object], rng: np.random.Generator) -> None:
+def iterated_local_search(
+    instance: RoutingInstance,
+    initial: list[int],
+    deadline: float,
+    on_route: Callable[[list[int]], object],
+    rng: np.random.Generator,
+) -> None:
     """Improve from ``initial`` (a route) until ``time.perf_counter() >= deadline``; every better
     route goes to ``on_route``. ``rng`` draws the kicks."""
     k, cap = instance.n_wastes, min(instance.cap, instance.n_wastes)

@@ -31,8 +31,10 @@ from plugins.task_planners.cpsat_automaton import capa_table, link_table, min_pa
 from plugins.task_planners.cpsat_flow import flow_loops, flow_route
 
 HERE = Path(__file__).resolve().parent
-MISSING = ("MiniZinc is not installed (no `minizinc` executable on PATH): run `sudo apt-get install minizinc` "
-           "(Gecode comes with it); the CP-SAT planners (cpsat_flow, cpsat_automaton, cpsat_circuit) work without it")
+MISSING = (
+    "MiniZinc is not installed (no `minizinc` executable on PATH): run `sudo apt-get install minizinc` "
+    "(Gecode comes with it); the CP-SAT planners (cpsat_flow, cpsat_automaton, cpsat_circuit) work without it"
+)
 
 
 def gecode():
@@ -84,6 +86,7 @@ def _children_die_with_us(driver: _TrackedDriver):
     process as before (the handler restores the default and re-sends the signal)."""
     previous = None
     if threading.current_thread() is threading.main_thread() and signal.getsignal(signal.SIGTERM) == signal.SIG_DFL:
+
         def on_term(signum, frame):
             driver.kill_all()
             signal.signal(signum, signal.SIG_DFL)
@@ -139,8 +142,10 @@ class MiniZincPlanner(AnytimePlanner):
             for key, value in {**self.data(instance, cost), "ub": ub}.items():
                 mzn[key] = value
             if recorder.remaining(time_limit) <= 0.05:
-                recorder.note(f"{self.label}: the MiniZinc data could not be prepared within the time limit of "
-                              f"{time_limit:g} s (the plan is the incumbent)")
+                recorder.note(
+                    f"{self.label}: the MiniZinc data could not be prepared within the time limit of "
+                    f"{time_limit:g} s (the plan is the incumbent)"
+                )
                 return False
             with warnings.catch_warnings(), _children_die_with_us(driver):
                 # Gecode's bundled globals trigger "overrides a global constraint" warnings: harmless.
@@ -182,9 +187,14 @@ class MiniZincFlowPlanner(MiniZincPlanner):
         require_symmetric_wastes(cost, instance.n_wastes, "minizinc_flow")
         self.new_cuts = False
         n = instance.n_vertices
-        return {"K": instance.n_wastes, "L": instance.n_collectors, "cap": min(instance.cap, instance.n_wastes),
-                "d": [[int(cost[a, b]) for b in range(n)] for a in range(n)],
-                "n_cuts": len(self.cuts), "cuts": [set(c) for c in self.cuts]}
+        return {
+            "K": instance.n_wastes,
+            "L": instance.n_collectors,
+            "cap": min(instance.cap, instance.n_wastes),
+            "d": [[int(cost[a, b]) for b in range(n)] for a in range(n)],
+            "n_cuts": len(self.cuts),
+            "cuts": [set(c) for c in self.cuts],
+        }
 
     def decode(self, instance, sol):
         k, L = instance.n_wastes, instance.n_collectors
@@ -215,13 +225,17 @@ class MiniZincAutomatonPlanner(MiniZincPlanner):
     def data(self, instance, cost):
         k, L = instance.n_wastes, instance.n_collectors
         cap = min(instance.cap, k)  # a load above K never occurs; keeps the capa table K-sized
-        return {"K": k, "L": L, "cap": cap, "min_length": min_path_length(k, cap),
-                "d_start": [int(cost[0, w]) for w in range(1, k + 1)], "top": int(cost.max()),
-                "link": [list(t) for t in link_table(cost, k, L)],
-                "capa": [list(t) for t in capa_table(k, L, cap)]}
+        return {
+            "K": k,
+            "L": L,
+            "cap": cap,
+            "min_length": min_path_length(k, cap),
+            "d_start": [int(cost[0, w]) for w in range(1, k + 1)],
+            "top": int(cost.max()),
+            "link": [list(t) for t in link_table(cost, k, L)],
+            "capa": [list(t) for t in capa_table(k, L, cap)],
+        }
 
     def decode(self, instance, sol):
         nodes = [int(v) for v in sol.node]
-        return nodes[:nodes.index(0)] if 0 in nodes else nodes  # the route ends where the dummies begin
-
-
+        return nodes[: nodes.index(0)] if 0 in nodes else nodes  # the route ends where the dummies begin

@@ -24,6 +24,10 @@ def build_planner(ctx) -> TaskPlanner:
 def planner_metrics(planner: TaskPlanner) -> dict[str, Any]:
     """What the planner says it is, as flat metrics (``planner`` is its label in every table)."""
     info = planner.describe()
-    return {"planner": info["label"], "planner_family": info.get("family"),
-            "planner_formulation": info.get("formulation"), "planner_backend": info.get("backend"),
-            "planner_exact": bool(info.get("exact"))}
+    return {
+        "planner": info["label"],
+        "planner_family": info.get("family"),
+        "planner_formulation": info.get("formulation"),
+        "planner_backend": info.get("backend"),
+        "planner_exact": bool(info.get("exact")),
+    }

@@ -51,12 +51,12 @@ class EpisodeTaskConfig:
 
     trials: int = bounded(1, ge=1)
     steps: int = bounded(500, ge=1)
-    inputs: list[str] = field(default_factory=lambda: ["ir"])   # robot sensors the controller sees
-    proximity: str = "ir"                 # the sensor whose most active channel is the avoidance term i
-    normalise: bool = False               # each input sensor divided by its maximum, into [0, 1]
-    preprocess: list[Any] = component_field("preprocessor", default_factory=list)   # on the observations
+    inputs: list[str] = field(default_factory=lambda: ["ir"])  # robot sensors the controller sees
+    proximity: str = "ir"  # the sensor whose most active channel is the avoidance term i
+    normalise: bool = False  # each input sensor divided by its maximum, into [0, 1]
+    preprocess: list[Any] = component_field("preprocessor", default_factory=list)  # on the observations
     postprocess: list[Any] = component_field("preprocessor", default_factory=list)  # on the wheel commands
-    fused: bool = True                    # the compiled loop for built-in parts (same numbers; False: generic)
+    fused: bool = True  # the compiled loop for built-in parts (same numbers; False: generic)
 
     def __post_init__(self):
         if not self.inputs:
@@ -68,7 +68,7 @@ def step_score(left: np.ndarray, right: np.ndarray, proximity: np.ndarray) -> np
     ``V = (|l| + |r|) / 2`` and ``dV = |(l/2 + 0.5) - (r/2 + 0.5)|`` (each speed shifted into [0, 1])."""
     left, right, proximity = np.asarray(left, np.float64), np.asarray(right, np.float64), np.asarray(proximity)
     if left.ndim == 1 and left.shape == right.shape == proximity.shape and proximity.dtype.char in "fd":
-        from plugins.tasks.kernels import step_scores   # compiled, the same operations in the same order
+        from plugins.tasks.kernels import step_scores  # compiled, the same operations in the same order
 
         return step_scores(left, right, proximity)
     v = (np.abs(left) + np.abs(right)) / 2.0
@@ -79,13 +79,20 @@ def step_score(left: np.ndarray, right: np.ndarray, proximity: np.ndarray) -> np
 class EpisodeTask(EpisodicTask):
     """Trials of batched episodes with a per-step reward; see the module docstring."""
 
-    name = "episode_task"      # the registry name, for messages
+    name = "episode_task"  # the registry name, for messages
     n_robots = 1
-    stop_on_crash = False      # thesis 1.5: an episode ends at its first collision
-    extra_inputs = 0           # controller inputs beyond the sensors (``extra``)
+    stop_on_crash = False  # thesis 1.5: an episode ends at its first collision
+    extra_inputs = 0  # controller inputs beyond the sensors (``extra``)
 
-    def __init__(self, config: EpisodeTaskConfig, *, preprocess: list[Preprocessor], postprocess: list[Preprocessor],
-                 robot=None, make_world: Callable[..., Any] | None = None):
+    def __init__(
+        self,
+        config: EpisodeTaskConfig,
+        *,
+        preprocess: list[Preprocessor],
+        postprocess: list[Preprocessor],
+        robot=None,
+        make_world: Callable[..., Any] | None = None,
+    ):
         """``config``: the task's validated schema; ``preprocess``, ``postprocess``: the built stages of its
         fields; ``robot``, ``make_world``: the run's (module docstring)."""
         if robot is None or make_world is None:
@@ -97,8 +104,16 @@ class EpisodeTask(EpisodicTask):
             from plugins.tasks.fused import FusedLoop
 
             loop_class = FusedLoop
-        self.loop = loop_class(robot, config.inputs, preprocess, postprocess, config.proximity, self.extra_inputs,
-                               config.normalise, where="task")
+        self.loop = loop_class(
+            robot,
+            config.inputs,
+            preprocess,
+            postprocess,
+            config.proximity,
+            self.extra_inputs,
+            config.normalise,
+            where="task",
+        )
         self.fused = bool(config.fused)
         self.n_inputs = self.loop.n_inputs
         self._worlds: dict[tuple, Any] = {}
@@ -112,8 +127,10 @@ class EpisodeTask(EpisodicTask):
         if key not in self._worlds:
             world = self.make_world(n_envs, **{"n_robots": self.n_robots, **overrides})
             if world.n_envs != n_envs or world.n_robots != self.n_robots:
-                raise ComponentError(f"task '{self.name}': make_world({n_envs}) gave {world.n_envs} episodes x "
-                                     f"{world.n_robots} robots, expected {n_envs} x {self.n_robots}")
+                raise ComponentError(
+                    f"task '{self.name}': make_world({n_envs}) gave {world.n_envs} episodes x "
+                    f"{world.n_robots} robots, expected {n_envs} x {self.n_robots}"
+                )
             self._worlds[key] = world
         return self._worlds[key]
 
@@ -125,8 +142,10 @@ class EpisodeTask(EpisodicTask):
         """``[trials, R, 3]``: trial j starts at the arena's listed pose j (mod their number)."""
         listed = np.asarray(world.arena.start_poses, dtype=np.float64)
         if len(listed) < self.n_robots:
-            raise ConfigError(f"task '{self.name}': arena '{world.arena.name}' lists {len(listed)} start_poses, "
-                              f"needs at least {self.n_robots}")
+            raise ConfigError(
+                f"task '{self.name}': arena '{world.arena.name}' lists {len(listed)} start_poses, "
+                f"needs at least {self.n_robots}"
+            )
         index = (np.arange(self.trials)[:, None] * self.n_robots + np.arange(self.n_robots)) % len(listed)
         poses = listed[index].copy()
         nan = np.isnan(poses[..., 2])
@@ -162,8 +181,13 @@ class EpisodeTask(EpisodicTask):
         return {}
 
     # ------------------------------------------------------------------------------------ episodes
-    def run(self, controller: Controller, rng: np.random.Generator, trace: int | None = None,
-            world_overrides: dict[str, Any] | None = None) -> dict[str, np.ndarray]:
+    def run(
+        self,
+        controller: Controller,
+        rng: np.random.Generator,
+        trace: int | None = None,
+        world_overrides: dict[str, Any] | None = None,
+    ) -> dict[str, np.ndarray]:
         """Every loaded policy for ``trials`` episodes: ``fitness[P]``, per trial ``trial_fitness[P, J]``
         and ``crash_steps[P, J]`` (steps with any robot crashing), the task's ``summarise`` numbers as
         ``[P, J, ...]``; with ``trace=e`` also ``trajectory[steps + 1, R, 3]``, ``crashed[steps + 1, R]``,
@@ -173,8 +197,10 @@ class EpisodeTask(EpisodicTask):
         first may run as compiled blocks (``FusedLoop.rewarded_steps``), with the same numbers."""
         params = getattr(controller, "params", None)
         if params is None:
-            raise ComponentError(f"task '{self.name}': controller {type(controller).__name__} exposes no "
-                                 "`params` [P, n_params] to repeat per trial")
+            raise ComponentError(
+                f"task '{self.name}': controller {type(controller).__name__} exposes no "
+                "`params` [P, n_params] to repeat per trial"
+            )
         params = np.asarray(params, dtype=np.float64)
         P, J, R = len(params), self.trials, self.n_robots
         B = P * J
@@ -199,9 +225,13 @@ class EpisodeTask(EpisodicTask):
         advance = self.loop.step if trace is None else partial(SensorimotorLoop.step, self.loop)
         try:
             for t in range(self.steps):
-                if t == 1 and trace is None and self.fused and self.loop.rewarded_steps(
-                        self, world, controller, episode, self.steps - 1, total, crash_steps):
-                    break   # the fused loop ran the remaining steps in compiled blocks
+                if (
+                    t == 1
+                    and trace is None
+                    and self.fused
+                    and self.loop.rewarded_steps(self, world, controller, episode, self.steps - 1, total, crash_steps)
+                ):
+                    break  # the fused loop ran the remaining steps in compiled blocks
                 moving = alive if self.stop_on_crash else None
                 step = advance(world, controller, moving, extra, check=t == 0)
                 reward = np.asarray(self.reward(world, episode, step), dtype=np.float64)
@@ -220,16 +250,29 @@ class EpisodeTask(EpisodicTask):
                     commands[t] = step.commands[trace]
         finally:
             controller.load(params)
-        result = {"fitness": total.reshape(P, J).sum(axis=1), "trial_fitness": total.reshape(P, J),
-                  "crash_steps": crash_steps.reshape(P, J)}
+        result = {
+            "fitness": total.reshape(P, J).sum(axis=1),
+            "trial_fitness": total.reshape(P, J),
+            "crash_steps": crash_steps.reshape(P, J),
+        }
         for key, value in self.summarise(world, episode).items():
             result[key] = np.asarray(value).reshape(P, J, *np.shape(value)[1:])
         if trace is not None:
-            result.update(trajectory=trajectory, crashed=crashed_trace, zone_centres=np.asarray(world.zone_centres[trace]),
-                          inputs=inputs, commands=commands)
+            result.update(
+                trajectory=trajectory,
+                crashed=crashed_trace,
+                zone_centres=np.asarray(world.zone_centres[trace]),
+                inputs=inputs,
+                commands=commands,
+            )
         return result
 
-    def diagnostics(self, controller: Controller, rng: np.random.Generator, episode: int = 0,
-                    world_overrides: dict[str, Any] | None = None) -> dict[str, Any]:
+    def diagnostics(
+        self,
+        controller: Controller,
+        rng: np.random.Generator,
+        episode: int = 0,
+        world_overrides: dict[str, Any] | None = None,
+    ) -> dict[str, Any]:
         """``run`` with the trajectory of ``episode`` (policy ``episode // trials``, trial ``episode % trials``)."""
         return self.run(controller, rng, trace=episode, world_overrides=world_overrides)

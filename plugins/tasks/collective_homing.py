@@ -50,16 +50,16 @@ MEASURES = ("surfaces", "centres")
 class CollectiveHomingConfig(EpisodeTaskConfig):
     trials: int = bounded(10, ge=1)  # "simulation was launched 10 times"
     steps: int = bounded(500, ge=1)  # "500 simulation steps"
-    inputs: list[str] = field(default_factory=lambda: ["ir", "light", "ground"])   # 8 + 8 + 1 = 17
-    normalise: bool = True           # every input into [0, 1]
-    robots: int = bounded(3, ge=1)   # "the group consisted of three Khepera robots"
-    leader: int = bounded(0, ge=0)   # the robot carrying the bulb (robot.light_bulb=[0]), below robots
+    inputs: list[str] = field(default_factory=lambda: ["ir", "light", "ground"])  # 8 + 8 + 1 = 17
+    normalise: bool = True  # every input into [0, 1]
+    robots: int = bounded(3, ge=1)  # "the group consisted of three Khepera robots"
+    leader: int = bounded(0, ge=0)  # the robot carrying the bulb (robot.light_bulb=[0]), below robots
     follow_distance: float = bounded(0.2, gt=0)  # m: D = 1 beyond 200 mm
-    leader_bit: bool = False         # an 18th input, 1 for the leader (not in the thesis)
-    zone: str = "home"               # the arena zone the leader should reach
+    leader_bit: bool = False  # an 18th input, 1 for the leader (not in the thesis)
+    zone: str = "home"  # the arena zone the leader should reach
     group_start: float | None = bounded(None, gt=0)  # m: followers start within this of the leader (None: all
-                                                     # uniform)
-    measure: str = "surfaces"        # dist between the bodies ("surfaces") or their centres ("centres")
+    # uniform)
+    measure: str = "surfaces"  # dist between the bodies ("surfaces") or their centres ("centres")
 
     def __post_init__(self):
         super().__post_init__()
@@ -111,22 +111,30 @@ class CollectiveHoming(EpisodeTask):
                 if len(todo) == 0:
                     break
             else:
-                raise ConfigError(f"task 'collective_homing': found no free start within group_start "
-                                  f"{self.group_start} m of the leader in 200 tries")
+                raise ConfigError(
+                    f"task 'collective_homing': found no free start within group_start "
+                    f"{self.group_start} m of the leader in 200 tries"
+                )
         return poses
 
     def begin(self, world, rng, policies):
         if self.zone not in world.zone_names:
-            raise ConfigError(f"task 'collective_homing': arena '{world.arena.name}' has no zone '{self.zone}'; "
-                              f"its zones: {world.zone_names}")
+            raise ConfigError(
+                f"task 'collective_homing': arena '{world.arena.name}' has no zone '{self.zone}'; "
+                f"its zones: {world.zone_names}"
+            )
         poses = self.start_poses(world, rng)
         if len(poses) < self.trials:
             raise ConfigError("task 'collective_homing': the world drew fewer start poses than trials")
         world.reset(rng, np.tile(poses, (policies, 1, 1)))
         world.share_random_zones(np.arange(world.n_envs) % self.trials)
-        return {"zone": world.zone_names.index(self.zone), "home": ZoneVisits(world, self.leader),
-                "distance": np.zeros(world.n_envs), "counted": np.zeros(world.n_envs),
-                "alive": np.ones(world.n_envs, dtype=bool)}
+        return {
+            "zone": world.zone_names.index(self.zone),
+            "home": ZoneVisits(world, self.leader),
+            "distance": np.zeros(world.n_envs),
+            "counted": np.zeros(world.n_envs),
+            "alive": np.ones(world.n_envs, dtype=bool),
+        }
 
     def extra(self, world):
         if not self.extra_inputs:
@@ -140,21 +148,25 @@ class CollectiveHoming(EpisodeTask):
         poses = world.poses
         in_home = world.in_zones()[:, lead, episode["zone"]]
         episode["home"].update(world)
-        leader_term = step_score(step.commands[:, lead, 0], step.commands[:, lead, 1], step.proximity[:, lead]) + in_home
-        gaps = np.linalg.norm(poses[:, self.followers, :2] - poses[:, lead:lead + 1, :2], axis=-1)   # [B, F]
+        leader_term = (
+            step_score(step.commands[:, lead, 0], step.commands[:, lead, 1], step.proximity[:, lead]) + in_home
+        )
+        gaps = np.linalg.norm(poses[:, self.followers, :2] - poses[:, lead : lead + 1, :2], axis=-1)  # [B, F]
         dist = np.maximum(gaps - 2 * world.robot_radius, 0.0) if self.measure == "surfaces" else gaps
         follow = 1.0 - np.minimum(dist / self.follow_distance, 1.0)
         alive = episode["alive"]
-        if self.followers:   # a lone leader (robots: 1) has no distance to report
+        if self.followers:  # a lone leader (robots: 1) has no distance to report
             episode["distance"] += np.where(alive, gaps.mean(axis=1), 0.0)
         episode["counted"] += alive
         alive &= ~step.crashed.any(axis=1)
         return leader_term * follow.prod(axis=1)
 
     def summarise(self, world, episode):
-        return {"distance_to_leader": episode["distance"] / np.maximum(episode["counted"], 1),
-                "home_found": episode["home"].visited[:, episode["zone"]],
-                "steps_alive": episode["counted"]}
+        return {
+            "distance_to_leader": episode["distance"] / np.maximum(episode["counted"], 1),
+            "home_found": episode["home"].visited[:, episode["zone"]],
+            "steps_alive": episode["counted"],
+        }
 
     def success(self, result):
         """The leader reached home in every trial ("able to find the target area in all ten trials")."""

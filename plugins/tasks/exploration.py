@@ -25,10 +25,10 @@ from plugins.tasks.base import EpisodeTask, EpisodeTaskConfig, ZoneVisits, step_
 
 @dataclass
 class ExplorationConfig(EpisodeTaskConfig):
-    trials: int = bounded(4, ge=1)   # "finding a random zone from four starting positions"
+    trials: int = bounded(4, ge=1)  # "finding a random zone from four starting positions"
     steps: int = bounded(500, ge=1)  # not in the thesis: 16 s of 32 ms steps, time to cross the 60 x 30 cm maze
-                                     # twice
-    normalise: bool = True     # raw IR / 1023 into [0, 1]: no perception table, no motor quantisation
+    # twice
+    normalise: bool = True  # raw IR / 1023 into [0, 1]: no perception table, no motor quantisation
 
 
 class Exploration(EpisodeTask):

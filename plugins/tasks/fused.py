@@ -84,10 +84,10 @@ from plugins.tasks.zones import ZoneVisits
 from plugins.worlds import kernels as world_kernels
 from plugins.worlds.batched import BatchedWorld
 
-PERCEPTION, PAIRING_MAX, PAIRING_MEAN = 0, 1, 2   # preprocessing stage kinds in ``stages``
-KIND_RBF, KIND_DENSE = 0, 1                       # controller first layers
+PERCEPTION, PAIRING_MAX, PAIRING_MEAN = 0, 1, 2  # preprocessing stage kinds in ``stages``
+KIND_RBF, KIND_DENSE = 0, 1  # controller first layers
 MAX_PAIRWISE = 128  # numpy's pairwise summation block: RBF inputs up to this need no recursion
-BLOCK_DRAWS = 1 << 17   # sensor noise values drawn at a time by ``rewarded_steps`` (1 MiB)
+BLOCK_DRAWS = 1 << 17  # sensor noise values drawn at a time by ``rewarded_steps`` (1 MiB)
 
 
 # ------------------------------------------------------------------------ numpy's operations, one value
@@ -111,7 +111,7 @@ def _interval(x, xp, n):
     if x == xp[n - 1]:
         return n - 1
     j = 0
-    for i in range(1, n - 1):   # a count, not a bisection: no unpredictable branches
+    for i in range(1, n - 1):  # a count, not a bisection: no unpredictable branches
         j += xp[i] <= x
     return j
 
@@ -167,10 +167,14 @@ def _dot(params, row, at, h, n):
     k = 0
     count = n
     while count >= 8:
-        acc0 = params[row, at + k] * h[row, k] + (params[row, at + k + 2] * h[row, k + 2] + (
-            params[row, at + k + 4] * h[row, k + 4] + (params[row, at + k + 6] * h[row, k + 6] + acc0)))
-        acc1 = params[row, at + k + 1] * h[row, k + 1] + (params[row, at + k + 3] * h[row, k + 3] + (
-            params[row, at + k + 5] * h[row, k + 5] + (params[row, at + k + 7] * h[row, k + 7] + acc1)))
+        acc0 = params[row, at + k] * h[row, k] + (
+            params[row, at + k + 2] * h[row, k + 2]
+            + (params[row, at + k + 4] * h[row, k + 4] + (params[row, at + k + 6] * h[row, k + 6] + acc0))
+        )
+        acc1 = params[row, at + k + 1] * h[row, k + 1] + (
+            params[row, at + k + 3] * h[row, k + 3]
+            + (params[row, at + k + 5] * h[row, k + 5] + (params[row, at + k + 7] * h[row, k + 7] + acc1))
+        )
         k += 8
         count -= 8
     while count > 0:
@@ -183,8 +187,26 @@ def _dot(params, row, at, h, n):
 
 # ------------------------------------------------------------------------------------ the kernels
 @njit(cache=True, error_model="numpy")
-def _observe(dist, noise, sensors, sensor_values, tables, B, R, raw, proximity_columns, proximity_high,
-             proximity, inputs, input_scale, stages, upper, extra, work, obs):
+def _observe(
+    dist,
+    noise,
+    sensors,
+    sensor_values,
+    tables,
+    B,
+    R,
+    raw,
+    proximity_columns,
+    proximity_high,
+    proximity,
+    inputs,
+    input_scale,
+    stages,
+    upper,
+    extra,
+    work,
+    obs,
+):
     """Sensor models -> ``raw[B * R, C]`` float32 (as ``IRProximity.read``), the proximity term and the
     observations ``obs[B * R, n_inputs]`` (as ``SensorimotorLoop.observe``), rows ``b * R + r``.
 
@@ -271,22 +293,61 @@ def _observe(dist, noise, sensors, sensor_values, tables, B, R, raw, proximity_c
 
 
 @njit(cache=True, error_model="numpy")
-def _sense_rbf(dist, noise, sensors, sensor_values, tables, B, R, raw, proximity_columns, proximity_high,
-               proximity, inputs, input_scale, stages, upper, extra, work, obs,
-               params, units, input_divisor, exponent):
+def _sense_rbf(
+    dist,
+    noise,
+    sensors,
+    sensor_values,
+    tables,
+    B,
+    R,
+    raw,
+    proximity_columns,
+    proximity_high,
+    proximity,
+    inputs,
+    input_scale,
+    stages,
+    upper,
+    extra,
+    work,
+    obs,
+    params,
+    units,
+    input_divisor,
+    exponent,
+):
     """``_observe``, then the argument of the RBF units' ``exp``: ``exponent[B * R, units] =
     -||x - c||^2 / (|b| + eps)^2`` (as ``RBF.hidden``)."""
-    _observe(dist, noise, sensors, sensor_values, tables, B, R, raw, proximity_columns, proximity_high,
-             proximity, inputs, input_scale, stages, upper, extra, work, obs)
+    _observe(
+        dist,
+        noise,
+        sensors,
+        sensor_values,
+        tables,
+        B,
+        R,
+        raw,
+        proximity_columns,
+        proximity_high,
+        proximity,
+        inputs,
+        input_scale,
+        stages,
+        upper,
+        extra,
+        work,
+        obs,
+    )
     n = obs.shape[1]
-    block = n + 3   # centre, width, two output weights
+    block = n + 3  # centre, width, two output weights
     x = np.empty(n)
     squares = np.empty(n)
     for row in range(B * R):
         for i in range(n):
             x[i] = obs[row, i] / input_divisor
         for j in range(units):
-            if n < 8:   # numpy's pairwise sum of so few is a plain one from -0.0
+            if n < 8:  # numpy's pairwise sum of so few is a plain one from -0.0
                 d2 = -0.0
                 for i in range(n):
                     d = x[i] - params[row, j * block + i]
@@ -302,14 +363,56 @@ def _sense_rbf(dist, noise, sensors, sensor_values, tables, B, R, raw, proximity
 
 
 @njit(cache=True, error_model="numpy")
-def _sense_dense(dist, noise, sensors, sensor_values, tables, B, R, raw, proximity_columns, proximity_high,
-                 proximity, inputs, input_scale, stages, upper, extra, work, obs,
-                 params, layer, input_divisor, steepness, context, x, net):
+def _sense_dense(
+    dist,
+    noise,
+    sensors,
+    sensor_values,
+    tables,
+    B,
+    R,
+    raw,
+    proximity_columns,
+    proximity_high,
+    proximity,
+    inputs,
+    input_scale,
+    stages,
+    upper,
+    extra,
+    work,
+    obs,
+    params,
+    layer,
+    input_divisor,
+    steepness,
+    context,
+    x,
+    net,
+):
     """``_observe``, then the first dense layer's ``tanh`` argument ``net[B * R, n_out]`` (as
     ``MLP.act`` or ``Elman.act``; ``layer = (weights, biases, n_out, n_in, context weights or -1,
     hidden)``, offsets into a params row)."""
-    _observe(dist, noise, sensors, sensor_values, tables, B, R, raw, proximity_columns, proximity_high,
-             proximity, inputs, input_scale, stages, upper, extra, work, obs)
+    _observe(
+        dist,
+        noise,
+        sensors,
+        sensor_values,
+        tables,
+        B,
+        R,
+        raw,
+        proximity_columns,
+        proximity_high,
+        proximity,
+        inputs,
+        input_scale,
+        stages,
+        upper,
+        extra,
+        work,
+        obs,
+    )
     for row in range(B * R):
         for i in range(obs.shape[1]):
             x[row, i] = obs[row, i] / input_divisor
@@ -342,8 +445,27 @@ def _next_layer(activation, params, layer, steepness, hidden, net):
 
 
 @njit(cache=True, error_model="numpy")
-def _drive(kind, activation, params, units, B, R, limit, levels, n_levels, metres_per_unit, out,
-           commands, sent, speeds, moving, finish, no_noise, vl, vr):
+def _drive(
+    kind,
+    activation,
+    params,
+    units,
+    B,
+    R,
+    limit,
+    levels,
+    n_levels,
+    metres_per_unit,
+    out,
+    commands,
+    sent,
+    speeds,
+    moving,
+    finish,
+    no_noise,
+    vl,
+    vr,
+):
     """Controller outputs ``out[B * R, 2]`` (RBF: ``clip(einsum(phi, w) + bias)`` from ``activation =
     phi``; dense: the ``tanh`` itself), checked as ``SensorimotorLoop.drive`` and
     ``DifferentialRobot.wheel_speeds`` do (returns 1: non-finite outputs, 2: commands the robot
@@ -353,7 +475,7 @@ def _drive(kind, activation, params, units, B, R, limit, levels, n_levels, metre
     (``no_noise``: an empty array)."""
     N = B * R
     finite = True
-    biases = params.shape[1] - 2   # RBF: the output biases, after every unit's block
+    biases = params.shape[1] - 2  # RBF: the output biases, after every unit's block
     block = biases // max(units, 1)
     for row in range(N):
         for s in range(2):
@@ -401,7 +523,7 @@ def _quantise(v, levels, n):
     if n == 1:
         return levels[0]
     i = 0
-    for k in range(n):   # searchsorted(levels, v): how many are below v
+    for k in range(n):  # searchsorted(levels, v): how many are below v
         i += levels[k] < v
     i = min(max(i, 1), n - 1)
     lo, hi = levels[i - 1], levels[i]
@@ -442,8 +564,22 @@ def _rbf_steps(n_steps, noise, motor_noise, world, geometry, rays, sensing, rbf,
     x, y, th, odo, crashed, R, B, dt, axle, radius, slide = world
     ax, ay, ex, ey, sinv, ray_ax, ray_ay, ray_ex, ray_ey, cx, cy, cr, grid, gx0, gy0, res, use_grid = geometry
     ray_cos, ray_sin, ray_ox, ray_oy, ray_bounds, dist_bounds, groups, max_ranges, dist = rays
-    (sensor_columns, sensor_values, tables, raw, proximity_columns, proximity_high, proximity, inputs,
-     input_scale, stages, upper, extra, work, obs) = sensing
+    (
+        sensor_columns,
+        sensor_values,
+        tables,
+        raw,
+        proximity_columns,
+        proximity_high,
+        proximity,
+        inputs,
+        input_scale,
+        stages,
+        upper,
+        extra,
+        work,
+        obs,
+    ) = sensing
     params, units, input_divisor, exponent, phi = rbf
     limit, levels, n_levels, metres_per_unit, out, commands, sent, speeds, nothing, vl, vr = motors
     steps, score, first, centres, is_rect, rects, radii2, visited, entered, total, crash_steps = reward
@@ -451,24 +587,89 @@ def _rbf_steps(n_steps, noise, motor_noise, world, geometry, rays, sensing, rbf,
     for t in range(n_steps):
         for s in range(groups.shape[0]):
             a, b = ray_bounds[s], ray_bounds[s + 1]
-            world_kernels.cast_rays(x, y, th, R, B, ray_cos[a:b], ray_sin[a:b], ray_ox[a:b], ray_oy[a:b],
-                                    max_ranges[s], ray_ax, ray_ay, ray_ex, ray_ey, cx, cy, cr, radius,
-                                    dist[dist_bounds[s]:dist_bounds[s + 1]], grid, gx0, gy0, res, use_grid, groups[s])
-        _sense_rbf(dist, noise[t], sensor_columns, sensor_values, tables, B, R, raw, proximity_columns,
-                   proximity_high, proximity, inputs, input_scale, stages, upper, extra, work, obs,
-                   params, units, input_divisor, exponent)
+            world_kernels.cast_rays(
+                x,
+                y,
+                th,
+                R,
+                B,
+                ray_cos[a:b],
+                ray_sin[a:b],
+                ray_ox[a:b],
+                ray_oy[a:b],
+                max_ranges[s],
+                ray_ax,
+                ray_ay,
+                ray_ex,
+                ray_ey,
+                cx,
+                cy,
+                cr,
+                radius,
+                dist[dist_bounds[s] : dist_bounds[s + 1]],
+                grid,
+                gx0,
+                gy0,
+                res,
+                use_grid,
+                groups[s],
+            )
+        _sense_rbf(
+            dist,
+            noise[t],
+            sensor_columns,
+            sensor_values,
+            tables,
+            B,
+            R,
+            raw,
+            proximity_columns,
+            proximity_high,
+            proximity,
+            inputs,
+            input_scale,
+            stages,
+            upper,
+            extra,
+            work,
+            obs,
+            params,
+            units,
+            input_divisor,
+            exponent,
+        )
         for row in range(B * R):
             for j in range(units):
                 phi[row, j] = np.exp(exponent[row, j])
-        if _drive(KIND_RBF, phi, params, units, B, R, limit, levels, n_levels, metres_per_unit, out, commands,
-                  sent, speeds, nothing, finish, nothing, vl, vr):
+        if _drive(
+            KIND_RBF,
+            phi,
+            params,
+            units,
+            B,
+            R,
+            limit,
+            levels,
+            n_levels,
+            metres_per_unit,
+            out,
+            commands,
+            sent,
+            speeds,
+            nothing,
+            finish,
+            nothing,
+            vl,
+            vr,
+        ):
             return t
         if not finish:
             _wheels(speeds, motor_noise[t], nothing, B, R, vl, vr)
-        world_kernels.step(x, y, th, vl, vr, odo, R, B, dt, axle, radius, slide, ax, ay, ex, ey, sinv,
-                           cx, cy, cr, crashed)
+        world_kernels.step(
+            x, y, th, vl, vr, odo, R, B, dt, axle, radius, slide, ax, ay, ex, ey, sinv, cx, cy, cr, crashed
+        )
         _zone_entries(x, y, first, centres, is_rect, rects, radii2, visited, entered)
-        for b in range(B):   # score = step_score(...) / steps; episode score += score; total += score + entered
+        for b in range(B):  # score = step_score(...) / steps; episode score += score; total += score + entered
             value = _step_score(sent[b, 0, 0], sent[b, 0, 1], proximity[b * R]) / steps
             score[b] += value
             total[b] += value + entered[b]
@@ -552,8 +753,13 @@ def _compiled_exp_is_numpys() -> bool:
     the RBF units' (<= 0, over every scale). numpy's x86-64 builds without AVX-512 call libm's ``exp`` on
     float64, as numba does; its AVX-512 version differs in the last bit."""
     rng = np.random.default_rng(0)
-    values = np.concatenate([[0.0, -0.0, -745.2], rng.uniform(-746.0, 0.0, 20000),
-                             *[-rng.exponential(scale, 20000) for scale in (1e-6, 1e-2, 1.0, 10.0, 100.0)]])
+    values = np.concatenate(
+        [
+            [0.0, -0.0, -745.2],
+            rng.uniform(-746.0, 0.0, 20000),
+            *[-rng.exponential(scale, 20000) for scale in (1e-6, 1e-2, 1.0, 10.0, 100.0)],
+        ]
+    )
     mine = np.empty_like(values)
     _probe_exp(values, mine)
     return np.array_equal(mine, np.exp(values))
@@ -576,8 +782,9 @@ class FusedLoop(SensorimotorLoop):
                 return step
         return super().step(world, controller, moving, extra, check)
 
-    def rewarded_steps(self, task, world, controller, episode: dict, steps: int, total: np.ndarray,
-                       crash_steps: np.ndarray) -> bool:
+    def rewarded_steps(
+        self, task, world, controller, episode: dict, steps: int, total: np.ndarray, crash_steps: np.ndarray
+    ) -> bool:
         """``steps`` more steps of ``task.run``'s episodes, their rewards added to ``total`` and their crash
         steps to ``crash_steps`` as ``run`` adds them, in compiled blocks of many steps; False (nothing
         done) unless the task is exactly an ``ObstacleAvoidance`` and its controller an RBF, with the
@@ -590,7 +797,7 @@ class FusedLoop(SensorimotorLoop):
         key = (id(world), id(controller))
         entry = self._plans.get(key)
         if entry is None or entry[0] is not world or entry[1] is not controller:
-            if len(self._plans) >= 8:   # callers cycling through worlds: do not grow without bound
+            if len(self._plans) >= 8:  # callers cycling through worlds: do not grow without bound
                 self._plans.clear()
             entry = (world, controller, _Plan(self, world, controller) if _supported(self, world, controller) else None)
             self._plans[key] = entry
@@ -600,9 +807,12 @@ class FusedLoop(SensorimotorLoop):
 def _supported(loop: SensorimotorLoop, world, controller) -> bool:
     """Whether every part of this step is a built-in the kernels reproduce (exact classes)."""
     robot = loop.robot
-    if type(world) is not BatchedWorld or not isinstance(robot, DifferentialRobot) \
-            or type(robot).wheel_speeds is not DifferentialRobot.wheel_speeds \
-            or type(robot).observe is not Robot.observe:
+    if (
+        type(world) is not BatchedWorld
+        or not isinstance(robot, DifferentialRobot)
+        or type(robot).wheel_speeds is not DifferentialRobot.wheel_speeds
+        or type(robot).observe is not Robot.observe
+    ):
         return False
     for name in loop.names:
         sensor = robot.sensors[name]
@@ -611,11 +821,11 @@ def _supported(loop: SensorimotorLoop, world, controller) -> bool:
         with np.errstate(over="ignore"):
             slopes = np.diff([sensor.values, sensor.sigmas], axis=1) / np.diff(sensor.distances)
         if not np.isfinite(slopes).all():
-            return False    # a table so steep that numpy's interpolation retries NaNs (see ``_interp``)
+            return False  # a table so steep that numpy's interpolation retries NaNs (see ``_interp``)
     for stage in loop.preprocess:
         if type(stage) is Pairing:
             if stage.reduce == "mean" and max(len(g) for g in stage.groups) > 2:
-                return False    # numpy's float32 mean of more values sums in an order not emulated here
+                return False  # numpy's float32 mean of more values sums in an order not emulated here
         elif type(stage) is not Perception:
             return False
     if any(type(stage) is not MotorQuantise for stage in loop.postprocess):
@@ -635,12 +845,16 @@ def _dense_layers(controller) -> list[tuple[int, int, int, int, int, int]]:
     Elman's layers in a params row, in order."""
     if type(controller) is MLP:
         last = len(controller.layout) - 1
-        return [(w.start, b.start, n_out, n_in, -1, int(i < last))
-                for i, (w, b, (n_out, n_in)) in enumerate(controller.layout)]
+        return [
+            (w.start, b.start, n_out, n_in, -1, int(i < last))
+            for i, (w, b, (n_out, n_in)) in enumerate(controller.layout)
+        ]
     layout = controller.layout
     h, n, m = controller.hidden, controller.n_inputs, controller.n_outputs
-    return [(layout["w_in"][0].start, layout["b_h"][0].start, h, n, layout["w_ctx"][0].start, 1),
-            (layout["w_out"][0].start, layout["b_out"][0].start, m, h, -1, 0)]
+    return [
+        (layout["w_in"][0].start, layout["b_h"][0].start, h, n, layout["w_ctx"][0].start, 1),
+        (layout["w_out"][0].start, layout["b_out"][0].start, m, h, -1, 0),
+    ]
 
 
 class _Plan:
@@ -660,20 +874,24 @@ class _Plan:
         # sensors, in loop.names order: their rays, columns of the raw readings, tables and noise
         self.sensors = sensors = [robot.sensors[name] for name in loop.names]
         widths = [sensor.spec.channels for sensor in sensors]
-        self.casts = [(s.ray_angles, s.ray_offsets, s.max_range, s.n_rays, loop.columns[name])
-                      for name, s in zip(loop.names, sensors)]
-        self.sensor_columns = np.array([[loop.columns[name].start, k] for name, k in zip(loop.names, widths)],
-                                       dtype=np.int64)
-        self.sensor_values = np.array([[np.float32(s.max_range), s.noise_scale, s.max_value, len(s.distances)]
-                                       for s in sensors], dtype=np.float64)
+        self.casts = [
+            (s.ray_angles, s.ray_offsets, s.max_range, s.n_rays, loop.columns[name])
+            for name, s in zip(loop.names, sensors)
+        ]
+        self.sensor_columns = np.array(
+            [[loop.columns[name].start, k] for name, k in zip(loop.names, widths)], dtype=np.int64
+        )
+        self.sensor_values = np.array(
+            [[np.float32(s.max_range), s.noise_scale, s.max_value, len(s.distances)] for s in sensors], dtype=np.float64
+        )
         self.tables = np.zeros((len(sensors), 5, max(len(s.distances) for s in sensors)))
         for i, s in enumerate(sensors):
             n, dx = len(s.distances), np.diff(s.distances)
             self.tables[i, :3, :n] = (s.distances, s.values, s.sigmas)
-            self.tables[i, 3, :n - 1] = np.diff(s.values) / dx    # np.interp's slopes, the same division
-            self.tables[i, 4, :n - 1] = np.diff(s.sigmas) / dx
+            self.tables[i, 3, : n - 1] = np.diff(s.values) / dx  # np.interp's slopes, the same division
+            self.tables[i, 4, : n - 1] = np.diff(s.sigmas) / dx
         self.noise = np.zeros((len(sensors), N * max(widths)))
-        self.noisy = [(s, self.noise[i, :N * k]) for i, (s, k) in enumerate(zip(sensors, widths)) if s.noise_scale > 0]
+        self.noisy = [(s, self.noise[i, : N * k]) for i, (s, k) in enumerate(zip(sensors, widths)) if s.noise_scale > 0]
         self.dist = np.zeros((sum(widths), N), np.float32) if len(sensors) > 1 else None
         self.raw = np.zeros((N, sum(widths)), np.float32)
         columns = loop.columns[loop.proximity] if loop.proximity else slice(0, 0)
@@ -704,11 +922,11 @@ class _Plan:
         self.n_levels = np.array([len(each) for each in levels], dtype=np.int64)
         self.levels = np.zeros((len(levels), max([1, *self.n_levels])))
         for i, each in enumerate(levels):
-            self.levels[i, :len(each)] = each
+            self.levels[i, : len(each)] = each
         self.metres_per_unit, self.motor_noise = robot.body.metres_per_unit, robot.motor_noise
         self.out, self.commands, self.speeds = np.zeros((N, 2)), np.zeros((N, 2)), np.zeros((N, 2))
         self.vl, self.vr = np.zeros(N, np.float32), np.zeros(N, np.float32)
-        self.nothing = np.zeros(0)   # no moving mask, no motor noise
+        self.nothing = np.zeros(0)  # no moving mask, no motor noise
         # rewarded_steps: its setup (made on first use), the zones entered per step, no motor draws
         self._block, self.entered, self.no_motor_noise = None, np.zeros(B), np.zeros((0, 0))
 
@@ -741,20 +959,55 @@ class _Plan:
             else:
                 dist[columns] = rays
         proximity = np.empty(N, np.float32)
-        sensing = (dist, self.noise, self.sensor_columns, self.sensor_values, self.tables, B, R, self.raw,
-                   self.proximity_columns, self.proximity_high, proximity, self.inputs, self.input_scale,
-                   self.stages, self.upper, extra, self.work, self.obs)
+        sensing = (
+            dist,
+            self.noise,
+            self.sensor_columns,
+            self.sensor_values,
+            self.tables,
+            B,
+            R,
+            self.raw,
+            self.proximity_columns,
+            self.proximity_high,
+            proximity,
+            self.inputs,
+            self.input_scale,
+            self.stages,
+            self.upper,
+            extra,
+            self.work,
+            self.obs,
+        )
         activation = self._controller(params, sensing)
         sent = np.empty((B, R, 2))
         finish = self.motor_noise == 0
-        status = _drive(self.kind, activation, params, self.units, B, R, self.limit, self.levels, self.n_levels,
-                        self.metres_per_unit, self.out, self.commands, sent, self.speeds, moving, finish,
-                        self.nothing, self.vl, self.vr)
+        status = _drive(
+            self.kind,
+            activation,
+            params,
+            self.units,
+            B,
+            R,
+            self.limit,
+            self.levels,
+            self.n_levels,
+            self.metres_per_unit,
+            self.out,
+            self.commands,
+            sent,
+            self.speeds,
+            moving,
+            finish,
+            self.nothing,
+            self.vl,
+            self.vr,
+        )
         robot = self.robot
         if status == 1:
-            checked(self.out.copy(), (N, 2), self.who, "wheel commands")   # raises as SensorimotorLoop.drive
+            checked(self.out.copy(), (N, 2), self.who, "wheel commands")  # raises as SensorimotorLoop.drive
         if status == 2 or (not finish and robot._motor_rng is None):
-            robot.wheel_speeds(self.commands.reshape(B, R, 2).copy(), source=self.who)   # raises likewise
+            robot.wheel_speeds(self.commands.reshape(B, R, 2).copy(), source=self.who)  # raises likewise
         if not finish:
             noise = robot._motor_rng.uniform(-self.motor_noise, self.motor_noise, (B, R, 2))
             _wheels(self.speeds, noise.reshape(-1), moving, B, R, self.vl, self.vr)
@@ -769,17 +1022,27 @@ class _Plan:
         world, controller, robot, N = self.world, self.controller, self.robot, self.N
         zones = episode.get("zones")
         # the reward compiled is ObstacleAvoidance's own: a class declares it itself (a subclass does not inherit it)
-        if self.kind != KIND_RBF or vars(type(task)).get("fused_reward") != "obstacle_avoidance" \
-                or type(zones) is not ZoneVisits \
-                or zones.robot != 0 or zones._compiled[0] is not world or type(zones._compiled[1]) is not ZoneTest \
-                or controller.params.shape != self.params_shape or not controller.params.flags.c_contiguous \
-                or (self.motor_noise > 0 and robot._motor_rng is None) or not _compiled_exp_is_numpys():
+        if (
+            self.kind != KIND_RBF
+            or vars(type(task)).get("fused_reward") != "obstacle_avoidance"
+            or type(zones) is not ZoneVisits
+            or zones.robot != 0
+            or zones._compiled[0] is not world
+            or type(zones._compiled[1]) is not ZoneTest
+            or controller.params.shape != self.params_shape
+            or not controller.params.flags.c_contiguous
+            or (self.motor_noise > 0 and robot._motor_rng is None)
+            or not _compiled_exp_is_numpys()
+        ):
             return False
-        sensor_draws = [(i, sensor._rng(), N * sensor.spec.channels) for i, sensor in enumerate(self.sensors)
-                        if sensor.noise_scale > 0]
+        sensor_draws = [
+            (i, sensor._rng(), N * sensor.spec.channels)
+            for i, sensor in enumerate(self.sensors)
+            if sensor.noise_scale > 0
+        ]
         generators = [rng for _, rng, _ in sensor_draws] + ([robot._motor_rng] if self.motor_noise > 0 else [])
         if len({id(rng) for rng in generators}) != len(generators):
-            return False    # a generator shared: the per-step order of its draws would interleave
+            return False  # a generator shared: the per-step order of its draws would interleave
         if self._block is None:
             setup = self._block_setup()
             self._block = setup if self._block_moves_as_the_world(setup) else False
@@ -787,8 +1050,14 @@ class _Plan:
             return False
         chunk, buffers, fixed, motors = self._block
         rbf = (controller.params, self.units, controller.input_scale, self.exponent, self.phi)
-        reward = (task.steps, episode["score"], *zones._compiled[1].arguments(zones.visited), self.entered,
-                  total, crash_steps)
+        reward = (
+            task.steps,
+            episode["score"],
+            *zones._compiled[1].arguments(zones.visited),
+            self.entered,
+            total,
+            crash_steps,
+        )
         sizes = [min(chunk, steps - done) for done in range(0, steps, chunk)]
 
         def draw(block: int) -> tuple[list, np.ndarray]:
@@ -801,8 +1070,11 @@ class _Plan:
                     rng.standard_normal(out=draws)
                 else:
                     draws[...] = rng.standard_normal(draws.shape)
-            motor = robot._motor_rng.uniform(-self.motor_noise, self.motor_noise, (k, 2 * N)) \
-                if self.motor_noise > 0 else self.no_motor_noise
+            motor = (
+                robot._motor_rng.uniform(-self.motor_noise, self.motor_noise, (k, 2 * N))
+                if self.motor_noise > 0
+                else self.no_motor_noise
+            )
             return started, motor
 
         # the next block's draws are made on a second thread while this block's compiled steps run
@@ -822,7 +1094,7 @@ class _Plan:
                     rng.standard_normal((ran, n))
                 if self.motor_noise > 0:
                     robot._motor_rng.uniform(-self.motor_noise, self.motor_noise, (ran, 2 * N))
-                SensorimotorLoop.step(self.loop, world, controller)   # raises the generic path's error
+                SensorimotorLoop.step(self.loop, world, controller)  # raises the generic path's error
                 raise RuntimeError("a fused step refused commands that the generic step took")
         return True
 
@@ -837,8 +1109,18 @@ class _Plan:
         rbf = (controller.params, self.units, controller.input_scale, self.exponent, self.phi)
         zones = ZoneTest(world, 0).arguments(np.zeros((B, len(world.zone_names)), dtype=bool))
         reward = (1, np.zeros(B), *zones, np.zeros(B), np.zeros(B), np.zeros(B, dtype=np.int64))
-        ran = _rbf_steps(1, np.zeros_like(noise), self.no_motor_noise, (*moved, *state[5:]), geometry, rays, sensing,
-                         rbf, motors, reward)
+        ran = _rbf_steps(
+            1,
+            np.zeros_like(noise),
+            self.no_motor_noise,
+            (*moved, *state[5:]),
+            geometry,
+            rays,
+            sensing,
+            rbf,
+            motors,
+            reward,
+        )
         dist, bounds = rays[-1], rays[5]
         for (angles, offsets, max_range, group, _), a, b in zip(self.casts, bounds[:-1], bounds[1:]):
             if not np.array_equal(world.cast_rays_flat(angles, offsets, max_range, group=group), dist[a:b]):
@@ -846,8 +1128,27 @@ class _Plan:
         x, y, th, odo, crashed, R, _, dt, axle, radius, slide = state
         stepped = tuple(a.copy() for a in (x, y, th, odo, crashed))
         ax, ay, ex, ey, sinv, *_, cx, cy, cr = geometry[:12]
-        world_kernels.step(*stepped[:3], motors[-2], motors[-1], stepped[3], R, B, dt, axle, radius, slide,
-                           ax, ay, ex, ey, sinv, cx, cy, cr, stepped[4])
+        world_kernels.step(
+            *stepped[:3],
+            motors[-2],
+            motors[-1],
+            stepped[3],
+            R,
+            B,
+            dt,
+            axle,
+            radius,
+            slide,
+            ax,
+            ay,
+            ex,
+            ey,
+            sinv,
+            cx,
+            cy,
+            cr,
+            stepped[4],
+        )
         return ran == 0 or all(np.array_equal(a, b) for a, b in zip(moved, stepped))
 
     def _block_setup(self) -> tuple:
@@ -857,22 +1158,74 @@ class _Plan:
         setups = [world._ray_setup(angles, offsets, group) for angles, offsets, _, group, _ in self.casts]
         ray_bounds = np.cumsum([0, *[len(setup[0]) for setup in setups]])
         dist_bounds = np.array([0, *[columns.stop for *_, columns in self.casts]], dtype=np.int64)
-        rays = (*[np.concatenate([setup[i] for setup in setups]) for i in range(4)], ray_bounds, dist_bounds,
-                np.array([group for _, _, _, group, _ in self.casts], dtype=np.int64),
-                np.array([max_range for _, _, max_range, _, _ in self.casts], dtype=np.float32),
-                np.zeros((self.raw.shape[1], N), np.float32))
+        rays = (
+            *[np.concatenate([setup[i] for setup in setups]) for i in range(4)],
+            ray_bounds,
+            dist_bounds,
+            np.array([group for _, _, _, group, _ in self.casts], dtype=np.int64),
+            np.array([max_range for _, _, max_range, _, _ in self.casts], dtype=np.float32),
+            np.zeros((self.raw.shape[1], N), np.float32),
+        )
         f, g = world._f32, world.geometry
-        state = (world._x, world._y, world._th, world._odo, world._crashed, R, B, f["dt"], f["axle"], f["radius"],
-                 world.collision == "slide")
-        geometry = (g.ax, g.ay, g.ex, g.ey, g.sinv, *g.ray_walls, g.cx, g.cy, g.cr, g.grid, *g.grid_origin,
-                    g.grid_res, g.use_grid)
-        sensing = (self.sensor_columns, self.sensor_values, self.tables, self.raw, self.proximity_columns,
-                   self.proximity_high, np.empty(N, np.float32), self.inputs, self.input_scale, self.stages,
-                   self.upper, self.no_extra, self.work, self.obs)
-        motors = (self.limit, self.levels, self.n_levels, self.metres_per_unit, self.out, self.commands,
-                  np.empty((B, R, 2)), self.speeds, self.nothing, self.vl, self.vr)
+        state = (
+            world._x,
+            world._y,
+            world._th,
+            world._odo,
+            world._crashed,
+            R,
+            B,
+            f["dt"],
+            f["axle"],
+            f["radius"],
+            world.collision == "slide",
+        )
+        geometry = (
+            g.ax,
+            g.ay,
+            g.ex,
+            g.ey,
+            g.sinv,
+            *g.ray_walls,
+            g.cx,
+            g.cy,
+            g.cr,
+            g.grid,
+            *g.grid_origin,
+            g.grid_res,
+            g.use_grid,
+        )
+        sensing = (
+            self.sensor_columns,
+            self.sensor_values,
+            self.tables,
+            self.raw,
+            self.proximity_columns,
+            self.proximity_high,
+            np.empty(N, np.float32),
+            self.inputs,
+            self.input_scale,
+            self.stages,
+            self.upper,
+            self.no_extra,
+            self.work,
+            self.obs,
+        )
+        motors = (
+            self.limit,
+            self.levels,
+            self.n_levels,
+            self.metres_per_unit,
+            self.out,
+            self.commands,
+            np.empty((B, R, 2)),
+            self.speeds,
+            self.nothing,
+            self.vl,
+            self.vr,
+        )
         chunk = max(1, BLOCK_DRAWS // (N * self.raw.shape[1]))
-        buffers = tuple(np.zeros((chunk, *self.noise.shape)) for _ in range(2))   # one drawn while one is used
+        buffers = tuple(np.zeros((chunk, *self.noise.shape)) for _ in range(2))  # one drawn while one is used
         return chunk, buffers, (state, geometry, rays, sensing), motors
 
     def _controller(self, params: np.ndarray, sensing: tuple) -> np.ndarray:
@@ -884,14 +1237,13 @@ class _Plan:
             return np.exp(self.exponent, out=self.phi)
         steepness = controller.steepness
         context = np.ascontiguousarray(controller.context, dtype=np.float64) if self.recurrent else self.no_extra
-        _sense_dense(*sensing, params, self.layers[0], controller.input_scale, steepness, context, self.x,
-                     self.nets[0])
+        _sense_dense(*sensing, params, self.layers[0], controller.input_scale, steepness, context, self.x, self.nets[0])
         activation = np.tanh(self.nets[0], out=self.activations[0])
         for j in range(1, len(self.layers)):
             hidden = np.empty_like(self.hidden[j - 1]) if self.recurrent else self.hidden[j - 1]
             _next_layer(activation, params, self.layers[j], steepness, hidden, self.nets[j])
             if self.recurrent:
-                controller.context = hidden   # as Elman.act leaves it: a new array
+                controller.context = hidden  # as Elman.act leaves it: a new array
             activation = np.tanh(self.nets[j], out=self.activations[j])
         return activation
 
@@ -906,9 +1258,9 @@ def _pack_stages(stages) -> tuple[np.ndarray, np.ndarray]:
     for j, stage in enumerate(stages):
         if type(stage) is Perception:
             packed[j, :3] = (PERCEPTION, len(stage.upper), 0)
-            upper[j, :len(stage.upper)] = stage.upper
+            upper[j, : len(stage.upper)] = stage.upper
         else:
             packed[j, :3] = (PAIRING_MAX if stage.reduce == "max" else PAIRING_MEAN, len(stage.groups), stride)
             for g, group in enumerate(stage.groups):
-                packed[j, 3 + g * stride:3 + g * stride + len(group)] = group
+                packed[j, 3 + g * stride : 3 + g * stride + len(group)] = group
     return packed, upper

@@ -62,9 +62,10 @@ class ZoneTest:
         zones = world.arena.zones
         self.world, self.first = world, robot * world.n_envs
         self.is_rect = np.array([zone.rect is not None for zone in zones], dtype=np.bool_)
-        self.rects = np.array([zone.rect if zone.rect is not None else (0, 0, 0, 0) for zone in zones],
-                              dtype=np.float32).reshape(-1, 4)
-        self.radii2 = np.array([zone.radius ** 2 for zone in zones], dtype=np.float64)
+        self.rects = np.array(
+            [zone.rect if zone.rect is not None else (0, 0, 0, 0) for zone in zones], dtype=np.float32
+        ).reshape(-1, 4)
+        self.radii2 = np.array([zone.radius**2 for zone in zones], dtype=np.float64)
 
     def arguments(self, visited: np.ndarray) -> tuple:
         """``_zone_entries``' arguments after the positions and before its output, for the world's zones

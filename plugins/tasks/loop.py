@@ -54,24 +54,38 @@ class SensorimotorLoop:
     """One robot model's sensors, preprocessing and motor stages around a controller; ``where`` is the
     config path of the owner (``task``, ``runner``) for messages."""
 
-    def __init__(self, robot: Robot, inputs: Sequence[str] | None, preprocess: Sequence[Preprocessor],
-                 postprocess: Sequence[Preprocessor], proximity: str | None = None, extra_inputs: int = 0,
-                 normalise: bool = False, where: str = "task"):
+    def __init__(
+        self,
+        robot: Robot,
+        inputs: Sequence[str] | None,
+        preprocess: Sequence[Preprocessor],
+        postprocess: Sequence[Preprocessor],
+        proximity: str | None = None,
+        extra_inputs: int = 0,
+        normalise: bool = False,
+        where: str = "task",
+    ):
         self.robot, self.where = robot, where
         self.inputs = list(inputs) if inputs is not None else list(robot.sensors)
         self.proximity = proximity
         missing = [n for n in [*self.inputs, *([proximity] if proximity else [])] if n not in robot.sensors]
         if missing:
-            raise ConfigError(f"{where}.inputs/proximity: the robot has no sensor {missing}; it has {list(robot.sensors)}")
+            raise ConfigError(
+                f"{where}.inputs/proximity: the robot has no sensor {missing}; it has {list(robot.sensors)}"
+            )
         if not self.inputs:
-            raise ConfigError(f"{where}.inputs: the controller sees no sensor; name at least one of the robot's "
-                              f"sensors {list(robot.sensors)}")
+            raise ConfigError(
+                f"{where}.inputs: the controller sees no sensor; name at least one of the robot's "
+                f"sensors {list(robot.sensors)}"
+            )
         self.preprocess, self.postprocess = list(preprocess), list(postprocess)
         for label, stages in (("preprocess", self.preprocess), ("postprocess", self.postprocess)):
             for i, stage in enumerate(stages):
                 if not isinstance(stage, Preprocessor):
-                    raise ComponentError(f"{where}.{label}[{i}]: expected a Preprocessor, got {type(stage).__name__} "
-                                         "(framework.build builds the nodes of a component field)")
+                    raise ComponentError(
+                        f"{where}.{label}[{i}]: expected a Preprocessor, got {type(stage).__name__} "
+                        "(framework.build builds the nodes of a component field)"
+                    )
         self.sizes = [robot.channels(self.inputs)]
         for stage in self.preprocess:
             self.sizes.append(stage.size(self.sizes[-1]))
@@ -85,8 +99,13 @@ class SensorimotorLoop:
         self.columns = {n: slice(int(a), int(b)) for n, a, b in zip(self.names, start[:-1], start[1:])}
         self.proximity_high = float(robot.sensors[proximity].spec.high) if proximity else 1.0
         self.normalise = bool(normalise)
-        self.input_scale = np.concatenate([np.full(robot.sensors[n].spec.channels, 1.0 / robot.sensors[n].spec.high)
-                                           for n in self.inputs]) if normalise else None
+        self.input_scale = (
+            np.concatenate(
+                [np.full(robot.sensors[n].spec.channels, 1.0 / robot.sensors[n].spec.high) for n in self.inputs]
+            )
+            if normalise
+            else None
+        )
 
     def _check_postprocess(self) -> None:
         """Configured motor stages must keep commands within the motors' range (a config mistake otherwise)."""
@@ -96,12 +115,15 @@ class SensorimotorLoop:
                 raise ConfigError(f"{self.where}.postprocess[{i}]: turns 2 wheel commands into {stage.size(2)} values")
             probe = np.asarray(stage(probe), dtype=np.float64)
             if not np.isfinite(probe).all() or (np.abs(probe) > self.limit * (1 + 1e-9)).any():
-                raise ConfigError(f"{self.where}.postprocess[{i}]: gives commands up to {np.abs(probe).max():g}, outside "
-                                  f"the robot's [-{self.limit:g}, {self.limit:g}] {self.robot.body.motor_units}")
+                raise ConfigError(
+                    f"{self.where}.postprocess[{i}]: gives commands up to {np.abs(probe).max():g}, outside "
+                    f"the robot's [-{self.limit:g}, {self.limit:g}] {self.robot.body.motor_units}"
+                )
 
     # -------------------------------------------------------------------------------- the two halves
-    def observe(self, world: World, extra: np.ndarray | None = None, check: bool = False
-                ) -> tuple[np.ndarray, np.ndarray | None]:
+    def observe(
+        self, world: World, extra: np.ndarray | None = None, check: bool = False
+    ) -> tuple[np.ndarray, np.ndarray | None]:
         """``(observations[B * R, n_inputs], proximity[B, R] or None)`` of the world as it is now."""
         B, R = world.n_envs, world.n_robots
         raw = self.robot.observe(world, self.names, check=check).reshape(B * R, -1)
@@ -111,7 +133,9 @@ class SensorimotorLoop:
         for i, stage in enumerate(self.preprocess):
             obs = stage(obs)
             if check:
-                obs = checked(obs, (B * R, self.sizes[i + 1]), f"preprocessor {self.where}.preprocess[{i}]", "observations")
+                obs = checked(
+                    obs, (B * R, self.sizes[i + 1]), f"preprocessor {self.where}.preprocess[{i}]", "observations"
+                )
         if self.extra_inputs:
             obs = np.concatenate([np.asarray(obs, np.float64), np.asarray(extra, np.float64).reshape(B * R, -1)], -1)
         proximity = None
@@ -120,8 +144,9 @@ class SensorimotorLoop:
             proximity = np.clip(closest / self.proximity_high, 0.0, 1.0)
         return obs, proximity
 
-    def drive(self, world: World, out: np.ndarray, moving: np.ndarray | None = None, who: str = "controller"
-              ) -> tuple[np.ndarray, np.ndarray]:
+    def drive(
+        self, world: World, out: np.ndarray, moving: np.ndarray | None = None, who: str = "controller"
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Controller outputs ``[B * R, 2]`` in [-1, 1] -> one world step; ``(commands[B, R, 2] in [-1, 1]
         as sent, crashed[B, R])``. Episodes with ``moving[b]`` False stand still."""
         B, R = world.n_envs, world.n_robots
@@ -139,8 +164,14 @@ class SensorimotorLoop:
         return np.clip(commands / self.limit, -1.0, 1.0), crashed
 
     # ---------------------------------------------------------------------------------------- a step
-    def step(self, world: World, controller: Controller, moving: np.ndarray | None = None,
-             extra: np.ndarray | None = None, check: bool = False) -> Step:
+    def step(
+        self,
+        world: World,
+        controller: Controller,
+        moving: np.ndarray | None = None,
+        extra: np.ndarray | None = None,
+        check: bool = False,
+    ) -> Step:
         """Observe, act, move: one step of every episode (the generic path)."""
         obs, proximity = self.observe(world, extra, check)
         who = f"controller {type(controller).__name__}"

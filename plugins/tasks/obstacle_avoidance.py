@@ -27,12 +27,14 @@ from plugins.tasks.base import EpisodeTask, EpisodeTaskConfig, ZoneVisits, step_
 
 @dataclass
 class ObstacleAvoidanceConfig(EpisodeTaskConfig):
-    trials: int = bounded(2, ge=1)       # N_T = 2: the two start poses at opposite ends of the maze
-    steps: int = bounded(800, ge=1)      # N_S = 800 steps (of the world's dt, 32 ms)
-    preprocess: list[Any] = component_field(   # Table 1.1 perceptions, then pairs (left, front, right): 3 inputs
-        "preprocessor", default_factory=lambda: [{"plugin": "perception"}, {"plugin": "pairing"}])
+    trials: int = bounded(2, ge=1)  # N_T = 2: the two start poses at opposite ends of the maze
+    steps: int = bounded(800, ge=1)  # N_S = 800 steps (of the world's dt, 32 ms)
+    preprocess: list[Any] = component_field(  # Table 1.1 perceptions, then pairs (left, front, right): 3 inputs
+        "preprocessor", default_factory=lambda: [{"plugin": "perception"}, {"plugin": "pairing"}]
+    )
     postprocess: list[Any] = component_field(  # wheel commands rounded to the 5 valid values
-        "preprocessor", default_factory=lambda: [{"plugin": "motor_quantise"}])
+        "preprocessor", default_factory=lambda: [{"plugin": "motor_quantise"}]
+    )
 
 
 class ObstacleAvoidance(EpisodeTask):
@@ -59,4 +61,3 @@ class ObstacleAvoidance(EpisodeTask):
         """Every zone in every trial and not one crash step (the thesis' "explore the whole maze without crashing")."""
         n_zones = result["visited"].shape[-1]
         return (result["zones"] == n_zones).all(axis=1) & (result["crash_steps"] == 0).all(axis=1)
-

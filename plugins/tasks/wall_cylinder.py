@@ -24,14 +24,14 @@ from plugins.tasks.base import EpisodeTask, EpisodeTaskConfig
 
 @dataclass
 class WallCylinderConfig(EpisodeTaskConfig):
-    trials: int = bounded(5, ge=1)    # "five trials ... differed by the robot's starting location"
-    steps: int = bounded(500, ge=1)   # "500 simulation steps"
-    normalise: bool = True         # IR / 1023 into [0, 1]
-    cylinder_reward: float = 1.0   # per step near the cylinder
-    wall_reward: float = 0.5       # per step near a wall
+    trials: int = bounded(5, ge=1)  # "five trials ... differed by the robot's starting location"
+    steps: int = bounded(500, ge=1)  # "500 simulation steps"
+    normalise: bool = True  # IR / 1023 into [0, 1]
+    cylinder_reward: float = 1.0  # per step near the cylinder
+    wall_reward: float = 0.5  # per step near a wall
     wall_distance: float = bounded(0.04, ge=0)  # m between body and wall that counts as near (the Khepera's
-                                                # IR see ~5 cm)
-    zone: str = "cylinder_zone"    # the arena zone that counts as near the cylinder
+    # IR see ~5 cm)
+    zone: str = "cylinder_zone"  # the arena zone that counts as near the cylinder
 
 
 class WallCylinder(EpisodeTask):
@@ -46,8 +46,10 @@ class WallCylinder(EpisodeTask):
 
     def _zone_index(self, world) -> int:
         if self.zone not in world.zone_names:
-            raise ConfigError(f"task 'wall_cylinder': arena '{world.arena.name}' has no zone '{self.zone}'; "
-                              f"its zones: {world.zone_names}")
+            raise ConfigError(
+                f"task 'wall_cylinder': arena '{world.arena.name}' has no zone '{self.zone}'; "
+                f"its zones: {world.zone_names}"
+            )
         return world.zone_names.index(self.zone)
 
     def begin(self, world, rng, policies):

@@ -17,7 +17,7 @@ class ZoneVisits:
 
         self.robot = robot
         self.visited = np.zeros((world.n_envs, len(world.zone_names)), dtype=bool)
-        self._compiled = (world, zone_entries(world, robot))   # the same test compiled, for a BatchedWorld
+        self._compiled = (world, zone_entries(world, robot))  # the same test compiled, for a BatchedWorld
 
     def update(self, world) -> np.ndarray:
         if self._compiled[1] is not None and self._compiled[0] is world:

@@ -87,10 +87,11 @@ class StateInstance:
         """The run's target names of a route of this instance, phantoms dropped; ``PlanError`` for a route
         that does not take every phantom first (it would collect the carried load later)."""
         check_route(self.instance, list(route))
-        if any(self.names[v] is None for v in route[self.phantoms:]) or \
-                any(self.names[v] is not None for v in route[:self.phantoms]):
+        if any(self.names[v] is None for v in route[self.phantoms :]) or any(
+            self.names[v] is not None for v in route[: self.phantoms]
+        ):
             raise PlanError(f"route {list(route)} does not collect the {self.phantoms} carried wastes first")
-        return [self.names[v] for v in route[self.phantoms:]]
+        return [self.names[v] for v in route[self.phantoms :]]
 
     def route_of(self, remainder: Sequence[str]) -> list[str]:
         """The instance's route for a sequence of the run's target names (the phantoms first)."""
@@ -98,8 +99,15 @@ class StateInstance:
         return [f"w{i}" for i in range(self.phantoms)] + [inverse[name] for name in remainder]
 
 
-def state_instance(fields: GeodesicFields, start_xy, load: int, wastes: Mapping[str, Sequence[float]],
-                   collectors: Mapping[str, Sequence[float]], cap: int, name: str) -> StateInstance:
+def state_instance(
+    fields: GeodesicFields,
+    start_xy,
+    load: int,
+    wastes: Mapping[str, Sequence[float]],
+    collectors: Mapping[str, Sequence[float]],
+    cap: int,
+    name: str,
+) -> StateInstance:
     """The instance of being at ``start_xy`` carrying ``load`` with ``wastes`` still to collect (module
     docstring); ``UserError`` when a target cannot be reached on the map."""
     if not 0 <= load <= cap:
@@ -111,8 +119,10 @@ def state_instance(fields: GeodesicFields, start_xy, load: int, wastes: Mapping[
     geo = np.array([[fields.distance(p, target) for target in real] for p in points])
     if not np.isfinite(geo).all():
         i, j = np.argwhere(~np.isfinite(geo))[0]
-        raise UserError(f"target {real[j]} at {points[1 + j].round(2).tolist()} cannot be reached on the map from "
-                        f"{points[i].round(2).tolist()}: choose it in free space connected to the robot")
+        raise UserError(
+            f"target {real[j]} at {points[1 + j].round(2).tolist()} cannot be reached on the map from "
+            f"{points[i].round(2).tolist()}: choose it in free space connected to the robot"
+        )
     between = (geo[1:] + geo[1:].T) / 2  # the grid's discretisation makes it almost symmetric; the planners need it
     k = len(wastes)
     n = 1 + load + n_real
@@ -123,15 +133,26 @@ def state_instance(fields: GeodesicFields, start_xy, load: int, wastes: Mapping[
     d[0, r:] = geo[0]
     d[r:, 0] = geo[0]
     if load:
-        d[1:r, r:] = geo[0] + big      # leaving the phantom block
+        d[1:r, r:] = geo[0] + big  # leaving the phantom block
         d[r:, 1:r] = geo[0][:, None] + big  # entering it from a real vertex
     np.fill_diagonal(d, 0.0)
     d.setflags(write=False)
-    wastes_xy = tuple(tuple(map(float, start_xy[:2])) for _ in range(load)) + tuple(tuple(map(float, p)) for p in wastes.values())
+    wastes_xy = tuple(tuple(map(float, start_xy[:2])) for _ in range(load)) + tuple(
+        tuple(map(float, p)) for p in wastes.values()
+    )
     instance = RoutingInstance(
-        name=name, arena=tuple(float(v) for v in points.max(0)), start=tuple(map(float, start_xy[:2])),
-        wastes=wastes_xy, collectors=tuple(tuple(map(float, p)) for p in collectors.values()), cap=int(cap),
-        distance=d, geodesic=True)
-    names = {**{f"w{i}": None for i in range(load)}, **{f"w{load + i}": w for i, w in enumerate(wastes)},
-             **{f"c{j}": c for j, c in enumerate(collectors)}}
+        name=name,
+        arena=tuple(float(v) for v in points.max(0)),
+        start=tuple(map(float, start_xy[:2])),
+        wastes=wastes_xy,
+        collectors=tuple(tuple(map(float, p)) for p in collectors.values()),
+        cap=int(cap),
+        distance=d,
+        geodesic=True,
+    )
+    names = {
+        **{f"w{i}": None for i in range(load)},
+        **{f"w{load + i}": w for i, w in enumerate(wastes)},
+        **{f"c{j}": c for j, c in enumerate(collectors)},
+    }
     return StateInstance(instance, names, load, big)

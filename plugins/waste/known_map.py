@@ -29,8 +29,10 @@ from plugins.localizers.distance_field import grid_clearance
 def map_of(arena: Arena, where: str) -> OccupancyGrid:
     """The arena's map file; a ``ConfigError`` naming ``where`` when the arena has none."""
     if arena.grid is None:
-        raise ConfigError(f"{where}: the robot plans and localizes on a map: give the world a map_server map "
-                          f"(world.arena.map=FILE.yaml); '{arena.name}' has only drawn walls")
+        raise ConfigError(
+            f"{where}: the robot plans and localizes on a map: give the world a map_server map "
+            f"(world.arena.map=FILE.yaml); '{arena.name}' has only drawn walls"
+        )
     return arena.grid
 
 
@@ -70,6 +72,11 @@ class MapWorld:
 def map_world(world, where: str) -> MapWorld:
     arena = world.arena
     grid = map_of(arena, where)
-    mapped = dataclasses.replace(arena, segments=arena.segments[arena.n_explicit_segments or 0:],
-                                 boxes=np.zeros((0, 4)), circles=np.zeros((0, 3)), n_explicit_segments=0)
+    mapped = dataclasses.replace(
+        arena,
+        segments=arena.segments[arena.n_explicit_segments or 0 :],
+        boxes=np.zeros((0, 4)),
+        circles=np.zeros((0, 3)),
+        n_explicit_segments=0,
+    )
     return MapWorld(mapped, GridGeometry(grid, arena.unknown_blocked), float(world.robot_radius))

@@ -44,8 +44,8 @@ def scan_information(geometry: GridGeometry, points: np.ndarray, beams: int, max
     """The smaller eigenvalue of the 2x2 position information (per beam, unit noise) of a full-turn scan
     from each of ``points[N, 2]``."""
     angles = np.linspace(-np.pi, np.pi, beams, endpoint=False)
-    u = np.stack([np.cos(angles), np.sin(angles)], axis=-1)                  # [K, 2]
-    ends = np.repeat(points[:, None, :], beams, axis=1)                      # [N, K, 2]
+    u = np.stack([np.cos(angles), np.sin(angles)], axis=-1)  # [K, 2]
+    ends = np.repeat(points[:, None, :], beams, axis=1)  # [N, K, 2]
     travelled = np.zeros(ends.shape[:2])
     hit = np.zeros(ends.shape[:2], dtype=bool)
     for _ in range(200):
@@ -66,8 +66,9 @@ def scan_information(geometry: GridGeometry, points: np.ndarray, beams: int, max
     return np.linalg.eigvalsh(info)[:, 0]
 
 
-def relocalization_spots(geometry: GridGeometry, passable, spacing: float, share: float, beams: int = 72,
-                         max_range: float = 10.0) -> np.ndarray:
+def relocalization_spots(
+    geometry: GridGeometry, passable, spacing: float, share: float, beams: int = 72, max_range: float = 10.0
+) -> np.ndarray:
     """``[S, 2]`` lattice points (``spacing`` m apart) where ``passable(points)`` holds, the best ``share``
     of them by ``scan_information``."""
     x0, y0 = geometry.origin

@@ -67,8 +67,13 @@ class DiscoveredObstacles:
     def found(self) -> np.ndarray:
         """``[N, 2]`` centres (m) of the cells burnt in."""
         rows, cols = np.nonzero(self.values != self.source.values)
-        return np.stack([self.source.origin[0] + (cols + 0.5) * self.source.resolution,
-                         self.source.origin[1] + (rows + 0.5) * self.source.resolution], axis=1)
+        return np.stack(
+            [
+                self.source.origin[0] + (cols + 0.5) * self.source.resolution,
+                self.source.origin[1] + (rows + 0.5) * self.source.resolution,
+            ],
+            axis=1,
+        )
 
     def unexplained(self, pose, ranges) -> np.ndarray:
         """``[N, 2]`` end points of beams that hit something within ``reach`` that is neither on the map nor burnt yet."""
@@ -76,8 +81,12 @@ class DiscoveredObstacles:
         points = laser_end_points(pose, ranges, self.laser)
         points = points[ranges < min(self.reach, self.laser.max_range - 1e-6)]
         row, col, on_map = self.mapped.cells(points)
-        new = on_map & (self.mapped.clearance(points) > self.margin) & (self.values[row, col] < OCCUPIED) & \
-            ~self.ignored[row, col]
+        new = (
+            on_map
+            & (self.mapped.clearance(points) > self.margin)
+            & (self.values[row, col] < OCCUPIED)
+            & ~self.ignored[row, col]
+        )
         return points[new]
 
     def burn(self, points: np.ndarray) -> int:

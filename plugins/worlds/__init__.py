@@ -34,14 +34,14 @@ class WorldConfig:
     """The ranges and choices ``framework.world.base.ArenaWorld`` accepts, checked with the config (and there
     again for a world built directly)."""
 
-    arena: Any = None            # an arena mapping (conf/world/*.yaml), an arena YAML path or a ROS map YAML
-    engine: str = "batched"      # batched or box2d; the node's plugin follows it
-    name: str = ""               # the arena's name, used in messages (conf/world/<name>.yaml)
+    arena: Any = None  # an arena mapping (conf/world/*.yaml), an arena YAML path or a ROS map YAML
+    engine: str = "batched"  # batched or box2d; the node's plugin follows it
+    name: str = ""  # the arena's name, used in messages (conf/world/<name>.yaml)
     dt: float = bounded(0.032, gt=0, le=3600)  # s; thesis 1.4: "One simulation step took 32 ms"
-    collision: str = "stop"      # stop: a crashed robot keeps its position (it still turns); slide: pushed out
-    start: str = "listed"        # listed, choice or random (framework.world.base.ArenaWorld)
+    collision: str = "stop"  # stop: a crashed robot keeps its position (it still turns); slide: pushed out
+    start: str = "listed"  # listed, choice or random (framework.world.base.ArenaWorld)
     clearance: float = bounded(0.01, ge=0, le=1e3)  # m from walls and other robots for random start poses
-    scale: float = bounded(10.0, gt=0)               # box2d only: Box2D units per metre
+    scale: float = bounded(10.0, gt=0)  # box2d only: Box2D units per metre
     light_height: float = bounded(0.03, ge=-1e3, le=1e3)  # m, a robot's bulb (thesis 1.5: 3 cm)
     light_intensity: float = bounded(1.0, ge=0, le=1e6)
 
@@ -56,10 +56,16 @@ class WorldConfig:
 
 # (module, class, first line of its docstring): imported only when a world of that engine is built
 ENGINES = {
-    "batched": ("plugins.worlds.batched", "BatchedWorld",
-                "B episodes of R differential-drive robots as array operations (numba kernels, one thread)."),
-    "box2d": ("plugins.worlds.box2d", "Box2DWorld",
-              "One Box2D world per episode; slow (Python per body and per ray) but physically faithful."),
+    "batched": (
+        "plugins.worlds.batched",
+        "BatchedWorld",
+        "B episodes of R differential-drive robots as array operations (numba kernels, one thread).",
+    ),
+    "box2d": (
+        "plugins.worlds.box2d",
+        "Box2DWorld",
+        "One Box2D world per episode; slow (Python per body and per ray) but physically faithful.",
+    ),
 }
 
 
@@ -77,18 +83,30 @@ def _make(own: str):
         ``mounted_lights``: the run's."""
         c = config
         if c.engine != own:
-            raise ConfigError(f"world: engine '{c.engine}' but the node's plugin is '{own}'; set both or use "
-                              "plugin: ${.engine}")
+            raise ConfigError(
+                f"world: engine '{c.engine}' but the node's plugin is '{own}'; set both or use plugin: ${{.engine}}"
+            )
         if c.arena is None:
             raise ConfigError(f"world{' ' + c.name if c.name else ''}: no arena given (world.arena)")
         if body is None:
             raise ConfigError("world: needs the robot's body (build it with body=robot.body)")
         where = f"conf/world/{c.name}.yaml" if c.name else "world"
         extra = {"scale": c.scale} if own == "box2d" else {}
-        return engine_class(own)(c.arena, body, n_envs=n_envs, n_robots=n_robots, dt=c.dt, collision=c.collision,
-                                 start=c.start, clearance=c.clearance, light_height=c.light_height,
-                                 light_intensity=c.light_intensity, mounted_lights=mounted_lights, where=where,
-                                 **extra)
+        return engine_class(own)(
+            c.arena,
+            body,
+            n_envs=n_envs,
+            n_robots=n_robots,
+            dt=c.dt,
+            collision=c.collision,
+            start=c.start,
+            clearance=c.clearance,
+            light_height=c.light_height,
+            light_intensity=c.light_intensity,
+            mounted_lights=mounted_lights,
+            where=where,
+            **extra,
+        )
 
     make.__doc__ = doc
     make.__module__ = module

@@ -25,8 +25,10 @@ class BatchedWorld(ArenaWorld):
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
         if len(self.arena.movables):
-            raise UserError(f"{self.arena.source}: movable objects need world.engine=box2d (the batched engine "
-                            "has static geometry only)")
+            raise UserError(
+                f"{self.arena.source}: movable objects need world.engine=box2d (the batched engine "
+                "has static geometry only)"
+            )
         n = self.n_envs * self.n_robots
         self._x = np.zeros(n, np.float32)
         self._y = np.zeros(n, np.float32)
@@ -79,9 +81,29 @@ class BatchedWorld(ArenaWorld):
     def step_flat(self, vl: np.ndarray, vr: np.ndarray) -> np.ndarray:
         """``step`` for wheel speeds already in the kernel's order (``float32[R * B]`` each, m/s)."""
         g, f = self.geometry, self._f32
-        kernels.step(self._x, self._y, self._th, vl, vr, self._odo, self.n_robots, self.n_envs,
-                     f["dt"], f["axle"], f["radius"], self.collision == "slide",
-                     g.ax, g.ay, g.ex, g.ey, g.sinv, g.cx, g.cy, g.cr, self._crashed)
+        kernels.step(
+            self._x,
+            self._y,
+            self._th,
+            vl,
+            vr,
+            self._odo,
+            self.n_robots,
+            self.n_envs,
+            f["dt"],
+            f["axle"],
+            f["radius"],
+            self.collision == "slide",
+            g.ax,
+            g.ay,
+            g.ex,
+            g.ey,
+            g.sinv,
+            g.cx,
+            g.cy,
+            g.cr,
+            self._crashed,
+        )
         return self.crashed
 
     # ---------------------------------------------------------------------------------------- sensing
@@ -105,9 +127,29 @@ class BatchedWorld(ArenaWorld):
         """``cast_rays`` in the kernel's layout: ``float32[K // group, R * B]`` (a reused buffer: copy to keep)."""
         rc, rs, ox, oy, out = self._ray_setup(angles, offsets, int(group))
         g = self.geometry
-        kernels.cast_rays(self._x, self._y, self._th, self.n_robots, self.n_envs, rc, rs, ox, oy,
-                          np.float32(max_range), *g.ray_walls, g.cx, g.cy, g.cr, self._f32["radius"], out,
-                          g.grid, *g.grid_origin, g.grid_res, g.use_grid, int(group))
+        kernels.cast_rays(
+            self._x,
+            self._y,
+            self._th,
+            self.n_robots,
+            self.n_envs,
+            rc,
+            rs,
+            ox,
+            oy,
+            np.float32(max_range),
+            *g.ray_walls,
+            g.cx,
+            g.cy,
+            g.cr,
+            self._f32["radius"],
+            out,
+            g.grid,
+            *g.grid_origin,
+            g.grid_res,
+            g.use_grid,
+            int(group),
+        )
         return out
 
     def cast_rays(self, angles: np.ndarray, offsets: np.ndarray, max_range: float, group: int = 1) -> np.ndarray:

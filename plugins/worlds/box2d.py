@@ -68,8 +68,9 @@ class Box2DWorld(ArenaWorld):
         Box2D, closest = _box2d()
         super().__init__(*args, **kwargs)
         if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not 1e-3 <= scale <= 1e6:
-            raise UserError(f"{self.where}: scale (Box2D units per metre) must be a number in [0.001, 1e6], "
-                            f"got {scale!r}")
+            raise UserError(
+                f"{self.where}: scale (Box2D units per metre) must be a number in [0.001, 1e6], got {scale!r}"
+            )
         self.scale = float(scale)
         s = self.scale
         area = math.pi * (self.robot_radius * s) ** 2
@@ -84,8 +85,12 @@ class Box2DWorld(ArenaWorld):
                 static.CreateCircleFixture(radius=r * s, pos=(x * s, y * s), friction=0.0)
             movables = []
             for x, y, r, mass in self.arena.movables:
-                obj = world.CreateDynamicBody(position=(x * s, y * s), linearDamping=floor_damping,
-                                              angularDamping=floor_damping, userData="movable")
+                obj = world.CreateDynamicBody(
+                    position=(x * s, y * s),
+                    linearDamping=floor_damping,
+                    angularDamping=floor_damping,
+                    userData="movable",
+                )
                 obj.CreateCircleFixture(radius=r * s, density=mass / (math.pi * (r * s) ** 2), friction=0.3)
                 movables.append(obj)
             self._movables.append(movables)
@@ -103,8 +108,9 @@ class Box2DWorld(ArenaWorld):
     def movable_positions(self) -> np.ndarray:
         """Positions ``[B, M, 2]`` (m) of the pushable discs."""
         s = self.scale
-        return np.array([[(o.position[0] / s, o.position[1] / s) for o in objs] for objs in self._movables],
-                        dtype=np.float64).reshape(self.n_envs, len(self.arena.movables), 2)
+        return np.array(
+            [[(o.position[0] / s, o.position[1] / s) for o in objs] for objs in self._movables], dtype=np.float64
+        ).reshape(self.n_envs, len(self.arena.movables), 2)
 
     def _place(self, poses: np.ndarray) -> None:
         s = self.scale
@@ -149,8 +155,9 @@ class Box2DWorld(ArenaWorld):
                 body.angularVelocity = float(omega[b, r])
             world.Step(dt, 10, 8)
             for r, body in enumerate(bodies):
-                self._crashed[b, r] = any(edge.contact.touching and edge.other.userData != "movable"
-                                          for edge in body.contacts)
+                self._crashed[b, r] = any(
+                    edge.contact.touching and edge.other.userData != "movable" for edge in body.contacts
+                )
         if before is not None and self._crashed.any():
             for b, r in np.argwhere(self._crashed):
                 body = self._bodies[b][r]

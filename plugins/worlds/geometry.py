@@ -15,8 +15,9 @@ class CompiledGeometry(StaticGeometry):
 
     def clearance(self, points: np.ndarray) -> np.ndarray:
         pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-        out = kernels.clearance(np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1]),
-                                *self.seg64, *self.circ64)
+        out = kernels.clearance(
+            np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1]), *self.seg64, *self.circ64
+        )
         return out.reshape(np.shape(points)[:-1])
 
     def blocked(self, origins: np.ndarray, targets: np.ndarray) -> np.ndarray:
@@ -24,8 +25,11 @@ class CompiledGeometry(StaticGeometry):
         shape = o.shape[:-1]
         o, t = o.reshape(-1, 2), t.reshape(-1, 2)
         out = kernels.blocked(
-            np.ascontiguousarray(o[:, 0]), np.ascontiguousarray(o[:, 1]),
-            np.ascontiguousarray(t[:, 0]), np.ascontiguousarray(t[:, 1]),
-            *self.seg64[:4], *self.circ64,
+            np.ascontiguousarray(o[:, 0]),
+            np.ascontiguousarray(o[:, 1]),
+            np.ascontiguousarray(t[:, 0]),
+            np.ascontiguousarray(t[:, 1]),
+            *self.seg64[:4],
+            *self.circ64,
         )
         return out.reshape(shape)

@@ -30,7 +30,7 @@ from numba import njit
 BLOCK = 256
 # Reassociation, reciprocal and fused multiply-add are safe here; nnan/ninf are not (see above).
 FAST = {"nsz", "arcp", "contract", "afn", "reassoc"}
-CULL_MARGIN = 1e-3   # m added to a ray's reach when choosing the walls to test (float32 rounding is far below)
+CULL_MARGIN = 1e-3  # m added to a ray's reach when choosing the walls to test (float32 rounding is far below)
 
 
 @njit(cache=True, fastmath=FAST, error_model="numpy", inline="always")
@@ -119,9 +119,33 @@ def _grown_boxes(sax, say, sex, sey, grow):
 
 
 @njit(cache=True, fastmath=FAST, error_model="numpy")
-def cast_rays(x, y, th, R, B, ray_cos, ray_sin, ray_ox, ray_oy, max_range,
-              sax, say, sex, sey, cx, cy, cr, robot_radius, out,
-              grid, gx0, gy0, res, use_grid, group):
+def cast_rays(
+    x,
+    y,
+    th,
+    R,
+    B,
+    ray_cos,
+    ray_sin,
+    ray_ox,
+    ray_oy,
+    max_range,
+    sax,
+    say,
+    sex,
+    sey,
+    cx,
+    cy,
+    cr,
+    robot_radius,
+    out,
+    grid,
+    gx0,
+    gy0,
+    res,
+    use_grid,
+    group,
+):
     """Distances along K rays per robot, written to ``out[K // group, N]`` (float32, capped at max_range):
     with ``group`` > 1, the nearest hit of each run of ``group`` consecutive rays (a sensor's cone).
 
@@ -233,8 +257,7 @@ def _push_out(px, py, radius, sax, say, sex, sey, sinv, boxes, cx, cy, cr, slide
 
 
 @njit(cache=True, fastmath=FAST, error_model="numpy")
-def step(x, y, th, vl, vr, odo, R, B, dt, axle, radius, slide,
-         sax, say, sex, sey, sinv, cx, cy, cr, crashed):
+def step(x, y, th, vl, vr, odo, R, B, dt, axle, radius, slide, sax, say, sex, sey, sinv, cx, cy, cr, crashed):
     """Advance every robot ``dt`` seconds; resolve collisions; in place.
 
     Kinematics are the thesis' dead-reckoning equations (section 2.3): ``ds = (sR + sL)/2``,

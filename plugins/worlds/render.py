@@ -25,8 +25,15 @@ def draw_arena(ax, arena: Arena, zone_centres: np.ndarray | None = None) -> None
     if arena.grid is not None:
         g = arena.grid
         shade = np.where(g.values < 0, 0.8, np.where(g.values >= 50, 0.0, 1.0))
-        ax.imshow(shade, origin="lower", cmap="gray", vmin=0, vmax=1, interpolation="nearest",
-                  extent=(g.bounds[0], g.bounds[2], g.bounds[1], g.bounds[3]))
+        ax.imshow(
+            shade,
+            origin="lower",
+            cmap="gray",
+            vmin=0,
+            vmax=1,
+            interpolation="nearest",
+            extent=(g.bounds[0], g.bounds[2], g.bounds[1], g.bounds[3]),
+        )
     # with a map, its own walls are the image; the drawn walls (segments[:n_explicit_segments]) still show
     segs = arena.segments if arena.grid is None else arena.segments[: arena.n_explicit_segments or 0]
     ax.add_collection(LineCollection(segs.reshape(-1, 2, 2), colors="black", linewidths=2.0))
@@ -37,8 +44,13 @@ def draw_arena(ax, arena: Arena, zone_centres: np.ndarray | None = None) -> None
     for x, y, r, _ in arena.movables:  # where they start
         ax.add_patch(Circle((x, y), r, color="tab:red", alpha=0.5))
     for z, zone in enumerate(arena.zones):
-        style = dict(fill=zone.floor, alpha=0.25 if zone.floor else 0.9, color="tab:green",
-                     linestyle="-" if zone.floor else "--", linewidth=1.2)
+        style = dict(
+            fill=zone.floor,
+            alpha=0.25 if zone.floor else 0.9,
+            color="tab:green",
+            linestyle="-" if zone.floor else "--",
+            linewidth=1.2,
+        )
         if zone.rect is not None:
             zx0, zy0, zx1, zy1 = zone.rect
             ax.add_patch(Rectangle((zx0, zy0), zx1 - zx0, zy1 - zy0, **style))
@@ -69,8 +81,15 @@ def _figure(arena: Arena, zone_centres=None):
     return fig, ax
 
 
-def trajectory_figure(arena: Arena, trajectory: np.ndarray, radius: float, zone_centres=None,
-                      crashes: np.ndarray | None = None, title: str | None = None, bulbs=()):
+def trajectory_figure(
+    arena: Arena,
+    trajectory: np.ndarray,
+    radius: float,
+    zone_centres=None,
+    crashes: np.ndarray | None = None,
+    title: str | None = None,
+    bulbs=(),
+):
     """The arena with each robot's path: start as an outline, end filled with its heading, crashes as red
     crosses, a star on the robots carrying a light bulb (``bulbs``). ``trajectory [T, R, 3]`` poses of one
     episode; ``crashes [T, R]``. Returns a ``matplotlib.figure.Figure`` (save it with ``savefig``)."""
@@ -83,8 +102,12 @@ def trajectory_figure(arena: Arena, trajectory: np.ndarray, radius: float, zone_
         ax.add_patch(Circle(tuple(trajectory[0, r, :2]), radius, fill=False, color=colour, linewidth=1.0))
         end = trajectory[-1, r]
         ax.add_patch(Circle(tuple(end[:2]), radius, color=colour, alpha=0.6))
-        ax.plot([end[0], end[0] + radius * np.cos(end[2])], [end[1], end[1] + radius * np.sin(end[2])],
-                color="black", linewidth=1.0)
+        ax.plot(
+            [end[0], end[0] + radius * np.cos(end[2])],
+            [end[1], end[1] + radius * np.sin(end[2])],
+            color="black",
+            linewidth=1.0,
+        )
         if crashes is not None and crashes[:, r].any():
             hit = trajectory[crashes[:, r], r]
             ax.plot(hit[:, 0], hit[:, 1], "x", color="red", markersize=4)
@@ -96,8 +119,16 @@ def trajectory_figure(arena: Arena, trajectory: np.ndarray, radius: float, zone_
     return fig
 
 
-def episode_gif(arena: Arena, trajectory: np.ndarray, radius: float, path: str | Path, every: int = 4,
-                fps: int = 15, zone_centres=None, bulbs=()) -> Path:
+def episode_gif(
+    arena: Arena,
+    trajectory: np.ndarray,
+    radius: float,
+    path: str | Path,
+    every: int = 4,
+    fps: int = 15,
+    zone_centres=None,
+    bulbs=(),
+) -> Path:
     """An animated GIF of one episode (``trajectory [T, R, 3]``), one frame per ``every`` steps; written
     atomically."""
     from matplotlib.patches import Circle

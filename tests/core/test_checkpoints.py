@@ -8,8 +8,8 @@ from __future__ import annotations
 import json
 import os
 import pickle
-import shutil
 import random
+import shutil
 import signal
 import subprocess
 import sys
@@ -23,8 +23,16 @@ from framework.checkpoints import CheckpointError, read_checkpoint, write_checkp
 from tests.fixtures.conformance_toys import ConstantController, TargetTask
 
 EMBODIED = [str(Path(sys.executable).with_name("embodied"))]
-TINY = ["experiment=obstacle_avoidance_rbf", "runner.runs=2", "learner.generations=3", "learner.population=6",
-        "task.steps=60", "runner.figure=false", "runner.test_world=null", "runner.workers=1"]
+TINY = [
+    "experiment=obstacle_avoidance_rbf",
+    "runner.runs=2",
+    "learner.generations=3",
+    "learner.population=6",
+    "task.steps=60",
+    "runner.figure=false",
+    "runner.test_world=null",
+    "runner.workers=1",
+]
 
 
 def run_cli(args, cwd, timeout=180):
@@ -57,11 +65,22 @@ class Marker:
 
 
 # --------------------------------------------------------------------------------------- the format
-STATE = {"generation": 3, "best_params": np.arange(5.0), "best_fitness": -np.inf, "history": [{"best": 1.5}],
-         "rng": np.random.default_rng(3).bit_generator.state, "ints": np.arange(4, dtype=np.int32),
-         "fortran": np.asfortranarray(np.arange(6.0).reshape(2, 3)), "scalar": np.float32(2.5), "flag": np.bool_(True),
-         "tuple": (1, "a", None, 2.0), "$odd": {"$array": 7}, "nan": float("nan"), "empty": np.zeros((0, 3)),
-         "nested": [[True, False], {"x": [1, 2**80]}]}
+STATE = {
+    "generation": 3,
+    "best_params": np.arange(5.0),
+    "best_fitness": -np.inf,
+    "history": [{"best": 1.5}],
+    "rng": np.random.default_rng(3).bit_generator.state,
+    "ints": np.arange(4, dtype=np.int32),
+    "fortran": np.asfortranarray(np.arange(6.0).reshape(2, 3)),
+    "scalar": np.float32(2.5),
+    "flag": np.bool_(True),
+    "tuple": (1, "a", None, 2.0),
+    "$odd": {"$array": 7},
+    "nan": float("nan"),
+    "empty": np.zeros((0, 3)),
+    "nested": [[True, False], {"x": [1, 2**80]}],
+}
 
 
 def same(a, b) -> bool:
@@ -69,8 +88,12 @@ def same(a, b) -> bool:
     if type(a) is not type(b):
         return False
     if isinstance(a, np.ndarray):
-        return (a.dtype == b.dtype and a.shape == b.shape and a.flags.f_contiguous == b.flags.f_contiguous
-                and a.tobytes() == b.tobytes())
+        return (
+            a.dtype == b.dtype
+            and a.shape == b.shape
+            and a.flags.f_contiguous == b.flags.f_contiguous
+            and a.tobytes() == b.tobytes()
+        )
     if isinstance(a, np.generic):
         return a.dtype == b.dtype and a.tobytes() == b.tobytes()
     if isinstance(a, dict):
@@ -102,8 +125,12 @@ def test_a_pickle_is_never_loaded(tmp_path):
     import io
 
     buffer = io.BytesIO()
-    np.savez(buffer, header=np.frombuffer(b"{}", np.uint8), sha256=np.frombuffer(b"0", np.uint8),
-             a0=np.array([Marker(marker)], dtype=object))
+    np.savez(
+        buffer,
+        header=np.frombuffer(b"{}", np.uint8),
+        sha256=np.frombuffer(b"0", np.uint8),
+        a0=np.array([Marker(marker)], dtype=object),
+    )
     (tmp_path / "d.npz").write_bytes(buffer.getvalue())
     with pytest.raises(CheckpointError, match="corrupt checkpoint"):
         read_checkpoint(tmp_path / "d.npz")
@@ -113,8 +140,18 @@ def test_a_pickle_is_never_loaded(tmp_path):
 BINDING = {"seed": 0, "variant": "", "run": 0, "config": "abc", "learner": "ga", "population": 6, "n_params": 32}
 
 
-@pytest.mark.parametrize("key, other", [("seed", 7), ("run", 1), ("variant", "rbf5"), ("config", "def"),
-                                        ("learner", "cmaes"), ("population", 8), ("n_params", 12)])
+@pytest.mark.parametrize(
+    "key, other",
+    [
+        ("seed", 7),
+        ("run", 1),
+        ("variant", "rbf5"),
+        ("config", "def"),
+        ("learner", "cmaes"),
+        ("population", 8),
+        ("n_params", 12),
+    ],
+)
 def test_a_checkpoint_of_another_run_is_refused_naming_the_file_and_what_differs(tmp_path, key, other):
     path = write_checkpoint(tmp_path / "run0.npz", STATE, BINDING)
     with pytest.raises(CheckpointError) as refusal:
@@ -212,7 +249,7 @@ def _memory(strategy):
 
     walk(strategy, "s", set())
     items = [(p, a) for p, a in found.items() if p in arrays]
-    return {(p, q) for i, (p, a) in enumerate(items) for q, b in items[i + 1:] if np.shares_memory(a, b)}
+    return {(p, q) for i, (p, a) in enumerate(items) for q, b in items[i + 1 :] if np.shares_memory(a, b)}
 
 
 def _same_strategy(a, b, where):
@@ -222,8 +259,9 @@ def _same_strategy(a, b, where):
     assert _memory(a) == _memory(b), (where, _memory(a) ^ _memory(b))
 
 
-@pytest.mark.parametrize("n, population, generations", [(3, 8, 12), (32, 50, 14), (2, 4, 30)],
-                         ids=["small", "rbf-sized", "mirrored"])
+@pytest.mark.parametrize(
+    "n, population, generations", [(3, 8, 12), (32, 50, 14), (2, 4, 30)], ids=["small", "rbf-sized", "mirrored"]
+)
 def test_a_cmaes_strategy_restored_from_a_checkpoint_is_the_original_one(n, population, generations):
     """Every attribute (values, dtypes, strides, writeable flags; which arrays are one object or views of
     one another) of a strategy restored after generation g equals that of a strategy that ran g
@@ -235,8 +273,12 @@ def test_a_cmaes_strategy_restored_from_a_checkpoint_is_the_original_one(n, popu
     make = lambda g: CMAES(population=population, generations=g, sigma0=0.5)  # noqa: E731
     saved = []
     whole = make(generations)
-    straight = whole.fit(task, controller, np.random.default_rng(1),
-                         checkpoint=lambda g, lrn: saved.append(checkpoints.dumps(lrn.state_dict(), {})))
+    straight = whole.fit(
+        task,
+        controller,
+        np.random.default_rng(1),
+        checkpoint=lambda g, lrn: saved.append(checkpoints.dumps(lrn.state_dict(), {})),
+    )
     for g in sorted({1, 2, generations // 2, generations - 1}):
         short = make(g)
         short.fit(task, controller, np.random.default_rng(1))
@@ -301,7 +343,7 @@ def test_another_seed_into_a_run_folder_is_refused_and_nothing_is_changed(finish
     out = copy_of(finished, tmp_path / "run")
     manifest = (out / "manifest.json").read_bytes()
     done = run_cli([*TINY, "seed=7", f"hydra.run.dir={out}"], cwd=tmp_path)
-    refused(done, f"{out} holds a run of another config")   # the folder, before anything is written
+    refused(done, f"{out} holds a run of another config")  # the folder, before anything is written
     assert (out / "manifest.json").read_bytes() == manifest
     shutil.rmtree(out / ".hydra")  # a folder whose record is gone: the checkpoints still know their run
     done = run_cli([*TINY, "seed=7", f"hydra.run.dir={out}"], cwd=tmp_path)
@@ -381,15 +423,22 @@ def test_stale_temporary_checkpoint_files_are_removed_on_start(finished, tmp_pat
 def _mutations(data: bytes, other: bytes, rng: random.Random, n: int):
     """``n`` damaged versions of checkpoint ``data``: truncations, bit flips, bytes replaced, inserted or
     removed, ``other`` (another run's checkpoint) spliced in, foreign files."""
-    foreign = [b"", b"\x00" * 64, b"not a checkpoint", b"PK\x03\x04" + bytes(60), json.dumps({"state": 1}).encode(),
-               pickle.dumps({"state": {"generation": 3}}), np.lib.format.magic(1, 0) + b"{'descr': '<f8'}"]
+    foreign = [
+        b"",
+        b"\x00" * 64,
+        b"not a checkpoint",
+        b"PK\x03\x04" + bytes(60),
+        json.dumps({"state": 1}).encode(),
+        pickle.dumps({"state": {"generation": 3}}),
+        np.lib.format.magic(1, 0) + b"{'descr': '<f8'}",
+    ]
     for _ in range(n):
         kind = rng.randrange(7)
         if kind == 0:
             yield "truncated", data[: rng.randrange(len(data))]
         elif kind in (1, 2):
             i = rng.randrange(len(data))
-            yield "bit flipped", data[:i] + bytes([data[i] ^ (1 << rng.randrange(8))]) + data[i + 1:]
+            yield "bit flipped", data[:i] + bytes([data[i] ^ (1 << rng.randrange(8))]) + data[i + 1 :]
         elif kind == 3:
             i, j = sorted(rng.sample(range(len(data)), 2))
             yield "bytes removed", data[:i] + data[j:]
@@ -407,10 +456,11 @@ def test_fuzz_damaged_checkpoints_are_refused_in_one_line_or_read_identically(fi
     """400 damaged copies of a real checkpoint, read as the evolve runner reads them (bound to run 0, loaded
     into a fresh learner and checked): each is a one-line ``UserError`` naming the file, or the very
     state of the undamaged file; never another state."""
+    import dataclasses
+
+    from framework.errors import UserError
     from plugins.learners.ga import GAConfig, GeneticAlgorithm
     from plugins.runners.evolve import Evolve
-    from framework.errors import UserError
-    import dataclasses
 
     data, other = finished[2]["run0.npz"], finished[2]["run1.npz"]
     binding, original = checkpoints.loads(data)
@@ -440,8 +490,11 @@ def test_fuzz_run_folders_end_in_a_clean_refusal_or_the_same_metrics(finished, t
     data = finished[2]
     cases = {
         "truncated": {"run1.npz": data["run1.npz"][: len(data["run1.npz"]) // 2]},
-        "bit flip": {"run0.npz": next(m for k, m in _mutations(data["run0.npz"], data["run1.npz"], rng, 50)
-                                      if k == "bit flipped")},
+        "bit flip": {
+            "run0.npz": next(
+                m for k, m in _mutations(data["run0.npz"], data["run1.npz"], rng, 50) if k == "bit flipped"
+            )
+        },
         "swapped": {"run0.npz": data["run1.npz"], "run1.npz": data["run0.npz"]},
         "foreign bytes": {"run0.npz": os.urandom(300)},
         "a folder in its place": {"run1.npz": None},

@@ -26,7 +26,14 @@ def test_same_config_and_seed_give_identical_metrics(cli, toy_args, tmp_path):
 
 
 def test_cfg_job_previews_without_running(cli, toy_args, tmp_path):
-    result = cli("--cfg", "job", *toy_args, "controller=oscillator", "controller.frequency=2.0", f"hydra.run.dir={tmp_path / 'p'}")
+    result = cli(
+        "--cfg",
+        "job",
+        *toy_args,
+        "controller=oscillator",
+        "controller.frequency=2.0",
+        f"hydra.run.dir={tmp_path / 'p'}",
+    )
     assert result.returncode == 0, result
     assert "frequency: 2.0" in result.stdout and "plugin: oscillator" in result.stdout
     assert not (tmp_path / "p").exists()
@@ -63,8 +70,9 @@ def test_plugins_command_lists_components_with_parameters(cli):
     ids=["unknown-plugin", "wrong-type", "unknown-key", "unknown-root-key", "unknown-group-option", "bad-seed"],
 )
 def test_bad_input_is_one_clear_message_and_exit_2(cli, tmp_path, overrides, message):
-    from tests.conftest import FIXTURE_PLUGINS
     import re
+
+    from tests.conftest import FIXTURE_PLUGINS
 
     result = cli(f"plugins.paths=[{FIXTURE_PLUGINS}]", *overrides, f"hydra.run.dir={tmp_path / 'r'}")
     assert result.returncode == 2, result
@@ -87,7 +95,9 @@ def test_user_error_inside_a_run_exits_2_without_traceback(cli, toy_args, tmp_pa
 def test_crash_inside_a_run_is_recorded_with_its_traceback(cli, toy_args, tmp_path):
     out = tmp_path / "r"
     result = cli(*toy_args, "+runner.fail_on_seed=0", f"hydra.run.dir={out}")
-    assert result.returncode == 1 and "toy failure on seed 0" in result.stderr and "Traceback" not in result.stderr, result
+    assert result.returncode == 1 and "toy failure on seed 0" in result.stderr and "Traceback" not in result.stderr, (
+        result
+    )
     status = read_json(out / "status.json")
     assert status["status"] == "FAILED" and "RuntimeError" in status["error"] and "Traceback" in status["traceback"]
     full = cli(*toy_args, "+runner.fail_on_seed=0", f"hydra.run.dir={out}", env={"HYDRA_FULL_ERROR": "1"})
@@ -97,8 +107,14 @@ def test_crash_inside_a_run_is_recorded_with_its_traceback(cli, toy_args, tmp_pa
 @pytest.mark.parametrize("launcher", ["basic", "joblib"])
 def test_sweep_with_a_failing_job_finishes_the_others_and_summarises(cli, toy_args, tmp_path, launcher):
     sweep = tmp_path / "sweep"
-    result = cli("-m", *toy_args, "+runner.fail_on_seed=2", "seed=range(4)", f"hydra.sweep.dir={sweep}",
-                 f"hydra/launcher={launcher}")
+    result = cli(
+        "-m",
+        *toy_args,
+        "+runner.fail_on_seed=2",
+        "seed=range(4)",
+        f"hydra.sweep.dir={sweep}",
+        f"hydra/launcher={launcher}",
+    )
     assert result.returncode == 1, result
     assert "job 2: error: RuntimeError: toy failure on seed 2" in result.stderr
     statuses = [read_json(sweep / str(i) / "status.json")["status"] for i in range(4)]
@@ -112,8 +128,13 @@ def test_sweep_declared_in_an_experiment_file_runs_every_job(cli, tmp_path):
     from tests.conftest import FIXTURE_CONF, FIXTURE_PLUGINS
 
     sweep = tmp_path / "sweep"
-    result = cli("-m", f"hydra.searchpath=[file://{FIXTURE_CONF}]", f"plugins.paths=[{FIXTURE_PLUGINS}]",
-                 "experiment=toy_sweep", f"hydra.sweep.dir={sweep}")
+    result = cli(
+        "-m",
+        f"hydra.searchpath=[file://{FIXTURE_CONF}]",
+        f"plugins.paths=[{FIXTURE_PLUGINS}]",
+        "experiment=toy_sweep",
+        f"hydra.sweep.dir={sweep}",
+    )
     assert result.returncode == 0, result
     assert [read_json(sweep / str(i) / "metrics.json")["seed"] for i in range(2)] == [7, 8]
     assert "2 of 2 jobs completed" in (sweep / "summary.md").read_text()
@@ -159,9 +180,14 @@ def test_plugin_failing_at_import_is_a_warning_and_the_run_goes_on(cli, tmp_path
     args = [f"plugins.paths=[{FIXTURE_PLUGINS},{broken}]", "+runner.plugin=toy"]
     result = cli(*args, f"hydra.run.dir={tmp_path / 'r'}")
     assert result.returncode == 0, result
-    assert "warning: plugin '" in result.stderr and "needs_gpu.py' from local folder failed to load: ModuleNotFoundError" in result.stderr
+    assert (
+        "warning: plugin '" in result.stderr
+        and "needs_gpu.py' from local folder failed to load: ModuleNotFoundError" in result.stderr
+    )
     strict = cli(*args, "plugins.strict=true", f"hydra.run.dir={tmp_path / 's'}")
-    assert strict.returncode == 2 and "plugins.strict=true" in strict.stderr and "Traceback" not in strict.stderr, strict
+    assert strict.returncode == 2 and "plugins.strict=true" in strict.stderr and "Traceback" not in strict.stderr, (
+        strict
+    )
 
 
 def test_no_experiment_lists_the_experiments(cli, tmp_path):

@@ -54,16 +54,21 @@ def test_the_app_introduces_itself_as_embodied(cli):
 
 # --------------------------------------------------------------------------------------- nesting
 def test_nested_nodes_are_built_through_the_runs_registry(registry):
-    pair = build("controller", {"plugin": "toy_pair", "second": {"plugin": "toy_linear", "gain": 2.0}},
-                 registry=registry, seed=0)
+    pair = build(
+        "controller", {"plugin": "toy_pair", "second": {"plugin": "toy_linear", "gain": 2.0}}, registry=registry, seed=0
+    )
     assert type(pair.first).__name__ == type(pair.second).__name__ == "LinearController"
     assert (pair.first.gain, pair.second.gain) == (1.0, 2.0)
 
 
 def test_a_nested_typo_is_caught_up_front_with_its_path(registry):
     with pytest.raises(ConfigError, match=r"controller.second \(controller 'toy_linear'\): unknown parameter 'gian'"):
-        build("controller", {"plugin": "toy_pair", "second": {"plugin": "toy_linear", "gian": 3}},
-              registry=registry, seed=0)
+        build(
+            "controller",
+            {"plugin": "toy_pair", "second": {"plugin": "toy_linear", "gian": 3}},
+            registry=registry,
+            seed=0,
+        )
 
 
 # ----------------------------------------------------------------------------------------- seeds
@@ -94,10 +99,20 @@ def test_named_children_do_not_depend_on_their_siblings():
 @pytest.mark.slow
 def test_an_optuna_sweep_optimises_the_objective_and_resume_reruns_its_failures(cli, tmp_path):
     sweep = tmp_path / "sweep"
-    result = cli("-m", *TOY, "hydra/sweeper=optuna", "hydra.sweeper.n_trials=6", "hydra.sweeper.n_jobs=2",
-                 "hydra.sweeper.sampler.seed=1", "runner.steps=range(1,30)", "runner.fail_on_seed=3",
-                 "seed=choice(0,3)", "objective=total", "hydra.sweeper.direction=maximize",
-                 f"hydra.sweep.dir={sweep}")
+    result = cli(
+        "-m",
+        *TOY,
+        "hydra/sweeper=optuna",
+        "hydra.sweeper.n_trials=6",
+        "hydra.sweeper.n_jobs=2",
+        "hydra.sweeper.sampler.seed=1",
+        "runner.steps=range(1,30)",
+        "runner.fail_on_seed=3",
+        "seed=choice(0,3)",
+        "objective=total",
+        "hydra.sweeper.direction=maximize",
+        f"hydra.sweep.dir={sweep}",
+    )
     jobs = sorted(int(p.name) for p in sweep.iterdir() if p.name.isdigit())
     assert jobs == list(range(6)), result
     statuses = [read_json(sweep / str(j) / "status.json")["status"] for j in jobs]

@@ -15,7 +15,10 @@ CONF = ROOT / "conf"
 # Values an experiment leaves for the user to give (`???`), filled here as a user would.
 USER_VALUES = {"instance": str(CONF / "instances" / "fig3_1.json"), "goal": "[0.85,0.15]"}
 # Group options that leave a value for the user to give, with the value a user would give.
-OPTION_VALUES = {("runner", "plan"): ["runner.goal=[0.85,0.15]"], ("runner", "route"): [f"runner.instance={USER_VALUES['instance']}"]}
+OPTION_VALUES = {
+    ("runner", "plan"): ["runner.goal=[0.85,0.15]"],
+    ("runner", "route"): [f"runner.instance={USER_VALUES['instance']}"],
+}
 REGISTRY = registry_for(None)  # also stores every schema as <kind>/base_<name> in the ConfigStore
 
 
@@ -54,8 +57,11 @@ def test_every_component_is_composable_from_its_schema_alone(component):
     stored = ConfigStore.instance().load(f"{component.kind}/base_{component.name}.yaml").node
     node = OmegaConf.to_container(stored)
     assert node == schema_defaults(component)
-    assert list(node) == ["plugin", *(f.name for f in dataclasses.fields(component.schema or object))] \
-        if component.schema else list(node) == ["plugin"]
+    assert (
+        list(node) == ["plugin", *(f.name for f in dataclasses.fields(component.schema or object))]
+        if component.schema
+        else list(node) == ["plugin"]
+    )
     if component.kind in ROLE_KINDS:
         cfg = composed([f"{component.kind}=base_{component.name}"])
         assert OmegaConf.to_container(cfg[component.kind]) == schema_defaults(component)
@@ -65,15 +71,19 @@ def test_every_component_is_composable_from_its_schema_alone(component):
 def test_group_option_is_its_schema_plus_only_what_differs(group, option):
     raw = yaml.safe_load((CONF / group / f"{option}.yaml").read_text()) or {}
     first = raw.get("defaults", [None])[0]
-    assert first is not None and (first.startswith("base_") or first in options(group)), \
+    assert first is not None and (first.startswith("base_") or first in options(group)), (
         f"conf/{group}/{option}.yaml does not start from its schema (or from another option of its group)"
+    )
     cfg = composed([f"{group}={option}", *OPTION_VALUES.get((group, option), [])])
     node = OmegaConf.to_container(cfg[group], resolve=True)
     component = REGISTRY.get(group, node["plugin"])
     defaults = schema_defaults(component)
     assert list(node) == list(defaults), f"conf/{group}/{option}.yaml exposes other keys than its schema"
-    base = composed([f"{group}={first}", *OPTION_VALUES.get((group, first), [])])[group] if not first.startswith("base_") \
+    base = (
+        composed([f"{group}={first}", *OPTION_VALUES.get((group, first), [])])[group]
+        if not first.startswith("base_")
         else defaults
+    )
     same = [k for k, v in raw.items() if k not in ("defaults", "plugin") and base.get(k) == v]
     assert not same, f"conf/{group}/{option}.yaml repeats what it starts from: {same}"
     check_components(cfg)
@@ -85,10 +95,13 @@ def test_a_field_no_yaml_names_is_overridable_by_its_plain_key():
     assert "axle" not in yaml.safe_load((CONF / "robot" / "epuck.yaml").read_text())
 
 
-@pytest.mark.parametrize("override, message", [
-    ("robot.axl=0.05", "Could not override 'robot.axl'"),
-    ("robot.axle=wide", "Error merging override robot.axle=wide"),
-])
+@pytest.mark.parametrize(
+    "override, message",
+    [
+        ("robot.axl=0.05", "Could not override 'robot.axl'"),
+        ("robot.axle=wide", "Error merging override robot.axle=wide"),
+    ],
+)
 def test_a_typo_or_a_wrong_type_fails_at_composition(override, message):
     with pytest.raises(Exception, match=message):
         composed(["experiment=demo", override])

@@ -13,8 +13,18 @@ from framework.build import build
 from framework.errors import ConfigError
 from framework.registry import default_registry
 from framework.testing import (
-    ConformanceError, check_controller, check_learner, check_localizer, check_planner, check_robot, check_sensor,
-    check_task_planner, check_world, probe_arena, probe_hardware, probe_world,
+    ConformanceError,
+    check_controller,
+    check_learner,
+    check_localizer,
+    check_planner,
+    check_robot,
+    check_sensor,
+    check_task_planner,
+    check_world,
+    probe_arena,
+    probe_hardware,
+    probe_world,
 )
 from plugins.task_planners.instances import generate_instance
 from tests.fixtures import conformance_toys as toys
@@ -27,20 +37,27 @@ def registry():
 
 
 # ------------------------------------------------------------------------------------------ controller
-@pytest.mark.parametrize("make", [
-    lambda: LinearController(gain=1.0, n_inputs=3, n_outputs=2),
-    lambda: Oscillator(OscillatorConfig(), n_inputs=8, n_outputs=2),
-    lambda: toys.AffineController(3, 2),
-    lambda: toys.LeakyController(3, 2),
-    lambda: toys.ConstantController(1, 3),
-], ids=["toy_linear", "oscillator", "affine", "leaky", "constant"])
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda: LinearController(gain=1.0, n_inputs=3, n_outputs=2),
+        lambda: Oscillator(OscillatorConfig(), n_inputs=8, n_outputs=2),
+        lambda: toys.AffineController(3, 2),
+        lambda: toys.LeakyController(3, 2),
+        lambda: toys.ConstantController(1, 3),
+    ],
+    ids=["toy_linear", "oscillator", "affine", "leaky", "constant"],
+)
 def test_controllers_conform(make):
     check_controller(make)
 
 
 def test_braitenberg_conforms_on_the_epuck_ir_range(registry):
-    robot = build("robot", {"plugin": "epuck", "sensors": {"ir": {"plugin": "ir_proximity"}, "camera": None,
-                                                           "odometry": None}}, registry=registry)
+    robot = build(
+        "robot",
+        {"plugin": "epuck", "sensors": {"ir": {"plugin": "ir_proximity"}, "camera": None, "odometry": None}},
+        registry=registry,
+    )
     specs = [s.spec for s in robot.sensors.values()]
     assert [(s.low, s.high) for s in specs] == [(0.0, 4095.0)]
     make = lambda: build("controller", {"plugin": "braitenberg"}, registry=registry, n_inputs=8, n_outputs=2)  # noqa: E731
@@ -95,11 +112,17 @@ def test_toy_robot_conforms():
     check_robot(toys.ToyRobot())
 
 
-@pytest.mark.parametrize("cls, message", [
-    (toys.NaNAcceptingRobot, r"^wheel_speeds accepted a NaN command instead of raising ValueError"),
-    (toys.RuntimeErrorRobot, r"^wheel_speeds raised RuntimeError on a NaN command instead of ValueError"),
-    (toys.SharedGeneratorRobot, r"^reset gave robot.sensors\['compass'\] another generator than child\(rng, 'sensors.compass'\)"),
-])
+@pytest.mark.parametrize(
+    "cls, message",
+    [
+        (toys.NaNAcceptingRobot, r"^wheel_speeds accepted a NaN command instead of raising ValueError"),
+        (toys.RuntimeErrorRobot, r"^wheel_speeds raised RuntimeError on a NaN command instead of ValueError"),
+        (
+            toys.SharedGeneratorRobot,
+            r"^reset gave robot.sensors\['compass'\] another generator than child\(rng, 'sensors.compass'\)",
+        ),
+    ],
+)
 def test_broken_robots_are_caught(cls, message):
     with pytest.raises(ConformanceError, match=message):
         check_robot(cls())
@@ -130,10 +153,13 @@ def test_probe_world_conforms():
     check_world(lambda: toys.WorldWrapper(probe_world(n_envs=2, n_robots=2)))
 
 
-@pytest.mark.parametrize("cls, message", [
-    (toys.CreepingWorld, r"^zero wheel speeds moved a robot"),
-    (toys.FarSightedWorld, r"^ray distances outside \[0, max_range\]"),
-])
+@pytest.mark.parametrize(
+    "cls, message",
+    [
+        (toys.CreepingWorld, r"^zero wheel speeds moved a robot"),
+        (toys.FarSightedWorld, r"^ray distances outside \[0, max_range\]"),
+    ],
+)
 def test_broken_worlds_are_caught(cls, message):
     with pytest.raises(ConformanceError, match=message):
         check_world(lambda: cls(probe_world(n_envs=2)))
@@ -142,8 +168,11 @@ def test_broken_worlds_are_caught(cls, message):
 # -------------------------------------------------------------------------------------------- sensors
 # Positions for the sensor kinds a robot lacks (mounts), so that every sensor goes on every robot.
 EXPLICIT = {
-    "ir_proximity": {"positions": [[0.03, 0.0], [0.0, 0.03]], "angles_deg": [0.0, 90.0],
-                     "table": [[0.0, 100.0, 0.0], [0.1, 0.0, 0.0]]},
+    "ir_proximity": {
+        "positions": [[0.03, 0.0], [0.0, 0.03]],
+        "angles_deg": [0.0, 90.0],
+        "table": [[0.0, 100.0, 0.0], [0.1, 0.0, 0.0]],
+    },
     "light": {"positions": [[0.03, 0.0]], "angles_deg": [0.0], "range": 0.3},
     "camera": {"position": [0.03, 0.0], "half_fov": 0.5, "width_px": 40},
     "ground": {"positions": [[0.0, 0.0]]},
@@ -161,6 +190,7 @@ def probe_world_of(robot):
 def carrying(registry, robot_name, sensor_name):
     """The robot built through the registry with this sensor as ``probe`` (on the robot's own mount, or
     with explicit positions where the robot lacks that kind)."""
+
     def robot_with(node):
         return build("robot", {"plugin": robot_name, "sensors": {"probe": node}}, registry=registry)
 
@@ -168,8 +198,10 @@ def carrying(registry, robot_name, sensor_name):
         return robot_with({"plugin": sensor_name})
     except ConfigError:
         if sensor_name not in EXPLICIT:
-            pytest.skip(f"sensor '{sensor_name}' needs a mount robot '{robot_name}' lacks and the test knows no "
-                        "explicit positions for it")
+            pytest.skip(
+                f"sensor '{sensor_name}' needs a mount robot '{robot_name}' lacks and the test knows no "
+                "explicit positions for it"
+            )
         return robot_with({"plugin": sensor_name, **EXPLICIT[sensor_name]})
 
 
@@ -188,12 +220,15 @@ def test_toy_sensor_conforms():
     check_sensor(toys.CompassSensor(), probe_world(n_envs=2, n_robots=3), hardware=toys.TOY_HARDWARE)
 
 
-@pytest.mark.parametrize("cls, message", [
-    (toys.LoudCompass, r"^compass: readings in \[-1.9\d*, 1.9\d*\] outside \[-1.0, 1.0\]"),
-    (toys.DoubleCompass, r"^compass: read must return float32, got float64"),
-    (toys.UnseededCompass, r"^compass: read: not deterministic"),
-    (toys.FailingCompass, r"^read raised RuntimeError: compass not calibrated"),
-])
+@pytest.mark.parametrize(
+    "cls, message",
+    [
+        (toys.LoudCompass, r"^compass: readings in \[-1.9\d*, 1.9\d*\] outside \[-1.0, 1.0\]"),
+        (toys.DoubleCompass, r"^compass: read must return float32, got float64"),
+        (toys.UnseededCompass, r"^compass: read: not deterministic"),
+        (toys.FailingCompass, r"^read raised RuntimeError: compass not calibrated"),
+    ],
+)
 def test_broken_sensors_are_caught(cls, message):
     with pytest.raises(ConformanceError, match=message):
         check_sensor(cls(), probe_world(), hardware=probe_hardware())
@@ -219,11 +254,17 @@ def test_toy_learner_conforms_and_learns():
     assert result.best_fitness > -0.5 and result.best_fitness > result.history[0]["mean"]
 
 
-@pytest.mark.parametrize("cls, message", [
-    (toys.UnseededRandomSearch, r"^best_params: not deterministic"),
-    (toys.CheckpointlessRandomSearch, r"^fit raised TypeError.*unexpected keyword argument 'checkpoint'"),
-    (toys.ForgetfulRandomSearch, r"^load_state_dict\(state_dict\(\)\) lost keys: \['best_fitness', 'generation', 'sigma'\]"),
-])
+@pytest.mark.parametrize(
+    "cls, message",
+    [
+        (toys.UnseededRandomSearch, r"^best_params: not deterministic"),
+        (toys.CheckpointlessRandomSearch, r"^fit raised TypeError.*unexpected keyword argument 'checkpoint'"),
+        (
+            toys.ForgetfulRandomSearch,
+            r"^load_state_dict\(state_dict\(\)\) lost keys: \['best_fitness', 'generation', 'sigma'\]",
+        ),
+    ],
+)
 def test_broken_learners_are_caught(cls, message):
     with pytest.raises(ConformanceError, match=message):
         check_learner(cls, TASK, make_constant)
@@ -237,11 +278,14 @@ def test_toy_localizer_conforms():
     check_localizer(toys.DeadReckoning, POSE, observation=(POSE + 0.01, np.eye(3) * 1e-4))
 
 
-@pytest.mark.parametrize("cls, message", [
-    (toys.SkewedDeadReckoning, r"^covariance is not symmetric after reset at a known pose"),
-    (toys.ForgetfulDeadReckoning, r"^estimate \[0. 0. 0.\] far from the reset pose"),
-    (toys.WorldFrameDeadReckoning, r"^predict\(\[0.1, 0.05, 0.2\]\) from \[0.5, 0.4, 1.2\] gave"),
-])
+@pytest.mark.parametrize(
+    "cls, message",
+    [
+        (toys.SkewedDeadReckoning, r"^covariance is not symmetric after reset at a known pose"),
+        (toys.ForgetfulDeadReckoning, r"^estimate \[0. 0. 0.\] far from the reset pose"),
+        (toys.WorldFrameDeadReckoning, r"^predict\(\[0.1, 0.05, 0.2\]\) from \[0.5, 0.4, 1.2\] gave"),
+    ],
+)
 def test_broken_localizers_are_caught(cls, message):
     with pytest.raises(ConformanceError, match=message):
         check_localizer(cls, POSE)
@@ -256,10 +300,13 @@ def test_toy_planner_conforms():
     assert values[4, 4] > 0.6 * 1.5 and np.isinf(values[0, 0])  # around the wall, not through it; walls unreached
 
 
-@pytest.mark.parametrize("cls, message", [
-    (toys.ClimbingPlanner, r"^steepest descent did not reach a goal in 10000 waypoints"),
-    (toys.ImpatientPlanner, r"^descent stopped 0.\d\d m from the nearest goal \(tolerance 0.1 m\)"),
-])
+@pytest.mark.parametrize(
+    "cls, message",
+    [
+        (toys.ClimbingPlanner, r"^steepest descent did not reach a goal in 10000 waypoints"),
+        (toys.ImpatientPlanner, r"^descent stopped 0.\d\d m from the nearest goal \(tolerance 0.1 m\)"),
+    ],
+)
 def test_broken_planners_are_caught(cls, message):
     with pytest.raises(ConformanceError, match=message):
         check_planner(cls(), toys.corridor_grid(), GOALS, START)
@@ -274,14 +321,24 @@ def test_toy_task_planner_conforms():
 
 
 def test_builtin_greedy_task_planner_conforms(registry):
-    check_task_planner(build("task_planner", {"plugin": "greedy"}, registry=registry, seed=0), INSTANCE,
-                       time_limit=0.5, deterministic=True)
+    check_task_planner(
+        build("task_planner", {"plugin": "greedy"}, registry=registry, seed=0),
+        INSTANCE,
+        time_limit=0.5,
+        deterministic=True,
+    )
 
 
-@pytest.mark.parametrize("cls, message", [
-    (toys.RepeatingTaskPlanner, r"^check_plan raised PlanError on the plan solve returned: solutions are not improving"),
-    (toys.BoastfulTaskPlanner, r"^time_limit=0 must return the greedy plan, marked not optimal"),
-])
+@pytest.mark.parametrize(
+    "cls, message",
+    [
+        (
+            toys.RepeatingTaskPlanner,
+            r"^check_plan raised PlanError on the plan solve returned: solutions are not improving",
+        ),
+        (toys.BoastfulTaskPlanner, r"^time_limit=0 must return the greedy plan, marked not optimal"),
+    ],
+)
 def test_broken_task_planners_are_caught(cls, message):
     with pytest.raises(ConformanceError, match=message):
         check_task_planner(cls(), INSTANCE, time_limit=0.5)

@@ -18,8 +18,11 @@ def mapping_fields():
     for component in default_registry().components():
         for name, _, default in component.parameters():
             if isinstance(default, dict) and default:
-                out.append(pytest.param(component.kind, component.name, name, default,
-                                        id=f"{component.kind}.{component.name}.{name}"))
+                out.append(
+                    pytest.param(
+                        component.kind, component.name, name, default, id=f"{component.kind}.{component.name}.{name}"
+                    )
+                )
     return out
 
 
@@ -52,8 +55,11 @@ def test_a_deleted_sensor_is_not_built_and_the_recorded_config_is_the_built_one(
     """`~robot.sensors.camera` (the issue's case): the controller sees IR and odometry only (8 + 3 inputs,
     as with `camera=null`), and `.hydra/config.yaml` holds the sensors the robot was built with."""
     inputs = {}
-    for label, override in (("deleted", "~robot.sensors.camera"), ("null", "robot.sensors.camera=null"),
-                            ("kept", "runner.steps=20")):
+    for label, override in (
+        ("deleted", "~robot.sensors.camera"),
+        ("null", "robot.sensors.camera=null"),
+        ("kept", "runner.steps=20"),
+    ):
         out = tmp_path / label
         result = run_cli("experiment=demo", override, "runner.steps=20", "runner.figure=false", f"hydra.run.dir={out}")
         assert result.returncode == 0, result
@@ -65,9 +71,15 @@ def test_a_deleted_sensor_is_not_built_and_the_recorded_config_is_the_built_one(
 
 
 def test_a_deleted_localizer_row_does_not_run(tmp_path):
-    result = run_cli("experiment=localization_table21", "~runner.localizers.mcl_landmarks",
-                     "~runner.starts.mcl_landmarks", "runner.runs=1", "runner.max_steps=30", "runner.figures=false",
-                     f"hydra.run.dir={tmp_path}")
+    result = run_cli(
+        "experiment=localization_table21",
+        "~runner.localizers.mcl_landmarks",
+        "~runner.starts.mcl_landmarks",
+        "runner.runs=1",
+        "runner.max_steps=30",
+        "runner.figures=false",
+        f"hydra.run.dir={tmp_path}",
+    )
     assert result.returncode == 0, result
     rows = json.loads((tmp_path / "metrics.json").read_text())["error_cm"]
     recorded = OmegaConf.load(tmp_path / ".hydra" / "config.yaml").runner.localizers

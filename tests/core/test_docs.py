@@ -80,8 +80,9 @@ def commands(title: str) -> list[Command]:
                 comment = line.split("#", 1)[1] if "#" in line else ""
                 code = re.search(r"exit (\d+)", comment)
                 job = re.search(r"Ctrl-C while job (\d+) runs", comment)
-                found.append(Command(line, words[1:], int(code.group(1)) if code else 0,
-                                     int(job.group(1)) if job else None))
+                found.append(
+                    Command(line, words[1:], int(code.group(1)) if code else 0, int(job.group(1)) if job else None)
+                )
             elif found:
                 found[-1].shows.append(line)
     return found
@@ -145,10 +146,25 @@ def guide(tmp_path) -> Path:
 
 # ------------------------------------------------------------------------------------------ the guide
 def test_every_command_and_block_is_run_here_or_in_the_mount_docs():
-    tested_here = {"A controller", "The config convention", "Seeds", "An arena", "A runner", "A task", "A layer",
-                   "A learner", "A localizer", "A motion planner", "A task planner", "A world", "A mapper",
-                   "Conformance checks", "Shipping config groups", "Exit codes and errors",
-                   "The mistakes a plugin author makes"}
+    tested_here = {
+        "A controller",
+        "The config convention",
+        "Seeds",
+        "An arena",
+        "A runner",
+        "A task",
+        "A layer",
+        "A learner",
+        "A localizer",
+        "A motion planner",
+        "A task planner",
+        "A world",
+        "A mapper",
+        "Conformance checks",
+        "Shipping config groups",
+        "Exit codes and errors",
+        "The mistakes a plugin author makes",
+    }
     for title, text in sections().items():
         if title in RUN_ELSEWHERE:
             continue
@@ -159,22 +175,41 @@ def test_every_command_and_block_is_run_here_or_in_the_mount_docs():
 
 
 def test_the_guides_own_tests_pass(guide, monkeypatch):
-    ran = run_guide_tests(guide, monkeypatch, ["Seeds", "An arena", "A task", "A layer", "A learner", "A localizer",
-                                               "A motion planner", "A task planner", "A world", "A mapper",
-                                               "Conformance checks"])
-    assert ran == ["test_the_random_turns_follow_the_seed", "test_a_component_that_draws_needs_a_seed",
-                   "test_the_lab_in_metres", "test_a_map_is_found_in_the_engines_map_folder",
-                   "test_the_dock_task_meets_the_task_contract", "test_standing_still_in_the_dock_earns_one_per_step",
-                   "test_go_home_under_obstacle_avoidance_reaches_home_without_a_crash",
-                   "test_the_hill_climber_meets_the_learner_contract",
-                   "test_odometry_only_meets_the_localizer_contract",
-                   "test_dijkstra_meets_the_planner_contract_and_agrees_with_value_iteration",
-                   "test_restarts_meets_the_task_planner_contract_and_beats_greedy",
-                   "test_boxes_meets_the_world_contract_and_follows_the_seed",
-                   "test_the_counting_mapper_sees_the_wall_in_front",
-                   "test_wander_meets_the_controller_contract",
-                   "test_random_turns_for_the_whole_batch_make_rows_depend_on_each_other",
-                   "test_the_compass_meets_the_sensor_contract_on_two_robots"]
+    ran = run_guide_tests(
+        guide,
+        monkeypatch,
+        [
+            "Seeds",
+            "An arena",
+            "A task",
+            "A layer",
+            "A learner",
+            "A localizer",
+            "A motion planner",
+            "A task planner",
+            "A world",
+            "A mapper",
+            "Conformance checks",
+        ],
+    )
+    assert ran == [
+        "test_the_random_turns_follow_the_seed",
+        "test_a_component_that_draws_needs_a_seed",
+        "test_the_lab_in_metres",
+        "test_a_map_is_found_in_the_engines_map_folder",
+        "test_the_dock_task_meets_the_task_contract",
+        "test_standing_still_in_the_dock_earns_one_per_step",
+        "test_go_home_under_obstacle_avoidance_reaches_home_without_a_crash",
+        "test_the_hill_climber_meets_the_learner_contract",
+        "test_odometry_only_meets_the_localizer_contract",
+        "test_dijkstra_meets_the_planner_contract_and_agrees_with_value_iteration",
+        "test_restarts_meets_the_task_planner_contract_and_beats_greedy",
+        "test_boxes_meets_the_world_contract_and_follows_the_seed",
+        "test_the_counting_mapper_sees_the_wall_in_front",
+        "test_wander_meets_the_controller_contract",
+        "test_random_turns_for_the_whole_batch_make_rows_depend_on_each_other",
+        "test_the_compass_meets_the_sensor_contract_on_two_robots",
+    ]
 
 
 def test_a_controller_and_the_config_convention(guide):
@@ -209,7 +244,7 @@ def test_a_task_evolved_by_config(guide):
     _, runs, _ = run(command, guide)
     metrics = read_json(runs[0] / "metrics.json")
     assert metrics["runs"] == 1 and metrics["generations"] == [3]
-    assert 0 <= metrics["fitness_best_mean"] <= 2 * 50                  # 2 trials x 50 steps, at most 1 each
+    assert 0 <= metrics["fitness_best_mean"] <= 2 * 50  # 2 trials x 50 steps, at most 1 each
     assert (runs[0] / "run0" / "best_params.npy").is_file() and (runs[0] / "table.md").is_file()
 
 
@@ -225,7 +260,7 @@ def test_a_runner_run_a_sweep_and_an_optuna_search(guide):
     assert folder.name.endswith("_coverage")
     assert [read_json(folder / str(i) / "manifest.json")["seed"] for i in range(2)] == [1, 2]
     assert "2 of 2 jobs completed" in (folder / "summary.md").read_text()
-    report = (folder / "coverage.md").read_text().splitlines()                 # report_sweep
+    report = (folder / "coverage.md").read_text().splitlines()  # report_sweep
     assert len(report) == 2 + 2 and all("seed=" in line for line in report[2:])
 
     _, _, (folder,) = run(optuna, guide)
@@ -243,9 +278,9 @@ def test_a_learner_swapped_into_experiment_1(guide):
     (command,) = commands("A learner")
     _, runs, _ = run(command, guide)
     config = OmegaConf.load(runs[0] / ".hydra" / "config.yaml")
-    assert config.learner.plugin == "hill_climb" and config.controller.plugin == "rbf"   # experiment 1's controller
+    assert config.learner.plugin == "hill_climb" and config.controller.plugin == "rbf"  # experiment 1's controller
     assert read_json(runs[0] / "metrics.json")["generations"] == [3]
-    assert (runs[0] / "checkpoints" / "run0.npz").is_file()   # its state_dict, stored without pickles
+    assert (runs[0] / "checkpoints" / "run0.npz").is_file()  # its state_dict, stored without pickles
 
 
 @pytest.mark.slow
@@ -301,7 +336,9 @@ def test_the_mistakes_a_plugin_author_makes_are_one_line(guide):
         assert len(errors) == 1 and result.stderr.strip().splitlines()[-1] == errors[0] and not runs, result
         lines[name] = errors[0]
     assert lines["wrong_type"].startswith("error: controller.hidden: ")
-    assert "needs_gpu.py (local folder) failed to load: ModuleNotFoundError: No module named 'pycuda'" in lines["broken"]
+    assert (
+        "needs_gpu.py (local folder) failed to load: ModuleNotFoundError: No module named 'pycuda'" in lines["broken"]
+    )
 
 
 @pytest.mark.slow
@@ -327,19 +364,39 @@ def installed(tmp_path_factory):
     assert "my-plugins/pyproject.toml" in files
     site = root / "site"
     if importlib.util.find_spec("setuptools") is not None:  # offline: the build backend must be here already
-        pip = subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-build-isolation",
-                              "--no-index", "--target", str(site), str(root / "my-plugins")],
-                             capture_output=True, text=True, timeout=300)
+        pip = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "pip",
+                "install",
+                "--quiet",
+                "--no-deps",
+                "--no-build-isolation",
+                "--no-index",
+                "--target",
+                str(site),
+                str(root / "my-plugins"),
+            ],
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
         assert pip.returncode == 0, pip.stderr
     else:  # what pip would install: the package and a dist-info with the pyproject's entry points
         project = tomllib.loads(files["my-plugins/pyproject.toml"].read_text())["project"]
         shutil.copytree(package, site / "my_plugins")
         info = site / f"{project['name'].replace('-', '_')}-{project['version']}.dist-info"
         info.mkdir()
-        (info / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {project['name']}\nVersion: {project['version']}\n")
-        (info / "entry_points.txt").write_text("".join(
-            f"[{group}]\n" + "".join(f"{name} = {value}\n" for name, value in points.items()) + "\n"
-            for group, points in project["entry-points"].items()))
+        (info / "METADATA").write_text(
+            f"Metadata-Version: 2.1\nName: {project['name']}\nVersion: {project['version']}\n"
+        )
+        (info / "entry_points.txt").write_text(
+            "".join(
+                f"[{group}]\n" + "".join(f"{name} = {value}\n" for name, value in points.items()) + "\n"
+                for group, points in project["entry-points"].items()
+            )
+        )
     user = root / "user"
     user.mkdir()
     return user, {"PYTHONPATH": str(site)}
@@ -351,8 +408,12 @@ def test_shipping_config_groups(installed):
     run(searchpath, user, env)
     _, runs, _ = run(tiny_room, user, env)
     config = OmegaConf.load(runs[0] / ".hydra" / "config.yaml")
-    assert (config.robot.plugin, config.world.name, config.controller.plugin, config.runner.plugin) == \
-        ("tiny", "room", "wander", "coverage")
+    assert (config.robot.plugin, config.world.name, config.controller.plugin, config.runner.plugin) == (
+        "tiny",
+        "room",
+        "wander",
+        "coverage",
+    )
     assert read_json(runs[0] / "metrics.json")["steps"] == 50
     run(oscillator, user)  # examples/embodied-hello, installed with the project
     listing = run_cli("plugins", "--kind", "robot", cwd=user, env=env)
@@ -367,7 +428,7 @@ def test_exit_codes_and_resume(installed):
     user, env = installed
     bad_value, run_value, bug, interrupted, resume = commands("Exit codes and errors")
     result, runs, _ = run(bad_value, user, env)
-    assert not runs and len(result.stderr.strip().splitlines()) == 1   # the schema's range: before any folder
+    assert not runs and len(result.stderr.strip().splitlines()) == 1  # the schema's range: before any folder
     _, runs, _ = run(run_value, user, env)
     assert read_json(runs[0] / "status.json")["user_error"] is True
     _, runs, _ = run(bug, user, env)
@@ -375,9 +436,15 @@ def test_exit_codes_and_resume(installed):
     assert status["status"] == "FAILED" and "ComponentError" in status["traceback"]
 
     assert interrupted.interrupt_job == 1 and interrupted.exit == 130
-    process = subprocess.Popen([sys.executable, "-m", "framework.cli", *interrupted.args], cwd=user,
-                               env={**os.environ, "EMBODIED_NO_PROGRESS": "1", **env}, stdout=subprocess.PIPE,
-                               stderr=subprocess.PIPE, text=True, preexec_fn=_default_sigint)
+    process = subprocess.Popen(
+        [sys.executable, "-m", "framework.cli", *interrupted.args],
+        cwd=user,
+        env={**os.environ, "EMBODIED_NO_PROGRESS": "1", **env},
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=_default_sigint,
+    )
     try:
         deadline = time.monotonic() + 120
         while not list(user.glob("outputs/sweeps/*_tiny_room/1/status.json")):

@@ -69,8 +69,14 @@ def fill(folder: Path) -> None:
 def start(*args, cwd):
     env = {**os.environ, "EMBODIED_NO_PROGRESS": "1"}
     env.pop("HYDRA_FULL_ERROR", None)
-    return subprocess.Popen([sys.executable, "-m", "framework.cli", *args], cwd=cwd, env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(
+        [sys.executable, "-m", "framework.cli", *args],
+        cwd=cwd,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 def wait_running(folder: Path, timeout: float = 60) -> None:
@@ -167,8 +173,9 @@ def test_an_immutable_status_at_start_is_one_line(tmp_path):
     finally:
         subprocess.run(["chattr", "-i", str(run / "status.json")], check=False)
     assert result.returncode != 0
-    assert one_error_line(result.stderr) == (f"error: {run}: the run cannot start: cannot write {run}/status.json: "
-                                             "Operation not permitted")
+    assert one_error_line(result.stderr) == (
+        f"error: {run}: the run cannot start: cannot write {run}/status.json: Operation not permitted"
+    )
     assert status_of(run) == "FAILED"  # the former run's status, untouched
 
 
@@ -180,8 +187,10 @@ def test_a_run_folder_deleted_mid_run_is_not_recreated(tmp_path):
     shutil.rmtree(run)
     _, stderr = process.communicate(timeout=120)
     assert process.returncode != 0
-    assert one_error_line(stderr) == f"error: {run} was deleted during the run; nothing more is written there " \
-                                     "(it is not recreated)"
+    assert (
+        one_error_line(stderr) == f"error: {run} was deleted during the run; nothing more is written there "
+        "(it is not recreated)"
+    )
     assert not run.exists()
 
 

@@ -16,9 +16,17 @@ def test_the_installed_hydra_is_one_the_adapter_supports():
 def test_split_sweep_gives_the_basic_sweepers_jobs():
     parsed = OverridesParser.create().parse_overrides(["seed=1,2", "name=a", "x=range(2)"])
     jobs = [job for batch in hydra_private.split_sweep(parsed) for job in batch]
-    assert sorted(map(sorted, jobs)) == sorted(map(sorted, [
-        ["seed=1", "name=a", "x=0"], ["seed=1", "name=a", "x=1"], ["seed=2", "name=a", "x=0"],
-        ["seed=2", "name=a", "x=1"]]))
+    assert sorted(map(sorted, jobs)) == sorted(
+        map(
+            sorted,
+            [
+                ["seed=1", "name=a", "x=0"],
+                ["seed=1", "name=a", "x=1"],
+                ["seed=2", "name=a", "x=0"],
+                ["seed=2", "name=a", "x=1"],
+            ],
+        )
+    )
     assert len(hydra_private.split_sweep(parsed, max_batch_size=1)[0]) == 1
 
 

@@ -22,8 +22,11 @@ def lint_imports() -> str | None:
 def test_the_import_contracts_hold():
     command = lint_imports()
     if command is None:
-        pytest.skip("lint-imports is not installed: install the dev extra (pip install -e '.[dev]', or "
-                    "pip install import-linter) to check the import layers")
+        pytest.skip(
+            "lint-imports is not installed: install the dev extra (pip install -e '.[dev]', or "
+            "pip install import-linter) to check the import layers"
+        )
     result = subprocess.run([command, "--no-cache"], cwd=ROOT, capture_output=True, text=True, timeout=300)
-    assert result.returncode == 0, f"import contracts broken (pyproject.toml [tool.importlinter]):\n" \
-                                   f"{result.stdout[-4000:]}{result.stderr[-2000:]}"
+    assert result.returncode == 0, (
+        f"import contracts broken (pyproject.toml [tool.importlinter]):\n{result.stdout[-4000:]}{result.stderr[-2000:]}"
+    )

@@ -13,7 +13,9 @@ import pytest
 
 from tests.conftest import run_cli
 
-BROKEN = '"""Controller gpu_wander, which needs pycuda (not installed here)."""\n\nimport pycuda.autoinit  # noqa: F401\n'
+BROKEN = (
+    '"""Controller gpu_wander, which needs pycuda (not installed here)."""\n\nimport pycuda.autoinit  # noqa: F401\n'
+)
 
 
 def error_lines(result) -> list[str]:
@@ -46,16 +48,24 @@ def test_a_wrong_type_on_the_command_line_names_the_key(tmp_path, value):
 
 
 def test_a_wrong_type_in_a_yaml_option_is_one_line_naming_the_option(wide_mlp):
-    line = one_line(run_cli("experiment=demo", "controller=wide_mlp", "hydra.searchpath=[file://my_conf]",
-                            cwd=wide_mlp), wide_mlp)
+    line = one_line(
+        run_cli("experiment=demo", "controller=wide_mlp", "hydra.searchpath=[file://my_conf]", cwd=wide_mlp), wide_mlp
+    )
     assert "controller/wide_mlp" in line and "'wide'" in line, line
 
 
-@pytest.mark.xfail(strict=True, reason="Hydra's composition error names the option's file and the value, not the "
-                   "key: 'In 'controller/wide_mlp': ValidationError raised while composing config: Value 'wide' ...'")
+@pytest.mark.xfail(
+    strict=True,
+    reason="Hydra's composition error names the option's file and the value, not the "
+    "key: 'In 'controller/wide_mlp': ValidationError raised while composing config: Value 'wide' ...'",
+)
 def test_a_wrong_type_in_a_yaml_option_names_the_key(wide_mlp):
-    line = one_line(run_cli("--cfg", "job", "experiment=demo", "controller=wide_mlp", "hydra.searchpath=[file://my_conf]",
-                            cwd=wide_mlp), wide_mlp)
+    line = one_line(
+        run_cli(
+            "--cfg", "job", "experiment=demo", "controller=wide_mlp", "hydra.searchpath=[file://my_conf]", cwd=wide_mlp
+        ),
+        wide_mlp,
+    )
     assert "controller.hidden" in line, line
 
 
@@ -68,8 +78,13 @@ def broken(tmp_path) -> Path:
 
 
 def test_a_plugin_that_fails_to_import_shows_its_error_in_the_runs_error_line(broken):
-    result = run_cli("experiment=demo", "controller.plugin=gpu_wander", "plugins.paths=[broken_plugins]",
-                     "runner.steps=5", cwd=broken)
+    result = run_cli(
+        "experiment=demo",
+        "controller.plugin=gpu_wander",
+        "plugins.paths=[broken_plugins]",
+        "runner.steps=5",
+        cwd=broken,
+    )
     line = one_line(result, broken)
     assert "unknown controller 'gpu_wander'" in line
     assert "needs_gpu.py (local folder) failed to load: ModuleNotFoundError: No module named 'pycuda'" in line
@@ -77,8 +92,12 @@ def test_a_plugin_that_fails_to_import_shows_its_error_in_the_runs_error_line(br
 
 
 def test_with_plugins_strict_the_import_error_is_the_error(broken):
-    line = one_line(run_cli("experiment=demo", "plugins.paths=[broken_plugins]", "plugins.strict=true",
-                            "runner.steps=5", cwd=broken), broken)
+    line = one_line(
+        run_cli(
+            "experiment=demo", "plugins.paths=[broken_plugins]", "plugins.strict=true", "runner.steps=5", cwd=broken
+        ),
+        broken,
+    )
     assert "needs_gpu.py' from local folder failed to load: ModuleNotFoundError" in line
 
 
@@ -88,16 +107,30 @@ def test_the_registry_names_failed_plugins_in_its_unknown_component_error(broken
 
     with pytest.warns(UserWarning, match="failed to load"):
         registry = load_registry([broken / "broken_plugins"])
-    with pytest.raises(UserError, match=r"unknown controller 'gpu_wander'.*needs_gpu.py \(local folder\) failed to "
-                                        r"load: ModuleNotFoundError"):
+    with pytest.raises(
+        UserError,
+        match=r"unknown controller 'gpu_wander'.*needs_gpu.py \(local folder\) failed to "
+        r"load: ModuleNotFoundError",
+    ):
         registry.get("controller", "gpu_wander")
 
 
-@pytest.mark.xfail(strict=True, reason="a group option base_<name> of a plugin that failed to load is 'no such "
-                   "option of controller' (the config loader's message), without the plugin's import error")
+@pytest.mark.xfail(
+    strict=True,
+    reason="a group option base_<name> of a plugin that failed to load is 'no such "
+    "option of controller' (the config loader's message), without the plugin's import error",
+)
 def test_a_base_option_of_a_plugin_that_failed_to_import_shows_its_error(broken):
-    line = one_line(run_cli("experiment=demo", "controller=base_gpu_wander", "plugins.paths=[broken_plugins]",
-                            "runner.steps=5", cwd=broken), broken)
+    line = one_line(
+        run_cli(
+            "experiment=demo",
+            "controller=base_gpu_wander",
+            "plugins.paths=[broken_plugins]",
+            "runner.steps=5",
+            cwd=broken,
+        ),
+        broken,
+    )
     assert "ModuleNotFoundError" in line, line
 
 
@@ -107,19 +140,36 @@ QUICK = ["runner.runs=1", "learner.generations=1", "learner.population=4", "task
 
 def test_a_key_a_variant_mapping_lacks_is_one_line_in_a_run_and_a_basic_sweep(tmp_path):
     for args in (["--cfg", "job"], ["-m"]):
-        result = run_cli(*args, "experiment=obstacle_avoidance_learners", "runner.learners.ga.mutation_probability=0.5,0.6"
-                         if args == ["-m"] else "runner.learners.ga.mutation_probability=0.5", *QUICK, cwd=tmp_path)
+        result = run_cli(
+            *args,
+            "experiment=obstacle_avoidance_learners",
+            "runner.learners.ga.mutation_probability=0.5,0.6"
+            if args == ["-m"]
+            else "runner.learners.ga.mutation_probability=0.5",
+            *QUICK,
+            cwd=tmp_path,
+        )
         line = one_line(result, tmp_path)
         assert "runner.learners.ga.mutation_probability: no such key" in line and "+runner.learners.ga" in line, line
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="an Optuna trial's overrides are checked when the trial starts, and Hydra's "
-                   "own several-line message comes out ('Could not override ...', 'To append to your config use +...', "
-                   "'Key ... is not in struct', 'full_key:', 'object_type=dict'), after Hydra's DEBUG lines")
+@pytest.mark.xfail(
+    strict=True,
+    reason="an Optuna trial's overrides are checked when the trial starts, and Hydra's "
+    "own several-line message comes out ('Could not override ...', 'To append to your config use +...', "
+    "'Key ... is not in struct', 'full_key:', 'object_type=dict'), after Hydra's DEBUG lines",
+)
 def test_an_optuna_search_over_a_key_a_variant_mapping_lacks_is_one_line(tmp_path):
-    result = run_cli("-m", "experiment=obstacle_avoidance_learners", "hydra/sweeper=optuna", "hydra.sweeper.n_trials=1",
-                     "objective=table.ga.mean", "runner.learners.ga.mutation_probability=interval(0.1,0.9)", *QUICK,
-                     cwd=tmp_path)
+    result = run_cli(
+        "-m",
+        "experiment=obstacle_avoidance_learners",
+        "hydra/sweeper=optuna",
+        "hydra.sweeper.n_trials=1",
+        "objective=table.ga.mean",
+        "runner.learners.ga.mutation_probability=interval(0.1,0.9)",
+        *QUICK,
+        cwd=tmp_path,
+    )
     assert result.returncode == 2 and "mutation_probability" in result.stderr, result
     assert len(result.stderr.strip().splitlines()) == 1, result

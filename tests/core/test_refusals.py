@@ -8,7 +8,7 @@ from framework.errors import UserError
 from framework.world.arena import arena_from_mapping
 from tests.conftest import run_cli
 
-WILLOW_WALL = [19.725, 23.625]   # inside a wall of plugins/worlds/maps/willow-full-0.05.yaml
+WILLOW_WALL = [19.725, 23.625]  # inside a wall of plugins/worlds/maps/willow-full-0.05.yaml
 
 
 def one_error_line(stderr: str) -> str:
@@ -19,16 +19,21 @@ def one_error_line(stderr: str) -> str:
 
 @pytest.mark.slow
 def test_a_waste_in_a_wall_names_its_config_entry(tmp_path):
-    result = run_cli("experiment=waste_collection", f"runner.wastes=[{WILLOW_WALL}]".replace(" ", ""),
-                     f"hydra.run.dir={tmp_path}/run", cwd=tmp_path)
+    result = run_cli(
+        "experiment=waste_collection",
+        f"runner.wastes=[{WILLOW_WALL}]".replace(" ", ""),
+        f"hydra.run.dir={tmp_path}/run",
+        cwd=tmp_path,
+    )
     assert result.returncode == 2, result
     line = one_error_line(result.stderr)
     assert line.startswith("error: runner.wastes[0]: goal [19.725, 23.625] is in an obstacle"), line
 
 
 def test_impossible_dp_sizes_are_refused_before_the_comparison_runs(tmp_path):
-    result = run_cli("experiment=infomax_head", "runner.dp_sizes=[[3,1,1],[0,0,0]]", f"hydra.run.dir={tmp_path}/run",
-                     cwd=tmp_path)
+    result = run_cli(
+        "experiment=infomax_head", "runner.dp_sizes=[[3,1,1],[0,0,0]]", f"hydra.run.dir={tmp_path}/run", cwd=tmp_path
+    )
     assert result.returncode == 2, result
     line = one_error_line(result.stderr)
     assert line.startswith("error: runner.dp_sizes[1]=[0, 0, 0]: locations: must be >= 2, got 0"), line
@@ -44,8 +49,13 @@ def test_an_arena_with_both_a_map_and_a_size_is_refused(map_value):
 
 
 def test_the_map_and_size_refusal_through_the_cli(tmp_path):
-    result = run_cli("experiment=demo", "runner.steps=1", "+world.arena.map=willow-full-0.05.yaml",
-                     f"hydra.run.dir={tmp_path}/run", cwd=tmp_path)
+    result = run_cli(
+        "experiment=demo",
+        "runner.steps=1",
+        "+world.arena.map=willow-full-0.05.yaml",
+        f"hydra.run.dir={tmp_path}/run",
+        cwd=tmp_path,
+    )
     assert result.returncode == 2, result
     line = one_error_line(result.stderr)
     assert "both 'map'" in line and "'size' ([100, 60])" in line, line

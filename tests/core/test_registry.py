@@ -111,12 +111,18 @@ def test_builtins_are_entry_points_of_the_projects_own_distribution(monkeypatch)
 
 def test_the_core_imports_no_concrete_plugin():
     import ast
+
     from tests.conftest import ROOT
 
     offenders = []
     for path in (ROOT / "framework").rglob("*.py"):
         for node in ast.walk(ast.parse(path.read_text())):
-            names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
-                [node.module or ""] if isinstance(node, ast.ImportFrom) else []
+            names = (
+                [a.name for a in node.names]
+                if isinstance(node, ast.Import)
+                else [node.module or ""]
+                if isinstance(node, ast.ImportFrom)
+                else []
+            )
             offenders += [f"{path.relative_to(ROOT)}: {n}" for n in names if n == "plugins" or n.startswith("plugins.")]
     assert not offenders, offenders

@@ -11,7 +11,6 @@ from pathlib import Path
 
 import pytest
 
-from framework.errors import UserError
 from framework.results import NonFiniteError, atomic_write_json, claim_folder
 from tests.conftest import FIXTURE_PLUGINS, ROOT, read_json
 
@@ -27,8 +26,14 @@ def strict_json(path: Path):
 
 def start(*args, cwd=ROOT):
     env = {**os.environ, "EMBODIED_NO_PROGRESS": "1"}
-    return subprocess.Popen([sys.executable, "-m", "framework.cli", *args], cwd=cwd, env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(
+        [sys.executable, "-m", "framework.cli", *args],
+        cwd=cwd,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 def wait_for(path: Path, timeout: float = 60) -> None:
@@ -102,7 +107,9 @@ def test_ctrl_c_stops_a_sweep_writes_its_summary_and_resume_reruns_the_rest(tmp_
     assert statuses == ["COMPLETED", "INTERRUPTED", "MISSING", "MISSING"]
     assert "1 of 4 jobs completed (1 interrupted, 2 missing)" in (sweep / "summary.md").read_text()
     kept = (sweep / "0" / "metrics.json").read_bytes()
-    resumed = subprocess.run([sys.executable, "-m", "framework.cli", "resume", str(sweep)], capture_output=True, text=True)
+    resumed = subprocess.run(
+        [sys.executable, "-m", "framework.cli", "resume", str(sweep)], capture_output=True, text=True
+    )
     assert resumed.returncode == 0 and "resuming 3 job(s)" in resumed.stderr, resumed.stderr
     assert (sweep / "0" / "metrics.json").read_bytes() == kept
     assert "4 of 4 jobs completed" in (sweep / "summary.md").read_text()
@@ -125,8 +132,16 @@ def _alive(pid: int) -> bool:
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM])
 def test_joblib_workers_die_with_their_sweep(tmp_path, sig):
     sweep = tmp_path / "sweep"
-    proc = start("-m", *TOY, "runner.steps=600", "runner.sleep_s=0.05", "seed=range(4)", f"hydra.sweep.dir={sweep}",
-                 "hydra/launcher=joblib", "hydra.launcher.n_jobs=2")
+    proc = start(
+        "-m",
+        *TOY,
+        "runner.steps=600",
+        "runner.sleep_s=0.05",
+        "seed=range(4)",
+        f"hydra.sweep.dir={sweep}",
+        "hydra/launcher=joblib",
+        "hydra.launcher.n_jobs=2",
+    )
     wait_for(sweep / "0" / "status.json")
     wait_for(sweep / "1" / "status.json")
     workers = _job_pids(sweep)
@@ -142,13 +157,18 @@ def test_joblib_workers_die_with_their_sweep(tmp_path, sig):
 
 def test_resume_refuses_to_run_beside_a_live_sweep(tmp_path):
     sweep = tmp_path / "sweep"
-    result = subprocess.run([sys.executable, "-m", "framework.cli", "-m", *TOY, "seed=0,1",
-                             f"hydra.sweep.dir={sweep}"], capture_output=True, text=True)
+    result = subprocess.run(
+        [sys.executable, "-m", "framework.cli", "-m", *TOY, "seed=0,1", f"hydra.sweep.dir={sweep}"],
+        capture_output=True,
+        text=True,
+    )
     assert result.returncode == 0, result.stderr
     sleeper = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(30)"])
     try:
         (sweep / ".sweep.pid").write_text(f"{sleeper.pid}\n")
-        refused = subprocess.run([sys.executable, "-m", "framework.cli", "resume", str(sweep)], capture_output=True, text=True)
+        refused = subprocess.run(
+            [sys.executable, "-m", "framework.cli", "resume", str(sweep)], capture_output=True, text=True
+        )
         assert refused.returncode == 2 and "is still running" in refused.stderr, refused.stderr
     finally:
         sleeper.kill()
@@ -177,15 +197,23 @@ def test_resume_works_from_anywhere_on_any_name_and_clears_stale_results(tmp_pat
     (work / "needed.txt").write_text("x")
     sweep = work / "sweeps" / name
     quoted = "'" + str(sweep).replace("'", "\\'") + "'"
-    args = ["-m", *TOY, "runner.input_file=needed.txt", "runner.fail_marker=fail-", "seed=0,1",
-            f"hydra.sweep.dir={quoted}", "name='säge'" if name == 'säge' else "name=odd"]
+    args = [
+        "-m",
+        *TOY,
+        "runner.input_file=needed.txt",
+        "runner.fail_marker=fail-",
+        "seed=0,1",
+        f"hydra.sweep.dir={quoted}",
+        "name='säge'" if name == "säge" else "name=odd",
+    ]
     (work / "fail-1").touch()
     first = subprocess.run([sys.executable, "-m", "framework.cli", *args], cwd=work, capture_output=True, text=True)
     assert first.returncode == 1, first.stderr
     (sweep / "1" / "stale.json").write_text("{}")
     (work / "fail-1").unlink()
-    resumed = subprocess.run([sys.executable, "-m", "framework.cli", "resume", str(sweep)], cwd=elsewhere,
-                             capture_output=True, text=True)
+    resumed = subprocess.run(
+        [sys.executable, "-m", "framework.cli", "resume", str(sweep)], cwd=elsewhere, capture_output=True, text=True
+    )
     assert resumed.returncode == 0, resumed.stderr
     assert read_json(sweep / "1" / "status.json")["status"] == "COMPLETED"
     assert not (sweep / "1" / "stale.json").exists()
@@ -204,12 +232,15 @@ def test_corrupt_sweep_files_are_one_line(cli, tmp_path):
 
 
 # ----------------------------------------------------------------------------------- 8. one-line errors
-@pytest.mark.parametrize("override, message", [
-    ("seed=-1", "seed=-1: a seed is a whole number"),
-    ("task_planner=nosuch", "task_planner=nosuch: no such option of 'task_planner'; options: cpsat_automaton"),
-    ("runner.stpes=3", "runner.stpes: unknown parameter.*Did you mean 'steps'"),
-    ("runner.steps=many", "runner.steps: Value 'many'"),
-])
+@pytest.mark.parametrize(
+    "override, message",
+    [
+        ("seed=-1", "seed=-1: a seed is a whole number"),
+        ("task_planner=nosuch", "task_planner=nosuch: no such option of 'task_planner'; options: cpsat_automaton"),
+        ("runner.stpes=3", "runner.stpes: unknown parameter.*Did you mean 'steps'"),
+        ("runner.steps=many", "runner.steps: Value 'many'"),
+    ],
+)
 def test_bad_input_is_one_line_and_exit_2(cli, tmp_path, override, message):
     import re
 
@@ -223,15 +254,33 @@ def test_ctrl_c_during_resume_stops_it_and_keeps_the_summary(tmp_path):
     sweep, marker = tmp_path / "sweep", tmp_path / "fail-"
     for seed in (0, 1):
         (tmp_path / f"fail-{seed}").touch()
-    first = subprocess.run([sys.executable, "-m", "framework.cli", "-m", *TOY, "runner.steps=200", "runner.sleep_s=0.05",
-                            f"runner.fail_marker={marker}", "seed=0,1", f"hydra.sweep.dir={sweep}"],
-                           capture_output=True, text=True)
+    first = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "framework.cli",
+            "-m",
+            *TOY,
+            "runner.steps=200",
+            "runner.sleep_s=0.05",
+            f"runner.fail_marker={marker}",
+            "seed=0,1",
+            f"hydra.sweep.dir={sweep}",
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert first.returncode == 1, first.stderr
     for seed in (0, 1):
         (tmp_path / f"fail-{seed}").unlink()
     env = {**os.environ, "EMBODIED_NO_PROGRESS": "1"}
-    proc = subprocess.Popen([sys.executable, "-m", "framework.cli", "resume", str(sweep)], env=env,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "framework.cli", "resume", str(sweep)],
+        env=env,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
     deadline = time.monotonic() + 60
     while read_json(sweep / "0" / "status.json", {}).get("status") != "RUNNING":
         assert time.monotonic() < deadline, "job 0 never started again"
@@ -248,16 +297,27 @@ def test_an_interrupted_run_resumes_in_its_own_folder_from_anywhere(tmp_path):
     work.mkdir(), elsewhere.mkdir()
     (work / "needed.txt").write_text("x")
     out = work / "run"
-    proc = start(*TOY, "runner.steps=150", "runner.sleep_s=0.05", "runner.input_file=needed.txt",
-                 f"hydra.run.dir={out}", cwd=work)
+    proc = start(
+        *TOY,
+        "runner.steps=150",
+        "runner.sleep_s=0.05",
+        "runner.input_file=needed.txt",
+        f"hydra.run.dir={out}",
+        cwd=work,
+    )
     wait_for(out / "status.json")
     time.sleep(0.5)
     proc.send_signal(signal.SIGTERM)
     assert proc.wait(timeout=30) == 143
     (out / "checkpoint.txt").write_text("kept")  # a runner's own files stay for it to continue from
-    resumed = subprocess.run([sys.executable, "-m", "framework.cli", "resume", str(out)], cwd=elsewhere,
-                             capture_output=True, text=True, env={**os.environ, "EMBODIED_NO_PROGRESS": "1"},
-                             timeout=120)
+    resumed = subprocess.run(
+        [sys.executable, "-m", "framework.cli", "resume", str(out)],
+        cwd=elsewhere,
+        capture_output=True,
+        text=True,
+        env={**os.environ, "EMBODIED_NO_PROGRESS": "1"},
+        timeout=120,
+    )
     assert resumed.returncode == 0, resumed.stderr
     assert read_json(out / "status.json")["status"] == "COMPLETED" and (out / "checkpoint.txt").exists()
     again = subprocess.run([sys.executable, "-m", "framework.cli", "resume", str(out)], capture_output=True, text=True)

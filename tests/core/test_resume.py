@@ -17,13 +17,26 @@ ENV.pop("HYDRA_FULL_ERROR", None)
 
 
 def embodied(*args, cwd=ROOT, **kwargs):
-    return subprocess.run([sys.executable, "-m", "framework.cli", *args], cwd=cwd, env=ENV, capture_output=True,
-                          text=True, timeout=120, **kwargs)
+    return subprocess.run(
+        [sys.executable, "-m", "framework.cli", *args],
+        cwd=cwd,
+        env=ENV,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        **kwargs,
+    )
 
 
 def start(*args, cwd=ROOT):
-    return subprocess.Popen([sys.executable, "-m", "framework.cli", *args], cwd=cwd, env=ENV,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(
+        [sys.executable, "-m", "framework.cli", *args],
+        cwd=cwd,
+        env=ENV,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 def wait_for_status(run, wanted="RUNNING", timeout=60.0):
@@ -96,8 +109,13 @@ def live(pid: int) -> bool:
 @pytest.mark.parametrize("sig, code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
 def test_a_signal_to_resume_reaches_its_run_which_ends_interrupted(tmp_path, sig, code):
     run = interrupted_run(tmp_path)
-    proc = subprocess.Popen([sys.executable, "-m", "framework.cli", "resume", str(run)], env=ENV,
-                            stderr=subprocess.PIPE, text=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "framework.cli", "resume", str(run)],
+        env=ENV,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     for delay in (0.0, 0.3):  # the run just started, then well inside it
         wait_for_status(run)
         time.sleep(delay)
@@ -108,9 +126,13 @@ def test_a_signal_to_resume_reaches_its_run_which_ends_interrupted(tmp_path, sig
         assert read_json(run / "status.json")["status"] == "INTERRUPTED"
         assert not (run / ".lock").exists()
         if delay == 0.0:
-            proc = subprocess.Popen([sys.executable, "-m", "framework.cli", "resume", str(run)], env=ENV,
-                                    stderr=subprocess.PIPE, text=True,
-                                    preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+            proc = subprocess.Popen(
+                [sys.executable, "-m", "framework.cli", "resume", str(run)],
+                env=ENV,
+                stderr=subprocess.PIPE,
+                text=True,
+                preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+            )
 
 
 def test_resume_returns_the_runs_own_exit_code(tmp_path):

@@ -43,19 +43,32 @@ def test_every_navigation_experiment_takes_every_localizer(experiment, localizer
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("experiment, learner, budget", [
-    ("exploration_nn_comparison", "random_search", ["learner.generations=2", "learner.population=6",
-                                                    "runner.only=[mlp5,rbf5]"]),
-    ("obstacle_avoidance_rbf", "base_one_plus_lambda", ["learner.generations=2", "learner.offspring=4", PLUGINS]),
-])
+@pytest.mark.parametrize(
+    "experiment, learner, budget",
+    [
+        (
+            "exploration_nn_comparison",
+            "random_search",
+            ["learner.generations=2", "learner.population=6", "runner.only=[mlp5,rbf5]"],
+        ),
+        ("obstacle_avoidance_rbf", "base_one_plus_lambda", ["learner.generations=2", "learner.offspring=4", PLUGINS]),
+    ],
+)
 def test_a_swapped_learner_runs_the_experiment(tmp_path, experiment, learner, budget):
-    result = run_cli(f"experiment={experiment}", f"learner={learner}", "runner.runs=2", "runner.figure=false",
-                     *budget, f"hydra.run.dir={tmp_path}")
+    result = run_cli(
+        f"experiment={experiment}",
+        f"learner={learner}",
+        "runner.runs=2",
+        "runner.figure=false",
+        *budget,
+        f"hydra.run.dir={tmp_path}",
+    )
     assert result.returncode == 0, result
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     assert metrics["runs"] == 2
-    generations = [m["generations"] for m in metrics["variants"].values()] if "variants" in metrics \
-        else [metrics["generations"]]
+    generations = (
+        [m["generations"] for m in metrics["variants"].values()] if "variants" in metrics else [metrics["generations"]]
+    )
     assert all(g == [2, 2] for g in generations)  # both runs, every generation, of the swapped learner
     assert (tmp_path / "checkpoints").is_dir()
 
@@ -63,8 +76,10 @@ def test_a_swapped_learner_runs_the_experiment(tmp_path, experiment, learner, bu
 def test_a_runner_refuses_a_learner_of_the_other_kind_in_one_line():
     result = run_cli("experiment=obstacle_avoidance_q", "learner=ga", "runner.episodes=1", "runner.steps=5")
     assert result.returncode == 2
-    assert result.stderr.strip().splitlines()[-1] == \
-        "error: learner: runner 'q_learning' needs an OnlineLearner; GeneticAlgorithm is not one (choose learner=qlearning)"
+    assert (
+        result.stderr.strip().splitlines()[-1]
+        == "error: learner: runner 'q_learning' needs an OnlineLearner; GeneticAlgorithm is not one (choose learner=qlearning)"
+    )
     result = run_cli("experiment=obstacle_avoidance_rbf", "learner=qlearning", "runner.runs=1")
     assert result.returncode == 2
     assert "learner: runner 'evolve' needs an EpisodicLearner; QLearning is not one" in result.stderr

@@ -18,9 +18,15 @@ ENV.pop("HYDRA_FULL_ERROR", None)
 
 
 def start(*args):
-    return subprocess.Popen([sys.executable, "-m", "framework.cli", *args], cwd=ROOT, env=ENV,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    return subprocess.Popen(
+        [sys.executable, "-m", "framework.cli", *args],
+        cwd=ROOT,
+        env=ENV,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
 
 
 @pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
@@ -62,8 +68,16 @@ def test_a_signal_swallowed_in_a_ctypes_callback_is_raised_again():
 @pytest.mark.campaign
 def test_a_killed_joblib_job_is_a_failed_job_and_the_sweep_goes_on(tmp_path):
     sweep = tmp_path / "sweep"
-    proc = start("-m", *TOY, "runner.steps=60", "runner.sleep_s=0.05", "seed=range(4)", f"hydra.sweep.dir={sweep}",
-                 "hydra/launcher=joblib", "hydra.launcher.n_jobs=2")
+    proc = start(
+        "-m",
+        *TOY,
+        "runner.steps=60",
+        "runner.sleep_s=0.05",
+        "seed=range(4)",
+        f"hydra.sweep.dir={sweep}",
+        "hydra/launcher=joblib",
+        "hydra.launcher.n_jobs=2",
+    )
     deadline = time.monotonic() + 60
     while read_json(sweep / "0" / "status.json", {}).get("status") != "RUNNING":
         assert time.monotonic() < deadline and proc.poll() is None, proc.communicate()

@@ -1,8 +1,6 @@
 """The head policies: greedy and DP agree where they must, the DP refuses large rooms, and the natural
 actor-critic learns (thesis 1.6: the learned policy beats random, and agrees with the DP on a tiny room)."""
 
-import dataclasses
-
 import numpy as np
 import pytest
 import torch
@@ -22,7 +20,9 @@ def make_room(**changes) -> SocialRoom:
 
 
 def visited_beliefs(room, steps=12, n=6, seed=0):
-    episode = rollout(room, RandomPolicy(rng=np.random.default_rng(seed)).fit(room), n, steps, np.random.default_rng(seed))
+    episode = rollout(
+        room, RandomPolicy(rng=np.random.default_rng(seed)).fit(room), n, steps, np.random.default_rng(seed)
+    )
     return episode.belief[-1], episode.head[-1]
 
 
@@ -72,12 +72,17 @@ def test_features_see_the_map_from_the_head():
 def test_the_natural_step_moves_the_policy_by_the_configured_kl():
     """KL(old || new) on the sampled features after one natural step is step_kl to second order."""
     room = make_room()
-    nac = NaturalActorCritic(NACConfig(iterations=0, rooms=16, steps=40, discount=0.9, step_kl=0.01, ridge=1e-4),
-                             rng=np.random.default_rng(0))
+    nac = NaturalActorCritic(
+        NACConfig(iterations=0, rooms=16, steps=40, discount=0.9, step_kl=0.01, ridge=1e-4),
+        rng=np.random.default_rng(0),
+    )
     rng = np.random.default_rng(1)
     belief, _ = visited_beliefs(room, n=16)
-    x = torch.from_numpy(np.stack([features(room, np.tile(belief, (32, 1, 1)), rng.integers(0, room.orientations, 512))
-                                   for _ in range(40)]))
+    x = torch.from_numpy(
+        np.stack(
+            [features(room, np.tile(belief, (32, 1, 1)), rng.integers(0, room.orientations, 512)) for _ in range(40)]
+        )
+    )
     action = torch.from_numpy(rng.integers(0, room.n_actions, (40, 512)))
     pi = torch.full((40, 512, room.n_actions), 1 / room.n_actions, dtype=torch.float64)
     chosen = torch.nn.functional.one_hot(action, room.n_actions).to(torch.float64)
@@ -96,12 +101,16 @@ def test_the_natural_step_moves_the_policy_by_the_configured_kl():
 def tiny_comparison():
     """Random, DP and learned in the tiny room, the learned policy on a reduced budget."""
     room = make_room(**TINY)
-    learned = NaturalActorCritic(NACConfig(iterations=20, rooms=32, steps=30, discount=0.8, step_kl=0.05, ridge=1e-4),
-                                 rng=np.random.default_rng(2)).fit(room)
+    learned = NaturalActorCritic(
+        NACConfig(iterations=20, rooms=32, steps=30, discount=0.8, step_kl=0.05, ridge=1e-4),
+        rng=np.random.default_rng(2),
+    ).fit(room)
     dp = DynamicProgramming(DPConfig(horizon=2, discount=0.9, max_beliefs=1e6)).fit(room)
     random = RandomPolicy(rng=np.random.default_rng(1)).fit(room)
-    episodes = {name: rollout(room, actor, 24, 60, np.random.default_rng(5))
-                for name, actor in (("random", random), ("dp", dp), ("learned", learned))}
+    episodes = {
+        name: rollout(room, actor, 24, 60, np.random.default_rng(5))
+        for name, actor in (("random", random), ("dp", dp), ("learned", learned))
+    }
     return room, {"random": random, "dp": dp, "learned": learned}, episodes
 
 
@@ -113,7 +122,9 @@ def test_dp_and_the_learned_policy_agree_on_the_tiny_room(tiny_comparison):
     dp = episodes["dp"]
     belief, head = dp.belief[:-1].reshape(-1, room.locations, room.states), dp.head[:-1].reshape(-1)
     dp_turn = room.turn(head, dp.action.reshape(-1))
-    agree = {name: np.mean(room.turn(head, actors[name].act(belief, head)) == dp_turn) for name in ("learned", "random")}
+    agree = {
+        name: np.mean(room.turn(head, actors[name].act(belief, head)) == dp_turn) for name in ("learned", "random")
+    }
     assert agree["learned"] >= 0.7 and agree["learned"] > agree["random"] + 0.2, agree
     mean = {name: e.entropy[1:].mean() for name, e in episodes.items()}
     assert abs(mean["learned"] - mean["dp"]) < 0.05 * mean["dp"], mean
@@ -125,12 +136,19 @@ def test_the_learned_policy_beats_random_and_greedy_in_the_room():
     0.36 and 0.25 bits); the margins asserted, 0.2 and 0.1 bits, are over 4 standard errors of the
     difference of 48 rooms' means (about 0.02 bits each)."""
     room = make_room()
-    learned = NaturalActorCritic(NACConfig(iterations=15, rooms=32, steps=30, discount=0.8, step_kl=0.05, ridge=1e-4),
-                                 rng=np.random.default_rng(2)).fit(room)
+    learned = NaturalActorCritic(
+        NACConfig(iterations=15, rooms=32, steps=30, discount=0.8, step_kl=0.05, ridge=1e-4),
+        rng=np.random.default_rng(2),
+    ).fit(room)
     assert len(learned.history) == 15 and learned.history[-1] < learned.history[0]
-    episodes = {name: rollout(room, actor, 48, 120, np.random.default_rng(7)) for name, actor in
-                (("random", RandomPolicy(rng=np.random.default_rng(1)).fit(room)), ("greedy", GreedyPolicy().fit(room)),
-                 ("learned", learned))}
+    episodes = {
+        name: rollout(room, actor, 48, 120, np.random.default_rng(7))
+        for name, actor in (
+            ("random", RandomPolicy(rng=np.random.default_rng(1)).fit(room)),
+            ("greedy", GreedyPolicy().fit(room)),
+            ("learned", learned),
+        )
+    }
     mean = {name: e.entropy[1:].mean() for name, e in episodes.items()}
     assert mean["learned"] < mean["random"] - 0.2 and mean["learned"] < mean["greedy"] - 0.1, mean
     # greedy's reluctance to turn through a blurred frame: it dwells on faces far longer than random

@@ -1,6 +1,5 @@
 """The social room and its belief map: the filter is Bayes' rule for the room the simulator runs."""
 
-import dataclasses
 import itertools
 
 import numpy as np
@@ -71,8 +70,12 @@ def test_the_sound_update_is_the_exact_posterior_marginal_of_the_factored_prior(
                 brute[i, s] += prior * likelihood
         brute /= brute.sum(axis=1, keepdims=True)
         assert np.allclose(bm.update_sound(room, belief, np.array([[heard]]))[0], brute)
-        assert np.isclose(bm.sound_probability(room, belief)[0, 0], 1 - (1 - room.mic_false_alarm) *
-                          np.prod((belief[0] * [1, 1 - room.speech_rate, 1 - room.speech_rate]).sum(axis=1)))
+        assert np.isclose(
+            bm.sound_probability(room, belief)[0, 0],
+            1
+            - (1 - room.mic_false_alarm)
+            * np.prod((belief[0] * [1, 1 - room.speech_rate, 1 - room.speech_rate]).sum(axis=1)),
+        )
 
 
 def test_camera_gain_is_the_expected_entropy_reduction_of_looking():
@@ -99,15 +102,20 @@ def test_the_room_is_seeded_and_a_blurred_frame_teaches_nothing():
         assert np.array_equal(a.camera, b.camera) and np.array_equal(a.sound, b.sound)
     belief = bm.prior(room, 1)
     blurred = Observation(np.array([[1, 1, 1]]), np.array([True]), np.zeros((1, room.sectors), dtype=bool))
-    assert np.allclose(bm.filter_step(room, belief, np.array([0]), blurred),
-                       bm.update_sound(room, bm.predict(room, belief), blurred.sound))
+    assert np.allclose(
+        bm.filter_step(room, belief, np.array([0]), blurred),
+        bm.update_sound(room, bm.predict(room, belief), blurred.sound),
+    )
 
 
-@pytest.mark.parametrize("changes, message", [
-    ({"miss_rate": 1.5}, r"^miss_rate: must be <= 1, got 1.5"),
-    ({"fov": 9}, r"^fov: at most locations \(8\), got 9"),
-    ({"speech_rate": 1.0}, r"^speech_rate: must be < 1, got 1.0"),
-])
+@pytest.mark.parametrize(
+    "changes, message",
+    [
+        ({"miss_rate": 1.5}, r"^miss_rate: must be <= 1, got 1.5"),
+        ({"fov": 9}, r"^fov: at most locations \(8\), got 9"),
+        ({"speech_rate": 1.0}, r"^speech_rate: must be < 1, got 1.0"),
+    ],
+)
 def test_bad_room_settings_are_one_clear_error(changes, message):
     with pytest.raises(ConfigError, match=message):
         make_room(**changes)

@@ -34,6 +34,10 @@ def make_task(task: dict, robot: dict, world: dict, controller: dict):
 
 def obstacle_avoidance(steps: int = 60, trials: int = 2, world: str = "epuck_training_maze", **task):
     """Thesis 1.4.1's task (E-puck, RBF 3-5-2) and its controller."""
-    built, make = make_task({"plugin": "obstacle_avoidance", "steps": steps, "trials": trials, **task},
-                            {"plugin": "epuck"}, world_node(world), {"plugin": "rbf"})
+    built, make = make_task(
+        {"plugin": "obstacle_avoidance", "steps": steps, "trials": trials, **task},
+        {"plugin": "epuck"},
+        world_node(world),
+        {"plugin": "rbf"},
+    )
     return built, make()

@@ -17,8 +17,8 @@ from framework.testing import check_learner
 from plugins.learners.cmaes import CMAES, CMAESConfig
 from plugins.learners.ga import GAConfig, GeneticAlgorithm
 from plugins.learners.random_search import RandomSearch, RandomSearchConfig
-from tests.learning.builders import obstacle_avoidance
 from tests.fixtures.conformance_toys import ConstantController, TargetTask
+from tests.learning.builders import obstacle_avoidance
 
 
 def rng(seed=0):
@@ -53,8 +53,12 @@ class RecordingController(ConstantController):
 @LEARNERS
 def test_check_learner(make):
     check_learner(make, TargetTask(), ConstantController)
-    check_learner(lambda: make(population=3), TargetTask(target=np.linspace(-1, 1, 7)),
-                  lambda: ConstantController(n_outputs=7), seed=4)
+    check_learner(
+        lambda: make(population=3),
+        TargetTask(target=np.linspace(-1, 1, 7)),
+        lambda: ConstantController(n_outputs=7),
+        seed=4,
+    )
 
 
 @pytest.mark.parametrize("cls, schema", [(CMAES, CMAESConfig), (RandomSearch, RandomSearchConfig)])
@@ -62,8 +66,10 @@ def test_constructor_takes_exactly_the_schema_fields_without_defaults(cls, schem
     parameters = inspect.signature(cls).parameters
     fields = [f.name for f in dataclasses.fields(schema)]
     assert list(parameters) == [*fields, "rng", "checkpoint"]
-    assert all(parameters[f].kind is inspect.Parameter.KEYWORD_ONLY and parameters[f].default is inspect.Parameter.empty
-               for f in fields)
+    assert all(
+        parameters[f].kind is inspect.Parameter.KEYWORD_ONLY and parameters[f].default is inspect.Parameter.empty
+        for f in fields
+    )
 
 
 @LEARNERS
@@ -77,12 +83,19 @@ def test_one_evaluation_per_generation_callback_checkpoint_and_history(make):
 
     seen, saved = [], []
     learner = make(generations=5)
-    result = learner.fit(Counting(), ConstantController(), rng(), callback=lambda g, s: seen.append((g, s)),
-                         checkpoint=lambda g, lrn: saved.append((g, lrn.state_dict()["generation"])))
+    result = learner.fit(
+        Counting(),
+        ConstantController(),
+        rng(),
+        callback=lambda g, s: seen.append((g, s)),
+        checkpoint=lambda g, lrn: saved.append((g, lrn.state_dict()["generation"])),
+    )
     assert rows == [8] * 5 and [g for g, _ in seen] == list(range(5))
     assert saved == [(g, g + 1) for g in range(5)]
-    assert all(set(s) == {"best", "mean", "min", "best_ever"} and s["min"] <= s["mean"] <= s["best"] <= s["best_ever"]
-               for _, s in seen)
+    assert all(
+        set(s) == {"best", "mean", "min", "best_ever"} and s["min"] <= s["mean"] <= s["best"] <= s["best_ever"]
+        for _, s in seen
+    )
     assert [h["generation"] for h in result.history] == list(range(5))
     assert result.best_fitness == max(s["best"] for _, s in seen) == result.history[-1]["best_ever"]
 
@@ -90,8 +103,9 @@ def test_one_evaluation_per_generation_callback_checkpoint_and_history(make):
 def test_cmaes_maximises_the_fitness():
     # cma minimises: told the fitness itself (not its negation) it would run away from the target.
     target = np.array([0.5, -1.0, 2.0, 1.5, -0.5, 0.0])
-    result = cmaes(population=10, generations=60).fit(TargetTask(target=target, noise=0.0),
-                                                        ConstantController(n_outputs=6), rng())
+    result = cmaes(population=10, generations=60).fit(
+        TargetTask(target=target, noise=0.0), ConstantController(n_outputs=6), rng()
+    )
     assert result.best_fitness > -1e-3
     assert np.abs(result.best_params - target).max() < 0.05
 
@@ -106,13 +120,15 @@ def test_cmaes_starts_from_the_initial_params_and_random_search_samples_around_t
         controller = Offset()
         make(generations=3).fit(TargetTask(), controller, rng())
         first.append(controller.loaded[0] - 10.0)
-    assert abs(first[0].mean()) < 0.5 and np.abs(first[0]).max() < 2.5   # 24 x N(0, 0.5^2): 5 sd of the mean, of one
-    assert 0.5 < np.abs(first[1]).max() <= 1.0                            # 24 x U(-1, 1)
+    assert abs(first[0].mean()) < 0.5 and np.abs(first[0]).max() < 2.5  # 24 x N(0, 0.5^2): 5 sd of the mean, of one
+    assert 0.5 < np.abs(first[1]).max() <= 1.0  # 24 x U(-1, 1)
 
 
 def test_built_from_their_configs_with_an_injected_generator():
-    for node in ({"plugin": "cmaes", "population": 6, "generations": 3},
-                 {"plugin": "random_search", "population": 6, "generations": 3}):
+    for node in (
+        {"plugin": "cmaes", "population": 6, "generations": 3},
+        {"plugin": "random_search", "population": 6, "generations": 3},
+    ):
         learner = build("learner", node, seed=0)
         assert learner.rng is not None and learner.population == 6
         result = learner.fit(TargetTask(), ConstantController(), None)
@@ -121,12 +137,21 @@ def test_built_from_their_configs_with_an_injected_generator():
 
 
 # ------------------------------------------------------------------------------------ configuration
-@pytest.mark.parametrize("plugin, field, value", [
-    ("cmaes", "sigma0", 0.0), ("cmaes", "sigma0", -0.5), ("cmaes", "sigma0", float("nan")),
-    ("cmaes", "sigma0", float("inf")), ("cmaes", "population", 1), ("cmaes", "generations", 0),
-    ("random_search", "init_scale", -1.0), ("random_search", "init_scale", float("nan")),
-    ("random_search", "population", 0), ("random_search", "generations", 0),
-])
+@pytest.mark.parametrize(
+    "plugin, field, value",
+    [
+        ("cmaes", "sigma0", 0.0),
+        ("cmaes", "sigma0", -0.5),
+        ("cmaes", "sigma0", float("nan")),
+        ("cmaes", "sigma0", float("inf")),
+        ("cmaes", "population", 1),
+        ("cmaes", "generations", 0),
+        ("random_search", "init_scale", -1.0),
+        ("random_search", "init_scale", float("nan")),
+        ("random_search", "population", 0),
+        ("random_search", "generations", 0),
+    ],
+)
 def test_bad_parameters_are_one_line_config_errors(plugin, field, value):
     """Refused by the schema, when the config is checked: before any run folder or learner exists."""
     with pytest.raises(ConfigError) as error:
@@ -192,11 +217,15 @@ def test_interrupted_fit_resumed_from_a_checkpoint_file_is_bit_identical(make):
     straight = make(generations=7).fit(task, straight_controller, rng(7))
 
     saved = []
-    make(generations=4).fit(task, ConstantController(), rng(7),
-                            checkpoint=lambda g, learner: saved.append(checkpoints.dumps(learner.state_dict(), {})))
-    for g in (1, 4):                      # killed after generation 1, and after the last one of a shorter run
+    make(generations=4).fit(
+        task,
+        ConstantController(),
+        rng(7),
+        checkpoint=lambda g, learner: saved.append(checkpoints.dumps(learner.state_dict(), {})),
+    )
+    for g in (1, 4):  # killed after generation 1, and after the last one of a shorter run
         resumed, controller = make(generations=7), RecordingController()
-        resumed.load_state_dict(checkpoints.loads(saved[g - 1])[1])   # no pickle: arrays and JSON
+        resumed.load_state_dict(checkpoints.loads(saved[g - 1])[1])  # no pickle: arrays and JSON
         calls = []
         # The generator given is ignored: the state's generator continues where it stopped.
         result = resumed.fit(task, controller, rng(999), callback=lambda g, s, calls=calls: calls.append(g))
@@ -230,10 +259,14 @@ def test_ga_and_cmaes_beat_random_search_at_equal_evaluations():
     """
     task, controller = obstacle_avoidance(steps=100)
     budget = {"population": 20, "generations": 6}
-    learners = {"random_search": lambda: RandomSearch(**{**dataclasses.asdict(RandomSearchConfig()), **budget}),
-                "ga": lambda: GeneticAlgorithm(**{**dataclasses.asdict(GAConfig()), **budget}),
-                "cmaes": lambda: CMAES(**{**dataclasses.asdict(CMAESConfig()), **budget})}
-    final_mean = {name: np.mean([make().fit(task, controller, rng(seed)).history[-1]["mean"] for seed in range(5)])
-                  for name, make in learners.items()}
+    learners = {
+        "random_search": lambda: RandomSearch(**{**dataclasses.asdict(RandomSearchConfig()), **budget}),
+        "ga": lambda: GeneticAlgorithm(**{**dataclasses.asdict(GAConfig()), **budget}),
+        "cmaes": lambda: CMAES(**{**dataclasses.asdict(CMAESConfig()), **budget}),
+    }
+    final_mean = {
+        name: np.mean([make().fit(task, controller, rng(seed)).history[-1]["mean"] for seed in range(5)])
+        for name, make in learners.items()
+    }
     for name in ("ga", "cmaes"):
         assert final_mean[name] > final_mean["random_search"] + 0.2, final_mean

@@ -47,9 +47,12 @@ class Explorer(Controller):
 
 def lone_leader(speed: float, seeds: int) -> tuple[np.ndarray, np.ndarray]:
     """``(home_found, crash_steps)`` of ``seeds`` x 10 trials of one robot in the collective arena."""
-    task, _ = make_task({"plugin": "collective_homing", "robots": 1, "fused": False},
-                        {"plugin": "khepera", "light_bulb": [0]}, world_node("collective_arena"),
-                        {"plugin": "mlp", "hidden": [5]})
+    task, _ = make_task(
+        {"plugin": "collective_homing", "robots": 1, "fused": False},
+        {"plugin": "khepera", "light_bulb": [0]},
+        world_node("collective_arena"),
+        {"plugin": "mlp", "hidden": [5]},
+    )
     explorer = Explorer(speed, task.n_inputs)
     runs = [task.run(explorer, np.random.default_rng(seed)) for seed in range(seeds)]
     return (np.concatenate([r["home_found"][0] for r in runs]), np.concatenate([r["crash_steps"][0] for r in runs]))

@@ -11,9 +11,12 @@ from tests.learning.builders import make_task, world_node
 
 
 def homing(**task):
-    return make_task({"plugin": "collective_homing", "steps": 5, "trials": 10, **task},
-                     {"plugin": "khepera", "light_bulb": [0]}, world_node("collective_arena"),
-                     {"plugin": "mlp", "hidden": [5]})[0]
+    return make_task(
+        {"plugin": "collective_homing", "steps": 5, "trials": 10, **task},
+        {"plugin": "khepera", "light_bulb": [0]},
+        world_node("collective_arena"),
+        {"plugin": "mlp", "hidden": [5]},
+    )[0]
 
 
 def test_grouped_start_puts_every_follower_within_reach_of_the_leader_and_clear_of_everything():

@@ -29,8 +29,9 @@ FACTORIES = {
     "elman": lambda: make("elman", n_inputs=4, hidden=3),
     "rbf": lambda: make("rbf", n_inputs=3, units=4),
     "qtable": lambda: make("qtable"),
-    "qtable-epsilon-fixed-rng": lambda: QTable(QTableConfig(levels=[-0.5, 0.5], n_levels=3, epsilon=0.3), n_inputs=2, n_outputs=2,
-                                               rng=np.random.default_rng(1)),
+    "qtable-epsilon-fixed-rng": lambda: QTable(
+        QTableConfig(levels=[-0.5, 0.5], n_levels=3, epsilon=0.3), n_inputs=2, n_outputs=2, rng=np.random.default_rng(1)
+    ),
 }
 
 
@@ -90,11 +91,16 @@ def test_rbf_blocks_cover_the_vector_and_hold_one_unit_each():
         assert np.allclose(c.centres[0, j], block[:3]) and c.widths[0, j] == block[3]
         assert np.allclose(c.weights[0, j], block[4:])
     assert np.allclose(c.bias[0], p[c.blocks[-1]])
-    assert sorted(c.output_indices) == sorted([*range(4 * 6, c.n_params),
-                                              *[j * 6 + 4 + s for j in range(4) for s in range(2)]])
+    assert sorted(c.output_indices) == sorted(
+        [*range(4 * 6, c.n_params), *[j * 6 + 4 + s for j in range(4) for s in range(2)]]
+    )
     # eq. 1.5 at a centre: that unit gives exp(0) = 1
-    q = c.pack(np.array([[0, 0, 0], [5, 5, 5], [9, 9, 9], [-5, -5, -5]]), np.ones(4),
-               weights=np.array([[0.3, -0.2], [0, 0], [0, 0], [0, 0]]), bias=[0.1, 0.1])
+    q = c.pack(
+        np.array([[0, 0, 0], [5, 5, 5], [9, 9, 9], [-5, -5, -5]]),
+        np.ones(4),
+        weights=np.array([[0.3, -0.2], [0, 0], [0, 0], [0, 0]]),
+        bias=[0.1, 0.1],
+    )
     c.load(q[None])
     assert np.allclose(c.act(np.zeros((1, 3))), [[0.4, -0.1]])
     assert np.allclose(c.act(np.full((1, 3), 100.0)), [[0.1, 0.1]])  # far from every unit: the bias
@@ -117,21 +123,21 @@ def test_rbf_three_step_kmeans_finds_clusters():
 
 
 def test_qtable_greedy_picks_the_argmax():
-    c = QTable(QTableConfig(), n_inputs=3, n_outputs=2,
-               rng=np.random.default_rng(0))
+    c = QTable(QTableConfig(), n_inputs=3, n_outputs=2, rng=np.random.default_rng(0))
     assert c.n_states == 343 and c.n_actions == 25 and c.n_params == 343 * 25
     table = np.random.default_rng(0).normal(size=(2, 343, 25))
     c.load(table.reshape(2, -1))
-    obs = np.array([[4, 0, 0], [6, 2.2, 7.9]])             # [NEAR, NOWHERE, NOWHERE]; clipped to CRASHED
+    obs = np.array([[4, 0, 0], [6, 2.2, 7.9]])  # [NEAR, NOWHERE, NOWHERE]; clipped to CRASHED
     states = c.state_index(obs)
     assert list(states) == [4 * 49, 6 * 49 + 2 * 7 + 6]
     out = c.act(obs)
     for b in range(2):
         a = table[b, states[b]].argmax()
         assert np.allclose(out[b], c.actions[a]) and c.last_actions[b] == a
-    assert np.allclose(c.actions[8], [-0.1, 0.3])          # a = i_left * 5 + i_right
-    explorer = QTable(QTableConfig(levels=[-0.5, 0.5], n_levels=3, epsilon=1.0), n_inputs=1, n_outputs=2,
-                      rng=np.random.default_rng(0))
+    assert np.allclose(c.actions[8], [-0.1, 0.3])  # a = i_left * 5 + i_right
+    explorer = QTable(
+        QTableConfig(levels=[-0.5, 0.5], n_levels=3, epsilon=1.0), n_inputs=1, n_outputs=2, rng=np.random.default_rng(0)
+    )
     explorer.load(np.tile([10.0, 0, 0, 0], (1, 3)).reshape(1, -1))
     chosen = {tuple(explorer.act(np.zeros((1, 1)))[0]) for _ in range(50)}
     assert len(chosen) > 1
@@ -153,9 +159,9 @@ def test_torch_export_matches_the_batched_controller(name):
     out = c.act(obs)
     for row in range(3):
         module = _roundtrip(c.to_torch(row))
-        x = torch.as_tensor(obs[row:row + 1])
-        assert np.allclose(module(x).detach().numpy(), out[row:row + 1], atol=1e-5)
-        assert np.allclose(c.to_torch(row)(x).detach().numpy(), out[row:row + 1], atol=1e-5)
+        x = torch.as_tensor(obs[row : row + 1])
+        assert np.allclose(module(x).detach().numpy(), out[row : row + 1], atol=1e-5)
+        assert np.allclose(c.to_torch(row)(x).detach().numpy(), out[row : row + 1], atol=1e-5)
 
 
 def test_torch_export_elman_steps_with_its_own_state():
@@ -167,7 +173,7 @@ def test_torch_export_elman_steps_with_its_own_state():
     for row in range(2):
         module = c.to_torch(row)
         steps = [module(torch.as_tensor(x[row])).detach().numpy() for x in seq[:3]]
-        module = _roundtrip(module)                        # the copy layer travels with it
+        module = _roundtrip(module)  # the copy layer travels with it
         steps += [module(torch.as_tensor(x[row])).detach().numpy() for x in seq[3:]]
         assert np.allclose(np.stack(steps), outs[:, row], atol=1e-5)
         module.reset_state()
@@ -175,16 +181,27 @@ def test_torch_export_elman_steps_with_its_own_state():
 
 
 def test_mlp_runs_end_to_end_on_the_raw_sensors(tmp_path):
-    result = run_cli("experiment=demo", "controller=mlp", "runner.steps=20", "runner.figure=false",
-                     f"hydra.run.dir={tmp_path / 'run'}")
+    result = run_cli(
+        "experiment=demo",
+        "controller=mlp",
+        "runner.steps=20",
+        "runner.figure=false",
+        f"hydra.run.dir={tmp_path / 'run'}",
+    )
     assert result.returncode == 0, result
 
 
 def test_each_runs_end_to_end_in_simulate_on_perceptions(tmp_path):
     """One sweep (one process) over the four, on thesis 1.4's paired perception codes."""
-    result = run_cli("-m", "experiment=demo", "controller=mlp,elman,rbf,qtable",
-                     "runner.preprocess=[{plugin:perception},{plugin:pairing}]", "runner.steps=20",
-                     "runner.figure=false", f"hydra.sweep.dir={tmp_path / 'sweep'}")
+    result = run_cli(
+        "-m",
+        "experiment=demo",
+        "controller=mlp,elman,rbf,qtable",
+        "runner.preprocess=[{plugin:perception},{plugin:pairing}]",
+        "runner.steps=20",
+        "runner.figure=false",
+        f"hydra.sweep.dir={tmp_path / 'sweep'}",
+    )
     assert result.returncode == 0, result
     rows = (tmp_path / "sweep" / "summary.csv").read_text().splitlines()[1:]
     assert len(rows) == 4 and all(",COMPLETED," in row for row in rows), rows

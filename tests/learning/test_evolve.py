@@ -19,19 +19,25 @@ from tests.conftest import ROOT
 from tests.learning.builders import obstacle_avoidance
 
 EMBODIED = [str(Path(sys.executable).with_name("embodied"))]
-REDUCED = ["experiment=obstacle_avoidance_rbf", "runner.runs=2", "learner.generations=3",
-           "learner.population=6", "task.steps=100", "runner.figure=false"]
+REDUCED = [
+    "experiment=obstacle_avoidance_rbf",
+    "runner.runs=2",
+    "learner.generations=3",
+    "learner.population=6",
+    "task.steps=100",
+    "runner.figure=false",
+]
 
 
 # ------------------------------------------------------------------------------------------ fitness
 def test_step_score_on_hand_made_readings():
-    assert step_score(1.0, 1.0, 0.0) == pytest.approx(1.0)          # full speed ahead, nothing near
-    assert step_score(-1.0, -1.0, 0.0) == pytest.approx(1.0)        # |V|: backwards counts as moving
-    assert step_score(1.0, -1.0, 0.0) == pytest.approx(0.0)         # spinning on the spot: dV = 1
-    assert step_score(0.0, 0.0, 0.0) == pytest.approx(0.0)          # standing still
+    assert step_score(1.0, 1.0, 0.0) == pytest.approx(1.0)  # full speed ahead, nothing near
+    assert step_score(-1.0, -1.0, 0.0) == pytest.approx(1.0)  # |V|: backwards counts as moving
+    assert step_score(1.0, -1.0, 0.0) == pytest.approx(0.0)  # spinning on the spot: dV = 1
+    assert step_score(0.0, 0.0, 0.0) == pytest.approx(0.0)  # standing still
     assert step_score(0.6, 0.2, 0.0) == pytest.approx(0.4 * (1 - np.sqrt(0.2)))
-    assert step_score(1.0, 1.0, 0.25) == pytest.approx(0.75)        # a wall near: 1 - i
-    assert step_score(0.5, 0.5, 1.0) == pytest.approx(0.0)          # touching a wall
+    assert step_score(1.0, 1.0, 0.25) == pytest.approx(0.75)  # a wall near: 1 - i
+    assert step_score(0.5, 0.5, 1.0) == pytest.approx(0.0)  # touching a wall
 
 
 def population(controller, n, seed=1):
@@ -51,10 +57,10 @@ def test_batch_layout_policies_are_independent_and_trials_start_at_their_poses()
     controller.load(other)
     second = task.run(controller, np.random.default_rng(0))
     assert second["fitness"][1] == first["fitness"][1]
-    assert (controller.params == other).all()           # the P rows are loaded back
+    assert (controller.params == other).all()  # the P rows are loaded back
     world = task.world(8)
     controller.load(pop)
-    task.run(controller, np.random.default_rng(0), trace=3)   # policy 1, trial 1
+    task.run(controller, np.random.default_rng(0), trace=3)  # policy 1, trial 1
     listed = world.arena.start_poses
     starts = task.start_poses(world, np.random.default_rng(0))
     np.testing.assert_allclose(starts[:, 0], listed[:2])
@@ -88,21 +94,34 @@ def test_reduced_experiment_end_to_end(tmp_path):
     for key in ("runs", "runs_successful", "fitness_best_mean", "fitness_best", "test_fitness"):
         assert key in metrics
     assert metrics["runs"] == 2 and len(metrics["fitness_best"]) == 2
-    for f in ("run0/best_params.npy", "run1/best_params.npy", "figures/fitness.png", "table.md",
-              "timings.json", "checkpoints/run0.npz"):
+    for f in (
+        "run0/best_params.npy",
+        "run1/best_params.npy",
+        "figures/fitness.png",
+        "table.md",
+        "timings.json",
+        "checkpoints/run0.npz",
+    ):
         assert (out / f).is_file(), f
     assert np.load(out / "run0/best_params.npy").shape == (32,)  # 5 units x (3 centre + width + 2 weights) + 2 biases
     assert "seconds" not in json.dumps(metrics)
     # the saved best scored again, in the training maze and the test maze, without learning
-    scored = run_cli([*REDUCED, f"runner.evaluate={out}/run0/best_params.npy", f"hydra.run.dir={tmp_path}/scored"],
-                     cwd=tmp_path, timeout=120)
+    scored = run_cli(
+        [*REDUCED, f"runner.evaluate={out}/run0/best_params.npy", f"hydra.run.dir={tmp_path}/scored"],
+        cwd=tmp_path,
+        timeout=120,
+    )
     assert scored.returncode == 0, scored.stderr
     again = json.loads((tmp_path / "scored" / "metrics.json").read_text())
     assert again["policies"] == 1 and again["test_arena"] == "epuck_test_maze" and len(again["test_fitness"]) == 1
     assert 0 <= again["fitness"][0] <= 8 and not (tmp_path / "scored" / "checkpoints").exists()
     (tmp_path / "short.npy").write_bytes(b"not numpy")
-    broken = run_cli([*REDUCED, f"runner.evaluate={tmp_path}/short.npy", f"hydra.run.dir={tmp_path}/broken"], cwd=tmp_path)
-    assert broken.returncode == 2 and "runner.evaluate" in broken.stderr and len(broken.stderr.strip().splitlines()) == 1
+    broken = run_cli(
+        [*REDUCED, f"runner.evaluate={tmp_path}/short.npy", f"hydra.run.dir={tmp_path}/broken"], cwd=tmp_path
+    )
+    assert (
+        broken.returncode == 2 and "runner.evaluate" in broken.stderr and len(broken.stderr.strip().splitlines()) == 1
+    )
 
 
 def children(pid):
@@ -121,8 +140,11 @@ def children(pid):
 def gone(pids, within=10.0):
     deadline = time.time() + within
     while time.time() < deadline:
-        if not any(Path(f"/proc/{pid}").exists() and "State:\tZ" not in Path(f"/proc/{pid}/status").read_text()
-                   for pid in pids if Path(f"/proc/{pid}").exists()):
+        if not any(
+            Path(f"/proc/{pid}").exists() and "State:\tZ" not in Path(f"/proc/{pid}/status").read_text()
+            for pid in pids
+            if Path(f"/proc/{pid}").exists()
+        ):
             return True
         time.sleep(0.05)
     return False
@@ -131,8 +153,13 @@ def gone(pids, within=10.0):
 def start_and_kill(args, out, sig):
     """The CLI run of ``args`` into ``out``, sent ``sig`` once run 0 has checkpointed; its worker pids and rc."""
     env = {**os.environ, "EMBODIED_NO_PROGRESS": "1"}
-    proc = subprocess.Popen([*EMBODIED, *args, f"hydra.run.dir={out}"], cwd=out.parent, env=env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [*EMBODIED, *args, f"hydra.run.dir={out}"],
+        cwd=out.parent,
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     deadline = time.time() + 60
     while not (out / "checkpoints" / "run0.npz").exists() and proc.poll() is None and time.time() < deadline:
         time.sleep(0.02)
@@ -165,8 +192,10 @@ def test_killed_run_resumed_into_its_folder_ends_as_an_uninterrupted_one(tmp_pat
 def test_ctrl_c_with_worker_processes_stops_them_and_is_recorded_as_interrupted(tmp_path):
     import json
 
-    args = [a for a in REDUCED if not a.startswith("learner.generations")] + ["learner.generations=100",
-                                                                              "runner.workers=2"]
+    args = [a for a in REDUCED if not a.startswith("learner.generations")] + [
+        "learner.generations=100",
+        "runner.workers=2",
+    ]
     out = tmp_path / "run"
     pids, rc = start_and_kill(args, out, signal.SIGINT)
     assert rc == 130 and len(pids) == 2 and gone(pids)
@@ -199,15 +228,23 @@ def test_the_evolved_e_puck_visits_every_zone_from_both_ends():
     from plugins.learners.ga import GAConfig, GeneticAlgorithm
 
     option = yaml.safe_load((ROOT / "conf" / "learner" / "ga_obstacle_avoidance.yaml").read_text())
-    settings = {**dataclasses.asdict(GAConfig()), "mutation_probability": option["mutation_probability"],
-                "population": 50, "generations": 25}
+    settings = {
+        **dataclasses.asdict(GAConfig()),
+        "mutation_probability": option["mutation_probability"],
+        "population": 50,
+        "generations": 25,
+    }
     task, controller = obstacle_avoidance(steps=800)
     for seed in (0, 1):
         result = GeneticAlgorithm(**settings).fit(task, controller, np.random.default_rng(seed))
         controller.load(result.best_params[None])
         check = task.run(controller, np.random.default_rng(100 + seed))
         assert (check["zones"] == 3).all() and check["fitness"][0] >= 6, (seed, check["zones"], check["fitness"])
-        assert result.history[-1]["mean"] >= result.history[0]["mean"] + 3, (seed, result.history[0], result.history[-1])
+        assert result.history[-1]["mean"] >= result.history[0]["mean"] + 3, (
+            seed,
+            result.history[0],
+            result.history[-1],
+        )
 
 
 # --------------------------------------------------------------------------------- reselecting bests
@@ -219,8 +256,10 @@ class NoisyValue:
         return self.run(controller, rng)["fitness"]
 
     def run(self, controller, rng):
-        return {"fitness": controller.params[:, 0] + rng.normal(0.0, 0.01, len(controller.params)),
-                "safe": controller.params[:, 1] > 0}
+        return {
+            "fitness": controller.params[:, 0] + rng.normal(0.0, 0.01, len(controller.params)),
+            "safe": controller.params[:, 1] > 0,
+        }
 
     def success(self, result):
         return result["safe"]
@@ -235,18 +274,26 @@ def test_reselection_picks_the_candidate_with_the_best_mean_over_fresh_trial_set
     from framework.interfaces import LearnResult
     from plugins.runners.evolve import Evolve, EvolveConfig, Reselect
 
-    runner = Evolve(EvolveConfig(runs=1, checkpoint=False, workers=1, reselect=Reselect(candidates=2, trial_sets=3),
-                                 figure=False))
+    runner = Evolve(
+        EvolveConfig(runs=1, checkpoint=False, workers=1, reselect=Reselect(candidates=2, trial_sets=3), figure=False)
+    )
     # the best-ever scored 9 once (lucky) but is worth 0; the final population's two fittest by their
     # last (noisy) fitness are worth 1 and 3, and the one worth 5 had an unlucky last evaluation
     final = np.array([[1.0, 0.0], [5.0, 0.0], [3.0, 0.0], [0.0, 0.0]])
-    result = LearnResult(best_params=np.array([0.0, 0.0]), best_fitness=9.0, history=[],
-                         final_population=final, final_fitness=np.array([4.0, -1.0, 2.0, 8.0]))
+    result = LearnResult(
+        best_params=np.array([0.0, 0.0]),
+        best_fitness=9.0,
+        history=[],
+        final_population=final,
+        final_fitness=np.array([4.0, -1.0, 2.0, 8.0]),
+    )
     chosen, info = runner.reselect_best(NoisyValue(), Rows(), result, np.random.default_rng(0))
     # the fittest two by last fitness are rows 3 (a copy of the best-ever: dropped) and 0
     assert info["candidates"] == 2 and chosen.best_params.tolist() == [1.0, 0.0]
-    assert info["chosen_mean"] == pytest.approx(1.0, abs=0.05) and info["best_ever_mean"] == pytest.approx(0.0, abs=0.05)
-    assert chosen.best_fitness == 9.0 and result.best_params.tolist() == [0.0, 0.0]   # the training record is kept
+    assert info["chosen_mean"] == pytest.approx(1.0, abs=0.05) and info["best_ever_mean"] == pytest.approx(
+        0.0, abs=0.05
+    )
+    assert chosen.best_fitness == 9.0 and result.best_params.tolist() == [0.0, 0.0]  # the training record is kept
     runner.reselect["candidates"] = 3
     chosen, info = runner.reselect_best(NoisyValue(), Rows(), result, np.random.default_rng(0))
     assert info["candidates"] == 3 and chosen.best_params.tolist() == [3.0, 0.0] and info["chosen"] == 2
@@ -262,29 +309,44 @@ def test_collective_homing_reselects_and_judges_success_over_several_trial_sets(
     import json
 
     out = tmp_path / "run"
-    args = ["experiment=collective_homing", "learner.generations=2", "learner.population=6", "task.steps=40",
-            "task.trials=3", "runner.figure=false", "runner.success_sets=3", f"hydra.run.dir={out}"]
+    args = [
+        "experiment=collective_homing",
+        "learner.generations=2",
+        "learner.population=6",
+        "task.steps=40",
+        "task.trials=3",
+        "runner.figure=false",
+        "runner.success_sets=3",
+        f"hydra.run.dir={out}",
+    ]
     done = run_cli(args, cwd=tmp_path, timeout=120)
     assert done.returncode == 0, done.stderr
     metrics = json.loads((out / "metrics.json").read_text())
     assert len(metrics["success_rate"]) == 1 and metrics["success_rate"][0] in (0, 1 / 3, 2 / 3, 1)
     reselected = metrics["reselected"]
     assert 1 <= reselected["candidates"][0] <= 9 and 0 <= reselected["chosen"][0] < reselected["candidates"][0]
-    assert reselected["chosen_success"][0] >= reselected["best_ever_success"][0]   # the experiment reselects by success
+    assert reselected["chosen_success"][0] >= reselected["best_ever_success"][0]  # the experiment reselects by success
     table = (out / "table.md").read_text()
     assert "Each run's best controller is reselected" in table and "Over 3 fresh trial sets" in table
-    bad = run_cli([*args[:-1], "runner.reselect={candidates: 0, trial_sets: 5}", f"hydra.run.dir={tmp_path}/bad"],
-                  cwd=tmp_path)
+    bad = run_cli(
+        [*args[:-1], "runner.reselect={candidates: 0, trial_sets: 5}", f"hydra.run.dir={tmp_path}/bad"], cwd=tmp_path
+    )
     assert bad.returncode == 2 and "runner.reselect.candidates: must be >= 1, got 0" in bad.stderr
 
 
 def test_a_second_run_into_a_folder_in_use_is_refused_and_the_first_is_untouched(tmp_path):
     args = [a for a in REDUCED if not a.startswith(("learner.", "task.steps"))]
-    args += ["learner.generations=300", "learner.population=20", "task.steps=400"]   # long enough to overlap
+    args += ["learner.generations=300", "learner.population=20", "task.steps=400"]  # long enough to overlap
     out = tmp_path / "run"
     env = {**os.environ, "EMBODIED_NO_PROGRESS": "1"}
-    first = subprocess.Popen([*EMBODIED, *args, f"hydra.run.dir={out}"], cwd=tmp_path, env=env,
-                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    first = subprocess.Popen(
+        [*EMBODIED, *args, f"hydra.run.dir={out}"],
+        cwd=tmp_path,
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     deadline = time.time() + 60
     while not (out / "checkpoints" / "run0.npz").exists() and first.poll() is None and time.time() < deadline:
         time.sleep(0.02)
@@ -295,23 +357,37 @@ def test_a_second_run_into_a_folder_in_use_is_refused_and_the_first_is_untouched
     assert (out / "metrics.json").is_file() and not (out / ".lock").exists()
 
 
-@pytest.mark.parametrize("node, message", [
-    ({"plugin": "evolve", "runs": 0}, "runner.runs: must be >= 1, got 0 (runner 'evolve')"),
-    ({"plugin": "evolve", "workers": 0}, "runner.workers: must be >= 1, got 0 (runner 'evolve')"),
-    ({"plugin": "evolve", "success_sets": 0}, "runner.success_sets: must be >= 1, got 0 (runner 'evolve')"),
-    ({"plugin": "evolve", "reselect": {"candidates": 0, "trial_sets": 5}},
-     "runner.reselect.candidates: must be >= 1, got 0 (runner 'evolve')"),
-    ({"plugin": "evolve", "reselect": {"candidates": 2}},
-     "runner.reselect.trial_sets: required parameter of runner 'evolve' has no value"),
-    ({"plugin": "evolve", "reselect": {"candidates": 2, "trial_sets": 1, "by": "luck"}},
-     "runner.reselect.by: fitness or success, got 'luck' (runner 'evolve')"),
-    ({"plugin": "evolve", "learners": {}},
-     "runner.learners: a mapping label -> node, e.g. {mlp5: {plugin: mlp, hidden: [5]}}; got {} (runner 'evolve')"),
-    ({"plugin": "q_learning", "starts": 0}, "runner.starts: must be >= 1, got 0 (runner 'q_learning')"),
-    ({"plugin": "q_learning", "test_steps": 0}, "runner.test_steps: must be >= 1, got 0 (runner 'q_learning')"),
-    ({"plugin": "simulate", "steps": -1}, "runner.steps: must be >= 0, got -1 (runner 'simulate')"),
-    ({"plugin": "simulate", "policy": "shared"}, "runner.policy: 'shared' is not one of per_episode, per_robot (runner 'simulate')"),
-])
+@pytest.mark.parametrize(
+    "node, message",
+    [
+        ({"plugin": "evolve", "runs": 0}, "runner.runs: must be >= 1, got 0 (runner 'evolve')"),
+        ({"plugin": "evolve", "workers": 0}, "runner.workers: must be >= 1, got 0 (runner 'evolve')"),
+        ({"plugin": "evolve", "success_sets": 0}, "runner.success_sets: must be >= 1, got 0 (runner 'evolve')"),
+        (
+            {"plugin": "evolve", "reselect": {"candidates": 0, "trial_sets": 5}},
+            "runner.reselect.candidates: must be >= 1, got 0 (runner 'evolve')",
+        ),
+        (
+            {"plugin": "evolve", "reselect": {"candidates": 2}},
+            "runner.reselect.trial_sets: required parameter of runner 'evolve' has no value",
+        ),
+        (
+            {"plugin": "evolve", "reselect": {"candidates": 2, "trial_sets": 1, "by": "luck"}},
+            "runner.reselect.by: fitness or success, got 'luck' (runner 'evolve')",
+        ),
+        (
+            {"plugin": "evolve", "learners": {}},
+            "runner.learners: a mapping label -> node, e.g. {mlp5: {plugin: mlp, hidden: [5]}}; got {} (runner 'evolve')",
+        ),
+        ({"plugin": "q_learning", "starts": 0}, "runner.starts: must be >= 1, got 0 (runner 'q_learning')"),
+        ({"plugin": "q_learning", "test_steps": 0}, "runner.test_steps: must be >= 1, got 0 (runner 'q_learning')"),
+        ({"plugin": "simulate", "steps": -1}, "runner.steps: must be >= 0, got -1 (runner 'simulate')"),
+        (
+            {"plugin": "simulate", "policy": "shared"},
+            "runner.policy: 'shared' is not one of per_episode, per_robot (runner 'simulate')",
+        ),
+    ],
+)
 def test_a_runner_value_out_of_range_is_refused_with_the_config_naming_the_key(node, message):
     """``resolve`` is what ``--cfg job`` runs: nothing is built, no folder exists."""
     with pytest.raises(ConfigError) as raised:
@@ -320,8 +396,11 @@ def test_a_runner_value_out_of_range_is_refused_with_the_config_naming_the_key(n
 
 
 def test_cfg_job_refuses_an_out_of_range_runner_value_in_one_line(tmp_path):
-    result = run_cli(["--cfg", "job", "experiment=obstacle_avoidance_rbf", "runner.workers=0",
-                      f"hydra.run.dir={tmp_path / 'run'}"], cwd=tmp_path)
+    result = run_cli(
+        ["--cfg", "job", "experiment=obstacle_avoidance_rbf", "runner.workers=0", f"hydra.run.dir={tmp_path / 'run'}"],
+        cwd=tmp_path,
+    )
     assert result.returncode == 2 and result.stderr.strip() == (
-        "error: runner.workers: must be >= 1, got 0 (runner 'evolve')"), result
+        "error: runner.workers: must be >= 1, got 0 (runner 'evolve')"
+    ), result
     assert not (tmp_path / "run").exists()

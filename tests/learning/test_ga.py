@@ -13,8 +13,16 @@ from framework.build import build
 from framework.errors import ConfigError
 from framework.testing import check_learner
 from plugins.learners.ga import (
-    GAConfig, GeneticAlgorithm, additive_mutation, block_crossover, block_mutation, crossover_population,
-    elite_indices, one_point_crossover, roulette_select, tournament_select,
+    GAConfig,
+    GeneticAlgorithm,
+    additive_mutation,
+    block_crossover,
+    block_mutation,
+    crossover_population,
+    elite_indices,
+    one_point_crossover,
+    roulette_select,
+    tournament_select,
 )
 from tests.fixtures.conformance_toys import ConstantController, TargetTask
 
@@ -103,7 +111,7 @@ def test_odd_population_keeps_the_first_parent_and_pairs_the_rest():
     out = crossover_population(parents, 1.0, rng())
     assert np.array_equal(out[0], parents[0])
     for i in (1, 3):  # pairs (1, 2) and (3, 4) were crossed with each other only
-        assert set(np.unique(out[i:i + 2])) == {float(i), float(i + 1)}
+        assert set(np.unique(out[i : i + 2])) == {float(i), float(i + 1)}
         assert (out[i] != parents[i]).any()
 
 
@@ -223,7 +231,9 @@ def test_one_evaluation_per_generation_callback_and_elites():
             return super().evaluate(controller, g)
 
     seen = []
-    result = small(generations=8).fit(Counting(noise=0.0), ConstantController(), rng(), callback=lambda g, s: seen.append((g, s)))
+    result = small(generations=8).fit(
+        Counting(noise=0.0), ConstantController(), rng(), callback=lambda g, s: seen.append((g, s))
+    )
     assert Counting.calls == 8 and [g for g, _ in seen] == list(range(8))
     assert all({"best", "mean", "min"} <= set(s) and s["min"] <= s["mean"] <= s["best"] for _, s in seen)
     best = [s["best"] for _, s in seen]
@@ -251,8 +261,9 @@ def test_ga_beats_pure_random_search_at_equal_evaluations():
     target = np.array([0.5, -1.0, 2.0, 1.5, -0.5, 0.0])
     task = TargetTask(target=target, noise=0.0)
     for seed in range(5):
-        ga = make_ga(population=20, elites=2, generations=20, init_scale=3.0,
-                              mutation_probability=0.2, mutation_scale=0.5)
+        ga = make_ga(
+            population=20, elites=2, generations=20, init_scale=3.0, mutation_probability=0.2, mutation_scale=0.5
+        )
         got = ga.fit(task, ConstantController(n_outputs=6), rng(seed)).best_fitness
         assert got > random_search_best(400, 6, 3.0, task, rng(seed)), seed
 
@@ -280,8 +291,13 @@ def test_resume_from_state_dict_is_bit_identical():
     assert np.array_equal(result.final_fitness, straight.final_fitness)
     assert straight.final_fitness.max() == straight.history[-1]["best"]
     finished = make(6)
-    finished.load_state_dict({k: v for k, v in pickle.loads(pickle.dumps(resumed.state_dict())).items()
-                              if k not in ("last_population", "last_fitness")})   # a checkpoint from before they were kept
+    finished.load_state_dict(
+        {
+            k: v
+            for k, v in pickle.loads(pickle.dumps(resumed.state_dict())).items()
+            if k not in ("last_population", "last_fitness")
+        }
+    )  # a checkpoint from before they were kept
     assert finished.fit(task, ConstantController(), rng(0)).final_population is None
 
     # From an earlier checkpoint (after generation 1) too.

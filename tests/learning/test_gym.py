@@ -20,15 +20,22 @@ from plugins.gym.vector import EmbodiedVectorEnv
 from tests.conftest import FIXTURE_CONF
 
 SHORT = ["task.steps=60"]
-QUIET = ["+robot.sensors.ir.noise_scale=0"]   # nothing random left in the E-puck maze: listed headings, fixed zones
+QUIET = ["+robot.sensors.ir.noise_scale=0"]  # nothing random left in the E-puck maze: listed headings, fixed zones
 
 
 def controller_for(env, policies: int, seed: int = 1):
     """The experiment's controller for the env's task, loaded with ``policies`` random parameter vectors."""
     experiment = env.unwrapped.experiment
-    controller = experiment.task.make_controller(lambda **fixed: build(
-        "controller", experiment.cfg.controller, registry=experiment.registry, where="controller",
-        seed=int(experiment.cfg.seed), **fixed))
+    controller = experiment.task.make_controller(
+        lambda **fixed: build(
+            "controller",
+            experiment.cfg.controller,
+            registry=experiment.registry,
+            where="controller",
+            seed=int(experiment.cfg.seed),
+            **fixed,
+        )
+    )
     params = np.random.default_rng(seed).uniform(-1, 1, (policies, controller.n_params))
     controller.load(params)
     return controller, params
@@ -50,7 +57,7 @@ def test_every_registered_id_passes_gymnasiums_checker_without_warnings(env_id):
     assert spec.max_episode_steps == env.unwrapped.task.steps
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        check_env(env.unwrapped)   # also makes it again through its spec, with and without rendering
+        check_env(env.unwrapped)  # also makes it again through its spec, with and without rendering
     assert not [str(w.message) for w in caught]
     frame = env.unwrapped.render()
     assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
@@ -96,7 +103,7 @@ def test_seeded_resets_are_deterministic_and_episodes_cycle_through_the_trials()
     from hydra import initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
 
-    with initialize_config_dir(config_dir=str(FIXTURE_CONF), version_base="1.3"):   # inside someone's Hydra app
+    with initialize_config_dir(config_dir=str(FIXTURE_CONF), version_base="1.3"):  # inside someone's Hydra app
         env = EmbodiedEnv("obstacle_avoidance_rbf", ["task.steps=40"])
         assert GlobalHydra.instance().is_initialized()
     actions = np.random.default_rng(0).uniform(-1, 1, (40, 2))
@@ -109,7 +116,7 @@ def test_seeded_resets_are_deterministic_and_episodes_cycle_through_the_trials()
     one, two, other = episode(3), episode(3), episode(4)
     for a, b in zip(one, two):
         assert a == b if isinstance(a, dict) else np.array_equal(a, b)
-    assert not np.array_equal(one[3], other[3])          # other sensor noise, other rewards
+    assert not np.array_equal(one[3], other[3])  # other sensor noise, other rewards
     assert one[1] == {"trial": 0}
     assert [env.reset()[1]["trial"] for _ in range(3)] == [1, 0, 1]
     env.reset(options={"trial": 1})
@@ -132,12 +139,13 @@ def test_an_episodes_return_is_the_tasks_fitness_of_that_trial_noise_included():
 
 # ------------------------------------------------------------------------------------- batched
 def test_the_vector_env_steps_the_tasks_batch_and_autoresets_it():
-    envs = gymnasium.make_vec("embodied/ObstacleAvoidance-v0", num_envs=4, vectorization_mode="vector_entry_point",
-                              overrides=SHORT)
+    envs = gymnasium.make_vec(
+        "embodied/ObstacleAvoidance-v0", num_envs=4, vectorization_mode="vector_entry_point", overrides=SHORT
+    )
     assert envs.metadata["autoreset_mode"] == gymnasium.vector.AutoresetMode.NEXT_STEP
     assert envs.observation_space.shape == (4, 3) and envs.single_action_space.shape == (2,)
     task = envs.unwrapped.task
-    controller, params = controller_for(envs, 2)   # 2 policies x 2 trials: 4 episodes, laid out as the task does
+    controller, params = controller_for(envs, 2)  # 2 policies x 2 trials: 4 episodes, laid out as the task does
     expected = task.run(controller, np.random.default_rng(5))["trial_fitness"].ravel()
     controller.load(np.repeat(params, task.trials, axis=0))
     obs, info = envs.reset(seed=5)
@@ -148,7 +156,7 @@ def test_the_vector_env_steps_the_tasks_batch_and_autoresets_it():
         returns += rewards
         assert not terminated.any() and truncated.all() == (t == 59)
     np.testing.assert_allclose(returns, expected, rtol=1e-12, atol=1e-12)
-    obs, rewards, terminated, truncated, info = envs.step(envs.action_space.sample())   # next-step autoreset
+    obs, rewards, terminated, truncated, info = envs.step(envs.action_space.sample())  # next-step autoreset
     assert not rewards.any() and not terminated.any() and not truncated.any()
     assert info["trial"].tolist() == [1, 0, 1, 0] and obs in envs.observation_space
     world = envs.unwrapped.world

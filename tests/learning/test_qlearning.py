@@ -12,15 +12,23 @@ from tests.conftest import read_json, run_cli
 
 
 def learner(**kw):
-    params = dict(alpha=0.5, gamma=0.9, epsilon=0.0, epsilon_final=None, speed_unit=1000.0, crash_penalty=40000.0,
-                  proximity=0.0, random_ties=False,
-                  rng=np.random.default_rng(0))
+    params = dict(
+        alpha=0.5,
+        gamma=0.9,
+        epsilon=0.0,
+        epsilon_final=None,
+        speed_unit=1000.0,
+        crash_penalty=40000.0,
+        proximity=0.0,
+        random_ties=False,
+        rng=np.random.default_rng(0),
+    )
     return QLearning(**{**params, **kw})
 
 
 def test_update_rule_on_a_hand_made_transition():
     q = np.zeros((1, 3, 2))
-    q[0, 1] = [2.0, 4.0]          # max_a' Q(s'=1, a') = 4
+    q[0, 1] = [2.0, 4.0]  # max_a' Q(s'=1, a') = 4
     q[0, 0, 1] = 1.0
     delta = learner().update(q, [0], [1], [0.5], [1], [False])
     # Q <- 1 + 0.5 * (0.5 + 0.9 * 4 - 1) = 1 + 0.5 * 3.1 = 2.55
@@ -36,8 +44,10 @@ def test_update_rule_on_a_hand_made_transition():
 
 
 def test_reward_pays_straight_forward_motion_in_motor_units_and_punishes_a_crash():
-    r = learner().reward(np.array([[0.3, 0.3], [-0.5, -0.5], [0.5, -0.5], [0.5, 0.3], [0.5, 0.5]]),
-                         np.array([False, False, False, False, True]))
+    r = learner().reward(
+        np.array([[0.3, 0.3], [-0.5, -0.5], [0.5, -0.5], [0.5, 0.3], [0.5, 0.5]]),
+        np.array([False, False, False, False, True]),
+    )
     # [300, 300] pays its speed sum 600; reversing pays negatively; spinning nothing
     assert r[0] == pytest.approx(600.0) and r[1] == pytest.approx(-1000.0) and r[2] == pytest.approx(0.0)
     assert r[3] == pytest.approx(800.0 * (1 - np.sqrt(0.1)))
@@ -106,8 +116,13 @@ def test_bad_parameters_are_config_errors():
             resolve("learner", {"plugin": "qlearning", **kw})
 
 
-TINY = ["experiment=obstacle_avoidance_q", "runner.episodes=5", "runner.steps=40", "runner.runs=2",
-        "runner.test_steps=40"]
+TINY = [
+    "experiment=obstacle_avoidance_q",
+    "runner.episodes=5",
+    "runner.steps=40",
+    "runner.runs=2",
+    "runner.test_steps=40",
+]
 
 
 def test_reduced_cli_run_writes_its_files_and_is_deterministic(tmp_path):
@@ -116,7 +131,14 @@ def test_reduced_cli_run_writes_its_files_and_is_deterministic(tmp_path):
         out = tmp_path / f"run{i}"
         result = run_cli(*TINY, "seed=3", f"hydra.run.dir={out}", timeout=120)
         assert result.returncode == 0, result
-        for name in ("metrics.json", "timings.json", "q_tables.npy", "episodes.npz", "table.md", "figures/learning.png"):
+        for name in (
+            "metrics.json",
+            "timings.json",
+            "q_tables.npy",
+            "episodes.npz",
+            "table.md",
+            "figures/learning.png",
+        ):
             assert (out / name).is_file(), name
         outs.append(out)
     m0, m1 = read_json(outs[0] / "metrics.json"), read_json(outs[1] / "metrics.json")
@@ -141,9 +163,17 @@ def test_learned_policy_outlives_a_random_one(tmp_path, seed):
     179 -> 189 and at 8 x 400 x 200 175 -> 197 (seed 0), too small against the spread between seeds.
     """
     out = tmp_path / "run"
-    result = run_cli("experiment=obstacle_avoidance_q", "runner.episodes=200", "runner.steps=200", "runner.runs=8",
-                     "runner.test_steps=600", "runner.figure=false", f"seed={seed}", f"hydra.run.dir={out}",
-                     timeout=300)
+    result = run_cli(
+        "experiment=obstacle_avoidance_q",
+        "runner.episodes=200",
+        "runner.steps=200",
+        "runner.runs=8",
+        "runner.test_steps=600",
+        "runner.figure=false",
+        f"seed={seed}",
+        f"hydra.run.dir={out}",
+        timeout=300,
+    )
     assert result.returncode == 0, result
     m = read_json(out / "metrics.json")
     print(seed, m["test_length_learned"], m["test_length_random"])

@@ -21,15 +21,32 @@ EMBODIED = str(Path(sys.executable).with_name("embodied"))
 KHEPERA = {"plugin": "khepera"}
 MLP = {"plugin": "mlp", "hidden": [5]}
 TASKS = {
-    "obstacle_avoidance": ({"plugin": "obstacle_avoidance", "steps": 40}, {"plugin": "epuck"},
-                           world_node("epuck_training_maze"), {"plugin": "rbf"}),
+    "obstacle_avoidance": (
+        {"plugin": "obstacle_avoidance", "steps": 40},
+        {"plugin": "epuck"},
+        world_node("epuck_training_maze"),
+        {"plugin": "rbf"},
+    ),
     "exploration": ({"plugin": "exploration", "steps": 40}, KHEPERA, world_node("khepera_exploration_maze"), MLP),
-    "collective_homing": ({"plugin": "collective_homing", "steps": 40, "trials": 3},
-                          {"plugin": "khepera", "light_bulb": [0]}, world_node("collective_arena"), MLP),
-    "wall_cylinder": ({"plugin": "wall_cylinder", "steps": 40},
-                      {"plugin": "khepera", "sensors": {"ir": {"plugin": "ir_proximity", "channels": [0, 1, 2, 3, 4, 5]},
-                                                        "light": None, "ground": None}},
-                      world_node("wall_cylinder_arena"), {"plugin": "elman", "hidden": 5}),
+    "collective_homing": (
+        {"plugin": "collective_homing", "steps": 40, "trials": 3},
+        {"plugin": "khepera", "light_bulb": [0]},
+        world_node("collective_arena"),
+        MLP,
+    ),
+    "wall_cylinder": (
+        {"plugin": "wall_cylinder", "steps": 40},
+        {
+            "plugin": "khepera",
+            "sensors": {
+                "ir": {"plugin": "ir_proximity", "channels": [0, 1, 2, 3, 4, 5]},
+                "light": None,
+                "ground": None,
+            },
+        },
+        world_node("wall_cylinder_arena"),
+        {"plugin": "elman", "hidden": 5},
+    ),
 }
 
 
@@ -39,21 +56,41 @@ def test_every_task_passes_the_conformance_check(name):
     check_task(task, make)
 
 
-@pytest.mark.parametrize("node, message", [
-    ({"plugin": "obstacle_avoidance", "trials": 0}, "trials: must be >= 1, got 0 (task 'obstacle_avoidance')"),
-    ({"plugin": "exploration", "steps": 0}, "steps: must be >= 1, got 0 (task 'exploration')"),
-    ({"plugin": "exploration", "inputs": []},
-     "inputs: the controller sees no sensor; name at least one of the robot's sensors (task 'exploration')"),
-    ({"plugin": "wall_cylinder", "wall_distance": -0.01}, "wall_distance: must be >= 0, got -0.01 (task 'wall_cylinder')"),
-    ({"plugin": "collective_homing", "leader": 3}, "leader: a robot index below robots (3), got 3 (task 'collective_homing')"),
-    ({"plugin": "collective_homing", "robots": 0}, "robots: must be >= 1, got 0 (task 'collective_homing')"),
-    ({"plugin": "collective_homing", "follow_distance": 0.0},
-     "follow_distance: must be > 0, got 0.0 (task 'collective_homing')"),
-    ({"plugin": "collective_homing", "measure": "edges"},
-     "measure: one of surfaces, centres, got 'edges' (task 'collective_homing')"),
-    ({"plugin": "obstacle_avoidance", "preprocess": [{"plugin": "perception"}, {"plugin": "pairing", "reduce": "sum"}]},
-     "preprocess[1].reduce: one of max, mean, got 'sum' (preprocessor 'pairing')"),
-])
+@pytest.mark.parametrize(
+    "node, message",
+    [
+        ({"plugin": "obstacle_avoidance", "trials": 0}, "trials: must be >= 1, got 0 (task 'obstacle_avoidance')"),
+        ({"plugin": "exploration", "steps": 0}, "steps: must be >= 1, got 0 (task 'exploration')"),
+        (
+            {"plugin": "exploration", "inputs": []},
+            "inputs: the controller sees no sensor; name at least one of the robot's sensors (task 'exploration')",
+        ),
+        (
+            {"plugin": "wall_cylinder", "wall_distance": -0.01},
+            "wall_distance: must be >= 0, got -0.01 (task 'wall_cylinder')",
+        ),
+        (
+            {"plugin": "collective_homing", "leader": 3},
+            "leader: a robot index below robots (3), got 3 (task 'collective_homing')",
+        ),
+        ({"plugin": "collective_homing", "robots": 0}, "robots: must be >= 1, got 0 (task 'collective_homing')"),
+        (
+            {"plugin": "collective_homing", "follow_distance": 0.0},
+            "follow_distance: must be > 0, got 0.0 (task 'collective_homing')",
+        ),
+        (
+            {"plugin": "collective_homing", "measure": "edges"},
+            "measure: one of surfaces, centres, got 'edges' (task 'collective_homing')",
+        ),
+        (
+            {
+                "plugin": "obstacle_avoidance",
+                "preprocess": [{"plugin": "perception"}, {"plugin": "pairing", "reduce": "sum"}],
+            },
+            "preprocess[1].reduce: one of max, mean, got 'sum' (preprocessor 'pairing')",
+        ),
+    ],
+)
 def test_a_task_value_out_of_range_is_refused_with_the_config_naming_its_key(node, message):
     """Checked by the task's schema (``--cfg job`` refuses it), in one line naming the key."""
     from framework.build import resolve
@@ -76,8 +113,8 @@ def standing_still(task, make, poses):
 def test_wall_cylinder_pays_one_near_the_cylinder_half_near_a_wall_nothing_in_between():
     spec = TASKS["wall_cylinder"]
     task, make = make_task({**spec[0], "trials": 1}, *spec[1:3], MLP)
-    cylinder = standing_still(task, make, [[0.27, 0.20, 0.0]])     # 6 cm below the cylinder at (27, 26) cm
-    wall = standing_still(task, make, [[0.20, 0.05, 0.0]])         # body 1.5 cm from the bottom wall
+    cylinder = standing_still(task, make, [[0.27, 0.20, 0.0]])  # 6 cm below the cylinder at (27, 26) cm
+    wall = standing_still(task, make, [[0.20, 0.05, 0.0]])  # body 1.5 cm from the bottom wall
     middle = standing_still(task, make, [[0.15, 0.20, 0.0]])
     assert cylinder["fitness"][0] == pytest.approx(40 * 1.0)
     assert wall["fitness"][0] == pytest.approx(40 * 0.5)
@@ -88,8 +125,11 @@ def test_wall_cylinder_pays_one_near_the_cylinder_half_near_a_wall_nothing_in_be
 def collective(**changes):
     spec = TASKS["collective_homing"]
     world = world_node("collective_arena", start="listed")
-    world["arena"] = {**world["arena"], "zones": [{"name": "home", "center": [40, 25], "radius": 10, "floor": True}],
-                      "start_poses": [[40, 25, 0], [48, 25, 0], [32, 25, 180]]}
+    world["arena"] = {
+        **world["arena"],
+        "zones": [{"name": "home", "center": [40, 25], "radius": 10, "floor": True}],
+        "start_poses": [[40, 25, 0], [48, 25, 0], [32, 25, 180]],
+    }
     return make_task({**spec[0], "trials": 1, **changes}, spec[1], world, MLP)
 
 
@@ -102,18 +142,18 @@ def test_collective_score_is_leader_term_times_the_followers_closeness(measure, 
     assert still["fitness"][0] == pytest.approx(40 * 1.0 * follow * follow)
     assert still["home_found"].all() and still["distance_to_leader"][0, 0] == pytest.approx(0.08)
     alone = standing_still(task, make, [[0.40, 0.25, 0.0], [0.70, 0.40, 0.0], [0.10, 0.10, 0.0]])
-    assert alone["fitness"][0] == 0.0                                  # followers beyond 20 cm: M = 0
+    assert alone["fitness"][0] == 0.0  # followers beyond 20 cm: M = 0
 
 
 def test_collective_stops_adding_at_the_first_collision():
     task, make = collective()
     controller = make()
     ahead = np.zeros(controller.n_params)
-    ahead[-2:] = 20.0                                  # output biases: both wheels full speed ahead
+    ahead[-2:] = 20.0  # output biases: both wheels full speed ahead
     controller.load(ahead[None])
     task.start_poses = lambda world, rng: np.array([[[0.40, 0.25, 0.0], [0.48, 0.25, np.pi], [0.30, 0.12, 0.0]]])
     result = task.run(controller, np.random.default_rng(0))
-    assert result["crash_steps"][0, 0] == 1            # robots 0 and 1 drive into each other, counted once
+    assert result["crash_steps"][0, 0] == 1  # robots 0 and 1 drive into each other, counted once
     assert 0 < result["steps_alive"][0, 0] < task.steps
     assert result["fitness"][0] < 1.0
 
@@ -134,7 +174,7 @@ def test_a_trial_is_the_same_for_every_policy_random_zone_included():
     result = task.diagnostics(controller, np.random.default_rng(0))
     centres = task.world(3 * task.trials).zone_centres[:, 0]
     assert np.allclose(centres.reshape(3, task.trials, 2), centres[: task.trials][None])
-    assert len({tuple(c) for c in centres[: task.trials].round(6)}) == task.trials   # a new zone each trial
+    assert len({tuple(c) for c in centres[: task.trials].round(6)}) == task.trials  # a new zone each trial
     assert result["fitness"].shape == (3,)
 
 
@@ -171,14 +211,24 @@ def test_exploration_comparison_writes_table_1_4(tmp_path):
 
 
 def test_collective_and_wall_cylinder_experiments_run_with_their_evaluations(tmp_path):
-    done = run_cli(["experiment=collective_homing", *TINY, "task.trials=2", "learner.elites=2",   # TINY's population is 4
-                    f"hydra.run.dir={tmp_path}/c"], tmp_path)
+    done = run_cli(
+        [
+            "experiment=collective_homing",
+            *TINY,
+            "task.trials=2",
+            "learner.elites=2",  # TINY's population is 4
+            f"hydra.run.dir={tmp_path}/c",
+        ],
+        tmp_path,
+    )
     assert done.returncode == 0, done.stderr
     metrics = json.loads((tmp_path / "c" / "metrics.json").read_text())
     assert {"train_means", "light_off_means"} <= set(metrics)
     assert metrics["light_off_means"]["distance_to_leader"] > 0
-    done = run_cli(["experiment=wall_cylinder", *TINY, "runner.only=[mlp5,rbf10]", f"hydra.run.dir={tmp_path}/w"], tmp_path)
+    done = run_cli(
+        ["experiment=wall_cylinder", *TINY, "runner.only=[mlp5,rbf10]", f"hydra.run.dir={tmp_path}/w"], tmp_path
+    )
     assert done.returncode == 0, done.stderr
     metrics = json.loads((tmp_path / "w" / "metrics.json").read_text())
     assert set(metrics["table"]) == {"mlp5", "rbf10"}
-    assert all(0 <= s["max"] <= 5 * 30 for s in metrics["table"].values())   # 5 trials x 30 steps, at most 1 each
+    assert all(0 <= s["max"] <= 5 * 30 for s in metrics["table"].values())  # 5 trials x 30 steps, at most 1 each

@@ -15,14 +15,24 @@ from tests.learning.builders import REGISTRY, world_node
 
 
 def ctx_like():
-    return SimpleNamespace(registry=REGISTRY, build=lambda kind, node, where=None, **deps:
-                           build(kind, node, registry=REGISTRY, where=where, seed=0, **deps))
+    return SimpleNamespace(
+        registry=REGISTRY,
+        build=lambda kind, node, where=None, **deps: build(kind, node, registry=REGISTRY, where=where, seed=0, **deps),
+    )
 
 
 def epuck_in(arena: str):
     robot = build("robot", {"plugin": "epuck"}, registry=REGISTRY, seed=0)
-    world = build("world", world_node(arena), registry=REGISTRY, seed=0, body=robot.body, n_envs=1, n_robots=1,
-                  mounted_lights=robot.mounted_lights)
+    world = build(
+        "world",
+        world_node(arena),
+        registry=REGISTRY,
+        seed=0,
+        body=robot.body,
+        n_envs=1,
+        n_robots=1,
+        mounted_lights=robot.mounted_lights,
+    )
     world.reset(np.random.default_rng(0))
     robot.reset(np.random.default_rng(0))
     return robot, world
@@ -50,8 +60,13 @@ def test_steer_turns_towards_the_target_and_on_the_spot_when_facing_away():
 def test_agent_follows_the_route_of_fig_2_6_without_crashing():
     robot, world = epuck_in("localization_arena")
     route = world.arena.route
-    agent = build_agent(ctx_like(), [{"plugin": "avoid_obstacles"}, {"plugin": "follow_waypoints"}, {"plugin": "halt"}],
-                        "runner.agent", robot=robot, route=route)
+    agent = build_agent(
+        ctx_like(),
+        [{"plugin": "avoid_obstacles"}, {"plugin": "follow_waypoints"}, {"plugin": "halt"}],
+        "runner.agent",
+        robot=robot,
+        route=route,
+    )
     poses, crashes = drive(agent, robot, world, 1500)
     follower = agent.layers[1]
     assert follower.done, f"stopped at {poses[-1][:2]} before waypoint {follower.next}"
@@ -84,16 +99,23 @@ def test_bad_layer_configs_are_clear_errors():
         FollowWaypoints(FollowWaypointsConfig())  # no waypoints and no route from the runner
 
 
-@pytest.mark.parametrize("node, message", [
-    ({"plugin": "follow_waypoints", "speed": 1.5}, "layer.speed: must be <= 1, got 1.5 (layer 'follow_waypoints')"),
-    ({"plugin": "follow_waypoints", "waypoints": [[0, 0], [1]]},
-     "layer.waypoints: a non-empty list of [x, y] (m), or null for the world's route; got [[0, 0], [1]] "
-     "(layer 'follow_waypoints')"),
-    ({"plugin": "follow_plan", "reach": 0}, "layer.reach: must be > 0, got 0.0 (layer 'follow_plan')"),
-    ({"plugin": "follow_plan", "lookahead": 0}, "layer.lookahead: must be >= 1, got 0 (layer 'follow_plan')"),
-    ({"plugin": "avoid_obstacles", "controller": {"plugin": "braitenberg", "colour": 1}},
-     "layer.controller (controller 'braitenberg'): unknown parameter 'colour'"),
-])
+@pytest.mark.parametrize(
+    "node, message",
+    [
+        ({"plugin": "follow_waypoints", "speed": 1.5}, "layer.speed: must be <= 1, got 1.5 (layer 'follow_waypoints')"),
+        (
+            {"plugin": "follow_waypoints", "waypoints": [[0, 0], [1]]},
+            "layer.waypoints: a non-empty list of [x, y] (m), or null for the world's route; got [[0, 0], [1]] "
+            "(layer 'follow_waypoints')",
+        ),
+        ({"plugin": "follow_plan", "reach": 0}, "layer.reach: must be > 0, got 0.0 (layer 'follow_plan')"),
+        ({"plugin": "follow_plan", "lookahead": 0}, "layer.lookahead: must be >= 1, got 0 (layer 'follow_plan')"),
+        (
+            {"plugin": "avoid_obstacles", "controller": {"plugin": "braitenberg", "colour": 1}},
+            "layer.controller (controller 'braitenberg'): unknown parameter 'colour'",
+        ),
+    ],
+)
 def test_a_layer_value_out_of_range_is_refused_with_the_config_naming_the_key(node, message):
     """Checked with the config (``resolve``: what ``--cfg job`` does), before any robot exists."""
     with pytest.raises(ConfigError) as raised:

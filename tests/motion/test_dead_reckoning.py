@@ -43,7 +43,7 @@ def test_without_errors_the_dead_reckoned_squares_close_exactly():
             corners.append(odometry.estimate[0, 0].copy())
         expected_xy = np.repeat([(0.45, 0.35), (0.45, 0.65), (0.15, 0.65), (0.15, 0.35)], 2, axis=0)  # after run, turn
         np.testing.assert_allclose([c[:2] for c in corners], expected_xy, atol=1e-9)
-        headings = [c[2] for c in corners][1::2]   # after each turn: 90, 180 (= -180), -90, 0 degrees
+        headings = [c[2] for c in corners][1::2]  # after each turn: 90, 180 (= -180), -90, 0 degrees
         np.testing.assert_allclose(np.cos(headings), [0, -1, 0, 1], atol=1e-9)
         np.testing.assert_allclose(np.sin(headings), [1, 0, -1, 0], atol=1e-9)
 
@@ -57,13 +57,15 @@ def run(overrides, tmp_path):
 def test_with_measured_errors_the_error_grows_square_after_square(tmp_path):
     metrics, cfg = run(["runner.squares=3"], tmp_path)
     robot = build("robot", cfg.robot, registry=REGISTRY, seed=0)
-    assert set(robot.sensors) == {"ir", "camera", "odometry"}   # the config only changes odometry's errors
+    assert set(robot.sensors) == {"ir", "camera", "odometry"}  # the config only changes odometry's errors
     heading = metrics["heading_error_after_square_deg"]
     position = metrics["position_error_after_square_cm"]
     # the axle error (1 %) under-reports every quarter turn by 0.9 degrees, the wheel mismatch adds a
     # drift of the other sign on the straights: about 2.5 degrees more per square, well above the noise
     assert np.all(np.diff(heading) > 0.5) and heading[-1] == pytest.approx(3 * 2.5, rel=0.4)
-    assert position[-1] > 3 * position[0] and metrics["final_position_error_cm"] == pytest.approx(position[-1], abs=1e-4)
+    assert position[-1] > 3 * position[0] and metrics["final_position_error_cm"] == pytest.approx(
+        position[-1], abs=1e-4
+    )
     assert metrics["path_length_m"] == pytest.approx(3 * 4 * 0.3, rel=1e-4)
 
 
@@ -79,4 +81,4 @@ def test_without_errors_the_world_and_the_odometry_agree_to_float32_precision(tm
 
 def test_squares_that_hit_a_wall_are_a_user_error(tmp_path):
     with pytest.raises(UserError, match="hit a wall"):
-        run(["runner.side=0.5"], tmp_path)   # from y = 35 cm, the second side runs into the wall at y = 75 cm
+        run(["runner.side=0.5"], tmp_path)  # from y = 35 cm, the second side runs into the wall at y = 75 cm

@@ -14,8 +14,16 @@ from tests.motion.test_mcl import START, place, readings, turn
 @pytest.fixture(scope="module")
 def scene():
     robot = build("robot", {"plugin": "epuck"}, registry=REGISTRY, seed=0)
-    world = build("world", world_node("localization_arena"), registry=REGISTRY, seed=0, body=robot.body, n_envs=1,
-                  n_robots=1, mounted_lights=())
+    world = build(
+        "world",
+        world_node("localization_arena"),
+        registry=REGISTRY,
+        seed=0,
+        body=robot.body,
+        n_envs=1,
+        n_robots=1,
+        mounted_lights=(),
+    )
     return robot, world
 
 
@@ -44,7 +52,7 @@ def test_bearings_correct_a_wrong_start(scene):
     pose = scene[1].poses[0, 0]
     assert np.hypot(*(mean[:2] - pose[:2])) < 0.02
     assert abs((mean[2] - pose[2] + np.pi) % (2 * np.pi) - np.pi) < 0.03
-    assert np.trace(cov[:2, :2]) < 0.05 ** 2  # and it knows it is better than at the start
+    assert np.trace(cov[:2, :2]) < 0.05**2  # and it knows it is better than at the start
 
 
 def test_unknown_start_is_the_centre_with_a_huge_covariance(scene):
@@ -60,12 +68,17 @@ def test_a_camera_the_robot_lacks_is_a_config_error(scene):
         ekf(scene, sensor="eye")
 
 
-@pytest.mark.parametrize("key, value, message", [
-    ("sigma", 0.0, "must be > 0, got 0.0"), ("gate", -1.0, "must be > 0, got -1.0"),
-    ("alpha2", -0.1, "must be >= 0, got -0.1"), ("alpha1", float("inf"), "must be finite and >= 0, got inf"),
-    ("init_sigma", [0.01, 0.01], "three values (m, m, rad), got [0.01, 0.01]"),
-    ("init_sigma", [0.01, -0.01, 0.1], "must be >= 0, got [0.01, -0.01, 0.1]"),
-])
+@pytest.mark.parametrize(
+    "key, value, message",
+    [
+        ("sigma", 0.0, "must be > 0, got 0.0"),
+        ("gate", -1.0, "must be > 0, got -1.0"),
+        ("alpha2", -0.1, "must be >= 0, got -0.1"),
+        ("alpha1", float("inf"), "must be finite and >= 0, got inf"),
+        ("init_sigma", [0.01, 0.01], "three values (m, m, rad), got [0.01, 0.01]"),
+        ("init_sigma", [0.01, -0.01, 0.1], "must be >= 0, got [0.01, -0.01, 0.1]"),
+    ],
+)
 def test_ekf_values_are_checked_with_the_config(key, value, message):
     from framework.build import resolve
 

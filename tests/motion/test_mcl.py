@@ -21,8 +21,16 @@ START = np.array([0.25, 0.50, 0.3])  # free space in the localization arena, 10 
 def scene():
     """The E-puck in the localization arena (100 x 75 cm, three landmarks), noise on."""
     robot = build("robot", {"plugin": "epuck"}, registry=REGISTRY, seed=0)
-    world = build("world", world_node("localization_arena"), registry=REGISTRY, seed=0, body=robot.body, n_envs=1,
-                  n_robots=1, mounted_lights=())
+    world = build(
+        "world",
+        world_node("localization_arena"),
+        registry=REGISTRY,
+        seed=0,
+        body=robot.body,
+        n_envs=1,
+        n_robots=1,
+        mounted_lights=(),
+    )
     return robot, world
 
 
@@ -91,10 +99,18 @@ def test_beside_a_third_party_model_the_compiled_path_scores_model_by_model_with
     robot, world = scene
     place(scene, [0.08, 0.45, 2.6])
     camera = mcl(scene).measurements["camera"]
-    fast, plain = (MonteCarloLocalizer(**{**mcl_params(particles=500, compiled=compiled),
-                                          "measurements": {"camera": camera, "ir": HeadingPrior()}},
-                                       world=world, robot=robot, rng=np.random.default_rng(3))
-                   for compiled in (True, False))
+    fast, plain = (
+        MonteCarloLocalizer(
+            **{
+                **mcl_params(particles=500, compiled=compiled),
+                "measurements": {"camera": camera, "ir": HeadingPrior()},
+            },
+            world=world,
+            robot=robot,
+            rng=np.random.default_rng(3),
+        )
+        for compiled in (True, False)
+    )
     assert not fast.fused
     for _ in range(6):
         odometry, observation = turn(scene, speed=-0.3), readings(scene)
@@ -109,13 +125,25 @@ def test_beside_a_third_party_model_the_compiled_path_scores_model_by_model_with
 def test_laser_field_compiled_and_numpy_agree():
     robot = build("robot", {"plugin": "pioneer2"}, registry=REGISTRY, seed=0)
     hall = {"size": [6, 4], "boxes": [[2, 1, 1, 1]]}  # m; room for the Pioneer
-    world = build("world", world_node("localization_arena", arena=hall), registry=REGISTRY, seed=0,
-                  body=robot.body, n_envs=1, n_robots=1, mounted_lights=())
+    world = build(
+        "world",
+        world_node("localization_arena", arena=hall),
+        registry=REGISTRY,
+        seed=0,
+        body=robot.body,
+        n_envs=1,
+        n_robots=1,
+        mounted_lights=(),
+    )
     world.reset(np.random.default_rng(0), np.array([[[1.0, 2.5, 0.5]]]))
     robot.reset(np.random.default_rng(1))
     scan = robot.sensors["laser"].read(world)[0, 0]
-    node = {"plugin": "mcl", "particles": 300, "field_resolution": 0.05,
-            "measurements": {"camera": None, "ir": None, "laser": {"plugin": "laser_field", "beam_step": 3}}}
+    node = {
+        "plugin": "mcl",
+        "particles": 300,
+        "field_resolution": 0.05,
+        "measurements": {"camera": None, "ir": None, "laser": {"plugin": "laser_field", "beam_step": 3}},
+    }
     loc = build("localizer", node, registry=REGISTRY, seed=0, world=world, robot=robot)
     loc.reset(np.random.default_rng(0), np.array([1.0, 2.5, 0.5]))
     model, out_fast, out_plain = loc.measurements["laser"], np.zeros(300), np.zeros(300)
@@ -157,7 +185,7 @@ def test_global_belief_is_uniform_over_free_space(scene):
     loc.reset(np.random.default_rng(0))
     x, y = loc.particles[:, 0], loc.particles[:, 1]
     assert loc.field.at(x, y).min() >= scene[1].robot_radius  # the body fits: no particle in a wall
-    assert not ((x > 0.4) & (x < 0.6) & (y < 0.25)).any()       # nor in the box
+    assert not ((x > 0.4) & (x < 0.6) & (y < 0.25)).any()  # nor in the box
     assert abs(x.mean() - 0.5) < 0.03 and np.ptp(loc.particles[:, 2]) > 6.0
 
 
@@ -180,8 +208,12 @@ class Impossible(MeasurementModel):
 
 def test_all_weights_zero_starts_over_never_nan(scene):
     robot, world = scene
-    loc = MonteCarloLocalizer(**{**mcl_params(particles=300), "measurements": {"ir": Impossible()}},
-                              world=world, robot=robot, rng=np.random.default_rng(0))
+    loc = MonteCarloLocalizer(
+        **{**mcl_params(particles=300), "measurements": {"ir": Impossible()}},
+        world=world,
+        robot=robot,
+        rng=np.random.default_rng(0),
+    )
     loc.reset(np.random.default_rng(0), START)
     loc.update({"ir": np.zeros(8)})
     mean, cov = loc.estimate()
@@ -198,6 +230,7 @@ def mcl_params(**changes) -> dict:
 def test_kidnapped_robot_recovers_with_augmented_mcl(scene):
     """Localized at the start, carried across the arena: w_fast drops below w_slow, uniform particles
     are injected and the belief finds the robot again; without augmentation it does not."""
+
     def kidnapped(**params):
         place(scene, START)
         loc = mcl(scene, particles=2000, **params)
@@ -210,6 +243,7 @@ def test_kidnapped_robot_recovers_with_augmented_mcl(scene):
             loc.predict(turn(scene))
             loc.update(readings(scene))
         return np.hypot(*(loc.estimate()[0][:2] - scene[1].poses[0, 0, :2]))
+
     assert kidnapped(alpha_slow=0.001, alpha_fast=0.1) < 0.05
     assert kidnapped() > 0.2
 
@@ -233,17 +267,33 @@ def test_a_measurement_on_a_sensor_the_robot_lacks_is_a_config_error(scene):
 def pioneer_hall(pose):
     """The Pioneer in a 6 x 4 m hall with a box, at ``pose``; (robot, world, scan)."""
     robot = build("robot", {"plugin": "pioneer2"}, registry=REGISTRY, seed=0)
-    world = build("world", world_node("localization_arena", arena={"size": [6, 4], "boxes": [[2, 1, 1, 1]]}),
-                  registry=REGISTRY, seed=0, body=robot.body, n_envs=1, n_robots=1, mounted_lights=())
+    world = build(
+        "world",
+        world_node("localization_arena", arena={"size": [6, 4], "boxes": [[2, 1, 1, 1]]}),
+        registry=REGISTRY,
+        seed=0,
+        body=robot.body,
+        n_envs=1,
+        n_robots=1,
+        mounted_lights=(),
+    )
     world.reset(np.random.default_rng(0), np.asarray(pose, dtype=float).reshape(1, 1, 3))
     robot.reset(np.random.default_rng(1))
     return robot, world, robot.sensors["laser"].read(world)[0, 0]
 
 
 def laser_mcl(robot, world, **params):
-    node = {"plugin": "mcl", "particles": 3000, "field_resolution": 0.05, "measurements": {
-        "camera": None, "ir": None, "laser": {"plugin": "laser_field", "sigma": 0.1, "beam_step": 6,
-                                              **params.pop("laser", {})}}, **params}
+    node = {
+        "plugin": "mcl",
+        "particles": 3000,
+        "field_resolution": 0.05,
+        "measurements": {
+            "camera": None,
+            "ir": None,
+            "laser": {"plugin": "laser_field", "sigma": 0.1, "beam_step": 6, **params.pop("laser", {})},
+        },
+        **params,
+    }
     return build("localizer", node, registry=REGISTRY, seed=0, world=world, robot=robot)
 
 
@@ -253,9 +303,9 @@ def test_tempering_keeps_a_global_belief_from_collapsing_on_one_scan():
     for min_ess in (0.0, 0.5):
         loc = laser_mcl(robot, world, min_ess=min_ess, resample_threshold=0.0)  # weights only, no resampling
         loc.update({"laser": scan})
-        ess[min_ess] = 1.0 / float(np.sum(loc.weights ** 2))
-    assert ess[0.0] < 30                      # untempered: a handful of particles carry the belief
-    assert 1500 * 0.98 <= ess[0.5] <= 3000    # tempered: half of the 3000 stay effective (beta to 1 %)
+        ess[min_ess] = 1.0 / float(np.sum(loc.weights**2))
+    assert ess[0.0] < 30  # untempered: a handful of particles carry the belief
+    assert 1500 * 0.98 <= ess[0.5] <= 3000  # tempered: half of the 3000 stay effective (beta to 1 %)
 
 
 def test_annealing_blurs_the_laser_model_while_the_belief_is_spread_and_both_paths_agree():
@@ -311,15 +361,41 @@ def test_contact_table_finds_the_wall_along_a_direction_and_both_paths_read_it_a
     assert np.ptp(scores[True]) > 1.0  # the headings differ in what they expect
 
 
-@pytest.mark.parametrize("name, node, message", [
-    ("camera", {"plugin": "landmark_bearings", "floor": 1.0}, "floor: must be < 1, got 1.0 (measurement 'landmark_bearings')"),
-    ("camera", {"plugin": "landmark_bearings", "miss_likelihood": 0.0},
-     "miss_likelihood: must be > 0, got 0.0 (measurement 'landmark_bearings')"),
-    ("ir", {"plugin": "ir_bumpers", "directions": 65}, "directions: must be <= 64, got 65 (measurement 'ir_bumpers')"),
-    ("ir", {"plugin": "ir_bumpers", "false_rate": 0.5}, "false_rate: must be < 0.5, got 0.5 (measurement 'ir_bumpers')"),
-    ("laser", {"plugin": "laser_field", "beam_step": 0}, "beam_step: must be >= 1, got 0 (measurement 'laser_field')"),
-    ("laser", {"plugin": "laser_field", "anneal": -1.0}, "anneal: must be >= 0, got -1.0 (measurement 'laser_field')"),
-])
+@pytest.mark.parametrize(
+    "name, node, message",
+    [
+        (
+            "camera",
+            {"plugin": "landmark_bearings", "floor": 1.0},
+            "floor: must be < 1, got 1.0 (measurement 'landmark_bearings')",
+        ),
+        (
+            "camera",
+            {"plugin": "landmark_bearings", "miss_likelihood": 0.0},
+            "miss_likelihood: must be > 0, got 0.0 (measurement 'landmark_bearings')",
+        ),
+        (
+            "ir",
+            {"plugin": "ir_bumpers", "directions": 65},
+            "directions: must be <= 64, got 65 (measurement 'ir_bumpers')",
+        ),
+        (
+            "ir",
+            {"plugin": "ir_bumpers", "false_rate": 0.5},
+            "false_rate: must be < 0.5, got 0.5 (measurement 'ir_bumpers')",
+        ),
+        (
+            "laser",
+            {"plugin": "laser_field", "beam_step": 0},
+            "beam_step: must be >= 1, got 0 (measurement 'laser_field')",
+        ),
+        (
+            "laser",
+            {"plugin": "laser_field", "anneal": -1.0},
+            "anneal: must be >= 0, got -1.0 (measurement 'laser_field')",
+        ),
+    ],
+)
 def test_measurement_values_are_checked_with_the_localizer_config(name, node, message):
     """A measurement model's ranges are its schema's, checked with the localizer's node, in one line."""
     from framework.build import resolve

@@ -25,8 +25,14 @@ RES = 0.05
 
 
 def planner(**changes) -> ValueIterationPlanner:
-    params = {"occupancy_weight": 0.0, "occupied_threshold": 0.5, "unknown_blocked": True, "clearance": 0.0,
-              "resolution": RES, "fused": True}
+    params = {
+        "occupancy_weight": 0.0,
+        "occupied_threshold": 0.5,
+        "unknown_blocked": True,
+        "clearance": 0.0,
+        "resolution": RES,
+        "fused": True,
+    }
     return ValueIterationPlanner(ValueIterationConfig(**{**params, **changes}))
 
 
@@ -48,8 +54,13 @@ def dijkstra_values(vi: ValueIterationPlanner, grid, goal_cells: np.ndarray) -> 
 
 
 def free_goals(grid, planner_, count, seed):
-    blocked, _, geometry = planning_grid(grid, resolution=RES, clearance=planner_.clearance, occupied_threshold=0.5,
-                                         unknown_blocked=planner_.unknown_blocked)
+    blocked, _, geometry = planning_grid(
+        grid,
+        resolution=RES,
+        clearance=planner_.clearance,
+        occupied_threshold=0.5,
+        unknown_blocked=planner_.unknown_blocked,
+    )
     cells = np.argwhere(~blocked)
     pick = cells[np.random.default_rng(seed).choice(len(cells), count, replace=False)]
     return geometry.centre(pick[:, 0], pick[:, 1])
@@ -60,8 +71,8 @@ def test_inflate_blocks_the_cells_within_the_radius_of_a_blocked_cell():
     blocked = np.zeros((9, 9), dtype=bool)
     blocked[4, 4] = True
     assert inflate(blocked, 0.0, 0.1).sum() == 1
-    assert inflate(blocked, 0.1, 0.1).sum() == 5                 # the 4 cells at 1 cell: a plus
-    assert inflate(blocked, 0.15, 0.1).sum() == 9                # diagonals at sqrt 2 cells
+    assert inflate(blocked, 0.1, 0.1).sum() == 5  # the 4 cells at 1 cell: a plus
+    assert inflate(blocked, 0.15, 0.1).sum() == 9  # diagonals at sqrt 2 cells
     grown = inflate(blocked, 0.3, 0.1)
     rows, cols = np.nonzero(grown)
     assert np.all(np.hypot(rows - 4, cols - 4) <= 3.0) and grown.sum() == 29  # the lattice disc of radius 3
@@ -72,8 +83,9 @@ def test_planning_grid_reads_occupancy_unknown_and_the_map_edge():
     values = np.zeros((10, 12), dtype=np.int8)
     values[5, 6], values[2, 2], values[7, 9] = 100, -1, 30
     grid = OccupancyGrid(values, 0.1, (1.0, -2.0, 0.0))
-    blocked, p, geometry = planning_grid(grid, resolution=1.0, clearance=0.0, occupied_threshold=0.5,
-                                         unknown_blocked=True)
+    blocked, p, geometry = planning_grid(
+        grid, resolution=1.0, clearance=0.0, occupied_threshold=0.5, unknown_blocked=True
+    )
     assert blocked.sum() == 2 and blocked[5, 6] and blocked[2, 2]
     assert p[5, 6] == 1.0 and p[7, 9] == 0.3 and p[0, 0] == 0.0 and p[2, 2] == 0.5
     assert geometry.shape == (10, 12) and geometry.resolution == 0.1 and geometry.bounds == (1.0, -2.0, 2.2, -1.0)
@@ -87,18 +99,20 @@ def test_planning_grid_reads_occupancy_unknown_and_the_map_edge():
 
 def test_an_arena_is_rasterised_and_a_mapped_arena_keeps_its_map(tmp_path):
     arena = arena_from_mapping({"units": "cm", "size": [100, 75], "boxes": [[40, 0, 20, 25]]})
-    blocked, _, geometry = planning_grid(arena, resolution=0.01, clearance=0.0, occupied_threshold=0.5,
-                                         unknown_blocked=True)
+    blocked, _, geometry = planning_grid(
+        arena, resolution=0.01, clearance=0.0, occupied_threshold=0.5, unknown_blocked=True
+    )
     assert blocked.shape == (75, 100) and geometry.origin == (0.0, 0.0)
     assert blocked[0].all() and blocked[:, 0].all() and blocked[:25, 40].all() and not blocked[30, 50]
     values = np.zeros((20, 30), dtype=np.int8)
     values[10, 5], values[3, 3] = 100, -1
     path = write_map(OccupancyGrid(values, 0.05, (1.0, 1.0, 0.0)), tmp_path / "m.yaml")
     mapped = arena_from_mapping({"map": str(path), "circles": [[2.0, 1.5, 0.1]]}, source="m")
-    blocked, _, geometry = planning_grid(mapped, resolution=0.01, clearance=0.0, occupied_threshold=0.5,
-                                         unknown_blocked=False)
+    blocked, _, geometry = planning_grid(
+        mapped, resolution=0.01, clearance=0.0, occupied_threshold=0.5, unknown_blocked=False
+    )
     assert geometry.shape == (20, 30) and geometry.resolution == 0.05 and geometry.origin == (1.0, 1.0)
-    assert blocked[10, 5] and not blocked[3, 3]                 # the map's own cells, at its resolution
+    assert blocked[10, 5] and not blocked[3, 3]  # the map's own cells, at its resolution
     assert blocked[tuple(geometry.cell_of(np.array([2.0, 1.5])))] and blocked.sum() > 2  # the cylinder, burnt in
 
 
@@ -144,8 +158,12 @@ def test_a_budget_gives_upper_bounds_whose_descent_still_reaches_a_goal():
             path = fast.path(fast.geometry.centre(row, col))
             assert tuple(fast.geometry.cell_of(path[-1])) == (fast.goal_cells[0, 0], fast.goal_cells[0, 1])
     # the start, behind the wall, gets a usable value before the sweeps converge, and sooner with Gauss-Seidel
-    first = {fused: next(k for k in range(100) if np.isfinite(planner(fused=fused).plan(grid, goals, budget=k)
-                                                                 .value_at([0.2, 0.2]))) for fused in (True, False)}
+    first = {
+        fused: next(
+            k for k in range(100) if np.isfinite(planner(fused=fused).plan(grid, goals, budget=k).value_at([0.2, 0.2]))
+        )
+        for fused in (True, False)
+    }
     assert 0 < first[True] < planner().plan(grid, goals).sweeps and first[True] < first[False]
 
 
@@ -176,7 +194,7 @@ def test_a_blocked_start_descends_from_the_nearest_passable_cell():
     grid = corridor_grid()
     vi = planner(clearance=0.05)
     values = vi.plan(grid, np.array([[0.8, 0.2]]))
-    start = np.array([0.46, 0.32])          # beside the wall (column 10 spans x 0.5..0.55): inside the clearance
+    start = np.array([0.46, 0.32])  # beside the wall (column 10 spans x 0.5..0.55): inside the clearance
     assert values.blocked[tuple(values.geometry.cell_of(start))]
     entry = values.entry_cell(start)
     assert entry == (6, 8) and np.isfinite(values.values[entry])
@@ -194,12 +212,12 @@ def test_replanning_reuses_the_grid_and_the_values_it_can():
     vi = planner(occupancy_weight=1.0)
     a, b, c = free_goals(grid, vi, 3, seed=6)
     first = vi.plan(grid, [a])
-    more = vi.replan(first, grid, [a, b])        # a goal added: the old values are upper bounds, warm start
+    more = vi.replan(first, grid, [a, b])  # a goal added: the old values are upper bounds, warm start
     fresh = vi.plan(grid, [a, b])
     assert more.prepared is first.prepared and more.converged
     np.testing.assert_array_equal(more.values, fresh.values)
     assert more.sweeps <= fresh.sweeps
-    moved = vi.replan(fresh, grid, [c])          # the goals moved: start over on the same grid
+    moved = vi.replan(fresh, grid, [c])  # the goals moved: start over on the same grid
     np.testing.assert_array_equal(moved.values, vi.plan(grid, [c]).values)
     partial = vi.plan(grid, [a], budget=1)  # a partial plan is an upper bound too
     np.testing.assert_array_equal(vi.replan(partial, grid, [a]).values, first.values)

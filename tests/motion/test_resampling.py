@@ -37,7 +37,9 @@ def test_low_variance_compiled_and_numpy_agree_and_survive_float32_weights():
         index = low_variance(weights, u)
         assert index.max() == len(weights) - 1 if u > 0.999 else index.max() < len(weights)
         np.testing.assert_array_equal(index, kernels.low_variance(weights.astype(np.float64), u, len(weights)))
-    np.testing.assert_array_equal(low_variance(weights, 0.2, 37), kernels.low_variance(weights.astype(np.float64), 0.2, 37))
+    np.testing.assert_array_equal(
+        low_variance(weights, 0.2, 37), kernels.low_variance(weights.astype(np.float64), 0.2, 37)
+    )
 
 
 @pytest.mark.parametrize("name", ["systematic_resample", "stratified_resample"])
@@ -55,8 +57,9 @@ def test_filterpy_residual_resample_is_biased(monkeypatch):
     rng = np.random.default_rng(0)
     monkeypatch.setattr(filterpy_resampling, "random", lambda n: rng.random(n))
     weights = np.array([0.3, 0.3, 0.3, 0.1])
-    copies = np.mean([np.bincount(filterpy_resampling.residual_resample(weights), minlength=4) for _ in range(400)],
-                     axis=0)
+    copies = np.mean(
+        [np.bincount(filterpy_resampling.residual_resample(weights), minlength=4) for _ in range(400)], axis=0
+    )
     assert copies[3] == 0.0  # unbiased: 0.4 (standard error over 400 draws ~0.025)
     ours = np.mean([np.bincount(low_variance(weights, u), minlength=4) for u in rng.random(400)], axis=0)
     np.testing.assert_allclose(ours, 4 * weights, atol=0.06)  # ~2 standard errors of 400 draws

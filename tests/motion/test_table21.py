@@ -16,9 +16,13 @@ from framework.pipeline import RunContext
 from tests.conftest import ROOT
 
 REGISTRY = registry_for(None)  # also stores every schema as <kind>/base_<name> for the composition
-REDUCED = ["experiment=localization_table21", "runner.runs=1",
-           "runner.starts.mcl_no_landmarks=[known]", "runner.starts.mcl_landmarks=[known]",
-           "runner.localizers.mcl_landmarks.particles=2000"]  # the 30000 are for the global start only
+REDUCED = [
+    "experiment=localization_table21",
+    "runner.runs=1",
+    "runner.starts.mcl_no_landmarks=[known]",
+    "runner.starts.mcl_landmarks=[known]",
+    "runner.localizers.mcl_landmarks.particles=2000",
+]  # the 30000 are for the global start only
 
 
 def run_table21(tmp_path, overrides):

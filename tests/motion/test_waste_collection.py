@@ -33,8 +33,9 @@ def office() -> OccupancyGrid:
 
 @pytest.fixture(scope="module")
 def fields():
-    planner = build("planner", {"plugin": "value_iteration", "clearance": 0.3, "resolution": 0.05},
-                    registry=REGISTRY, seed=0)
+    planner = build(
+        "planner", {"plugin": "value_iteration", "clearance": 0.3, "resolution": 0.05}, registry=REGISTRY, seed=0
+    )
     out = GeodesicFields(planner, office())
     for name, xy in {"w0": (3, 6), "w1": (9, 2), "w2": (10, 6), "c0": (2, 2), "c1": (11, 7)}.items():
         out.add(name, xy)
@@ -55,7 +56,7 @@ def test_a_carried_load_is_collected_first_and_fills_the_first_trip(fields, load
     plan = planner.solve(state.instance, 5.0)
     check_plan(state.instance, plan)  # capacity with the phantoms: the first trip holds at most cap - load
     remainder = state.remainder(plan.route)
-    first_trip = remainder[:next(i for i, v in enumerate(remainder) if v.startswith("c"))]
+    first_trip = remainder[: next(i for i, v in enumerate(remainder) if v.startswith("c"))]
     assert len(first_trip) <= cap - load and sorted(v for v in remainder if v.startswith("w")) == sorted(wastes)
     assert state.real_cost(plan.route) < state.big  # the surcharge is paid once, and no more
     if load == cap:
@@ -84,11 +85,23 @@ def test_the_distance_transform_agrees_with_the_wall_segments():
 
 def test_a_reduced_run_collects_everything_and_repeats(cli, tmp_path):
     map_yaml = write_map(office(), tmp_path / "office.yaml")
-    args = ["experiment=waste_collection", f"world.arena.map={map_yaml}", "world.arena.start_poses=[[2.0,4.0,0]]",
-            "world.arena.boxes=[[3.6,2.6,0.4,0.4]]",  # not on the map: the laser layer steers round it
-            "runner.wastes=[[4.0,6.5],[9.0,2.0],[3.5,1.5]]", "runner.collectors=[[1.5,1.5],[10.5,6.5]]",
-            "runner.capacity=2", "runner.arrivals=[[5.0,10.0,3.5]]", "runner.steps=3000", "runner.gif_frames=0",
-            "runner.figure=false", "localizer.particles=300", "localizer.min_particles=100", "runner.plan_time_limit=0.3", "runner.replan_time_limit=0.3"]
+    args = [
+        "experiment=waste_collection",
+        f"world.arena.map={map_yaml}",
+        "world.arena.start_poses=[[2.0,4.0,0]]",
+        "world.arena.boxes=[[3.6,2.6,0.4,0.4]]",  # not on the map: the laser layer steers round it
+        "runner.wastes=[[4.0,6.5],[9.0,2.0],[3.5,1.5]]",
+        "runner.collectors=[[1.5,1.5],[10.5,6.5]]",
+        "runner.capacity=2",
+        "runner.arrivals=[[5.0,10.0,3.5]]",
+        "runner.steps=3000",
+        "runner.gif_frames=0",
+        "runner.figure=false",
+        "localizer.particles=300",
+        "localizer.min_particles=100",
+        "runner.plan_time_limit=0.3",
+        "runner.replan_time_limit=0.3",
+    ]
     metrics = []
     for name in ("a", "b"):
         result = cli(*args, f"hydra.run.dir={tmp_path / name}", timeout=120)
@@ -104,6 +117,7 @@ def test_a_reduced_run_collects_everything_and_repeats(cli, tmp_path):
 
 class _Laser:
     """A 5-beam laser at the robot's centre, right to left over 180 degrees, 10 m range."""
+
     angles = np.linspace(-np.pi / 2, np.pi / 2, 5)
     offsets = np.zeros((5, 2))
     max_range = 10.0
@@ -129,11 +143,24 @@ def test_a_box_across_the_planned_doorway_is_burnt_in_and_the_robot_replans(cli,
     map_yaml = write_map(office(), tmp_path / "office.yaml")
     # the shortest way from (2, 4) to (9, 2) passes the gap of the wall at x = 6 at its bottom (y 5.5 + the
     # 0.3 m clearance); the box fills that part of the gap, leaving 1.45 m at its top
-    result = cli("experiment=waste_collection", f"world.arena.map={map_yaml}", "world.arena.start_poses=[[2.0,4.0,0]]",
-                 "world.arena.boxes=[[5.6,5.5,0.8,0.9]]", "runner.wastes=[[9.0,2.0]]", "runner.collectors=[[10.5,6.5]]",
-                 "runner.arrivals=[]", "runner.steps=2500", "runner.gif_frames=0", "runner.figure=false",
-                 "localizer.particles=300", "localizer.min_particles=100", "runner.plan_time_limit=0.1",
-                 "runner.replan_time_limit=0.1", f"hydra.run.dir={tmp_path / 'run'}", timeout=120)
+    result = cli(
+        "experiment=waste_collection",
+        f"world.arena.map={map_yaml}",
+        "world.arena.start_poses=[[2.0,4.0,0]]",
+        "world.arena.boxes=[[5.6,5.5,0.8,0.9]]",
+        "runner.wastes=[[9.0,2.0]]",
+        "runner.collectors=[[10.5,6.5]]",
+        "runner.arrivals=[]",
+        "runner.steps=2500",
+        "runner.gif_frames=0",
+        "runner.figure=false",
+        "localizer.particles=300",
+        "localizer.min_particles=100",
+        "runner.plan_time_limit=0.1",
+        "runner.replan_time_limit=0.1",
+        f"hydra.run.dir={tmp_path / 'run'}",
+        timeout=120,
+    )
     assert result.returncode == 0, result.stderr[-2000:]
     m = json.loads((tmp_path / "run" / "metrics.json").read_text())
     assert m["wastes_collected"] == m["wastes_total"] == 1 and m["completed"]
@@ -142,8 +169,9 @@ def test_a_box_across_the_planned_doorway_is_burnt_in_and_the_robot_replans(cli,
 
 
 def test_obstacles_that_would_cut_a_target_off_are_refused():
-    planner = build("planner", {"plugin": "value_iteration", "clearance": 0.3, "resolution": 0.05},
-                    registry=REGISTRY, seed=0)
+    planner = build(
+        "planner", {"plugin": "value_iteration", "clearance": 0.3, "resolution": 0.05}, registry=REGISTRY, seed=0
+    )
     grid = office()
     obstacles = DiscoveredObstacles(grid, GridGeometry(grid, True), _Laser(), reach=3.0, margin=0.2)
     sides = np.array([[3.0, 4.0], [9.0, 4.0]])  # either side of the wall at x = 6
@@ -156,8 +184,13 @@ def test_obstacles_that_would_cut_a_target_off_are_refused():
 
 def test_dark_zones_are_rectangles():
     zones = DarkZones([[1.0, 2.0, 3.0, 1.0]], "runner.dark_zones")
-    assert zones.contains(np.array([[1.0, 2.0], [4.0, 3.0], [2.5, 2.5], [4.1, 2.5], [2.5, 1.9]])).tolist() == \
-        [True, True, True, False, False]
+    assert zones.contains(np.array([[1.0, 2.0], [4.0, 3.0], [2.5, 2.5], [4.1, 2.5], [2.5, 1.9]])).tolist() == [
+        True,
+        True,
+        True,
+        False,
+        False,
+    ]
     assert not DarkZones([], "runner.dark_zones").contains(np.array([2.5, 2.5]))
     with pytest.raises(ConfigError, match="runner.dark_zones"):
         DarkZones([[1.0, 2.0, 0.0, 1.0]], "runner.dark_zones")
@@ -171,12 +204,27 @@ def test_in_a_dark_zone_the_belief_spreads_and_only_the_aware_robot_relocalizes(
     runs = {}
     for bound in ("null", "0.1"):
         out = tmp_path / bound
-        result = cli("experiment=waste_collection", f"world.arena.map={map_yaml}", "world.arena.start_poses=[[1.0,4.0,0]]",
-                     "world.arena.boxes=[]", "runner.wastes=[[9.0,2.0]]", "runner.collectors=[[10.5,6.5]]",
-                     "runner.arrivals=[]", f"runner.dark_zones=[{zone}]", f"runner.uncertainty_bound={bound}",
-                     "runner.steps=800", "runner.gif_frames=0", "runner.figure=false", "localizer.particles=300",
-                     "localizer.min_particles=100", "localizer.init_sigma=[0.05,0.05,0.05]",  # below the bound at the start
-                     "runner.plan_time_limit=0.1", "runner.replan_time_limit=0.1", f"hydra.run.dir={out}", timeout=120)
+        result = cli(
+            "experiment=waste_collection",
+            f"world.arena.map={map_yaml}",
+            "world.arena.start_poses=[[1.0,4.0,0]]",
+            "world.arena.boxes=[]",
+            "runner.wastes=[[9.0,2.0]]",
+            "runner.collectors=[[10.5,6.5]]",
+            "runner.arrivals=[]",
+            f"runner.dark_zones=[{zone}]",
+            f"runner.uncertainty_bound={bound}",
+            "runner.steps=800",
+            "runner.gif_frames=0",
+            "runner.figure=false",
+            "localizer.particles=300",
+            "localizer.min_particles=100",
+            "localizer.init_sigma=[0.05,0.05,0.05]",  # below the bound at the start
+            "runner.plan_time_limit=0.1",
+            "runner.replan_time_limit=0.1",
+            f"hydra.run.dir={out}",
+            timeout=120,
+        )
         assert result.returncode == 0, result.stderr[-2000:]
         runs[bound] = (json.loads((out / "metrics.json").read_text()), json.loads((out / "mission.json").read_text()))
     blind, blind_mission = runs["null"]

@@ -11,8 +11,9 @@ SMALL = [(1, 1, 1, 0), (2, 3, 1, 1), (4, 2, 2, 2), (5, 1, 3, 3), (6, 3, 2, 4), (
 # Larger ones, for the exact planners that prove them in well under a second.
 MEDIUM = [(9, 3, 3, 6), (12, 3, 3, 7), (12, 5, 4, 8)]
 
-needs_minizinc = pytest.mark.skipif(shutil.which("minizinc") is None,
-                                    reason="MiniZinc is not installed (`sudo apt-get install minizinc`)")
+needs_minizinc = pytest.mark.skipif(
+    shutil.which("minizinc") is None, reason="MiniZinc is not installed (`sudo apt-get install minizinc`)"
+)
 
 
 def make(spec):
@@ -29,7 +30,13 @@ def geodesic_instance():
     d[1:3, :] *= 1.7  # wastes w0, w1 are behind an obstacle: everything from them is longer
     d[:, 1:3] *= 1.7
     np.fill_diagonal(d, 0.0)
-    spec = {"name": "detour", "arena": list(base.arena), "start": list(base.start),
-            "wastes": [list(p) for p in base.wastes], "collectors": [list(p) for p in base.collectors],
-            "cap": 2, "distances": d.tolist()}
+    spec = {
+        "name": "detour",
+        "arena": list(base.arena),
+        "start": list(base.start),
+        "wastes": [list(p) for p in base.wastes],
+        "collectors": [list(p) for p in base.collectors],
+        "cap": 2,
+        "distances": d.tolist(),
+    }
     return instance_from_dict(spec)

@@ -20,8 +20,9 @@ def test_route_writes_a_valid_plan_with_the_default_exact_planner(tmp_path):
 
 
 def test_route_with_a_named_planner_and_zero_time_gives_greedy(tmp_path):
-    result = run_cli("experiment=route", f"instance={FIG}", "task_planner=cpsat_flow", "time_limit=0",
-                     f"hydra.run.dir={tmp_path}")
+    result = run_cli(
+        "experiment=route", f"instance={FIG}", "task_planner=cpsat_flow", "time_limit=0", f"hydra.run.dir={tmp_path}"
+    )
     assert result.returncode == 0, result
     plan = read_json(tmp_path / "plan.json")
     assert plan["optimal"] is False and len(plan["solutions"]) == 1
@@ -43,13 +44,25 @@ def test_route_without_an_instance_says_how_to_give_one(tmp_path):
 @pytest.mark.slow
 def test_sweep_over_instances_and_scaling_report(tmp_path):
     other = ROOT / "conf" / "instances" / "w7_c3.json"
-    result = run_cli("-m", "experiment=route", f"instance={FIG},{other}", "task_planner=greedy",
-                     f"hydra.sweep.dir={tmp_path / 'route'}")
+    result = run_cli(
+        "-m",
+        "experiment=route",
+        f"instance={FIG},{other}",
+        "task_planner=greedy",
+        f"hydra.sweep.dir={tmp_path / 'route'}",
+    )
     assert result.returncode == 0, result
     assert (tmp_path / "route" / "0" / "plan.json").exists() and (tmp_path / "route" / "1" / "plan.json").exists()
 
-    result = run_cli("-m", "experiment=routing_scaling", "runner.n_wastes=2,3", "runner.n_collectors=1",
-                     "runner.instances=2", "runner.time_limit=5", f"hydra.sweep.dir={tmp_path / 'scaling'}")
+    result = run_cli(
+        "-m",
+        "experiment=routing_scaling",
+        "runner.n_wastes=2,3",
+        "runner.n_collectors=1",
+        "runner.instances=2",
+        "runner.time_limit=5",
+        f"hydra.sweep.dir={tmp_path / 'scaling'}",
+    )
     assert result.returncode == 0, result
     table = (tmp_path / "scaling" / "table.md").read_text()
     assert "cpsat_flow" in table and "cpsat_automaton" in table and "Difference" in table
@@ -60,8 +73,13 @@ def test_sweep_over_instances_and_scaling_report(tmp_path):
 @pytest.mark.slow
 def test_convergence_lns_and_large_sweeps_write_their_figures(tmp_path):
     small = ["runner.n_wastes=8", "runner.n_collectors=2", "runner.cap=3", "runner.time_limit=1"]
-    result = run_cli("-m", "experiment=routing_convergence", "task_planner=greedy,cpsat_flow", *small,
-                     f"hydra.sweep.dir={tmp_path / 'conv'}")
+    result = run_cli(
+        "-m",
+        "experiment=routing_convergence",
+        "task_planner=greedy,cpsat_flow",
+        *small,
+        f"hydra.sweep.dir={tmp_path / 'conv'}",
+    )
     assert result.returncode == 0, result
     assert (tmp_path / "conv" / "table.md").exists(), result
     assert "cpsat_flow" in (tmp_path / "conv" / "table.md").read_text()
@@ -74,8 +92,14 @@ def test_convergence_lns_and_large_sweeps_write_their_figures(tmp_path):
     assert "lns(cpsat_flow)" in (tmp_path / "lns" / "table.md").read_text()
     assert (tmp_path / "lns" / "lns_gap.png").exists()
 
-    result = run_cli("-m", "experiment=routing_large", "task_planner=greedy,hybrid", "runner.instance_seed=0",
-                     *small, f"hydra.sweep.dir={tmp_path / 'large'}")
+    result = run_cli(
+        "-m",
+        "experiment=routing_large",
+        "task_planner=greedy,hybrid",
+        "runner.instance_seed=0",
+        *small,
+        f"hydra.sweep.dir={tmp_path / 'large'}",
+    )
     assert result.returncode == 0, result
     assert (tmp_path / "large" / "table.md").exists(), result
     assert "hybrid" in (tmp_path / "large" / "table.md").read_text()

@@ -26,8 +26,11 @@ def task_planners():
 
 # ------------------------------------------------------------------------------------------- seeds
 def lns_cuts(seed, **params):
-    lns = build("task_planner", {"plugin": "lns", "inner": {"plugin": "cpsat_circuit"}, "max_moves": 3,
-                                 "slice_s": 20, **params}, seed=seed)
+    lns = build(
+        "task_planner",
+        {"plugin": "lns", "inner": {"plugin": "cpsat_circuit"}, "max_moves": 3, "slice_s": 20, **params},
+        seed=seed,
+    )
     lns.solve(generate_instance(15, 3, 5, seed=0), 60)
     return lns.cuts
 
@@ -43,7 +46,10 @@ def test_planners_draw_from_the_generator_of_their_config_path():
     from framework.seeding import component_rng
 
     lns = build("task_planner", {"plugin": "lns"}, seed=7, where="task_planner")
-    assert lns.inner.seed == build("task_planner", {"plugin": "cpsat_flow"}, rng=component_rng(7, "task_planner.inner")).seed
+    assert (
+        lns.inner.seed
+        == build("task_planner", {"plugin": "cpsat_flow"}, rng=component_rng(7, "task_planner.inner")).seed
+    )
     assert lns.inner.seed != build("task_planner", {"plugin": "cpsat_flow"}, seed=7, where="task_planner").seed
     seeds = {build("task_planner", {"plugin": name}, seed=s).seed for name in ("cpsat_flow", "hybrid") for s in (0, 1)}
     assert len(seeds) == 4
@@ -59,8 +65,12 @@ def test_the_lns_inner_planner_is_a_nested_component():
     lns = build("task_planner", {"plugin": "lns", "inner": {"plugin": "cpsat_automaton", "fixed_search": True}}, seed=0)
     assert type(lns.inner).__name__ == "AutomatonPlanner" and lns.inner.fixed_search is True
     with pytest.raises(ConfigError, match=r"task_planner.inner.*fixed_serch"):
-        build("task_planner", {"plugin": "lns", "inner": {"plugin": "cpsat_automaton", "fixed_serch": True}},
-              seed=0, where="task_planner")
+        build(
+            "task_planner",
+            {"plugin": "lns", "inner": {"plugin": "cpsat_automaton", "fixed_serch": True}},
+            seed=0,
+            where="task_planner",
+        )
     assert "component" in dataclasses.fields(default_registry().get("task_planner", "lns").schema)[0].metadata
 
 
@@ -106,9 +116,14 @@ def test_reports_tell_planners_apart_by_what_they_say(tmp_path):
 
     flow = {"planner": "one", "planner_formulation": "flow", "planner_backend": "cp-sat"}
     automaton = {"planner": "two", "planner_formulation": "automaton", "planner_backend": "cp-sat"}
-    rows = [job(10 + i, {**meta, "n_wastes": 3, "n_collectors": 1},
-                {"time_limit": 5, "instances": [{"seconds": s, "optimal": True}]})
-            for i, (meta, s) in enumerate([(flow, 0.5), (automaton, 0.2)])]
+    rows = [
+        job(
+            10 + i,
+            {**meta, "n_wastes": 3, "n_collectors": 1},
+            {"time_limit": 5, "instances": [{"seconds": s, "optimal": True}]},
+        )
+        for i, (meta, s) in enumerate([(flow, 0.5), (automaton, 0.2)])
+    ]
     routing_report.scaling(SweepReport(tmp_path, rows, OmegaConf.create({})))
     assert "## Difference one - two" in (tmp_path / "table.md").read_text()
     assert (tmp_path / "runtime_difference.png").exists()
@@ -130,27 +145,73 @@ def test_defaults_live_in_the_schema_only(component):
         assert fields <= set(params), f"schema fields the constructor does not take: {fields - set(params)}"
 
 
-@pytest.mark.parametrize("kind, node, message", [
-    ("task_planner", {"plugin": "dp", "max_states": -1}, "task_planner.max_states: must be >= 0, got -1.0 (task_planner 'dp')"),
-    ("task_planner", {"plugin": "hybrid", "ls_share": 1.5}, "task_planner.ls_share: must be <= 1, got 1.5 (task_planner 'hybrid')"),
-    ("task_planner", {"plugin": "hybrid", "proof_max_states": 1e11},
-     "task_planner.proof_max_states: must be <= 10000000000.0, got 100000000000.0 (task_planner 'hybrid')"),
-    ("task_planner", {"plugin": "cpsat_flow", "num_workers": 0},
-     "task_planner.num_workers: must be >= 1, got 0 (task_planner 'cpsat_flow')"),
-    ("task_planner", {"plugin": "cpsat_circuit", "resolution": 0.5},
-     "task_planner.resolution: must be >= 1, got 0.5 (task_planner 'cpsat_circuit')"),
-    ("task_planner", {"plugin": "lns", "cooling": 0}, "task_planner.cooling: must be > 0, got 0.0 (task_planner 'lns')"),
-    ("task_planner", {"plugin": "lns", "max_moves": -1}, "task_planner.max_moves: must be >= 0, got -1 (task_planner 'lns')"),
-    ("task_planner", {"plugin": "lns", "inner": {"plugin": "cpsat_automaton", "num_workers": 300}},
-     "task_planner.inner.num_workers: must be <= 256, got 300 (task_planner 'cpsat_automaton')"),
-    ("runner", {"plugin": "route"}, "runner.instance: none given; give an instance file, e.g. "
-                                    "`embodied experiment=route instance=conf/instances/w7_c3.json` (runner 'route')"),
-    ("runner", {"plugin": "route", "instance": "x.json", "time_limit": 2e6},
-     "runner.time_limit: must be <= 1000000.0, got 2000000.0 (runner 'route')"),
-    ("runner", {"plugin": "routing_scaling", "instances": 0}, "runner.instances: must be >= 1, got 0 (runner 'routing_scaling')"),
-    ("runner", {"plugin": "routing_lns", "cap": 0}, "runner.cap: must be >= 1, got 0 (runner 'routing_lns')"),
-    ("runner", {"plugin": "routing_large", "n_wastes": 2001}, "runner.n_wastes: must be <= 2000, got 2001 (runner 'routing_large')"),
-])
+@pytest.mark.parametrize(
+    "kind, node, message",
+    [
+        (
+            "task_planner",
+            {"plugin": "dp", "max_states": -1},
+            "task_planner.max_states: must be >= 0, got -1.0 (task_planner 'dp')",
+        ),
+        (
+            "task_planner",
+            {"plugin": "hybrid", "ls_share": 1.5},
+            "task_planner.ls_share: must be <= 1, got 1.5 (task_planner 'hybrid')",
+        ),
+        (
+            "task_planner",
+            {"plugin": "hybrid", "proof_max_states": 1e11},
+            "task_planner.proof_max_states: must be <= 10000000000.0, got 100000000000.0 (task_planner 'hybrid')",
+        ),
+        (
+            "task_planner",
+            {"plugin": "cpsat_flow", "num_workers": 0},
+            "task_planner.num_workers: must be >= 1, got 0 (task_planner 'cpsat_flow')",
+        ),
+        (
+            "task_planner",
+            {"plugin": "cpsat_circuit", "resolution": 0.5},
+            "task_planner.resolution: must be >= 1, got 0.5 (task_planner 'cpsat_circuit')",
+        ),
+        (
+            "task_planner",
+            {"plugin": "lns", "cooling": 0},
+            "task_planner.cooling: must be > 0, got 0.0 (task_planner 'lns')",
+        ),
+        (
+            "task_planner",
+            {"plugin": "lns", "max_moves": -1},
+            "task_planner.max_moves: must be >= 0, got -1 (task_planner 'lns')",
+        ),
+        (
+            "task_planner",
+            {"plugin": "lns", "inner": {"plugin": "cpsat_automaton", "num_workers": 300}},
+            "task_planner.inner.num_workers: must be <= 256, got 300 (task_planner 'cpsat_automaton')",
+        ),
+        (
+            "runner",
+            {"plugin": "route"},
+            "runner.instance: none given; give an instance file, e.g. "
+            "`embodied experiment=route instance=conf/instances/w7_c3.json` (runner 'route')",
+        ),
+        (
+            "runner",
+            {"plugin": "route", "instance": "x.json", "time_limit": 2e6},
+            "runner.time_limit: must be <= 1000000.0, got 2000000.0 (runner 'route')",
+        ),
+        (
+            "runner",
+            {"plugin": "routing_scaling", "instances": 0},
+            "runner.instances: must be >= 1, got 0 (runner 'routing_scaling')",
+        ),
+        ("runner", {"plugin": "routing_lns", "cap": 0}, "runner.cap: must be >= 1, got 0 (runner 'routing_lns')"),
+        (
+            "runner",
+            {"plugin": "routing_large", "n_wastes": 2001},
+            "runner.n_wastes: must be <= 2000, got 2001 (runner 'routing_large')",
+        ),
+    ],
+)
 def test_an_out_of_range_value_is_refused_with_the_config_in_one_line_naming_the_key(kind, node, message):
     """``resolve`` is what ``--cfg job`` runs: nothing is built, no folder exists."""
     with pytest.raises(ConfigError) as raised:
@@ -159,15 +220,23 @@ def test_an_out_of_range_value_is_refused_with_the_config_in_one_line_naming_the
 
 
 def test_cfg_job_refuses_an_out_of_range_planner_value_in_one_line(tmp_path):
-    result = run_cli("--cfg", "job", "experiment=routing_lns", "task_planner=lns", "task_planner.slice_s=0",
-                     f"hydra.run.dir={tmp_path / 'run'}")
+    result = run_cli(
+        "--cfg",
+        "job",
+        "experiment=routing_lns",
+        "task_planner=lns",
+        "task_planner.slice_s=0",
+        f"hydra.run.dir={tmp_path / 'run'}",
+    )
     assert result.returncode == 2 and result.stderr.strip() == (
-        "error: task_planner.slice_s: must be > 0, got 0.0 (task_planner 'lns')"), result
+        "error: task_planner.slice_s: must be > 0, got 0.0 (task_planner 'lns')"
+    ), result
     assert not (tmp_path / "run").exists()
 
 
 GROUP_FILES = sorted((ROOT / "conf" / "task_planner").glob("*.yaml")) + sorted(
-    p for p in (ROOT / "conf" / "runner").glob("*.yaml") if p.stem == "route" or p.stem.startswith("routing_"))
+    p for p in (ROOT / "conf" / "runner").glob("*.yaml") if p.stem == "route" or p.stem.startswith("routing_")
+)
 
 
 @pytest.mark.parametrize("path", GROUP_FILES, ids=lambda p: f"{p.parent.name}/{p.name}")
@@ -184,7 +253,12 @@ def test_group_options_state_only_what_differs_from_the_schema(path: Path):
 
 
 def test_a_planner_seed_on_the_command_line_is_one_line_and_exit_2(tmp_path):
-    result = run_cli("experiment=route", f"instance={ROOT / 'conf' / 'instances' / 'fig3_1.json'}",
-                     "task_planner=lns", "+task_planner.seed=3", f"hydra.run.dir={tmp_path}")
+    result = run_cli(
+        "experiment=route",
+        f"instance={ROOT / 'conf' / 'instances' / 'fig3_1.json'}",
+        "task_planner=lns",
+        "+task_planner.seed=3",
+        f"hydra.run.dir={tmp_path}",
+    )
     lines = [line for line in result.stderr.splitlines() if line.strip()]
     assert result.returncode == 2 and len(lines) == 1 and "seed" in lines[0], result

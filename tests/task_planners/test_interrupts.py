@@ -24,12 +24,21 @@ def interrupt_run(tmp_path, planner: str, instance: str, after_running_s: float)
     """Start a 20 s route run, send SIGINT once it has been running ``after_running_s`` seconds
     (past start-up and model building, inside the solver), return (exit code, seconds to exit)."""
     run = tmp_path / "run"
-    cmd = [sys.executable, "-m", "framework.cli", "experiment=route", f"instance={INSTANCES / instance}",
-           f"task_planner={planner}", "time_limit=20", f"hydra.run.dir={run}"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "framework.cli",
+        "experiment=route",
+        f"instance={INSTANCES / instance}",
+        f"task_planner={planner}",
+        "time_limit=20",
+        f"hydra.run.dir={run}",
+    ]
     env = {**os.environ, "EMBODIED_NO_PROGRESS": "1"}
     env.pop("HYDRA_FULL_ERROR", None)
-    process = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                               text=True, preexec_fn=_default_sigint)
+    process = subprocess.Popen(
+        cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=_default_sigint
+    )
     try:
         deadline = time.monotonic() + 60
         while not (run / "status.json").exists():  # written when the run itself starts
@@ -64,11 +73,14 @@ def alive(pid: int) -> bool:
     return state not in ("Z", "X")
 
 
-@pytest.mark.parametrize("planner, instance, after", [
-    ("cpsat_flow", "w100_c5_cap10.json", 2.0),     # the brief's case (on a fast machine: inside CP-SAT)
-    ("cpsat_circuit", "w40_c3_cap7.json", 2.5),    # certainly inside CP-SAT's search (build: 0.1 s)
-    ("lns", "w40_c3_cap7.json", 2.5),              # inside one of the LNS repairs
-])
+@pytest.mark.parametrize(
+    "planner, instance, after",
+    [
+        ("cpsat_flow", "w100_c5_cap10.json", 2.0),  # the brief's case (on a fast machine: inside CP-SAT)
+        ("cpsat_circuit", "w40_c3_cap7.json", 2.5),  # certainly inside CP-SAT's search (build: 0.1 s)
+        ("lns", "w40_c3_cap7.json", 2.5),  # inside one of the LNS repairs
+    ],
+)
 def test_ctrl_c_during_a_cp_sat_run_interrupts_it_promptly(tmp_path, planner, instance, after):
     code, took, status, run, err, _ = interrupt_run(tmp_path, planner, instance, after)
     assert code != 0 and took < 5.0, (code, took, err)
@@ -159,7 +171,13 @@ def test_ctrl_c_in_cp_sat_never_leaves_its_search_running_at_exit():
     # Ctrl-C inside Thread.join marked the live CP-SAT thread stopped: the search ran on, and the exit
     # aborted ("terminate called without an active exception", exit 134) in about half the tries.
     script = INTERRUPT_SOLVES % str(INSTANCES / "w40_c3_cap7.json")
-    done = subprocess.run([sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True, timeout=120,
-                          preexec_fn=_default_sigint)
+    done = subprocess.run(
+        [sys.executable, "-c", script],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        preexec_fn=_default_sigint,
+    )
     assert done.returncode == 0 and "terminate called" not in done.stderr, done.stderr[-2000:]
     assert done.stdout.count("interrupted") == 10, done.stdout

@@ -113,8 +113,9 @@ def test_dp_matches_brute_force_on_tiny_instances():
 
 def test_greedy_follows_the_thesis_search_order():
     # On a line: start 0, wastes at 1, 2, 5, 6, collector at 3 and at 10; cap 2.
-    inst = instance_from_dict({"start": [0, 0], "wastes": [[5, 0], [1, 0], [6, 0], [2, 0]],
-                               "collectors": [[10, 0], [3, 0]], "cap": 2})
+    inst = instance_from_dict(
+        {"start": [0, 0], "wastes": [[5, 0], [1, 0], [6, 0], [2, 0]], "collectors": [[10, 0], [3, 0]], "cap": 2}
+    )
     plan = check_task_planner(planner("greedy"), inst, deterministic=True)
     # nearest waste w1 (1), then w3 (2); full: nearest collector c1 (3); nearest waste w0 (5), w2 (6);
     # full: nearest collector c1 (3, nearer than 10).
@@ -279,8 +280,13 @@ def test_flow_model_refuses_asymmetric_waste_distances():
     base = make(SMALL[2])
     d = base.distance.copy()
     d[1, 2] *= 2.0
-    spec = {"start": list(base.start), "wastes": [list(p) for p in base.wastes],
-            "collectors": [list(p) for p in base.collectors], "cap": base.cap, "distances": d.tolist()}
+    spec = {
+        "start": list(base.start),
+        "wastes": [list(p) for p in base.wastes],
+        "collectors": [list(p) for p in base.collectors],
+        "cap": base.cap,
+        "distances": d.tolist(),
+    }
     inst = instance_from_dict(spec)
     with pytest.raises(UserError, match="symmetric"):
         planner("cpsat_flow").solve(inst, 5)

@@ -13,17 +13,36 @@ from framework.errors import ComponentError, UserError
 from framework.routing import RoutingInstance, check_route, plan_notes, route_cost
 from plugins.task_planners.common import greedy_route
 from plugins.task_planners.instances import (
-    MAX_FILE_BYTES, generate_instance, instance_from_dict, instance_to_dict, load_instance,
+    MAX_FILE_BYTES,
+    generate_instance,
+    instance_from_dict,
+    instance_to_dict,
+    load_instance,
 )
 from tests.conftest import ROOT, run_cli
 from tests.task_planners.conftest import needs_minizinc
 
 INSTANCES = ROOT / "conf" / "instances"
 W100 = INSTANCES / "w100_c5_cap10.json"
-GOOD = {"name": "t", "arena": [10, 10], "start": [0, 0], "wastes": [[1, 0], [2, 0], [3, 0]],
-        "collectors": [[4, 0]], "cap": 2}
-PLANNERS = ["greedy", "dp", "cpsat_flow", "cpsat_automaton", "cpsat_circuit", "hybrid", "lns",
-            "minizinc_flow", "minizinc_automaton"]
+GOOD = {
+    "name": "t",
+    "arena": [10, 10],
+    "start": [0, 0],
+    "wastes": [[1, 0], [2, 0], [3, 0]],
+    "collectors": [[4, 0]],
+    "cap": 2,
+}
+PLANNERS = [
+    "greedy",
+    "dp",
+    "cpsat_flow",
+    "cpsat_automaton",
+    "cpsat_circuit",
+    "hybrid",
+    "lns",
+    "minizinc_flow",
+    "minizinc_automaton",
+]
 
 
 def planner(name, **params):
@@ -36,27 +55,30 @@ def one_line_error(error: UserError, source: str) -> None:
 
 
 # ---------------------------------------------------------------------------------------- numbers
-@pytest.mark.parametrize("change, message", [
-    ({"wastes": [[1e308, 1e308]]}, "outside the sane range"),
-    ({"wastes": [[1, 0], [2e6, 0]]}, "outside the sane range"),
-    ({"start": [10**400, 0]}, "non-finite"),
-    ({"start": ["1", 0]}, "must be a number, got str"),
-    ({"start": "12"}, "pair of numbers"),
-    ({"start": [True, 0]}, "must be a number, got bool"),
-    ({"wastes": [[1, False]]}, "must be a number, got bool"),
-    ({"collectors": [[4, 0, 0]]}, "pair of numbers"),
-    ({"collectors": {"x": 4, "y": 0}}, "list of [x, y] points"),
-    ({"cap": True}, "'cap' must be an integer"),
-    ({"cap": "2"}, "'cap' must be an integer"),
-    ({"cap": 10**12}, "at most"),
-    ({"distances": [[0, 1e300, 1, 1, 1]] * 5}, "above the sane bound"),
-    ({"distances": [[0, "1", 1, 1, 1]] * 5}, "must be a number, got str"),
-    ({"distances": [[0, True, 1, 1, 1]] * 5}, "must be a number, got bool"),
-    ({"distances": [[0, 1, 1, 1]] * 5}, "has shape 5x4"),
-    ({"distances": [[0, 1, 1, 1, 1]] * 4 + [5]}, "expected 5x5"),
-    ({"name": ["not", "a", "name"]}, "'name' must be a printable string"),
-    ({"wastes": [[0, 0]] * 1_000_000}, "more than the"),
-])
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        ({"wastes": [[1e308, 1e308]]}, "outside the sane range"),
+        ({"wastes": [[1, 0], [2e6, 0]]}, "outside the sane range"),
+        ({"start": [10**400, 0]}, "non-finite"),
+        ({"start": ["1", 0]}, "must be a number, got str"),
+        ({"start": "12"}, "pair of numbers"),
+        ({"start": [True, 0]}, "must be a number, got bool"),
+        ({"wastes": [[1, False]]}, "must be a number, got bool"),
+        ({"collectors": [[4, 0, 0]]}, "pair of numbers"),
+        ({"collectors": {"x": 4, "y": 0}}, "list of [x, y] points"),
+        ({"cap": True}, "'cap' must be an integer"),
+        ({"cap": "2"}, "'cap' must be an integer"),
+        ({"cap": 10**12}, "at most"),
+        ({"distances": [[0, 1e300, 1, 1, 1]] * 5}, "above the sane bound"),
+        ({"distances": [[0, "1", 1, 1, 1]] * 5}, "must be a number, got str"),
+        ({"distances": [[0, True, 1, 1, 1]] * 5}, "must be a number, got bool"),
+        ({"distances": [[0, 1, 1, 1]] * 5}, "has shape 5x4"),
+        ({"distances": [[0, 1, 1, 1, 1]] * 4 + [5]}, "expected 5x5"),
+        ({"name": ["not", "a", "name"]}, "'name' must be a printable string"),
+        ({"wastes": [[0, 0]] * 1_000_000}, "more than the"),
+    ],
+)
 def test_absurd_numbers_are_refused_in_one_line(change, message):
     with pytest.raises(UserError) as info:
         instance_from_dict({**GOOD, **change}, source="bad.json")
@@ -79,8 +101,12 @@ def test_a_million_wastes_are_refused_before_anything_is_allocated(monkeypatch):
 
 def test_largest_coordinates_accepted_give_finite_plans_from_every_planner():
     # Every accepted number keeps every route length finite: corners of the sane range, far apart.
-    d = {"start": [-1e6, -1e6], "wastes": [[1e6, 1e6], [-1e6, 1e6], [1e6, -1e6], [0.5, -0.5]],
-         "collectors": [[1e6, 0], [-1e6, 0]], "cap": 2}
+    d = {
+        "start": [-1e6, -1e6],
+        "wastes": [[1e6, 1e6], [-1e6, 1e6], [1e6, -1e6], [0.5, -0.5]],
+        "collectors": [[1e6, 0], [-1e6, 0]],
+        "cap": 2,
+    }
     inst = instance_from_dict(d)
     for name in PLANNERS[:6] + ["lns"]:
         plan = planner(name).solve(inst, 2)
@@ -100,8 +126,7 @@ def test_a_huge_cap_is_the_same_as_a_cap_of_k(name):
 
 
 def test_tiny_distances_do_not_overflow_the_integer_scaling():
-    inst = instance_from_dict({"start": [0, 0], "wastes": [[5e-324, 0], [0, 5e-324]], "collectors": [[0, 0]],
-                               "cap": 1})
+    inst = instance_from_dict({"start": [0, 0], "wastes": [[5e-324, 0], [0, 5e-324]], "collectors": [[0, 0]], "cap": 1})
     for name in ("cpsat_flow", "cpsat_circuit", "cpsat_automaton"):
         plan = planner(name).solve(inst, 5)
         assert plan.cost < 1e-300
@@ -132,11 +157,34 @@ def test_oversized_and_unreadable_files_are_one_line(tmp_path):
 def _mutations(rng: random.Random, base: dict) -> list[tuple[str, object]]:
     """(label, instance document or raw text): truncations, wrong types, extreme numbers, huge counts."""
     text = json.dumps(base)
-    odd = [None, True, False, "x", "1e3", "", [], {}, [1], [1, 2, 3], float("nan"), float("inf"),
-           -float("inf"), 1e308, -1e308, 10**30, 5e-324, -1, 0, 2.5, [[1, 2]], "NaN", [True, 1]]
+    odd = [
+        None,
+        True,
+        False,
+        "x",
+        "1e3",
+        "",
+        [],
+        {},
+        [1],
+        [1, 2, 3],
+        float("nan"),
+        float("inf"),
+        -float("inf"),
+        1e308,
+        -1e308,
+        10**30,
+        5e-324,
+        -1,
+        0,
+        2.5,
+        [[1, 2]],
+        "NaN",
+        [True, 1],
+    ]
     cases: list[tuple[str, object]] = []
     for i in range(12):
-        cases.append((f"truncated{i}", text[:rng.randrange(1, len(text))]))
+        cases.append((f"truncated{i}", text[: rng.randrange(1, len(text))]))
     for key in ("start", "wastes", "collectors", "cap", "arena", "name", "distances"):
         for _ in range(4):
             cases.append((f"{key}=odd", {**base, key: rng.choice(odd)}))
@@ -187,22 +235,34 @@ def test_fuzzed_instance_files_are_valid_instances_or_one_line_user_errors(tmp_p
 def _strict_json(path):
     def refuse(constant):
         raise ValueError(f"{path.name} holds {constant}, which is not JSON")
+
     return json.loads(path.read_text(), parse_constant=refuse)
 
 
-@pytest.mark.parametrize("doc, code", [
-    ({"start": [0, 0], "wastes": [[1e308, 1e308], [1, 1]], "collectors": [[0, 1]], "cap": 2}, 2),
-    ({"start": [0, 0], "wastes": [[1, "2"]], "collectors": [[0, 1]], "cap": 2}, 2),
-    ({"start": [0, 0], "wastes": [[1e6, 1e6], [-1e6, 3], [2, 2]], "collectors": [[0, 1]], "cap": 2}, 0),
-], ids=["1e308", "string", "extreme-but-sane"])
+@pytest.mark.parametrize(
+    "doc, code",
+    [
+        ({"start": [0, 0], "wastes": [[1e308, 1e308], [1, 1]], "collectors": [[0, 1]], "cap": 2}, 2),
+        ({"start": [0, 0], "wastes": [[1, "2"]], "collectors": [[0, 1]], "cap": 2}, 2),
+        ({"start": [0, 0], "wastes": [[1e6, 1e6], [-1e6, 3], [2, 2]], "collectors": [[0, 1]], "cap": 2}, 0),
+    ],
+    ids=["1e308", "string", "extreme-but-sane"],
+)
 def test_cli_on_bad_and_extreme_files_exits_0_with_strict_json_or_2_with_one_line(tmp_path, doc, code):
     here = tmp_path / "cwd"
     here.mkdir()
     instance = tmp_path / "instance.json"
     instance.write_text(json.dumps(doc))
     run = tmp_path / "run"
-    result = run_cli("experiment=route", f"instance={instance}", "time_limit=1", "task_planner=cpsat_flow",
-                     f"hydra.run.dir={run}", cwd=here, env={"PYTHONPATH": str(ROOT)})
+    result = run_cli(
+        "experiment=route",
+        f"instance={instance}",
+        "time_limit=1",
+        "task_planner=cpsat_flow",
+        f"hydra.run.dir={run}",
+        cwd=here,
+        env={"PYTHONPATH": str(ROOT)},
+    )
     assert result.returncode == code, result
     if code == 2:
         lines = [line for line in result.stderr.splitlines() if line.strip()]
@@ -212,7 +272,9 @@ def test_cli_on_bad_and_extreme_files_exits_0_with_strict_json_or_2_with_one_lin
             _strict_json(run / name)
         assert _strict_json(run / "status.json")["status"] == "COMPLETED"
     assert list(here.iterdir()) == [], "files written outside the run folder"
-    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["cwd", "instance.json"] + (["run"] if run.exists() else []))
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
+        ["cwd", "instance.json"] + (["run"] if run.exists() else [])
+    )
 
 
 # ------------------------------------------------------------------------------------- time limits
@@ -229,8 +291,13 @@ def test_time_limits_must_be_finite_non_negative_and_sane(name, bad):
 
 @needs_minizinc
 def test_cli_refuses_an_absurd_time_limit_in_one_line(tmp_path):
-    result = run_cli("experiment=route", f"instance={INSTANCES / 'w7_c3.json'}", "task_planner=minizinc_flow",
-                     "time_limit=1e300", f"hydra.run.dir={tmp_path}")
+    result = run_cli(
+        "experiment=route",
+        f"instance={INSTANCES / 'w7_c3.json'}",
+        "task_planner=minizinc_flow",
+        "time_limit=1e300",
+        f"hydra.run.dir={tmp_path}",
+    )
     lines = [line for line in result.stderr.splitlines() if line.strip()]
     assert result.returncode == 2 and len(lines) == 1 and "time_limit" in lines[0], result
 
@@ -259,9 +326,18 @@ def test_a_model_that_cannot_be_built_in_time_keeps_the_limit_and_says_so(name):
     assert any("not be built" in note for note in plan_notes(plan)), plan_notes(plan)
 
 
-@pytest.mark.parametrize("name, params", [("cpsat_flow", {}), ("lns", {}), ("cpsat_circuit", {}),
-                                          ("cpsat_automaton", {}), ("hybrid", {}),
-                                          ("lns", {"inner": {"plugin": "cpsat_circuit"}})], ids=str)
+@pytest.mark.parametrize(
+    "name, params",
+    [
+        ("cpsat_flow", {}),
+        ("lns", {}),
+        ("cpsat_circuit", {}),
+        ("cpsat_automaton", {}),
+        ("hybrid", {}),
+        ("lns", {"inner": {"plugin": "cpsat_circuit"}}),
+    ],
+    ids=str,
+)
 def test_every_planner_keeps_a_one_second_limit_on_100_wastes(name, params):
     plan, seconds = timed(name, load_instance(W100), 1.0, **params)
     assert seconds < 1.0 + TOLERANCE, seconds

@@ -12,8 +12,14 @@ from framework.routing import PlanError, check_plan, plan_from_dict, plan_to_dic
 from plugins.task_planners.anytime import AnytimeRecorder
 from plugins.task_planners.instances import generate_instance, instance_from_dict, instance_to_dict, load_instance
 
-GOOD = {"name": "t", "arena": [10, 10], "start": [0, 0], "wastes": [[1, 0], [2, 0], [3, 0]],
-        "collectors": [[4, 0]], "cap": 2}
+GOOD = {
+    "name": "t",
+    "arena": [10, 10],
+    "start": [0, 0],
+    "wastes": [[1, 0], [2, 0], [3, 0]],
+    "collectors": [[4, 0]],
+    "cap": 2,
+}
 
 
 def test_generator_is_seeded_and_follows_section_3_3():
@@ -35,20 +41,23 @@ def test_round_trip_through_a_file(tmp_path):
     assert np.allclose(again.distance, inst.distance) and again.cap == 3 and again.n_wastes == 6
 
 
-@pytest.mark.parametrize("change, message", [
-    ({"cap": 0}, "'cap' must be at least 1"),
-    ({"cap": 1.5}, "'cap' must be an integer"),
-    ({"cap": float("inf")}, "'cap' must be an integer"),
-    ({"cap": float("nan")}, "'cap' must be an integer"),
-    ({"wastes": []}, "no wastes"),
-    ({"collectors": []}, "no collectors"),
-    ({"start": [float("nan"), 0]}, "non-finite coordinate"),
-    ({"wastes": [[1, 0], [2]]}, "wastes[1] must be a pair of numbers"),
-    ({"start": None}, "start must be a pair of numbers"),
-    ({"distances": [[0, 1], [1, 0]]}, "'distances' has shape 2x2, expected 5x5"),
-    ({"distances": (-np.ones((5, 5))).tolist()}, "negative entry"),
-    ({"distances": np.full((5, 5), np.nan).tolist()}, "NaN or infinite"),
-])
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        ({"cap": 0}, "'cap' must be at least 1"),
+        ({"cap": 1.5}, "'cap' must be an integer"),
+        ({"cap": float("inf")}, "'cap' must be an integer"),
+        ({"cap": float("nan")}, "'cap' must be an integer"),
+        ({"wastes": []}, "no wastes"),
+        ({"collectors": []}, "no collectors"),
+        ({"start": [float("nan"), 0]}, "non-finite coordinate"),
+        ({"wastes": [[1, 0], [2]]}, "wastes[1] must be a pair of numbers"),
+        ({"start": None}, "start must be a pair of numbers"),
+        ({"distances": [[0, 1], [1, 0]]}, "'distances' has shape 2x2, expected 5x5"),
+        ({"distances": (-np.ones((5, 5))).tolist()}, "negative entry"),
+        ({"distances": np.full((5, 5), np.nan).tolist()}, "NaN or infinite"),
+    ],
+)
 def test_bad_instances_are_user_errors_with_a_clear_message(change, message):
     with pytest.raises(UserError, match=None) as info:
         instance_from_dict({**GOOD, **change}, source="bad.json")
@@ -70,17 +79,20 @@ def _plan(inst, route):
     return Plan(route, cost, False, [Solution(0.0, cost)])
 
 
-@pytest.mark.parametrize("route, message", [
-    (["w0", "w1", "c0", "w2", "c0"], None),
-    (["w0", "w1", "c0", "w9", "c0"], "unknown vertex 'w9'"),
-    (["w0", "w1", "c0", "w1", "c0"], "visited twice"),
-    (["w0", "w1", "c0"], "never collected: w2"),
-    (["w0", "w1", "w2", "c0"], "capacity 2 exceeded at w2"),
-    (["w0", "w1", "c0", "w2"], "not at a collector"),
-    (["c0", "w0", "w1", "c0", "w2", "c0"], "starts at collector"),
-    (["w0", "c0", "c0", "w1", "w2", "c0"], "two collectors in a row"),
-    ([], "empty route"),
-])
+@pytest.mark.parametrize(
+    "route, message",
+    [
+        (["w0", "w1", "c0", "w2", "c0"], None),
+        (["w0", "w1", "c0", "w9", "c0"], "unknown vertex 'w9'"),
+        (["w0", "w1", "c0", "w1", "c0"], "visited twice"),
+        (["w0", "w1", "c0"], "never collected: w2"),
+        (["w0", "w1", "w2", "c0"], "capacity 2 exceeded at w2"),
+        (["w0", "w1", "c0", "w2"], "not at a collector"),
+        (["c0", "w0", "w1", "c0", "w2", "c0"], "starts at collector"),
+        (["w0", "c0", "c0", "w1", "w2", "c0"], "two collectors in a row"),
+        ([], "empty route"),
+    ],
+)
 def test_check_plan_names_each_violation(route, message):
     inst = instance_from_dict(GOOD)
     plan = Plan(route, 0.0 if not route or message else route_cost(inst, route))

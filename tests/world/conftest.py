@@ -7,27 +7,36 @@ import numpy as np
 import pytest
 from omegaconf import OmegaConf
 
+from framework.interfaces import RobotBody
 from framework.registry import load_registry
 from plugins.robots import hardware as hw
-from framework.interfaces import RobotBody
-
 
 ROOT = Path(__file__).resolve().parents[2]
 CONF = ROOT / "conf"
 
-EPUCK_BODY = RobotBody(radius=hw.EPUCK_RADIUS, axle=hw.EPUCK_AXLE, wheel_radius=hw.EPUCK_WHEEL_RADIUS,
-                       max_wheel_speed=hw.EPUCK_MAX_STEPS, metres_per_unit=hw.EPUCK_METRES_PER_STEP,
-                       motor_units="steps/s")
+EPUCK_BODY = RobotBody(
+    radius=hw.EPUCK_RADIUS,
+    axle=hw.EPUCK_AXLE,
+    wheel_radius=hw.EPUCK_WHEEL_RADIUS,
+    max_wheel_speed=hw.EPUCK_MAX_STEPS,
+    metres_per_unit=hw.EPUCK_METRES_PER_STEP,
+    motor_units="steps/s",
+)
 
 # 1 x 1 m box with one inner wall and one cylinder; free space on the left half.
 SMALL = {
-    "units": "cm", "size": [100, 100],
+    "units": "cm",
+    "size": [100, 100],
     "walls": [[60, 0, 60, 70]],
     "circles": [[80, 80, 5]],
-    "zones": [{"name": "home", "center": [20, 20], "radius": 10, "floor": True},
-              {"name": "hidden", "rect": [30, 60, 50, 90]}],
-    "landmarks": [{"position": [2.5, 50], "size": 5, "colour": "red"},
-                  {"position": [50, 97.5], "size": 5, "colour": "green"}],
+    "zones": [
+        {"name": "home", "center": [20, 20], "radius": 10, "floor": True},
+        {"name": "hidden", "rect": [30, 60, 50, 90]},
+    ],
+    "landmarks": [
+        {"position": [2.5, 50], "size": 5, "colour": "red"},
+        {"position": [50, 97.5], "size": 5, "colour": "green"},
+    ],
     "lights": [{"position": [30, 30], "intensity": 1.0, "height": 3}],
     "start_poses": [[20, 50, 0], [40, 50, 180], [30, 20, 90]],
 }

@@ -8,7 +8,7 @@ import yaml
 from framework.build import build
 from framework.errors import UserError
 from framework.world.arena import load_arena
-from framework.world.grid import OccupancyGrid, read_map, write_map, rasterize
+from framework.world.grid import OccupancyGrid, rasterize, read_map, write_map
 from tests.world.conftest import CONF, EPUCK_BODY, SMALL, make_world, world_names, world_node
 
 MAPS = CONF.parent / "plugins" / "worlds" / "maps"
@@ -29,9 +29,15 @@ def test_every_arena_config_builds_a_world_and_starts(name, registry):
 
 
 def test_thesis_arena_sizes():
-    sizes = {"epuck_training_maze": (1.0, 0.6), "epuck_test_maze": (1.1, 1.0), "khepera_exploration_maze": (0.6, 0.3),
-             "khepera_test_arena": (1.0, 1.0), "collective_arena": (0.8, 0.5), "wall_cylinder_arena": (0.4, 0.4),
-             "localization_arena": (1.0, 0.75)}
+    sizes = {
+        "epuck_training_maze": (1.0, 0.6),
+        "epuck_test_maze": (1.1, 1.0),
+        "khepera_exploration_maze": (0.6, 0.3),
+        "khepera_test_arena": (1.0, 1.0),
+        "collective_arena": (0.8, 0.5),
+        "wall_cylinder_arena": (0.4, 0.4),
+        "localization_arena": (1.0, 0.75),
+    }
     for name, size in sizes.items():
         assert np.allclose(load_arena(world_node(name)["arena"]).size, size), name
     training = load_arena(world_node("epuck_training_maze")["arena"])
@@ -115,6 +121,7 @@ def test_map_write_read_roundtrip_and_conventions(tmp_path, negate, seed):
     assert np.array_equal(scaled.values[values == 100], values[values == 100])
     assert ((scaled.values[values == -1] >= 0) & (scaled.values[values == -1] < 100)).all()
     from PIL import Image
+
     Image.fromarray(np.full((2, 2), 128, np.uint8)).save(tmp_path / "grey.pgm")
     meta.update(image="grey.pgm")
     path.write_text(yaml.safe_dump(meta))
@@ -135,20 +142,23 @@ def _write(tmp_path, text, name="arena.yaml"):
     return path
 
 
-@pytest.mark.parametrize("text, message", [
-    ("size: [1, 2\n", "not valid YAML"),
-    ("- just\n- a list\n", "must be a mapping"),
-    ("size: [1]\n", "size must be a list of 2"),
-    ("size: [1, 1]\nwalls: [[0, 0, 1]]\n", "walls[0]"),
-    ("size: [1, 1]\nwals: []\n", "unknown key"),
-    ("size: [1, 1]\nzones: [{name: a}]\n", "zones[0] needs"),
-    ("size: [1, 1]\nlandmarks: [{position: [0.5, 0.5], colour: purple}]\n", "colour 'purple'"),
-    ("walls: []\n", "needs a 'size'"),
-    ("size: [1, 1]\nstart_poses: [[2, 0.5, 0]]\n", "outside the arena"),
-    ("size: [1, 1]\nroute: [[0.5, 0.5], [0.5, 1.5]]\n", "route point 1 [0.5, 1.5] is outside the arena"),
-    ("size: [1, 1]\nroute: [[0.5]]\n", "route[0]"),
-    ("size: [1, 1]\nwalls: [[0.5, 0.5, 0.5, 0.5]]\n", "zero length"),
-])
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("size: [1, 2\n", "not valid YAML"),
+        ("- just\n- a list\n", "must be a mapping"),
+        ("size: [1]\n", "size must be a list of 2"),
+        ("size: [1, 1]\nwalls: [[0, 0, 1]]\n", "walls[0]"),
+        ("size: [1, 1]\nwals: []\n", "unknown key"),
+        ("size: [1, 1]\nzones: [{name: a}]\n", "zones[0] needs"),
+        ("size: [1, 1]\nlandmarks: [{position: [0.5, 0.5], colour: purple}]\n", "colour 'purple'"),
+        ("walls: []\n", "needs a 'size'"),
+        ("size: [1, 1]\nstart_poses: [[2, 0.5, 0]]\n", "outside the arena"),
+        ("size: [1, 1]\nroute: [[0.5, 0.5], [0.5, 1.5]]\n", "route point 1 [0.5, 1.5] is outside the arena"),
+        ("size: [1, 1]\nroute: [[0.5]]\n", "route[0]"),
+        ("size: [1, 1]\nwalls: [[0.5, 0.5, 0.5, 0.5]]\n", "zero length"),
+    ],
+)
 def test_malformed_arena_file_names_file_and_problem(tmp_path, text, message):
     path = _write(tmp_path, text)
     with pytest.raises(UserError) as error:
@@ -156,14 +166,17 @@ def test_malformed_arena_file_names_file_and_problem(tmp_path, text, message):
     assert str(path) in str(error.value) and message in str(error.value)
 
 
-@pytest.mark.parametrize("yaml_text, image, message", [
-    ("image: m.pgm\n", None, "missing key(s) resolution"),
-    ("image: nothere.pgm\nresolution: 0.05\n", None, "not found"),
-    ("image: m.pgm\nresolution: -1\n", b"P5\n2 2\n255\n\x00\x00\x00\x00", "resolution must be a positive"),
-    ("image: m.pgm\nresolution: 0.05\nmode: fuzzy\n", b"P5\n2 2\n255\n\x00\x00\x00\x00", "mode must be one of"),
-    ("image: m.pgm\nresolution: 0.05\n", b"not an image at all", "not a readable image"),
-    ("image: m.pgm\nresolution: 0.05\norigin: [0, 0]\n", b"P5\n2 2\n255\n\x00\x00\x00\x00", "origin must be"),
-])
+@pytest.mark.parametrize(
+    "yaml_text, image, message",
+    [
+        ("image: m.pgm\n", None, "missing key(s) resolution"),
+        ("image: nothere.pgm\nresolution: 0.05\n", None, "not found"),
+        ("image: m.pgm\nresolution: -1\n", b"P5\n2 2\n255\n\x00\x00\x00\x00", "resolution must be a positive"),
+        ("image: m.pgm\nresolution: 0.05\nmode: fuzzy\n", b"P5\n2 2\n255\n\x00\x00\x00\x00", "mode must be one of"),
+        ("image: m.pgm\nresolution: 0.05\n", b"not an image at all", "not a readable image"),
+        ("image: m.pgm\nresolution: 0.05\norigin: [0, 0]\n", b"P5\n2 2\n255\n\x00\x00\x00\x00", "origin must be"),
+    ],
+)
 def test_malformed_map_names_file_and_problem(tmp_path, yaml_text, image, message):
     if image is not None:
         (tmp_path / "m.pgm").write_bytes(image)
@@ -192,8 +205,9 @@ def test_robot_larger_than_arena_is_an_error(tmp_path):
     from framework.interfaces import RobotBody
 
     path = _write(tmp_path, "size: [0.3, 0.3]\n")
-    pioneer = RobotBody(radius=0.219, axle=0.32, wheel_radius=0.08, max_wheel_speed=1200, metres_per_unit=0.001,
-                        motor_units="mm/s")
+    pioneer = RobotBody(
+        radius=0.219, axle=0.32, wheel_radius=0.08, max_wheel_speed=1200, metres_per_unit=0.001, motor_units="mm/s"
+    )
     with pytest.raises(UserError, match=r"arena.yaml: a robot of diameter 0.438 m does not fit"):
         make_world("batched", str(path), body=pioneer, start="random")
 

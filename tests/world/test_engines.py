@@ -107,8 +107,8 @@ def test_a_large_batch_gives_each_episode_what_it_gets_alone(n_robots, collision
     picks = sorted({0, 1, 255, 256, 1791, 1792, 1999, *np.random.default_rng(7).choice(B, 12, replace=False)})
     for b in picks:
         solo = make_world("batched", arena, n_envs=1, n_robots=n_robots, collision=collision)
-        solo.reset(np.random.default_rng(0), poses=start[b:b + 1])
-        solo_crashes = np.array([solo.step(c[b:b + 1])[0] for c in commands])
+        solo.reset(np.random.default_rng(0), poses=start[b : b + 1])
+        solo_crashes = np.array([solo.step(c[b : b + 1])[0] for c in commands])
         assert np.array_equal(solo_crashes, crashes[:, b]), f"episode {b}: crashes differ"
         assert np.allclose(solo.poses[0], big.poses[b], atol=1e-6), f"episode {b}: poses differ"
         assert np.allclose(solo.odometer[0], big.odometer[b], atol=1e-6)
@@ -150,8 +150,11 @@ def cross_check_ir(n=300, seed=0):
         world.reset(np.random.default_rng(0), poses=p)
         values.append(ir_values(world))
         rays.append(world.cast_rays(IR_ANGLES, IR_OFFSETS, 0.5))
-    return float(np.abs(values[0] - values[1]).max()), float(np.abs(rays[0] - rays[1]).max()), \
-        int((values[0] > 0).sum())
+    return (
+        float(np.abs(values[0] - values[1]).max()),
+        float(np.abs(rays[0] - rays[1]).max()),
+        int((values[0] > 0).sum()),
+    )
 
 
 @pytest.mark.parametrize("seed", SEEDS)
@@ -216,5 +219,6 @@ def test_box2d_robot_pushes_a_movable_object():
 @pytest.mark.parametrize("engine", ENGINES)
 @pytest.mark.parametrize("seed", SEEDS)
 def test_engine_conforms_on_a_ros_map(engine, seed):
-    check_world(lambda: make_world(engine, {"map": "lse_arena.yaml"}, n_envs=2, start="random", clearance=0.05),
-                seed=seed)
+    check_world(
+        lambda: make_world(engine, {"map": "lse_arena.yaml"}, n_envs=2, start="random", clearance=0.05), seed=seed
+    )

@@ -62,10 +62,21 @@ EXPERIMENTS = {
 
 
 def test_guide_command_is_the_one_tested():
-    commands = [line.removeprefix("$ embodied ").split() for block in blocks(section("## A sensor"), "console")
-                for line in block.splitlines() if line.startswith("$ embodied")]
-    assert commands == [["experiment=demo", "plugins.paths=[my_plugins]", "+robot.sensors.compass={plugin:compass}",
-                         "runner.steps=5", "runner.figure=false"]]
+    commands = [
+        line.removeprefix("$ embodied ").split()
+        for block in blocks(section("## A sensor"), "console")
+        for line in block.splitlines()
+        if line.startswith("$ embodied")
+    ]
+    assert commands == [
+        [
+            "experiment=demo",
+            "plugins.paths=[my_plugins]",
+            "+robot.sensors.compass={plugin:compass}",
+            "runner.steps=5",
+            "runner.figure=false",
+        ]
+    ]
 
 
 @pytest.mark.parametrize("robot", sorted(EXPERIMENTS))

@@ -24,15 +24,19 @@ def test_constructors_have_no_defaults_for_schema_fields(registry):
         if next(iter(parameters)) == "config":
             nested = nested_components(component.schema, built_only=True)
             for name in nested:
-                assert name in parameters and parameters[name].default is inspect.Parameter.empty, \
+                assert name in parameters and parameters[name].default is inspect.Parameter.empty, (
                     f"{component.kind} '{component.name}': nested {name} is not a constructor parameter without default"
-            repeated = [f.name for f in dataclasses.fields(component.schema) if f.name in parameters and f.name not in nested]
+                )
+            repeated = [
+                f.name for f in dataclasses.fields(component.schema) if f.name in parameters and f.name not in nested
+            ]
             assert not repeated, f"{component.kind} '{component.name}': takes config and re-lists {repeated}"
             continue
         for f in dataclasses.fields(component.schema):
             assert f.name in parameters, f"{component.name}: schema field {f.name} is not a constructor parameter"
-            assert parameters[f.name].default is inspect.Parameter.empty, \
+            assert parameters[f.name].default is inspect.Parameter.empty, (
                 f"{component.kind} '{component.name}': {f.name} has a default in the constructor too"
+            )
 
 
 @pytest.mark.parametrize("name", ["epuck", "khepera", "pioneer2"])

@@ -78,11 +78,17 @@ def test_sensor_the_robot_lacks_is_one_line(registry):
     with pytest.raises(ConfigError) as error:
         robot_of(registry, "pioneer2", sensors={"ir": {"plugin": "ir_proximity"}})
     message = str(error.value)
-    assert message.startswith("robot.sensors.ir: sensor 'ir_proximity' needs an 'ir' mount, which robot "
-                              "'pioneer2' does not have (its mounts: laser); give the sensor positions=")
+    assert message.startswith(
+        "robot.sensors.ir: sensor 'ir_proximity' needs an 'ir' mount, which robot "
+        "'pioneer2' does not have (its mounts: laser); give the sensor positions="
+    )
     assert "angles_deg" in message and "table" in message and "\n" not in message
-    explicit = {"plugin": "ir_proximity", "positions": [[0.2, 0.0]], "angles_deg": [0.0],
-                "table": [[0.0, 1000.0, 0.0], [0.5, 0.0, 0.0]]}
+    explicit = {
+        "plugin": "ir_proximity",
+        "positions": [[0.2, 0.0]],
+        "angles_deg": [0.0],
+        "table": [[0.0, 1000.0, 0.0], [0.5, 0.0, 0.0]],
+    }
     assert robot_of(registry, "pioneer2", sensors={"ir": explicit}).channels(["ir"]) == 1
     with pytest.raises(UserError, match=r"robot.sensors.ir.plugin: .*Did you mean 'ir_proximity'"):
         robot_of(registry, "khepera", sensors={"ir": {"plugin": "ir_proximty"}})
@@ -131,13 +137,16 @@ def test_readings_are_checked_against_the_spec_naming_the_sensor():
 
         def read(self, world):
             good = super().read(world)
-            return {"shape": good[..., :1], "dtype": good.astype(np.float64), "nan": good * np.nan,
-                    "range": good * 3}[self.fault]
+            return {"shape": good[..., :1], "dtype": good.astype(np.float64), "nan": good * np.nan, "range": good * 3}[
+                self.fault
+            ]
 
-    for fault, message in [("shape", r"read returned shape \[2, 1, 1\], its spec says \[2, 1, 2\]"),
-                           ("dtype", "read returned float64, the contract is float32"),
-                           ("nan", "read returned NaN or infinite values"),
-                           ("range", r"readings in \[-?[0-9.]+, 3\] are outside its spec.s \[-1, 1\] cos, sin")]:
+    for fault, message in [
+        ("shape", r"read returned shape \[2, 1, 1\], its spec says \[2, 1, 2\]"),
+        ("dtype", "read returned float64, the contract is float32"),
+        ("nan", "read returned NaN or infinite values"),
+        ("range", r"readings in \[-?[0-9.]+, 3\] are outside its spec.s \[-1, 1\] cos, sin"),
+    ]:
         robot = robot_with({"ir": make_ir(), "compass": Bad(fault)})
         robot.reset(np.random.default_rng(0))
         robot.observe(world, ["compass"])  # unchecked: no error here (a wrong shape fails only when joined)
@@ -227,14 +236,17 @@ def test_braitenberg_rejects_mismatched_inputs(registry):
         build("controller", {"plugin": "braitenberg"}, registry=registry, n_inputs=3)
 
 
-@pytest.mark.parametrize("params, message", [
-    ({"bias": [0.5]}, "bias: (left, right), got [0.5]"),
-    ({"weights_left": []}, "weights_left: at least one weight"),
-    ({"weights_right": [1.0, 2.0]}, "weights_right: one weight per weights_left entry (8), got 2"),
-    ({"channels": [0, 1]}, "channels: one per weight (8), got [0, 1]"),
-    ({"channels": [0, 1, 2, 3, 4, 5, 6, -7]}, "channels: must be >= 0, got [0, 1, 2, 3, 4, 5, 6, -7]"),
-    ({"input_scale": 0.0}, "input_scale: must be > 0, got 0.0"),
-])
+@pytest.mark.parametrize(
+    "params, message",
+    [
+        ({"bias": [0.5]}, "bias: (left, right), got [0.5]"),
+        ({"weights_left": []}, "weights_left: at least one weight"),
+        ({"weights_right": [1.0, 2.0]}, "weights_right: one weight per weights_left entry (8), got 2"),
+        ({"channels": [0, 1]}, "channels: one per weight (8), got [0, 1]"),
+        ({"channels": [0, 1, 2, 3, 4, 5, 6, -7]}, "channels: must be >= 0, got [0, 1, 2, 3, 4, 5, 6, -7]"),
+        ({"input_scale": 0.0}, "input_scale: must be > 0, got 0.0"),
+    ],
+)
 def test_braitenberg_values_are_checked_with_the_config(registry, params, message):
     with pytest.raises(ConfigError) as error:
         resolve("controller", {"plugin": "braitenberg", **params}, registry)
@@ -242,12 +254,18 @@ def test_braitenberg_values_are_checked_with_the_config(registry, params, messag
 
 
 @pytest.mark.parametrize("name", ROBOTS)
-@pytest.mark.parametrize("key, value, message", [
-    ("radius", 0.0, "must be > 0, got 0.0"), ("axle", -0.05, "must be > 0, got -0.05"),
-    ("max_wheel_speed", 0.0, "must be > 0, got 0.0"), ("metres_per_unit", 0.0, "must be > 0, got 0.0"),
-    ("motor_noise", 1.0, "must be < 1, got 1.0"), ("motor_noise", -0.1, "must be >= 0, got -0.1"),
-    ("light_bulb", [-1], "must be >= 0, got [-1]"),
-])
+@pytest.mark.parametrize(
+    "key, value, message",
+    [
+        ("radius", 0.0, "must be > 0, got 0.0"),
+        ("axle", -0.05, "must be > 0, got -0.05"),
+        ("max_wheel_speed", 0.0, "must be > 0, got 0.0"),
+        ("metres_per_unit", 0.0, "must be > 0, got 0.0"),
+        ("motor_noise", 1.0, "must be < 1, got 1.0"),
+        ("motor_noise", -0.1, "must be >= 0, got -0.1"),
+        ("light_bulb", [-1], "must be >= 0, got [-1]"),
+    ],
+)
 def test_a_body_value_out_of_range_is_refused_with_the_config_naming_its_key(registry, name, key, value, message):
     with pytest.raises(ConfigError) as error:
         resolve("robot", {"plugin": name, key: value}, registry)
@@ -265,8 +283,13 @@ def test_braitenberg_avoids_walls(registry):
     touched, contact, travelled = [], [], []
     for seed in range(seeds):
         robot = robot_of(registry, sensors={"camera": None, "odometry": None})
-        world = build("world", {**world_node("epuck_training_maze"), "start": "random", "clearance": 0.03},
-                      registry=registry, body=robot.body, n_envs=n)
+        world = build(
+            "world",
+            {**world_node("epuck_training_maze"), "start": "random", "clearance": 0.03},
+            registry=registry,
+            body=robot.body,
+            n_envs=n,
+        )
         world.reset(np.random.default_rng(seed))
         robot.reset(np.random.default_rng(1000 + seed))
         ctrl = braitenberg(registry)

@@ -11,16 +11,42 @@ from framework.testing import check_sensor
 from plugins.robots import default_hardware
 from plugins.robots import hardware as hw
 from plugins.sensors import (
-    Camera, CameraConfig, Ground, GroundConfig, IRProximity, IRProximityConfig, Laser, LaserConfig, MotorQuantise,
-    MotorQuantiseConfig, Odometry, OdometryConfig, Pairing, PairingConfig, PassiveLight, PassiveLightConfig,
-    Perception, PerceptionConfig, Proximity, ProximityConfig,
+    Camera,
+    CameraConfig,
+    Ground,
+    GroundConfig,
+    IRProximity,
+    IRProximityConfig,
+    Laser,
+    LaserConfig,
+    MotorQuantise,
+    MotorQuantiseConfig,
+    Odometry,
+    OdometryConfig,
+    Pairing,
+    PairingConfig,
+    PassiveLight,
+    PassiveLightConfig,
+    Perception,
+    PerceptionConfig,
+    Proximity,
+    ProximityConfig,
 )
 from tests.world.conftest import SMALL, make_world, poses
 
 OPEN = {"size": [4.0, 4.0]}
-SCHEMAS = {IRProximity: IRProximityConfig, PassiveLight: PassiveLightConfig, Ground: GroundConfig, Camera: CameraConfig,
-           Laser: LaserConfig, Odometry: OdometryConfig, Perception: PerceptionConfig, Pairing: PairingConfig,
-           MotorQuantise: MotorQuantiseConfig, Proximity: ProximityConfig}
+SCHEMAS = {
+    IRProximity: IRProximityConfig,
+    PassiveLight: PassiveLightConfig,
+    Ground: GroundConfig,
+    Camera: CameraConfig,
+    Laser: LaserConfig,
+    Odometry: OdometryConfig,
+    Perception: PerceptionConfig,
+    Pairing: PairingConfig,
+    MotorQuantise: MotorQuantiseConfig,
+    Proximity: ProximityConfig,
+}
 
 
 def make(cls, **params):
@@ -72,12 +98,17 @@ def test_sensor_conforms(name, world):
 
 
 # Which kinds each robot physically has; everything else needs its positions given explicitly.
-HAS = {"epuck": {IRProximity, PassiveLight, Camera, Ground, Odometry},
-       "khepera": {IRProximity, PassiveLight, Ground, Odometry},
-       "pioneer2": {Laser, Odometry}}
+HAS = {
+    "epuck": {IRProximity, PassiveLight, Camera, Ground, Odometry},
+    "khepera": {IRProximity, PassiveLight, Ground, Odometry},
+    "pioneer2": {Laser, Odometry},
+}
 EXPLICIT = {
-    IRProximity: {"positions": [[0.03, 0.0], [0.0, 0.03]], "angles_deg": [0.0, 90.0],
-                  "table": [[0.0, 100.0, 0.0], [0.1, 0.0, 0.0]]},
+    IRProximity: {
+        "positions": [[0.03, 0.0], [0.0, 0.03]],
+        "angles_deg": [0.0, 90.0],
+        "table": [[0.0, 100.0, 0.0], [0.1, 0.0, 0.0]],
+    },
     PassiveLight: {"positions": [[0.03, 0.0]], "angles_deg": [0.0], "range": 0.3},
     Camera: {"position": [0.03, 0.0], "half_fov": 0.5, "width_px": 40},
     Ground: {"positions": [[0.0, 0.0]]},
@@ -176,8 +207,12 @@ def test_ir_noise_is_relative_and_clipped():
 
 
 def test_light_falls_off_and_is_occluded_by_walls():
-    arena = {"units": "cm", "size": [100, 100], "walls": [[50, 40, 50, 60]],
-             "lights": [{"position": [40, 50], "height": 3, "intensity": 1.0}]}
+    arena = {
+        "units": "cm",
+        "size": [100, 100],
+        "walls": [[50, 40, 50, 60]],
+        "lights": [{"position": [40, 50], "height": 3, "intensity": 1.0}],
+    }
     w = make_world("batched", arena, n_envs=3)
     # facing the light from 10 cm, from 30 cm (out of range), and behind the wall
     w.reset(np.random.default_rng(0), poses=poses((0.30, 0.5, 0.0), (0.10, 0.5, 0.0), (0.60, 0.5, np.pi)))
@@ -216,8 +251,12 @@ def test_camera_reports_colour_and_bearing_without_distance():
 
 
 def test_camera_landmark_hidden_behind_a_wall():
-    arena = {"units": "cm", "size": [100, 100], "walls": [[20, 40, 20, 60]],
-             "landmarks": [{"position": [2.5, 50], "size": 5, "colour": "blue"}]}
+    arena = {
+        "units": "cm",
+        "size": [100, 100],
+        "walls": [[20, 40, 20, 60]],
+        "landmarks": [{"position": [2.5, 50], "size": 5, "colour": "blue"}],
+    }
     w = make_world("batched", arena, n_envs=1)
     w.reset(np.random.default_rng(0), poses=poses((0.5, 0.5, np.pi)))
     assert mounted(Camera, bearing_noise=0.0).read(w)[0, 0, 2] == 0
@@ -236,6 +275,7 @@ def test_laser_ranges_and_noise():
 
 def test_odometry_systematic_drift_and_random_error():
     """A diameter mismatch curves the dead-reckoned path away from the true straight one (Fig. 2.2)."""
+
     def drive(mismatch, random_error, seed=0):
         w = make_world("batched", OPEN, n_envs=1)
         w.reset(np.random.default_rng(0), poses=poses((0.5, 2.0, 0.0)))
@@ -269,8 +309,16 @@ def test_pairing_and_quantisation():
     x = np.arange(8, dtype=float)[None, :]
     assert pair.size(8) == 3 and pair(x).tolist() == [[6.0, 7.0, 2.0]]  # left (5,6), front (7,0), right (1,2)
     q = make(MotorQuantise)
-    assert q(np.array([-1000, -350, -250, 0, 60, 260, 420, 1000])).tolist() == \
-        [-500, -500, -100, -100, 200, 300, 500, 500]
+    assert q(np.array([-1000, -350, -250, 0, 60, 260, 420, 1000])).tolist() == [
+        -500,
+        -500,
+        -100,
+        -100,
+        200,
+        300,
+        500,
+        500,
+    ]
     assert make(Proximity, range=2.0)(np.array([0.0, 1.0, 3.0])).tolist() == [1.0, 0.5, 0.0]
 
 
@@ -282,25 +330,57 @@ def test_pairing_sectors_split_a_scan():
     assert np.allclose(pair(scan), [[0.0, 0.0, 0.7, 0.0]] * 2)
 
 
-@pytest.mark.parametrize("name, node, message", [
-    ("camera", {"plugin": "camera", "miss_probability": 1.5}, "miss_probability: must be <= 1, got 1.5 (sensor 'camera')"),
-    ("camera", {"plugin": "camera", "colours": []}, "colours: name at least one landmark colour (sensor 'camera')"),
-    ("camera", {"plugin": "camera", "width_px": 0}, "width_px: must be >= 1, got 0 (sensor 'camera')"),
-    ("camera", {"plugin": "camera", "position": [0.03]}, "position: [x, y] (m), got [0.03] (sensor 'camera')"),
-    ("ir", {"plugin": "ir_proximity", "rays_per_sensor": 0}, "rays_per_sensor: must be >= 1, got 0 (sensor 'ir_proximity')"),
-    ("ir", {"plugin": "ir_proximity", "channels": [0, -1]}, "channels: must be >= 0, got [0, -1] (sensor 'ir_proximity')"),
-    ("ir", {"plugin": "ir_proximity", "positions": [[0.03, 0.0]]},
-     "angles_deg: positions given without angles_deg (one direction per position) (sensor 'ir_proximity')"),
-    ("ir", {"plugin": "ir_proximity", "positions": [[0.03, 0.0]], "angles_deg": [0.0, 90.0]},
-     "angles_deg: 2 angles for 1 positions (sensor 'ir_proximity')"),
-    ("ir", {"plugin": "ir_proximity", "table": [[0.05, 100.0, 0.0], [0.01, 0.0, 0.0]]},
-     "table: rows of [distance m, value, relative sigma] with increasing distances, got [[0.05, 100.0, 0.0], "
-     "[0.01, 0.0, 0.0]] (sensor 'ir_proximity')"),
-    ("light", {"plugin": "light", "range": 0.0}, "range: must be > 0, got 0.0 (sensor 'light')"),
-    ("ground", {"plugin": "ground", "flip_probability": -0.1}, "flip_probability: must be >= 0, got -0.1 (sensor 'ground')"),
-    ("laser", {"plugin": "laser", "beams": 0}, "beams: must be >= 1, got 0 (sensor 'laser')"),
-    ("odometry", {"plugin": "odometry", "random_error": -0.01}, "random_error: must be >= 0, got -0.01 (sensor 'odometry')"),
-])
+@pytest.mark.parametrize(
+    "name, node, message",
+    [
+        (
+            "camera",
+            {"plugin": "camera", "miss_probability": 1.5},
+            "miss_probability: must be <= 1, got 1.5 (sensor 'camera')",
+        ),
+        ("camera", {"plugin": "camera", "colours": []}, "colours: name at least one landmark colour (sensor 'camera')"),
+        ("camera", {"plugin": "camera", "width_px": 0}, "width_px: must be >= 1, got 0 (sensor 'camera')"),
+        ("camera", {"plugin": "camera", "position": [0.03]}, "position: [x, y] (m), got [0.03] (sensor 'camera')"),
+        (
+            "ir",
+            {"plugin": "ir_proximity", "rays_per_sensor": 0},
+            "rays_per_sensor: must be >= 1, got 0 (sensor 'ir_proximity')",
+        ),
+        (
+            "ir",
+            {"plugin": "ir_proximity", "channels": [0, -1]},
+            "channels: must be >= 0, got [0, -1] (sensor 'ir_proximity')",
+        ),
+        (
+            "ir",
+            {"plugin": "ir_proximity", "positions": [[0.03, 0.0]]},
+            "angles_deg: positions given without angles_deg (one direction per position) (sensor 'ir_proximity')",
+        ),
+        (
+            "ir",
+            {"plugin": "ir_proximity", "positions": [[0.03, 0.0]], "angles_deg": [0.0, 90.0]},
+            "angles_deg: 2 angles for 1 positions (sensor 'ir_proximity')",
+        ),
+        (
+            "ir",
+            {"plugin": "ir_proximity", "table": [[0.05, 100.0, 0.0], [0.01, 0.0, 0.0]]},
+            "table: rows of [distance m, value, relative sigma] with increasing distances, got [[0.05, 100.0, 0.0], "
+            "[0.01, 0.0, 0.0]] (sensor 'ir_proximity')",
+        ),
+        ("light", {"plugin": "light", "range": 0.0}, "range: must be > 0, got 0.0 (sensor 'light')"),
+        (
+            "ground",
+            {"plugin": "ground", "flip_probability": -0.1},
+            "flip_probability: must be >= 0, got -0.1 (sensor 'ground')",
+        ),
+        ("laser", {"plugin": "laser", "beams": 0}, "beams: must be >= 1, got 0 (sensor 'laser')"),
+        (
+            "odometry",
+            {"plugin": "odometry", "random_error": -0.01},
+            "random_error: must be >= 0, got -0.01 (sensor 'odometry')",
+        ),
+    ],
+)
 def test_a_sensor_value_out_of_range_is_refused_with_the_config_naming_its_key(registry, name, node, message):
     """Checked by the sensor's schema with the robot's node (so ``--cfg job`` refuses it), in one line."""
     with pytest.raises(ConfigError) as error:
@@ -308,15 +388,23 @@ def test_a_sensor_value_out_of_range_is_refused_with_the_config_naming_its_key(r
     assert str(error.value) == f"robot.sensors.{name}.{message}"
 
 
-@pytest.mark.parametrize("node, message", [
-    ({"plugin": "perception", "upper": [50, 40]}, "upper: the bounds must increase, got [50.0, 40.0] (preprocessor 'perception')"),
-    ({"plugin": "pairing", "reduce": "sum"}, "reduce: one of max, mean, got 'sum' (preprocessor 'pairing')"),
-    ({"plugin": "pairing", "sectors": 0}, "sectors: must be >= 1, got 0 (preprocessor 'pairing')"),
-    ({"plugin": "pairing", "groups": [[0], []]}, "groups: non-empty lists of sensor indices, got [[0], []] "
-                                                 "(preprocessor 'pairing')"),
-    ({"plugin": "motor_quantise", "levels": []}, "levels: at least one level (preprocessor 'motor_quantise')"),
-    ({"plugin": "proximity", "range": 0.0}, "range: must be > 0, got 0.0 (preprocessor 'proximity')"),
-])
+@pytest.mark.parametrize(
+    "node, message",
+    [
+        (
+            {"plugin": "perception", "upper": [50, 40]},
+            "upper: the bounds must increase, got [50.0, 40.0] (preprocessor 'perception')",
+        ),
+        ({"plugin": "pairing", "reduce": "sum"}, "reduce: one of max, mean, got 'sum' (preprocessor 'pairing')"),
+        ({"plugin": "pairing", "sectors": 0}, "sectors: must be >= 1, got 0 (preprocessor 'pairing')"),
+        (
+            {"plugin": "pairing", "groups": [[0], []]},
+            "groups: non-empty lists of sensor indices, got [[0], []] (preprocessor 'pairing')",
+        ),
+        ({"plugin": "motor_quantise", "levels": []}, "levels: at least one level (preprocessor 'motor_quantise')"),
+        ({"plugin": "proximity", "range": 0.0}, "range: must be > 0, got 0.0 (preprocessor 'proximity')"),
+    ],
+)
 def test_a_preprocessor_value_out_of_range_is_refused_naming_its_key(registry, node, message):
     with pytest.raises(ConfigError) as error:
         resolve("preprocessor", node, registry, where="task.preprocess[0]")

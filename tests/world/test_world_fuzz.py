@@ -19,14 +19,55 @@ from tests.conftest import run_cli
 from tests.world.conftest import ROOT, SMALL, make_world, world_node
 
 LSE_PGM = (ROOT / "plugins" / "worlds" / "maps" / "lse_arena.pgm").read_bytes()
-LSE_YAML = {"image": "m.pgm", "resolution": 0.05, "origin": [0.0, 0.0, 0.0], "negate": 0,
-            "occupied_thresh": 0.65, "free_thresh": 0.196, "mode": "trinary"}
-BAD = [1e308, -1e308, math.nan, math.inf, -math.inf, 0, 0.0, -1, -0.5, 10**400, 1e-300, 5e-324, "a", "1e300", "",
-       "nan", True, False, None, [], {}, [1, 2], {"x": 1}, "m.yaml", 2**63]
+LSE_YAML = {
+    "image": "m.pgm",
+    "resolution": 0.05,
+    "origin": [0.0, 0.0, 0.0],
+    "negate": 0,
+    "occupied_thresh": 0.65,
+    "free_thresh": 0.196,
+    "mode": "trinary",
+}
+BAD = [
+    1e308,
+    -1e308,
+    math.nan,
+    math.inf,
+    -math.inf,
+    0,
+    0.0,
+    -1,
+    -0.5,
+    10**400,
+    1e-300,
+    5e-324,
+    "a",
+    "1e300",
+    "",
+    "nan",
+    True,
+    False,
+    None,
+    [],
+    {},
+    [1, 2],
+    {"x": 1},
+    "m.yaml",
+    2**63,
+]
 PNM_FIELDS = [b"0", b"-1", b"1", b"65536", b"99999999", b"30000", b"abc", b"1e3", b"", b"#", b"80 60 255"]
-ARENAS = [SMALL, lambda: world_node("epuck_test_maze")["arena"], lambda: world_node("wall_cylinder_arena")["arena"],
-          {"map": "m.yaml", "unknown": "free", "units": "m", "start_poses": [[2.0, 1.0, None]],
-           "zones": [{"name": "r", "radius": 0.2, "random": True}]}]
+ARENAS = [
+    SMALL,
+    lambda: world_node("epuck_test_maze")["arena"],
+    lambda: world_node("wall_cylinder_arena")["arena"],
+    {
+        "map": "m.yaml",
+        "unknown": "free",
+        "units": "m",
+        "start_poses": [[2.0, 1.0, None]],
+        "zones": [{"name": "r", "radius": 0.2, "random": True}],
+    },
+]
 
 
 def _paths(node, here=()):
@@ -65,7 +106,9 @@ def _mutated(base, rng: random.Random, n: int) -> str:
         if rng.random() < 0.6:
             node = _replace(node, rng.choice(paths), copy.deepcopy(rng.choice(BAD)))
         else:
-            numbers = [p for p in paths if isinstance(_get(node, p), (int, float)) and not isinstance(_get(node, p), bool)]
+            numbers = [
+                p for p in paths if isinstance(_get(node, p), (int, float)) and not isinstance(_get(node, p), bool)
+            ]
             if numbers:
                 node = _replace(node, rng.choice(numbers), rng.choice([0, 1, rng.uniform(-5, 200), rng.randint(1, 90)]))
     text = yaml.safe_dump(node, sort_keys=False)
@@ -74,7 +117,9 @@ def _mutated(base, rng: random.Random, n: int) -> str:
         text = text[: rng.randrange(len(text) + 1)]
     elif kind < 0.4:
         i = rng.randrange(len(text) + 1)
-        text = text[:i] + rng.choice([":", "[", "]", "{", "- ", "\t", "'", "&a", "*a", "!!python/none", "\x00"]) + text[i:]
+        text = (
+            text[:i] + rng.choice([":", "[", "]", "{", "- ", "\t", "'", "&a", "*a", "!!python/none", "\x00"]) + text[i:]
+        )
     return text
 
 
@@ -93,7 +138,7 @@ def _mutated_pgm(rng: random.Random) -> bytes:
         return b"\n".join(tokens) + rest
     if kind < 0.85:
         i = rng.randrange(60)
-        return data[:i] + bytes([rng.randrange(256)]) + data[i + 1:]
+        return data[:i] + bytes([rng.randrange(256)]) + data[i + 1 :]
     return data
 
 
@@ -113,14 +158,24 @@ def _valid_arena(arena):
     assert isinstance(arena, Arena)
     x0, y0, x1, y1 = arena.bounds
     assert all(math.isfinite(v) and abs(v) <= 2 * MAX_EXTENT_M for v in arena.bounds) and x1 > x0 and y1 > y0
-    for a in (arena.segments, arena.circles, arena.landmarks, arena.lights, arena.boxes, arena.movables,
-              arena.start_poses[:, :2]):
+    for a in (
+        arena.segments,
+        arena.circles,
+        arena.landmarks,
+        arena.lights,
+        arena.boxes,
+        arena.movables,
+        arena.start_poses[:, :2],
+    ):
         assert np.isfinite(a).all() and (np.abs(a) <= 2 * MAX_EXTENT_M).all()
     for z in arena.zones:
         assert math.isfinite(z.radius) and all(map(math.isfinite, z.center))
     # a loaded arena also makes a world whose start poses are finite (or the world says why not)
-    world = _check(lambda: make_world("batched", arena, n_envs=2, start="random" if not len(arena.start_poses) else "listed",
-                                      clearance=0.0))
+    world = _check(
+        lambda: make_world(
+            "batched", arena, n_envs=2, start="random" if not len(arena.start_poses) else "listed", clearance=0.0
+        )
+    )
     if world is not None:
         _check(lambda: world.reset(np.random.default_rng(0)))
         assert np.isfinite(world.poses).all()
@@ -185,11 +240,14 @@ def _cli(tmp_path, arena):
     return run_cli(*CLI, f"world.arena={arena}", f"hydra.run.dir={tmp_path / 'run'}")
 
 
-@pytest.mark.parametrize("yaml_text, image, shown", [
-    ("image: m.pgm\nresolution: 1e300\n", LSE_PGM, "m.yaml: resolution"),     # was a run with NaN distances
-    ("image: m.pgm\nresolution: 0.05\n", b"P5\n30000 30000\n255\n", "m.pgm: a 30000 x 30000 image"),
-    ("image: m.pgm\nresolution: 0.05\n", LSE_PGM[:1000], "m.pgm: truncated image"),
-])
+@pytest.mark.parametrize(
+    "yaml_text, image, shown",
+    [
+        ("image: m.pgm\nresolution: 1e300\n", LSE_PGM, "m.yaml: resolution"),  # was a run with NaN distances
+        ("image: m.pgm\nresolution: 0.05\n", b"P5\n30000 30000\n255\n", "m.pgm: a 30000 x 30000 image"),
+        ("image: m.pgm\nresolution: 0.05\n", LSE_PGM[:1000], "m.pgm: truncated image"),
+    ],
+)
 def test_cli_bad_map_is_exit_2_and_one_line(tmp_path, yaml_text, image, shown):
     (tmp_path / "m.pgm").write_bytes(image)
     (tmp_path / "m.yaml").write_text(yaml_text)

@@ -29,20 +29,32 @@ def _python(code: str) -> str:
 def test_the_core_world_imports_nothing_from_plugins():
     for path in sorted(CORE.glob("*.py")):
         tree = ast.parse(path.read_text())
-        docstrings = {id(n.body[0].value) for n in ast.walk(tree)
-                      if isinstance(n, (ast.Module, ast.ClassDef, ast.FunctionDef)) and n.body
-                      and isinstance(n.body[0], ast.Expr) and isinstance(n.body[0].value, ast.Constant)}
+        docstrings = {
+            id(n.body[0].value)
+            for n in ast.walk(tree)
+            if isinstance(n, (ast.Module, ast.ClassDef, ast.FunctionDef))
+            and n.body
+            and isinstance(n.body[0], ast.Expr)
+            and isinstance(n.body[0].value, ast.Constant)
+        }
         for node in ast.walk(tree):
-            names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
-                [node.module or ""] if isinstance(node, ast.ImportFrom) else []
+            names = (
+                [a.name for a in node.names]
+                if isinstance(node, ast.Import)
+                else [node.module or ""]
+                if isinstance(node, ast.ImportFrom)
+                else []
+            )
             bad = [n for n in names if n == "plugins" or n.startswith("plugins.")]
             assert not bad, f"{path.name}:{node.lineno} imports {bad}"
             # nor names a folder of it in code (a hard-coded maps folder, an import by name)
             if isinstance(node, ast.Constant) and isinstance(node.value, str) and id(node) not in docstrings:
                 assert "plugins" not in node.value, f"{path.name}:{node.lineno}: {node.value!r}"
-    loaded = _python("import sys\nimport framework.world.arena, framework.world.grid, framework.world.geometry, "
-                     "framework.world.base\nprint(sorted(m for m in sys.modules if m.split('.')[0] in "
-                     "('plugins', 'numba', 'Box2D', 'matplotlib')))")
+    loaded = _python(
+        "import sys\nimport framework.world.arena, framework.world.grid, framework.world.geometry, "
+        "framework.world.base\nprint(sorted(m for m in sys.modules if m.split('.')[0] in "
+        "('plugins', 'numba', 'Box2D', 'matplotlib')))"
+    )
     assert loaded.strip() == "[]", loaded
 
 
@@ -72,9 +84,11 @@ print('Box2D' in sys.modules, 'matplotlib.pyplot' in sys.modules,
 
 
 def test_loading_every_plugin_imports_no_box2d_and_sets_no_backend():
-    out = _python("import sys, matplotlib, matplotlib.rcsetup as r\nfrom framework.registry import load_registry\n"
-                  "load_registry()\nprint('Box2D' in sys.modules, "
-                  "dict.__getitem__(matplotlib.rcParams, 'backend') is r._auto_backend_sentinel)")
+    out = _python(
+        "import sys, matplotlib, matplotlib.rcsetup as r\nfrom framework.registry import load_registry\n"
+        "load_registry()\nprint('Box2D' in sys.modules, "
+        "dict.__getitem__(matplotlib.rcParams, 'backend') is r._auto_backend_sentinel)"
+    )
     assert out.split()[-2:] == ["False", "True"], out
 
 
@@ -110,8 +124,9 @@ def test_numpy_and_compiled_geometry_agree(arena):
         assert np.allclose(plain.clearance(points), fast.clearance(points), atol=1e-9)
         blocked = fast.blocked(points, targets)
         assert np.array_equal(plain.blocked(points, targets), blocked) and 0 < blocked.mean() < 1
-        assert np.array_equal(plain.blocked(points[:, None], targets[None, :10]),
-                              fast.blocked(points[:, None], targets[None, :10]))
+        assert np.array_equal(
+            plain.blocked(points[:, None], targets[None, :10]), fast.blocked(points[:, None], targets[None, :10])
+        )
 
 
 def test_engine_descriptions_match_the_engines():

@@ -33,30 +33,33 @@ def _map(tmp_path, yaml_text: str, image: bytes = PGM_2x2, name: str = "m"):
 
 
 # ------------------------------------------------------------------------------------------------ maps
-@pytest.mark.parametrize("yaml_text, message", [
-    ("resolution: 1e300\n", "resolution must be a positive finite number"),  # was a string float() took: NaN
-    ("resolution: 1.0e300\n", "resolution must be a positive finite number"),
-    ("resolution: .inf\n", "resolution must be a positive"),
-    ("resolution: .nan\n", "resolution must be a positive"),
-    ("resolution: 0\n", "resolution must be a positive"),
-    ("resolution: -0.05\n", "resolution must be a positive"),
-    ("resolution: 1e-300\n", "at least 0.0001"),
-    ("resolution: true\n", "resolution must be a number, got True"),
-    ("resolution: '0.05'\n", "resolution must be a number, got '0.05'"),
-    ("resolution: 100000\n", "more than 100 km"),
-    ("resolution: 0.05\norigin: [true, 0, 0]\n", "origin x must be a number"),
-    ("resolution: 0.05\norigin: ['1', 0, 0]\n", "origin x must be a number"),
-    ("resolution: 0.05\norigin: [0, .nan, 0]\n", "origin y must be a finite number"),
-    ("resolution: 0.05\norigin: [1e300, 0, 0]\n", "origin x must be a finite number"),
-    ("resolution: 0.05\norigin: [0, 0, 0.5]\n", "yaw 0.5 is not supported"),
-    ("resolution: 0.05\norigin: [0, 0, 0, 0]\n", "origin must be [x, y, yaw]"),
-    ("resolution: 0.05\nnegate: 0.7\n", "negate must be 0 or 1"),
-    ("resolution: 0.05\nnegate: true\n", "negate must be 0 or 1"),
-    ("resolution: 0.05\noccupied_thresh: '0.65'\n", "occupied_thresh must be a number"),
-    ("resolution: 0.05\nfree_thresh: .nan\n", "free_thresh must be a finite number"),
-    ("resolution: 0.05\nfree_thresh: 0.7\n", "free_thresh < occupied_thresh"),
-    ("resolution: 0.05\nmode: [trinary]\n", "mode must be one of"),
-])
+@pytest.mark.parametrize(
+    "yaml_text, message",
+    [
+        ("resolution: 1e300\n", "resolution must be a positive finite number"),  # was a string float() took: NaN
+        ("resolution: 1.0e300\n", "resolution must be a positive finite number"),
+        ("resolution: .inf\n", "resolution must be a positive"),
+        ("resolution: .nan\n", "resolution must be a positive"),
+        ("resolution: 0\n", "resolution must be a positive"),
+        ("resolution: -0.05\n", "resolution must be a positive"),
+        ("resolution: 1e-300\n", "at least 0.0001"),
+        ("resolution: true\n", "resolution must be a number, got True"),
+        ("resolution: '0.05'\n", "resolution must be a number, got '0.05'"),
+        ("resolution: 100000\n", "more than 100 km"),
+        ("resolution: 0.05\norigin: [true, 0, 0]\n", "origin x must be a number"),
+        ("resolution: 0.05\norigin: ['1', 0, 0]\n", "origin x must be a number"),
+        ("resolution: 0.05\norigin: [0, .nan, 0]\n", "origin y must be a finite number"),
+        ("resolution: 0.05\norigin: [1e300, 0, 0]\n", "origin x must be a finite number"),
+        ("resolution: 0.05\norigin: [0, 0, 0.5]\n", "yaw 0.5 is not supported"),
+        ("resolution: 0.05\norigin: [0, 0, 0, 0]\n", "origin must be [x, y, yaw]"),
+        ("resolution: 0.05\nnegate: 0.7\n", "negate must be 0 or 1"),
+        ("resolution: 0.05\nnegate: true\n", "negate must be 0 or 1"),
+        ("resolution: 0.05\noccupied_thresh: '0.65'\n", "occupied_thresh must be a number"),
+        ("resolution: 0.05\nfree_thresh: .nan\n", "free_thresh must be a finite number"),
+        ("resolution: 0.05\nfree_thresh: 0.7\n", "free_thresh < occupied_thresh"),
+        ("resolution: 0.05\nmode: [trinary]\n", "mode must be one of"),
+    ],
+)
 def test_map_numbers_are_checked_and_name_the_map_file(tmp_path, yaml_text, message):
     path = _map(tmp_path, yaml_text)
     text = _error(lambda: read_map(path))
@@ -83,8 +86,12 @@ def test_a_huge_png_is_refused_from_its_header(tmp_path):
     def chunk(kind, data):
         return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
 
-    png = b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", 20000, 20000, 8, 0, 0, 0, 0)) + \
-        chunk(b"IDAT", zlib.compress(b"\x00" * 100)) + chunk(b"IEND", b"")
+    png = (
+        b"\x89PNG\r\n\x1a\n"
+        + chunk(b"IHDR", struct.pack(">IIBBBBB", 20000, 20000, 8, 0, 0, 0, 0))
+        + chunk(b"IDAT", zlib.compress(b"\x00" * 100))
+        + chunk(b"IEND", b"")
+    )
     (tmp_path / "m.png").write_bytes(png)
     path = tmp_path / "m.yaml"
     path.write_text("image: m.png\nresolution: 0.05\n")
@@ -99,16 +106,31 @@ def test_a_truncated_pgm_names_the_image(tmp_path, cut):
     assert text.startswith(f"{tmp_path / 'm.pgm'}: ") and ("truncated" in text or "not a readable image" in text)
 
 
-@pytest.mark.parametrize("image", [b"", b"P5\n2 2\n0\n\x00\x00\x00\x00", b"P5\n0 0\n255\n", b"P5\n2 -2\n255\n",
-                                   b"P5\n2 2\n99999\n\x00\x00\x00\x00", b"\x89PNG\r\n\x1a\n garbage",
-                                   b"GIF89a" + b"\x00" * 10])
+@pytest.mark.parametrize(
+    "image",
+    [
+        b"",
+        b"P5\n2 2\n0\n\x00\x00\x00\x00",
+        b"P5\n0 0\n255\n",
+        b"P5\n2 -2\n255\n",
+        b"P5\n2 2\n99999\n\x00\x00\x00\x00",
+        b"\x89PNG\r\n\x1a\n garbage",
+        b"GIF89a" + b"\x00" * 10,
+    ],
+)
 def test_corrupt_images_are_one_user_error(tmp_path, image):
     path = _map(tmp_path, "resolution: 0.05\n", image)
     assert str(tmp_path / "m.pgm") in _error(lambda: read_map(path))
 
 
-@pytest.mark.parametrize("text", ["image: m.pgm\nresolution: [0.05\n", "image: m.pgm\n  resolution: 0.05\n: :\n",
-                                  b"\xff\xfe\x00bad".decode("latin-1")])
+@pytest.mark.parametrize(
+    "text",
+    [
+        "image: m.pgm\nresolution: [0.05\n",
+        "image: m.pgm\n  resolution: 0.05\n: :\n",
+        b"\xff\xfe\x00bad".decode("latin-1"),
+    ],
+)
 def test_corrupt_map_yaml_is_one_user_error(tmp_path, text):
     (tmp_path / "m.pgm").write_bytes(PGM_2x2)
     path = tmp_path / "m.yaml"
@@ -117,28 +139,34 @@ def test_corrupt_map_yaml_is_one_user_error(tmp_path, text):
 
 
 # ---------------------------------------------------------------------------------------------- arenas
-@pytest.mark.parametrize("text, message", [
-    ("size: [true, 1]\n", "size[0] (m) must be a number, got True"),
-    ("size: [1, 1]\nwalls: [['a', 0, 1, 1]]\n", "walls[0][0] (m) must be a number, got 'a'"),
-    ("size: [1e300, 1]\n", "size[0] (m) must be a positive finite number"),
-    ("size: [10000000000000000000000000000000000000000000000000000000000000000000000000, 1]\n", "size[0]"),
-    ("units: cm\nsize: [100000000, 1]\n", "size[0] (cm) must be a positive finite number of at most 1e+07"),
-    ("size: [1, .nan]\n", "size[1] (m) must be a positive finite number"),
-    ("size: [0.0001, 1]\n", "at least 1 mm"),
-    ("size: [1, 1]\nwalls: 0\n", "'walls' must be a list"),
-    ("size: [1, 1]\ncircles: [[0.5, 0.5, -0.1]]\n", "circles[0][2] (m) must be a positive"),
-    ("size: [1, 1]\nmovables: [[0.5, 0.5, 0.1, 0]]\n", "movables[0][3] (kg) must be a positive"),
-    ("size: [1, 1]\nstart_poses: [[0.5, 0.5, 1e308]]\n", "start_poses[0][2] (degrees)"),
-    ("size: [1, 1]\nstart_poses: [[0.5, false, 0]]\n", "start_poses[0][1] (m) must be a number"),
-    ("size: [1, 1]\nzones: [{center: [0.5, 0.5], radius: 0.1, floor: 'no'}]\n", "zones[0].floor must be true or false"),
-    ("size: [1, 1]\nzones: [{center: [0.5, .inf], radius: 0.1}]\n", "zones[0].center[1]"),
-    ("size: [1, 1]\nlights: [{position: [0.5, 0.5], intensity: -1}]\n", "lights[0].intensity"),
-    ("size: [1, 1]\nlights: [{position: [0.5, 0.5], colour: red}]\n", "lights[0]: unknown key(s) ['colour']"),
-    ("size: [1, 1]\nlandmarks: [{position: [0.5, 0.5], size: 0}]\n", "landmarks[0].size (m) must be a positive"),
-    ("size: [1, 1]\nboundary: 'no'\n", "boundary must be true or false"),
-    ("units: [cm]\nsize: [1, 1]\n", "units must be one of"),
-    ("map: 5\n", "map must be the path"),
-])
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("size: [true, 1]\n", "size[0] (m) must be a number, got True"),
+        ("size: [1, 1]\nwalls: [['a', 0, 1, 1]]\n", "walls[0][0] (m) must be a number, got 'a'"),
+        ("size: [1e300, 1]\n", "size[0] (m) must be a positive finite number"),
+        ("size: [10000000000000000000000000000000000000000000000000000000000000000000000000, 1]\n", "size[0]"),
+        ("units: cm\nsize: [100000000, 1]\n", "size[0] (cm) must be a positive finite number of at most 1e+07"),
+        ("size: [1, .nan]\n", "size[1] (m) must be a positive finite number"),
+        ("size: [0.0001, 1]\n", "at least 1 mm"),
+        ("size: [1, 1]\nwalls: 0\n", "'walls' must be a list"),
+        ("size: [1, 1]\ncircles: [[0.5, 0.5, -0.1]]\n", "circles[0][2] (m) must be a positive"),
+        ("size: [1, 1]\nmovables: [[0.5, 0.5, 0.1, 0]]\n", "movables[0][3] (kg) must be a positive"),
+        ("size: [1, 1]\nstart_poses: [[0.5, 0.5, 1e308]]\n", "start_poses[0][2] (degrees)"),
+        ("size: [1, 1]\nstart_poses: [[0.5, false, 0]]\n", "start_poses[0][1] (m) must be a number"),
+        (
+            "size: [1, 1]\nzones: [{center: [0.5, 0.5], radius: 0.1, floor: 'no'}]\n",
+            "zones[0].floor must be true or false",
+        ),
+        ("size: [1, 1]\nzones: [{center: [0.5, .inf], radius: 0.1}]\n", "zones[0].center[1]"),
+        ("size: [1, 1]\nlights: [{position: [0.5, 0.5], intensity: -1}]\n", "lights[0].intensity"),
+        ("size: [1, 1]\nlights: [{position: [0.5, 0.5], colour: red}]\n", "lights[0]: unknown key(s) ['colour']"),
+        ("size: [1, 1]\nlandmarks: [{position: [0.5, 0.5], size: 0}]\n", "landmarks[0].size (m) must be a positive"),
+        ("size: [1, 1]\nboundary: 'no'\n", "boundary must be true or false"),
+        ("units: [cm]\nsize: [1, 1]\n", "units must be one of"),
+        ("map: 5\n", "map must be the path"),
+    ],
+)
 def test_arena_numbers_are_checked_and_name_the_arena_file(tmp_path, text, message):
     path = tmp_path / "arena.yaml"
     path.write_text(text)
@@ -151,7 +179,8 @@ def test_an_arena_mapping_from_a_config_is_checked_too():
     assert "size[0]" in _error(lambda: load_arena({"size": [1e300, 1.0]}, where="conf/world/x.yaml: arena"))
     assert "start_poses[0][0]" in _error(lambda: load_arena({"size": [1, 1], "start_poses": [[np.inf, 0, 0]]}))
     assert "lights[0].intensity" in _error(
-        lambda: load_arena({"size": [1, 1], "lights": [{"position": [0, 0], "intensity": np.float64(-2)}]}))
+        lambda: load_arena({"size": [1, 1], "lights": [{"position": [0, 0], "intensity": np.float64(-2)}]})
+    )
 
 
 def test_plain_exponents_are_numbers_in_arena_and_map_files(tmp_path):
@@ -162,10 +191,15 @@ def test_plain_exponents_are_numbers_in_arena_and_map_files(tmp_path):
     assert read_map(_map(tmp_path, "resolution: 5e-2\n")).resolution == 0.05
 
 
-@pytest.mark.parametrize("key, value, message", [
-    ("dt", float("inf"), "dt must be a finite number"), ("dt", 0.0, "dt must be"),
-    ("clearance", -0.01, "clearance must be"), ("light_intensity", float("nan"), "light_intensity must be"),
-])
+@pytest.mark.parametrize(
+    "key, value, message",
+    [
+        ("dt", float("inf"), "dt must be a finite number"),
+        ("dt", 0.0, "dt must be"),
+        ("clearance", -0.01, "clearance must be"),
+        ("light_intensity", float("nan"), "light_intensity must be"),
+    ],
+)
 def test_world_numbers_are_checked(key, value, message):
     assert message in _error(lambda: make_world("batched", **{key: value}))
 
@@ -185,7 +219,7 @@ def test_a_map_is_found_beside_its_arena_file_first(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     _copy_lse(tmp_path, "lse_arena")  # also in the current directory, at 0.1 m as well: change it
     (tmp_path / "lse_arena.yaml").write_text("image: lse_arena.pgm\nresolution: 0.2\n")
-    assert np.allclose(load_arena(arena).size, (8.0, 6.0))                       # beside the file
+    assert np.allclose(load_arena(arena).size, (8.0, 6.0))  # beside the file
     assert np.allclose(load_arena({"map": "lse_arena.yaml"}).size, (16.0, 12.0))  # a mapping: the cwd
     world = make_world("batched", str(arena), start="random")
     assert np.allclose(world.arena.size, (8.0, 6.0))
@@ -199,8 +233,9 @@ def test_the_plugins_map_folder_is_searched_last_and_the_core_knows_none(tmp_pat
     assert np.allclose(world.arena.size, (4.0, 3.0))
     text = _error(lambda: make_world("batched", {"map": "nowhere.yaml"}))
     assert "looked in ., " in text and "plugins/worlds/maps" in text
-    assert np.allclose(load_arena({"map": "m.yaml"}, maps_dirs=[_copy_lse(tmp_path / "d", "m").parent]).size,
-                       (8.0, 6.0))
+    assert np.allclose(
+        load_arena({"map": "m.yaml"}, maps_dirs=[_copy_lse(tmp_path / "d", "m").parent]).size, (8.0, 6.0)
+    )
 
 
 def test_a_valid_map_still_works_as_a_world(tmp_path):
@@ -212,13 +247,18 @@ def test_a_valid_map_still_works_as_a_world(tmp_path):
 
 
 # ------------------------------------------------------------------------------------- the world node
-@pytest.mark.parametrize("key, value, message", [
-    ("dt", 0.0, "must be > 0, got 0.0"), ("clearance", -0.01, "must be >= 0, got -0.01"),
-    ("scale", 0.0, "must be > 0, got 0.0"), ("light_intensity", -1.0, "must be >= 0, got -1.0"),
-    ("collision", "bounce", "one of stop, slide, got 'bounce'"),
-    ("start", "anywhere", "one of listed, choice, random, got 'anywhere'"),
-    ("light_height", float("nan"), "must be >= -1000.0, got nan"),
-])
+@pytest.mark.parametrize(
+    "key, value, message",
+    [
+        ("dt", 0.0, "must be > 0, got 0.0"),
+        ("clearance", -0.01, "must be >= 0, got -0.01"),
+        ("scale", 0.0, "must be > 0, got 0.0"),
+        ("light_intensity", -1.0, "must be >= 0, got -1.0"),
+        ("collision", "bounce", "one of stop, slide, got 'bounce'"),
+        ("start", "anywhere", "one of listed, choice, random, got 'anywhere'"),
+        ("light_height", float("nan"), "must be >= -1000.0, got nan"),
+    ],
+)
 def test_world_values_are_checked_with_the_config(registry, key, value, message):
     """Refused by the world's schema when the config is checked, before any world is built, naming the key."""
     from framework.build import resolve

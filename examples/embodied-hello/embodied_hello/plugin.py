@@ -15,8 +15,8 @@ from framework.schema import bounded
 @dataclass
 class OscillatorConfig:
     amplitude: float = bounded(0.8, ge=0.0, le=1.0)  # command amplitude, in the controller's output units ([-1, 1])
-    frequency: float = bounded(0.5, gt=0.0)         # Hz
-    dt: float = bounded(0.1, gt=0.0)                # seconds per act() call
+    frequency: float = bounded(0.5, gt=0.0)  # Hz
+    dt: float = bounded(0.1, gt=0.0)  # seconds per act() call
 
 
 class Oscillator(Controller):
