@@ -11,6 +11,7 @@ nested ones included; the root keys below against ``RunConfig``.
 from __future__ import annotations
 
 import dataclasses
+import fnmatch
 import re
 import typing
 from dataclasses import dataclass, field
@@ -21,7 +22,7 @@ from omegaconf.errors import OmegaConfBaseException
 
 from framework.build import resolve
 from framework.errors import ConfigError
-from framework.registry import Registry, load_registry
+from framework.registry import Registry, load_registry, suggest
 
 # Root keys that hold one component node each, with the registry kind they select from.
 ROLE_KINDS = {
@@ -152,12 +153,29 @@ def experiment_names() -> list[str]:
 
 
 def check_components(cfg: DictConfig) -> None:
-    """Every component node of the config against its plugin's schema."""
+    """Every component node of the config against its plugin's schema, then the objective against the
+    runner's metrics."""
     registry = registry_for(cfg)
     for key, kind in ROLE_KINDS.items():
         node = cfg.get(key)
         if node is not None:
             resolve(kind, node, registry, where=key)
+    check_objective(cfg, registry)
+
+
+def check_objective(cfg: DictConfig, registry: Registry) -> None:
+    """``objective=`` names a metric the runner declares (``Runner.metric_names``; the first part of a
+    dotted name), or a ConfigError listing them; a runner that declares none is not checked."""
+    objective, runner = cfg.get("objective"), cfg.get("runner")
+    if objective is None or runner is None:
+        return
+    plugin = str(runner.plugin)
+    names = registry.get("runner", plugin).cls.metric_names
+    if names is not None and not any(fnmatch.fnmatchcase(str(objective).split(".")[0], n) for n in names):
+        raise ConfigError(
+            f"objective={objective}: runner '{plugin}' has no such metric (its metrics: {', '.join(names)})."
+            f"{suggest(str(objective), list(names))}"
+        )
 
 
 def check_run_config(cfg: DictConfig) -> None:

@@ -692,7 +692,13 @@ class Runner(ABC):
     the context so that every file lands atomically in the run directory. A runner class may define a
     classmethod ``report_sweep(sweep: framework.sweep.SweepReport)``: it is called when a multirun of it
     ends, to aggregate the jobs into tables and figures of the sweep folder.
+
+    ``metric_names`` declares the top-level keys ``run`` may return (names, or ``fnmatch`` patterns such
+    as ``"*_means"`` for keys a task names); an ``objective=`` whose first dotted part matches none is
+    refused with the config, before anything runs. None (the default) declares nothing and is not checked.
     """
+
+    metric_names: tuple[str, ...] | None = None
 
     @abstractmethod
     def run(self, ctx: Any) -> Mapping[str, Any]: ...

@@ -86,6 +86,8 @@ class InfomaxConfig:
 class InfomaxRunner(Runner):
     """Fit random, greedy, DP and natural actor-critic head policies; compare their belief entropy and behaviours."""
 
+    metric_names = ("entropy_mean", "entropy_sem", "behaviour", "tiny", "*_refused_belief_states", "dp_scaling")
+
     def __init__(
         self, config: InfomaxConfig, *, room: SocialRoom, tiny_room: SocialRoom, policies: dict[str, HeadPolicy]
     ):

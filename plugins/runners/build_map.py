@@ -48,6 +48,25 @@ class BuildMapConfig:
 class BuildMap(Runner):
     """A controller's random walk in ``n_envs`` episodes, its sensor readings integrated into one map."""
 
+    metric_names = (
+        "arena",
+        "sensor",
+        "steps",
+        "episodes",
+        "resolution",
+        "cells",
+        "distance_m",
+        "cells_known",
+        "cells_occupied",
+        "cells_free",
+        "cells_truly_occupied",
+        "precision_1cell",
+        "recall_1cell",
+        "free_correct",
+        "clearance_m",
+        "cells_occupied_with_clearance",
+    )
+
     def __init__(self, config: BuildMapConfig, *, preprocess: list[Preprocessor], mapper: OccupancyMapper):
         c = self.config = config
         self.steps, self.n_envs, self.sensor, self.map_every = c.steps, c.n_envs, c.sensor, c.map_every

@@ -58,6 +58,19 @@ def square_script(side: float, axle: float, speed: float, dt: float, turn: float
 class DeadReckoning(Runner):
     """Scripted squares; the true path (world) against the dead-reckoned one (odometry)."""
 
+    metric_names = (
+        "squares",
+        "side_m",
+        "episodes",
+        "steps",
+        "path_length_m",
+        "final_position_error_cm",
+        "final_heading_error_deg",
+        "max_position_error_cm",
+        "position_error_after_square_cm",
+        "heading_error_after_square_deg",
+    )
+
     def __init__(self, config: DeadReckoningConfig):
         c = self.config = config
         self.squares, self.side, self.speed, self.turn = c.squares, float(c.side), float(c.speed), c.turn

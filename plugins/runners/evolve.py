@@ -127,6 +127,14 @@ def _plain(node):
 class Evolve(Runner):
     """Independent learner runs on a task per variant, checkpointed per generation; reports."""
 
+    # One variant: its numbers at the top level; several: "table" and "variants" by label; runner.evaluate:
+    # "policies" and each world's scores ("test_" for the test world); "<evaluation>_means" as the task names them.
+    metric_names = (
+        "runs", "table", "variants", "generations", "runs_successful", "fitness_best_mean", "fitness_best",
+        "mean", "std", "min", "max", "success_rate", "success_rate_mean", "reselected", "train_*", "test_*",
+        "*_means", "policies", "arena", "fitness", "trial_fitness", "crash_steps", "successful",
+    )  # fmt: skip
+
     def __init__(self, config: EvolveConfig):
         c = self.config = config
         self.runs, self.workers, self.success_sets = c.runs, c.workers, c.success_sets

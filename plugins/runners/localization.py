@@ -122,6 +122,8 @@ class LocalizationConfig:
 class Localization(Runner):
     """Dead reckoning, MCL and EKF side by side on ``runs`` drives along a route."""
 
+    metric_names = ("error_cm", "runs", "route_completed", "steps_mean", "settle_steps", "recoveries")
+
     def __init__(self, config: LocalizationConfig):
         c = self.config = config
         self.localizers = {name: node for name, node in c.localizers.items() if node is not None}

@@ -78,6 +78,20 @@ def goal_points(goals) -> np.ndarray | None:
 class Navigate(Runner):
     """Localize, then drive to goals with the planner and the reactive layer (thesis 2.6)."""
 
+    metric_names = (
+        "goals",
+        "goals_reached",
+        "localized",
+        "localized_after_steps",
+        "localized_after_s",
+        "localization_error_m_mean",
+        "localization_error_m_final",
+        "path_length_m",
+        "collisions",
+        "back_offs",
+        "steps",
+    )
+
     def __init__(self, config: NavigateConfig):
         c = self.config = config
         self.back_off_distance, self.back_off_steps = float(c.back_off_distance), int(c.back_off_steps)

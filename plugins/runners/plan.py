@@ -90,6 +90,21 @@ def unreachable_reason(value_function, start: np.ndarray) -> str:
 class PlanRunner(Runner):
     """Plan from the world's start pose to ``goal``; write the grid, the values, the path and a figure."""
 
+    metric_names = (
+        "arena",
+        "grid",
+        "resolution",
+        "start",
+        "goal",
+        "path_length_m",
+        "path_cells",
+        "cost_to_go_m",
+        "sweeps",
+        "converged",
+        "reachable_cells",
+        "reachable_fraction",
+    )
+
     def __init__(self, config: PlanConfig):
         self.config = config
         self.goal, self.figure = np.asarray(config.goal, dtype=np.float64), config.figure

@@ -74,6 +74,29 @@ class QLearningRunnerConfig:
 class QLearningRunner(Runner):
     """Q-learning of obstacle avoidance (thesis 1.4.2): R independent Q-tables learn side by side, then greedy tests."""
 
+    metric_names = (
+        "arena",
+        "runs",
+        "episodes",
+        "steps",
+        "starts",
+        "states",
+        "actions",
+        "episode_length_first10",
+        "episode_length_last10",
+        "episode_return_first10",
+        "episode_return_last10",
+        "crash_fraction_first10",
+        "crash_fraction_last10",
+        "test_length_learned",
+        "test_length_random",
+        "test_length_learned_per_run",
+        "test_length_random_per_run",
+        "test_full_episodes_learned",
+        "states_visited_mean",
+        "best_run",
+    )
+
     def __init__(self, config: QLearningRunnerConfig, *, preprocess, postprocess):
         c = self.config = config
         self.episodes, self.steps, self.runs, self.n_starts = int(c.episodes), int(c.steps), int(c.runs), int(c.starts)

@@ -74,6 +74,23 @@ def read_params(path: str, n_params: int, policies: int, where: str = "runner.pa
 class Simulate(Runner):
     """Run a controller on a robot in a world and record trajectories, crashes and zone visits."""
 
+    metric_names = (
+        "engine",
+        "arena",
+        "steps",
+        "episodes",
+        "robots",
+        "policies",
+        "controller_inputs",
+        "distance_m",
+        "distance_m_per_episode",
+        "crash_steps",
+        "episodes_with_crash",
+        "zones",
+        "zone_visits_mean",
+        "final_pose",
+    )
+
     def __init__(self, config: SimulateConfig, *, preprocess: list[Preprocessor], postprocess: list[Preprocessor]):
         c = self.config = config
         self.steps, self.n_envs, self.n_robots, self.policy, self.params = (

@@ -186,6 +186,35 @@ class Mission:
 class WasteCollection(Runner):
     """Collect every waste with localization, task planning, motion planning and avoidance (module docstring)."""
 
+    metric_names = (
+        "wastes_total",
+        "wastes_collected",
+        "failed_pickups",
+        "completed",
+        "capacity",
+        "max_load",
+        "collisions_with_map",
+        "collisions",
+        "replans",
+        "plan_switches",
+        "relocalizations",
+        "back_offs",
+        "grid_updates",
+        "obstacle_cells",
+        "dark_zone_time_s",
+        "distance_m",
+        "planned_cost_m",
+        "localization_error_m_mean",
+        "localized_after_s",
+        "time_s",
+        "uncertainty_aware",
+        "planner",
+        "planner_family",
+        "planner_formulation",
+        "planner_backend",
+        "planner_exact",
+    )
+
     def __init__(self, config: WasteCollectionConfig, *, rng: np.random.Generator):
         c = self.config = config
         self.wastes, self.collectors = points(c.wastes, "wastes"), points(c.collectors, "collectors")
