@@ -117,7 +117,9 @@ def run_job(cfg):
             for k, v in metrics.items()
             if isinstance(v, (int, float, str))
         )
-        print(f"completed: {out_dir}\n  {shown}", file=sys.stderr)
+        from framework.results import produced
+
+        print("\n".join([f"completed: {out_dir}", f"  {shown}", *produced(out_dir)]), file=sys.stderr)
     return objective_value(cfg, metrics)
 
 

@@ -696,6 +696,10 @@ class Runner(ABC):
     ``metric_names`` declares the top-level keys ``run`` may return (names, or ``fnmatch`` patterns such
     as ``"*_means"`` for keys a task names); an ``objective=`` whose first dotted part matches none is
     refused with the config, before anything runs. None (the default) declares nothing and is not checked.
+
+    A run ends by naming what its folder holds (``framework.results.produced``): ``table.md`` with its
+    sentence on agreement, which is the first paragraph after its first table, the other ``*.md``
+    reports and the figures (in the folder or under ``figures/``); a runner prints none of them itself.
     """
 
     metric_names: tuple[str, ...] | None = None

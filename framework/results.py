@@ -227,3 +227,44 @@ def hydra_errors_in_one_line():
 
     with wrapped_run_and_report(one_line):
         yield
+
+
+FIGURE_SUFFIXES = (".png", ".gif", ".svg")
+
+
+def agreement_sentence(table_md: str) -> str | None:
+    """A ``table.md``'s sentence on agreement with the thesis: by convention the first paragraph after
+    its first table (``Runner``'s docstring); None when it has none."""
+    lines = table_md.splitlines()
+    start = next((i for i, line in enumerate(lines) if line.startswith("|")), None)
+    if start is None:
+        return None
+    rest = lines[start:]
+    rest = rest[next((i for i, line in enumerate(rest) if not line.startswith("|")), len(rest)) :]
+    paragraph = []
+    for line in rest:
+        if line.strip() and not line.startswith(("|", "#")):
+            paragraph.append(line.strip())
+        elif paragraph or line.startswith(("|", "#")):
+            break
+    return " ".join(paragraph) or None
+
+
+def produced(folder: str | os.PathLike) -> list[str]:
+    """What a run or sweep folder holds for a person to read, in lines for the end of the run: its
+    ``table.md`` with the sentence on agreement, its other reports (``*.md``) and its figures (in the
+    folder itself or under ``figures/``; a sweep's jobs are not listed)."""
+    folder = Path(folder)
+    lines = []
+    table = folder / "table.md"
+    if table.is_file():
+        lines.append(f"table: {table}")
+        sentence = agreement_sentence(table.read_text())
+        if sentence:
+            lines.append(f"  {sentence}")
+    reports = sorted(p for p in folder.glob("*.md") if p.name not in ("table.md", "summary.md"))
+    lines += [f"report: {p}" for p in reports]
+    figures = [p for p in folder.iterdir() if p.suffix in FIGURE_SUFFIXES] if folder.is_dir() else []
+    figures += list((folder / "figures").rglob("*"))
+    figures = sorted(p for p in figures if p.is_file() and p.suffix in FIGURE_SUFFIXES)
+    return lines + [f"figure: {p}" for p in figures]

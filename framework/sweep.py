@@ -299,7 +299,7 @@ class SweepSummary(Callback):
         cls.current = None
         cls.last_failures = sum(r["status"] != COMPLETED for r in rows)
         cls.last_summary = sweep_dir / "summary.md"
-        print(f"sweep summary: {sweep_dir / 'summary.md'}", file=sys.stderr)
+        print("\n".join([f"sweep summary: {sweep_dir / 'summary.md'}", *results.produced(sweep_dir)]), file=sys.stderr)
         return cls.last_summary
 
     @classmethod

@@ -301,7 +301,7 @@ class Localization(Runner):
             f"the robot did not know its starting position\"); 'known': reset at the true start pose (tracking), as "
             f"dead reckoning is. The thesis' number sits beside the row compared with it."
         )
-        return "\n".join(["# Localization error (thesis Table 2.1)", "", *lines, "", definition, "", verdict, ""])
+        return "\n".join(["# Localization error (thesis Table 2.1)", "", *lines, "", verdict, "", definition, ""])
 
     def symmetric_clouds(self, ctx, robot, size: tuple[float, float]) -> list:
         """Fig. 2.3 bottom: an IR-only global-start MCL in an empty rectangle, turning in front of a wall."""

@@ -377,7 +377,7 @@ class WasteCollection(Runner):
             },
         )
         if self.figure:
-            figure = ctx.save_figure(
+            ctx.save_figure(
                 self._figure(
                     world,
                     self.dark_zones,
@@ -392,11 +392,10 @@ class WasteCollection(Runner):
                 ),
                 "figures/waste_collection.png",
             )
-            ctx.log(f"figure: {figure}")
         if self.gif_frames > 0:
             from plugins.worlds.render import episode_gif
 
-            gif = episode_gif(
+            episode_gif(
                 world.arena,
                 truth[:, None, :],
                 world.robot_radius,
@@ -404,7 +403,6 @@ class WasteCollection(Runner):
                 every=max(1, len(truth) // self.gif_frames),
                 fps=8,
             )
-            ctx.log(f"animation: {gif}")
         return {k: v for k, v in metrics.items() if v is not None}
 
     @staticmethod
