@@ -32,7 +32,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import partial
-from typing import Any
+from typing import Any, Optional
 
 import numpy as np
 
@@ -63,9 +63,18 @@ class EpisodeTaskConfig:
             raise ConfigError("inputs: the controller sees no sensor; name at least one of the robot's sensors")
 
 
+@dataclass
+class SpeedScoredConfig(EpisodeTaskConfig):
+    """The fields of a task scored by ``step_score``."""
+
+    full_speed: Optional[float] = bounded(None, gt=0)  # motor units that count as V = 1 (None: the robot's
+    # max_wheel_speed)
+
+
 def step_score(left: np.ndarray, right: np.ndarray, proximity: np.ndarray) -> np.ndarray:
-    """Thesis 1.4.1's ``T = V (1 - sqrt(dV)) (1 - i)`` from speeds in [-1, 1] and ``i`` in [0, 1]:
-    ``V = (|l| + |r|) / 2`` and ``dV = |(l/2 + 0.5) - (r/2 + 0.5)|`` (each speed shifted into [0, 1])."""
+    """Thesis 1.4.1's ``T = V (1 - sqrt(dV)) (1 - i)`` in [0, 1] from speeds in [-1, 1] (fractions of the
+    task's ``full_speed``: ``EpisodeTask.speeds``) and ``i`` in [0, 1]: ``V = (|l| + |r|) / 2`` and
+    ``dV = |(l/2 + 0.5) - (r/2 + 0.5)|`` (each speed shifted into [0, 1])."""
     left, right, proximity = np.asarray(left, np.float64), np.asarray(right, np.float64), np.asarray(proximity)
     if left.ndim == 1 and left.shape == right.shape == proximity.shape and proximity.dtype.char in "fd":
         from plugins.tasks.kernels import step_scores  # compiled, the same operations in the same order
@@ -276,3 +285,20 @@ class EpisodeTask(EpisodicTask):
     ) -> dict[str, Any]:
         """``run`` with the trajectory of ``episode`` (policy ``episode // trials``, trial ``episode % trials``)."""
         return self.run(controller, rng, trace=episode, world_overrides=world_overrides)
+
+
+class SpeedScoredTask(EpisodeTask):
+    """An ``EpisodeTask`` whose reward holds thesis 1.4.1's ``step_score``, its speeds measured against
+    ``full_speed`` (``SpeedScoredConfig``)."""
+
+    def __init__(self, config: SpeedScoredConfig, **deps):
+        super().__init__(config, **deps)
+        limit = self.robot.body.max_wheel_speed
+        self.full_speed = limit if config.full_speed is None else float(config.full_speed)
+        self.speed_scale = limit / self.full_speed  # Step.commands (fractions of the limit) -> of full_speed
+
+    def speeds(self, step: Step, robot: int = 0) -> tuple[np.ndarray, np.ndarray]:
+        """Robot ``robot``'s wheel commands of ``step`` as fractions of ``full_speed``, clipped to [-1, 1]:
+        the ``l, r`` of ``step_score``."""
+        commands = np.clip(step.commands[:, robot] * self.speed_scale, -1.0, 1.0)
+        return commands[:, 0], commands[:, 1]

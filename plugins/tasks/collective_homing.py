@@ -6,7 +6,8 @@ the home is a floor zone placed at random in every trial, seen by the ground sen
 trial j:
 
     T = L * M_1 * ... (one M per follower)               in [0, 2]
-    L = V (1 - sqrt(dV)) (1 - i) + Z                      the leader's 1.4.1 term (its wheels, its IR) plus
+    L = V (1 - sqrt(dV)) (1 - i) + Z                      the leader's 1.4.1 term (its wheels as fractions
+                                                          of ``full_speed``, its IR) plus
                                                           Z = 1 while it is in the home area
     M_i = 1 - D(i, leader),  D = min(dist / follow_distance, 1)   (dist in m, 200 mm in the thesis)
 
@@ -41,13 +42,13 @@ import numpy as np
 
 from framework.errors import ConfigError
 from framework.schema import bounded
-from plugins.tasks.base import EpisodeTask, EpisodeTaskConfig, ZoneVisits, step_score
+from plugins.tasks.base import SpeedScoredConfig, SpeedScoredTask, ZoneVisits, step_score
 
 MEASURES = ("surfaces", "centres")
 
 
 @dataclass
-class CollectiveHomingConfig(EpisodeTaskConfig):
+class CollectiveHomingConfig(SpeedScoredConfig):
     trials: int = bounded(10, ge=1)  # "simulation was launched 10 times"
     steps: int = bounded(500, ge=1)  # "500 simulation steps"
     inputs: list[str] = field(default_factory=lambda: ["ir", "light", "ground"])  # 8 + 8 + 1 = 17
@@ -69,7 +70,7 @@ class CollectiveHomingConfig(EpisodeTaskConfig):
             raise ConfigError(f"measure: one of {', '.join(MEASURES)}, got {self.measure!r}")
 
 
-class CollectiveHoming(EpisodeTask):
+class CollectiveHoming(SpeedScoredTask):
     """Thesis 1.5: T = L x M_1 x M_2 per step, stopped at the first collision; light-off test."""
 
     name = "collective_homing"
@@ -148,9 +149,7 @@ class CollectiveHoming(EpisodeTask):
         poses = world.poses
         in_home = world.in_zones()[:, lead, episode["zone"]]
         episode["home"].update(world)
-        leader_term = (
-            step_score(step.commands[:, lead, 0], step.commands[:, lead, 1], step.proximity[:, lead]) + in_home
-        )
+        leader_term = step_score(*self.speeds(step, lead), step.proximity[:, lead]) + in_home
         gaps = np.linalg.norm(poses[:, self.followers, :2] - poses[:, lead : lead + 1, :2], axis=-1)  # [B, F]
         dist = np.maximum(gaps - 2 * world.robot_radius, 0.0) if self.measure == "surfaces" else gaps
         follow = 1.0 - np.minimum(dist / self.follow_distance, 1.0)

@@ -10,7 +10,8 @@ mean over the steps of 1.4.1's ``T = V (1 - sqrt(dV)) (1 - i)``. As a per-step r
 ``T / (steps * trials)`` plus 1 when the zone is entered for the first time.
 
 "The special processing of sensors and effectors was not involved": the raw IR readings, divided by
-their maximum (``normalise``), go straight to the network and its outputs drive the wheels unquantised.
+their maximum (``normalise``), go straight to the network and its outputs drive the wheels unquantised
+(so V is measured against the robot's maximum: ``full_speed`` None).
 The thesis refers to its [71] for the number of steps; ours is a schema field. Batch layout, noise and
 dependencies: ``plugins.tasks.base``.
 """
@@ -20,18 +21,18 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from framework.schema import bounded
-from plugins.tasks.base import EpisodeTask, EpisodeTaskConfig, ZoneVisits, step_score
+from plugins.tasks.base import SpeedScoredConfig, SpeedScoredTask, ZoneVisits, step_score
 
 
 @dataclass
-class ExplorationConfig(EpisodeTaskConfig):
+class ExplorationConfig(SpeedScoredConfig):
     trials: int = bounded(4, ge=1)  # "finding a random zone from four starting positions"
     steps: int = bounded(500, ge=1)  # not in the thesis: 16 s of 32 ms steps, time to cross the 60 x 30 cm maze
     # twice
     normalise: bool = True  # raw IR / 1023 into [0, 1]: no perception table, no motor quantisation
 
 
-class Exploration(EpisodeTask):
+class Exploration(SpeedScoredTask):
     """Thesis 1.4.4: a random zone per trial from four starts; zones reached + mean V(1-sqrt dV)(1-i)."""
 
     name = "exploration"
@@ -41,7 +42,7 @@ class Exploration(EpisodeTask):
         return {"zones": ZoneVisits(world)}
 
     def reward(self, world, episode, step):
-        score = step_score(step.commands[:, 0, 0], step.commands[:, 0, 1], step.proximity[:, 0])
+        score = step_score(*self.speeds(step), step.proximity[:, 0])
         return score / (self.steps * self.trials) + episode["zones"].update(world)
 
     def summarise(self, world, episode):

@@ -582,7 +582,7 @@ def _rbf_steps(n_steps, noise, motor_noise, world, geometry, rays, sensing, rbf,
     ) = sensing
     params, units, input_divisor, exponent, phi = rbf
     limit, levels, n_levels, metres_per_unit, out, commands, sent, speeds, nothing, vl, vr = motors
-    steps, score, first, centres, is_rect, rects, radii2, visited, entered, total, crash_steps = reward
+    steps, speed_scale, score, first, centres, is_rect, rects, radii2, visited, entered, total, crash_steps = reward
     finish = motor_noise.shape[0] == 0
     for t in range(n_steps):
         for s in range(groups.shape[0]):
@@ -669,8 +669,10 @@ def _rbf_steps(n_steps, noise, motor_noise, world, geometry, rays, sensing, rbf,
             x, y, th, vl, vr, odo, R, B, dt, axle, radius, slide, ax, ay, ex, ey, sinv, cx, cy, cr, crashed
         )
         _zone_entries(x, y, first, centres, is_rect, rects, radii2, visited, entered)
-        for b in range(B):  # score = step_score(...) / steps; episode score += score; total += score + entered
-            value = _step_score(sent[b, 0, 0], sent[b, 0, 1], proximity[b * R]) / steps
+        for b in range(B):  # score = step_score(speeds) / steps; episode score += score; total += score + entered
+            left = _clip(sent[b, 0, 0] * speed_scale, -1.0, 1.0)
+            right = _clip(sent[b, 0, 1] * speed_scale, -1.0, 1.0)
+            value = _step_score(left, right, proximity[b * R]) / steps
             score[b] += value
             total[b] += value + entered[b]
             hit = False
@@ -1052,6 +1054,7 @@ class _Plan:
         rbf = (controller.params, self.units, controller.input_scale, self.exponent, self.phi)
         reward = (
             task.steps,
+            task.speed_scale,
             episode["score"],
             *zones._compiled[1].arguments(zones.visited),
             self.entered,
@@ -1108,7 +1111,7 @@ class _Plan:
         moved = tuple(a.copy() for a in state[:5])
         rbf = (controller.params, self.units, controller.input_scale, self.exponent, self.phi)
         zones = ZoneTest(world, 0).arguments(np.zeros((B, len(world.zone_names)), dtype=bool))
-        reward = (1, np.zeros(B), *zones, np.zeros(B), np.zeros(B), np.zeros(B, dtype=np.int64))
+        reward = (1, 1.0, np.zeros(B), *zones, np.zeros(B), np.zeros(B), np.zeros(B, dtype=np.int64))
         ran = _rbf_steps(
             1,
             np.zeros_like(noise),

@@ -1,8 +1,10 @@
 """Task ``obstacle_avoidance``: the E-puck maze experiment of thesis section 1.4.1.
 
 Per step k of trial j, from the wheel commands actually sent (after ``postprocess``, e.g. motor
-quantisation) as fractions ``l, r`` of the maximum and the ``proximity`` sensor's most active channel
-``i`` in [0, 1]: ``T = V (1 - sqrt(dV)) (1 - i)`` (``plugins.tasks.base.step_score``). ``S_j`` is the
+quantisation) as fractions ``l, r`` of ``full_speed`` (500 steps/s, the top motor level of thesis 1.4,
+so that the fastest allowed command is V = 1 and T spans the thesis' [0, 1]) and the ``proximity``
+sensor's most active channel ``i`` in [0, 1]: ``T = V (1 - sqrt(dV)) (1 - i)``
+(``plugins.tasks.base.step_score``). ``S_j`` is the
 mean of ``T`` over the ``steps`` steps, ``Delta_j`` the number of the arena's (hidden) zones the
 robot's centre entered during the trial, and the fitness of a policy is ``sum_j (S_j + Delta_j)``:
 summed over trials as the thesis does (range 0 .. trials * (1 + zones), 0..8 for 2 trials and 3
@@ -16,17 +18,17 @@ and dependencies: ``plugins.tasks.base``.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Optional
 
 import numpy as np
 
 from framework.build import component_field
 from framework.schema import bounded
-from plugins.tasks.base import EpisodeTask, EpisodeTaskConfig, ZoneVisits, step_score
+from plugins.tasks.base import SpeedScoredConfig, SpeedScoredTask, ZoneVisits, step_score
 
 
 @dataclass
-class ObstacleAvoidanceConfig(EpisodeTaskConfig):
+class ObstacleAvoidanceConfig(SpeedScoredConfig):
     trials: int = bounded(2, ge=1)  # N_T = 2: the two start poses at opposite ends of the maze
     steps: int = bounded(800, ge=1)  # N_S = 800 steps (of the world's dt, 32 ms)
     preprocess: list[Any] = component_field(  # Table 1.1 perceptions, then pairs (left, front, right): 3 inputs
@@ -35,9 +37,10 @@ class ObstacleAvoidanceConfig(EpisodeTaskConfig):
     postprocess: list[Any] = component_field(  # wheel commands rounded to the 5 valid values
         "preprocessor", default_factory=lambda: [{"plugin": "motor_quantise"}]
     )
+    full_speed: Optional[float] = bounded(500.0, gt=0)  # the top motor level of thesis 1.4 is V = 1
 
 
-class ObstacleAvoidance(EpisodeTask):
+class ObstacleAvoidance(SpeedScoredTask):
     """Thesis 1.4.1: E-puck maze, fitness sum over trials of mean V(1-sqrt dV)(1-i) + zones visited."""
 
     name = "obstacle_avoidance"
@@ -49,7 +52,7 @@ class ObstacleAvoidance(EpisodeTask):
         return {"zones": ZoneVisits(world), "score": np.zeros(world.n_envs)}
 
     def reward(self, world, episode, step):
-        score = step_score(step.commands[:, 0, 0], step.commands[:, 0, 1], step.proximity[:, 0]) / self.steps
+        score = step_score(*self.speeds(step), step.proximity[:, 0]) / self.steps
         episode["score"] += score
         return score + episode["zones"].update(world)
 

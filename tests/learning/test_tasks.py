@@ -62,6 +62,10 @@ def test_every_task_passes_the_conformance_check(name):
         ({"plugin": "obstacle_avoidance", "trials": 0}, "trials: must be >= 1, got 0 (task 'obstacle_avoidance')"),
         ({"plugin": "exploration", "steps": 0}, "steps: must be >= 1, got 0 (task 'exploration')"),
         (
+            {"plugin": "obstacle_avoidance", "full_speed": 0},
+            "full_speed: must be > 0, got 0.0 (task 'obstacle_avoidance')",
+        ),
+        (
             {"plugin": "exploration", "inputs": []},
             "inputs: the controller sees no sensor; name at least one of the robot's sensors (task 'exploration')",
         ),
@@ -120,6 +124,35 @@ def test_wall_cylinder_pays_one_near_the_cylinder_half_near_a_wall_nothing_in_be
     assert wall["fitness"][0] == pytest.approx(40 * 0.5)
     assert middle["fitness"][0] == 0.0
     assert cylinder["ends_near_cylinder"].all() and not middle["ends_near_cylinder"].any()
+
+
+@pytest.mark.parametrize("full_speed, expected", [(500.0, 1.0), (250.0, 1.0), (2000.0, 0.25), (None, 0.5)])
+def test_the_speed_term_counts_full_speed_as_one(full_speed, expected):
+    """Thesis 1.4.1's T in [0, 1]: a command of 500 steps/s (half the E-puck's 1000) is V = 1 at the
+    schema's ``full_speed`` 500 (the top motor level of thesis 1.4), where fractions of 1000 (None: the
+    robot's maximum) give 0.5; above ``full_speed`` the speed stays 1."""
+    from plugins.tasks.loop import Step
+
+    spec = TASKS["obstacle_avoidance"]
+    task, _ = make_task({**spec[0], "full_speed": full_speed}, *spec[1:])
+    left, right = task.speeds(Step(np.full((1, 1, 2), 0.5), np.zeros((1, 1)), np.zeros((1, 1), dtype=bool)))
+    assert left[0] == right[0] == expected
+    assert make_task(*spec)[0].full_speed == 500.0
+
+
+def test_a_full_speed_forward_run_of_obstacle_avoidance_scores_above_the_old_ceiling():
+    """All weights 0, output biases 0.5: both wheels at 500 steps/s, quantised to 500: V = 1, dV = 0, so
+    each step's T is 1 - i, above the 0.5 that commands as fractions of 1000 could ever give."""
+    task, make = make_task(
+        {**TASKS["obstacle_avoidance"][0], "steps": 10, "trials": 1}, *TASKS["obstacle_avoidance"][1:]
+    )
+    controller = make()
+    ahead = np.zeros(controller.n_params)
+    ahead[-2:] = 0.5
+    controller.load(ahead[None])
+    result = task.run(controller, np.random.default_rng(0))
+    assert result["crash_steps"][0, 0] == 0
+    assert 0.5 < result["score"][0, 0] <= 1.0
 
 
 def collective(**changes):
