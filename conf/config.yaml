@@ -41,3 +41,10 @@ hydra:
   callbacks:
     summary:
       _target_: framework.sweep.SweepSummary
+  # The launching process: what libraries log as a sweeper imports them (alembic's "setup plugin ..."
+  # lines, through Optuna) goes to the sweep folder's multirun.log, not the console (framework/logs.py).
+  hydra_logging:
+    handlers:
+      sweep_log: {class: framework.logs.SweepLog, formatter: simple}
+    loggers:
+      alembic: {handlers: [sweep_log], propagate: false}

@@ -30,6 +30,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from framework import interrupts, results
 from framework.errors import UserError
+from framework.logs import SweepLog
 from framework.pipeline import COMPLETED, FAILED, INTERRUPTED, RUNNING, write_status
 from framework.progress import progress
 
@@ -284,6 +285,7 @@ class SweepSummary(Callback):
         # The basic sweeper saves multirun.yaml itself; others (Optuna) do not, and resume needs it.
         results.atomic_write_text(sweep_dir / "multirun.yaml", OmegaConf.to_yaml(config))
         os.environ[LAUNCHER_PID] = str(os.getpid())
+        SweepLog.attach(sweep_dir)
         SweepSummary.current = sweep_dir
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
@@ -296,6 +298,7 @@ class SweepSummary(Callback):
         rows = write_summary(sweep_dir)
         (sweep_dir / LOCK).unlink(missing_ok=True)
         os.environ.pop(LAUNCHER_PID, None)
+        SweepLog.detach()
         cls.current = None
         cls.last_failures = sum(r["status"] != COMPLETED for r in rows)
         cls.last_summary = sweep_dir / "summary.md"
