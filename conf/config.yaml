@@ -23,6 +23,8 @@ plugins:
 # The metric each job returns to the sweeper, dotted for a nested one: hydra/sweeper=optuna optimises
 # it (in the direction of hydra.sweeper.direction, minimize by default) and summary.md marks the best job.
 objective: null
+# true: each run (and a sweep, at its end) writes a self-contained report.html (`embodied report FOLDER` later).
+report: false
 
 hydra:
   # unique_dir claims the folder atomically (a suffix -2, -3, ... when another run took the name).

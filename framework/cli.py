@@ -6,6 +6,7 @@
     embodied plugins [--kind KIND] [--plugins-dir DIR]
     embodied resume outputs/sweeps/DIR              rerun only the failed, interrupted or missing jobs
     embodied resume outputs/runs/DIR                continue a run that did not complete, in place
+    embodied report outputs/runs/DIR                write report.html into a run's or a sweep's folder
 
 Exit codes: 0 success; 1 a run (or a job of a sweep) failed; 2 bad input (unknown plugin, bad value,
 missing file, ...), reported in one line without a traceback unless HYDRA_FULL_ERROR=1; 130 (Ctrl-C)
@@ -24,7 +25,7 @@ from framework import interrupts
 from framework.errors import UserError
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
-SUBCOMMANDS = ("plugins", "resume")
+SUBCOMMANDS = ("plugins", "report", "resume")
 
 
 def _full_errors() -> bool:
@@ -120,6 +121,8 @@ def run_job(cfg):
         from framework.results import produced
 
         print("\n".join([f"completed: {out_dir}", f"  {shown}", *produced(out_dir)]), file=sys.stderr)
+    if cfg.get("report"):
+        _write_report(out_dir)
     return objective_value(cfg, metrics)
 
 
@@ -174,6 +177,24 @@ def _record_interrupted(out_dir: Path, error: BaseException) -> None:
         write_status(out_dir, INTERRUPTED, error=f"interrupted ({type(error).__name__})")
 
 
+def _write_report(folder: Path) -> None:
+    """``report=true``: the report at the end of a run or a sweep; one that fails is a warning, not the run's failure."""
+    from framework.report import write_report
+
+    try:
+        print(f"report: {write_report(folder)}", file=sys.stderr)
+    except Exception as error:  # noqa: BLE001 - the run's results are written; the report is extra
+        print(f"warning: the report of {folder} failed: {type(error).__name__}: {error}", file=sys.stderr)
+
+
+def _sweep_reported(sweep_dir: Path) -> bool:
+    """Whether the sweep ran with ``report=true`` (as its jobs' configs say)."""
+    from omegaconf import OmegaConf
+
+    configs = sorted(sweep_dir.glob("*/.hydra/config.yaml"))
+    return bool(configs) and bool(OmegaConf.load(configs[0]).get("report"))
+
+
 def _hydra_main(argv: list[str]) -> int:
     import hydra
 
@@ -206,6 +227,8 @@ def _hydra_main(argv: list[str]) -> int:
             file=sys.stderr,
         )
         return interrupts.exit_code(interruption)
+    if SweepSummary.last_summary is not None and _sweep_reported(SweepSummary.last_summary.parent):
+        _write_report(SweepSummary.last_summary.parent)
     if SweepSummary.last_failures:
         print(f"{SweepSummary.last_failures} job(s) did not complete; see {SweepSummary.last_summary}", file=sys.stderr)
         return EXIT_FAILED
@@ -245,6 +268,13 @@ def cmd_resume(args: argparse.Namespace) -> int:
     return resume(Path(args.sweep_dir))
 
 
+def cmd_report(args: argparse.Namespace) -> int:
+    from framework.report import write_report
+
+    print(f"report: {write_report(Path(args.folder))}")
+    return EXIT_OK
+
+
 def _subcommand_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="embodied", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -260,6 +290,9 @@ def _subcommand_parser() -> argparse.ArgumentParser:
     )
     resume_.add_argument("sweep_dir", metavar="folder")
     resume_.set_defaults(func=cmd_resume)
+    report = sub.add_parser("report", help="write report.html (self-contained) into a run's or a sweep's folder")
+    report.add_argument("folder")
+    report.set_defaults(func=cmd_report)
     return parser
 
 

@@ -50,6 +50,7 @@ class RunConfig:
     seed: int = 0
     plugins: PluginsConfig = field(default_factory=PluginsConfig)
     objective: typing.Optional[str] = None  # the metric a sweep optimises (Optuna); dotted for nested
+    report: bool = False  # write report.html (framework.report) at the end of a run and of a sweep
 
 
 ROOT_KEYS = tuple(f.name for f in dataclasses.fields(RunConfig))

@@ -3,7 +3,8 @@
 Builds ``robot``, ``world`` and ``controller`` from the experiment's config; the controller sees the
 chosen sensors (``inputs``) through the ``preprocess`` chain and its outputs (fractions of the maximum
 wheel speed, in [-1, 1]) are turned into motor units and passed through ``postprocess`` (e.g. motor
-quantisation). Writes ``figures/trajectory.png`` (episode ``episode``) and, with ``gif: true``,
+quantisation). Writes ``figures/trajectory.png`` and ``trajectories.npz`` (episode ``episode``, for the report's
+replay) and, with ``gif: true``,
 ``figures/episode.gif``; returns distance travelled, crashes and zone visits (the wall-clock speed goes
 to ``timings.json``).
 
@@ -217,6 +218,17 @@ class Simulate(Runner):
                 bulbs=robot.mounted_lights,
             )
             ctx.save_figure(fig, "figures/trajectory.png")
+            from plugins.worlds.replay import save_trajectories
+
+            save_trajectories(
+                ctx,
+                world.arena,
+                {"robot" if R == 1 else "robots": trajectory},
+                dt=world.dt,
+                radius=robot.body.radius,
+                title=title,
+                zone_centres=world.zone_centres[e],
+            )
         if self.gif:
             from plugins.worlds.render import episode_gif
 

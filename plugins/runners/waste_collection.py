@@ -50,7 +50,8 @@ with ``dark_zones`` only), ``distance_m`` (true path), ``planned_cost_m`` (the f
 for a background solve) go to ``timings.json``; ``mission.json`` holds the targets, the visits, the arrivals,
 the re-localization moves and the trajectories (true, estimated, the belief's position std). Figures:
 ``figures/waste_collection.png`` (map, dark zones, true and estimated trajectories, particles, wastes,
-collectors, the route driven: Fig. 2.10's map panel) and ``figures/waste_collection.gif``.
+collectors, the route driven: Fig. 2.10's map panel), ``figures/waste_collection.gif`` and
+``trajectories.npz`` (true and estimated poses, for the report's replay).
 """
 
 from __future__ import annotations
@@ -391,6 +392,20 @@ class WasteCollection(Runner):
                     metrics,
                 ),
                 "figures/waste_collection.png",
+            )
+            from plugins.worlds.replay import save_trajectories
+
+            save_trajectories(
+                ctx,
+                world.arena,
+                {"true pose": truth, "estimate": estimates},
+                dt=float(world.dt),
+                radius=world.robot_radius,
+                title=f"{world.arena.name}: waste collection",
+                markers={
+                    "wastes": [p for k, p in targets.items() if k[0] == "w"],
+                    "collectors": [p for k, p in targets.items() if k[0] == "c"],
+                },
             )
         if self.gif_frames > 0:
             from plugins.worlds.render import episode_gif
