@@ -229,16 +229,19 @@ def figures(ctx, report: dict[str, dict[str, Any]], task, test_task, robot) -> N
 
 
 def trajectory_pictures(ctx, pictures: dict[str, tuple], robot, title: str) -> None:
-    """``figures/<name>.png`` for each ``name -> (task, diagnostics result, bulbs)``: its traced episode."""
+    """``figures/<name>.png`` and ``trajectories_<name>.npz`` (the report's replay) for each
+    ``name -> (task, diagnostics result, bulbs)``: its traced episode."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     from plugins.worlds.render import trajectory_figure
+    from plugins.worlds.replay import save_trajectories
 
     for name, (task, result, bulbs) in pictures.items():
-        arena = task.world(len(result["fitness"]) * task.trials).arena
+        world = task.world(len(result["fitness"]) * task.trials)
+        arena = world.arena
         fig = trajectory_figure(
             arena,
             result["trajectory"],
@@ -250,3 +253,13 @@ def trajectory_pictures(ctx, pictures: dict[str, tuple], robot, title: str) -> N
         )
         ctx.save_figure(fig, f"figures/{name}.png")
         plt.close(fig)
+        save_trajectories(
+            ctx,
+            arena,
+            {"robot" if world.n_robots == 1 else "robots": result["trajectory"]},
+            dt=world.dt,
+            radius=robot.body.radius,
+            title=f"{name}: {title}",
+            zone_centres=result["zone_centres"],
+            name=f"trajectories_{name}.npz",
+        )
