@@ -15,7 +15,7 @@ $(STAMP): pyproject.toml examples/embodied-hello/pyproject.toml
 	$(PIP) install -q --upgrade pip
 	@# torch first and pinned: 2.13.0 is the local CPU wheel; an unpinned torch pulls a multi-GB CUDA build.
 	$(PIP) install -q $(TORCH_PIN)
-	$(PIP) install -q -e '.[dev,bench]'
+	$(PIP) install -q -e '.[dev,bench,mlflow]'
 	$(PIP) install -q -e examples/embodied-hello
 	@$(MAKE) --no-print-directory minizinc
 	@# numba compiles its kernels on first use: fill its cache now, not inside the first run's budget.

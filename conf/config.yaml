@@ -1,6 +1,7 @@
 # The root config. Each role is a config group whose option is a node naming a registered component
 # (`plugin: <name>`) plus its parameters; an experiment (conf/experiment/*.yaml) only overrides.
 defaults:
+  - tracker: null   # tracker=mlflow (conf/tracker/); before _self_, so that its callback ends after the summary
   - _self_
   - robot: null
   - world: null
