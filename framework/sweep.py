@@ -41,7 +41,6 @@ RESUME_CONFIG = "EMBODIED_RESUME_CONFIG"
 SAVED_CONFIG = results.SAVED_CONFIG
 #: What a resumed job's folder keeps: the runner's checkpoints to continue from, and the config.
 KEEP_ON_RESUME = ("checkpoints", ".hydra")
-OPTUNA_STUDY = "optuna.db"  # an Optuna sweep's study (SQLite), in its folder
 LAUNCHER_PID = "EMBODIED_SWEEP_PID"  # set for the job processes: the launching process to watch
 
 
@@ -267,18 +266,6 @@ def write_summary(sweep_dir: Path) -> list[dict[str, Any]]:
     return rows
 
 
-def _store_optuna_study(config: DictConfig, sweep_dir: Path) -> None:
-    """An Optuna sweep without a storage keeps its study in the sweep's ``OPTUNA_STUDY``, for the
-    report's Optuna plots: Hydra builds the sweeper from this config after this callback."""
-    from omegaconf import open_dict, read_write
-
-    sweeper = config.hydra.sweeper
-    if "optuna" not in str(sweeper.get("_target_", "")).lower() or sweeper.get("storage") is not None:
-        return
-    with read_write(sweeper), open_dict(sweeper):
-        sweeper.storage = f"sqlite:///{(sweep_dir / OPTUNA_STUDY).resolve()}"
-
-
 class SweepSummary(Callback):
     """Hydra callback, in the launching process: claims the sweep (``.sweep.pid``) when a multirun
     starts and writes the summary when it ends, or when it is interrupted (``interrupted``)."""
@@ -295,7 +282,6 @@ class SweepSummary(Callback):
         sweep_dir = Path(config.hydra.sweep.dir)
         sweep_dir.mkdir(parents=True, exist_ok=True)
         results.atomic_write_text(sweep_dir / LOCK, f"{os.getpid()}\n")
-        _store_optuna_study(config, sweep_dir)
         # The basic sweeper saves multirun.yaml itself; others (Optuna) do not, and resume needs it.
         results.atomic_write_text(sweep_dir / "multirun.yaml", OmegaConf.to_yaml(config))
         os.environ[LAUNCHER_PID] = str(os.getpid())
