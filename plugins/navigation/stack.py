@@ -39,6 +39,14 @@ def one_robot(ctx, runner: str, sensors: list[str]):
     return robot, world
 
 
+def plan_follower(agent) -> PlanFollowingLayer:
+    """The agent's layer that follows a plan, or a ``ConfigError`` naming ``runner.layers``."""
+    follower = next((layer for layer in agent.layers if isinstance(layer, PlanFollowingLayer)), None)
+    if follower is None:
+        raise ConfigError("runner.layers: no layer follows a plan (a PlanFollowingLayer: add {plugin: follow_plan})")
+    return follower
+
+
 def position_std(cov: np.ndarray) -> float:
     """The belief's position standard deviation (m): the square root of the larger eigenvalue of the x-y covariance."""
     return float(np.sqrt(max(np.linalg.eigvalsh(np.asarray(cov)[:2, :2]).max(), 0.0)))
@@ -86,11 +94,7 @@ class NavigationStack:
         back_off=None,
         map_updates: MapUpdates | None = None,
     ):
-        self.follower = next((layer for layer in agent.layers if isinstance(layer, PlanFollowingLayer)), None)
-        if self.follower is None:
-            raise ConfigError(
-                "runner.layers: no layer follows a plan (a PlanFollowingLayer: add {plugin: follow_plan})"
-            )
+        self.follower = plan_follower(agent)
         self.robot, self.world, self.localizer, self.planner = robot, world, localizer, planner
         self.agent, self.wander, self.sensors = agent, wander, list(sensors)
         self.back_off, self.map_updates = back_off, map_updates

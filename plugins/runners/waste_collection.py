@@ -59,9 +59,10 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Optional
 
 import numpy as np
+from omegaconf import OmegaConf
 
 from framework.build import component_field
 from framework.errors import ConfigError, UserError
@@ -69,12 +70,17 @@ from framework.hookspecs import hookimpl
 from framework.interfaces import Runner
 from framework.routing import check_plan
 from framework.schema import bounded
+from framework.world.arena import load_arena
+from framework.world.grid import write_map
+from plugins.agents.stack import build_agent
+from plugins.mapping.occupancy import agreement, true_grid
 from plugins.navigation import LASER_AVOIDANCE, NavigationStack, one_robot, particles
-from plugins.navigation.stack import Discovery
+from plugins.navigation.stack import Discovery, plan_follower
+from plugins.navigation.tour import guided_tour
 from plugins.task_planners.runs import build_planner, planner_metrics
 from plugins.waste.anytime import BackgroundSolve
 from plugins.waste.geodesic import GeodesicFields, state_instance
-from plugins.waste.known_map import map_of, map_world
+from plugins.waste.known_map import map_of, map_view, map_world
 from plugins.waste.localizability import DarkZones, relocalization_spots
 
 WHERE = "runner 'waste_collection'"
@@ -145,6 +151,10 @@ class WasteCollectionConfig:
         3, ge=0
     )  # this many back-offs within stuck_radius burn what the laser sees (0: never)
     stuck_radius: float = bounded(0.5, gt=0)  # m
+    mapper: Optional[Any] = component_field("mapper", default=None)  # maps the building first; None: the map file
+    tour: list[Any] = field(default_factory=list)  # [[x, y], ...] m: the places the mapping tour's guide leads to
+    tour_steps: int = bounded(5000, ge=1)  # step budget of the mapping tour
+    map_every: int = bounded(2, ge=1)  # the tour integrates a scan every this many steps
     figure: bool = True
     gif_frames: int = bounded(60, ge=0)  # frames of the GIF (0: none)
 
@@ -158,6 +168,10 @@ class WasteCollectionConfig:
         for entry in self.arrivals:
             arrival(entry)
         DarkZones(self.dark_zones, "dark_zones")
+        if self.mapper is not None and not len(points(self.tour, "tour")):
+            raise ConfigError(
+                "tour: the mapping tour needs places ([[x, y], ...] m), or mapper: null to plan on the map file"
+            )
 
 
 class Mission:
@@ -216,7 +230,7 @@ class WasteCollection(Runner):
         "planner_exact",
     )
 
-    def __init__(self, config: WasteCollectionConfig, *, rng: np.random.Generator):
+    def __init__(self, config: WasteCollectionConfig, *, rng: np.random.Generator, mapper=None):
         c = self.config = config
         self.wastes, self.collectors = points(c.wastes, "wastes"), points(c.collectors, "collectors")
         self.n_wastes, self.n_collectors = c.n_wastes, c.n_collectors
@@ -234,6 +248,12 @@ class WasteCollection(Runner):
         self.dark_zones = DarkZones(c.dark_zones, "runner.dark_zones")
         self.sensors, self.layers, self.localize_layers = list(c.sensors), list(c.layers), list(c.localize_layers)
         self.figure, self.gif_frames = c.figure, c.gif_frames
+        self.mapper, self.tour, self.tour_steps, self.map_every = (
+            mapper,
+            points(c.tour, "tour"),
+            c.tour_steps,
+            c.map_every,
+        )
         self.rng = rng  # random placement of the targets
 
     # ---------------------------------------------------------------------------------------- set-up
@@ -259,8 +279,13 @@ class WasteCollection(Runner):
 
     def run(self, ctx) -> dict[str, Any]:
         robot, world = one_robot(ctx, "waste_collection", self.sensors)
-        the_map = map_of(world.arena, "world.arena")
-        known = map_world(world, "world.arena")  # what the localizer and the map checks see: the map only
+        mapping, mapping_s = {}, None
+        if self.mapper is None:
+            known = map_world(world, "world.arena")  # what the localizer and the map checks see: the map only
+        else:
+            built, mapping, mapping_s = self.map_building(ctx, robot, world)
+            known = map_view(built, world.robot_radius, "map.yaml")
+        the_map = known.arena.grid
         discovery = (
             Discovery(
                 self.discovery_range,
@@ -351,6 +376,7 @@ class WasteCollection(Runner):
             "localized_after_s": None if localized_at is None else round(localized_at * dt, 3),
             "time_s": round((len(truth) - 1) * dt, 3),
             "uncertainty_aware": self.uncertainty_bound is not None,
+            **mapping,
             **planner_metrics(task_planner),
         }
         timing = run.timing
@@ -359,6 +385,7 @@ class WasteCollection(Runner):
             "timings.json",
             {
                 **timing,
+                "mapping_s": mapping_s,
                 "replan_latency_s_max": max(latencies) if latencies else None,
                 "plan_wait_s_max": max(timing["plan_wait_s"], default=None),
             },
@@ -419,6 +446,72 @@ class WasteCollection(Runner):
                 fps=8,
             )
         return {k: v for k, v in metrics.items() if v is not None}
+
+    def map_building(self, ctx, robot, world) -> tuple[Any, dict, float]:
+        """The mapping tour (``plugins.navigation.tour``) through the building as it was mapped: the world without
+        what the run draws over its map (boxes, walls, circles, set down afterwards). Writes ``map.yaml`` +
+        ``map.pgm``; returns them loaded as an arena (as a later run loads them: ``world.arena=<run dir>/map.yaml``),
+        the tour's metrics and its wall-clock seconds."""
+        cfg = ctx.cfg
+        if "laser" not in robot.sensors:
+            raise ConfigError(f"runner.mapper: the tour maps with the robot's laser; it has {list(robot.sensors)}")
+        true_map = map_of(world.arena, "world.arena")
+        node = OmegaConf.to_container(cfg.world, resolve=True)
+        if isinstance(node.get("arena"), dict):
+            node["arena"] = {k: v for k, v in node["arena"].items() if k not in ("boxes", "walls", "circles")}
+        building = ctx.build(
+            "world",
+            node,
+            "runner.tour_world",
+            body=robot.body,
+            n_envs=1,
+            n_robots=1,
+            mounted_lights=robot.mounted_lights,
+        )
+        planner = ctx.build("planner", cfg.planner, where="planner")  # the guide's: it knows the building's map
+        checked = None
+        for key, listed in (("wastes", self.wastes), ("collectors", self.collectors)):
+            for i, xy in enumerate(listed):  # a listed target in a wall is refused before the tour, not after it
+                try:
+                    goal = xy[None, :]
+                    checked = (
+                        planner.plan(true_map, goal, budget=0)
+                        if checked is None
+                        else planner.replan(checked, true_map, goal, budget=0)
+                    )
+                except UserError as error:
+                    raise UserError(f"runner.{key}[{i}]: {error}") from None
+        agent = build_agent(ctx, self.layers, "runner.layers", robot=robot, planner=planner, grid=true_map)
+        building.reset(ctx.rng("world"))  # the mission's start pose: the tour ends there
+        robot.reset(ctx.rng("runner.tour_robot"))
+        self.mapper.start(world.arena.bounds, robot.sensors["laser"])
+        started = time.perf_counter()
+        tour = guided_tour(
+            robot,
+            building,
+            agent,
+            plan_follower(agent),
+            self.mapper,
+            "laser",
+            [*self.tour, building.poses[0, 0, :2].copy()],  # back to the start, whose surroundings it then sees
+            self.tour_steps,
+            self.map_every,
+            lambda steps: ctx.progress(steps, total=self.tour_steps, desc="mapping tour"),
+        )
+        arena = load_arena(str(write_map(tour.grid, ctx.path("map.yaml"))))
+        truth = true_grid(world.arena, arena.grid.resolution)
+        if truth is None:
+            ctx.log(f"mapping: {world.arena.source} has another resolution than the mapper's; no mapping precision")
+        scores = agreement(arena.grid, truth) if truth is not None else {}
+        metrics = dict(
+            mapping_precision=scores.get("precision_1cell"),
+            mapping_recall=scores.get("recall_1cell"),
+            mapping_places_reached=tour.places_reached,
+            mapping_places=len(self.tour) + 1,
+            mapping_time_s=round(tour.steps * float(building.dt), 3),
+            mapping_distance_m=float(np.hypot(*np.diff(tour.path, axis=0).T).sum()),
+        )
+        return arena, metrics, time.perf_counter() - started
 
     @staticmethod
     def _touches_map(known, pose, radius: float) -> bool:

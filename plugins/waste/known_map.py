@@ -70,7 +70,12 @@ class MapWorld:
 
 
 def map_world(world, where: str) -> MapWorld:
-    arena = world.arena
+    """The map-only view of ``world``'s arena (its map file, without the obstacles drawn over it)."""
+    return map_view(world.arena, float(world.robot_radius), where)
+
+
+def map_view(arena: Arena, robot_radius: float, where: str) -> MapWorld:
+    """The map-only view of ``arena`` (a world's, or a map the robot built, loaded as an arena)."""
     grid = map_of(arena, where)
     mapped = dataclasses.replace(
         arena,
@@ -79,4 +84,4 @@ def map_world(world, where: str) -> MapWorld:
         circles=np.zeros((0, 3)),
         n_explicit_segments=0,
     )
-    return MapWorld(mapped, GridGeometry(grid, arena.unknown_blocked), float(world.robot_radius))
+    return MapWorld(mapped, GridGeometry(grid, arena.unknown_blocked), float(robot_radius))

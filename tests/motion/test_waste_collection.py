@@ -13,7 +13,7 @@ from framework.build import build
 from framework.errors import ConfigError
 from framework.registry import load_registry
 from framework.routing import check_plan
-from framework.world.grid import OccupancyGrid, write_map
+from framework.world.grid import OccupancyGrid, read_map, write_map
 from plugins.waste.anytime import BackgroundSolve
 from plugins.waste.geodesic import GeodesicFields, state_instance
 from plugins.waste.known_map import GridGeometry
@@ -92,6 +92,8 @@ def test_a_reduced_run_collects_everything_and_repeats(cli, tmp_path):
         "world.arena.boxes=[[3.6,2.6,0.4,0.4]]",  # not on the map: the laser layer steers round it
         "runner.wastes=[[4.0,6.5],[9.0,2.0],[3.5,1.5]]",
         "runner.collectors=[[1.5,1.5],[10.5,6.5]]",
+        "runner.tour=[[4.0,6.0],[9.0,6.5],[9.0,1.5]]",  # the guide: over the inner wall's gap, into the east half
+        "runner.tour_steps=1500",
         "runner.capacity=2",
         "runner.arrivals=[[5.0,10.0,3.5]]",
         "runner.steps=3000",
@@ -113,6 +115,14 @@ def test_a_reduced_run_collects_everything_and_repeats(cli, tmp_path):
     assert m["collisions_with_map"] == 0
     assert m["replans"] >= 1  # the waste that appeared at t = 5 s
     assert metrics[0] == metrics[1]  # plans switch only at targets, to finished solves: the seed fixes the run
+    # mapped first: every wall of the 12 x 8 m office is within the laser's reach of the tour, so the built map
+    # holds them all within a cell (1.0 measured); a map missing a twentieth of them would be a broken tour
+    assert m["mapping_places_reached"] == m["mapping_places"] == 4  # the three places and back to the start
+    assert m["mapping_precision"] > 0.95 and m["mapping_recall"] > 0.95
+    built = read_map(tmp_path / "a" / "map.yaml")
+    assert built.resolution == 0.05 and (built.values == 100).any() and (built.values == 0).any()
+    row, col = built.cell_of(np.array([3.8, 2.8]))  # the box is set down after the mapping: not on the map
+    assert built.values[row, col] != 100
 
 
 class _Laser:
@@ -151,6 +161,7 @@ def test_a_box_across_the_planned_doorway_is_burnt_in_and_the_robot_replans(cli,
         "runner.wastes=[[9.0,2.0]]",
         "runner.collectors=[[10.5,6.5]]",
         "runner.arrivals=[]",
+        "runner.mapper=null",  # planned on the map file: the box is what it lacks
         "runner.steps=2500",
         "runner.gif_frames=0",
         "runner.figure=false",
@@ -212,6 +223,7 @@ def test_in_a_dark_zone_the_belief_spreads_and_only_the_aware_robot_relocalizes(
             "runner.wastes=[[9.0,2.0]]",
             "runner.collectors=[[10.5,6.5]]",
             "runner.arrivals=[]",
+            "runner.mapper=null",  # the office's map file: the dark zone's effect alone
             f"runner.dark_zones=[{zone}]",
             f"runner.uncertainty_bound={bound}",
             "runner.steps=800",
