@@ -223,6 +223,7 @@ class WasteCollection(Runner):
         "localized_after_s",
         "time_s",
         "uncertainty_aware",
+        "mapping_*",
         "planner",
         "planner_family",
         "planner_formulation",
