@@ -12,13 +12,15 @@ the experiment's controller or learner; with both, every pair runs (label ``<con
 Every node is checked before the first generation; ``only`` keeps a subset (a reduced budget).
 
 Runs fit side by side in ``workers`` processes forked from this one (``framework.workers``; default one
-per core): every run draws from its own generator, so the numbers do not depend on the count.
+per core), or with ``workers: ray`` as Ray tasks on a cluster (``ray_address``): every run draws from its
+own generator, so the numbers do not depend on the count or on the node; ``timings.json`` says where each
+run ran (``ran_on``).
 
 Checkpoints: after every generation ``checkpoints/[<v>/]run<r>.npz`` holds the learner's ``state_dict``
 (``framework.checkpoints``: arrays and JSON, never a pickle) with what it belongs to: the hash of the
-run's config (less ``hydra``, ``runner.workers`` and ``runner.figure``), the seed, the variant, the
-run index, the learner plugin, the population and the number of parameters, and a checksum; written
-atomically (temporary ``.run<r>.npz.*.tmp`` files left by a kill are removed on start). On start every
+run's config (less ``hydra``, ``runner.workers``, ``runner.ray_address`` and ``runner.figure``), the seed,
+the variant, the run index, the learner plugin, the population and the number of parameters, and a
+checksum; written atomically (temporary ``.run<r>.npz.*.tmp`` files left by a kill are removed on start). On start every
 checkpoint found is loaded and its run continues from it (a finished run's final state is kept and not
 rerun), so a killed run resumed with ``embodied resume <run folder>`` ends with the metrics of an
 uninterrupted one. A checkpoint that cannot be read, was changed after it was written, does not fit
@@ -64,7 +66,7 @@ from framework.errors import ConfigError, UserError
 from framework.hookspecs import hookimpl
 from framework.interfaces import EpisodicLearner, EpisodicTask, Runner
 from framework.schema import bounded, check_bounds
-from framework.workers import available_cores, run_jobs
+from framework.workers import RAY, check_workers, resolve_ray_address, run_jobs, worker_count
 from plugins.runners.evolve_report import figures, write_table
 from plugins.tasks.building import build_task
 
@@ -94,13 +96,15 @@ class EvolveConfig:
     # min, max}}, runs_successful, note}
     evaluate: Optional[str] = None  # a .npy/.json of saved parameters: score them instead of learning
     checkpoint: bool = True  # checkpoints/run<r>.npz after every generation; resume from them
-    workers: Optional[int] = bounded(None, ge=1)  # processes fitting runs side by side (same numbers for any
-    # count); null: one per CPU core this process may use, at most one per run
+    workers: Optional[Any] = None  # processes fitting runs side by side (same numbers for any count); null:
+    # one per CPU core this process may use, at most one per run; ray: one Ray task per run (framework.workers)
+    ray_address: Optional[str] = None  # the Ray cluster of workers=ray; null: RAY_ADDRESS, else auto
     reselect: Optional[Reselect] = None  # {candidates: K, trial_sets: S, by: fitness|success} (Reselect)
     success_sets: int = bounded(1, ge=1)  # trial sets the bests' success is judged on (success_rate)
     figure: bool = True  # figures/*.png
 
     def __post_init__(self):
+        check_workers(self.workers)
         if self.reselect is not None:
             try:
                 check_bounds(Reselect, dataclasses.asdict(self.reselect))
@@ -180,7 +184,8 @@ class Evolve(Runner):
     def warm_up(ctx, task, controllers) -> None:
         """One policy of each controller evaluated once before the workers fork, so that what a task
         compiles or builds on first use (the fused loop's kernel: seconds) is done once, here, and not in
-        every worker and again for the re-evaluation. Its own generator: the runs' numbers are unchanged."""
+        every worker and again for the re-evaluation (Ray tasks on this machine find it in numba's cache).
+        Its own generator: the runs' numbers are unchanged."""
         rng = ctx.rng("evolve.warm_up")
         for controller in controllers:
             controller.load(rng.uniform(-1.0, 1.0, (1, int(controller.n_params))))
@@ -314,7 +319,7 @@ class Evolve(Runner):
                     )
 
         def fit(job, send):
-            """Run ``job`` = (variant, r) to its last generation; in a worker process when workers > 1."""
+            """Run ``job`` = (variant, r) to its last generation; in a worker process when workers > 1 or ray."""
             label, r = job
             learner = ctx.build("learner", learner_nodes[label], where="learner")
             if job in states:
@@ -342,12 +347,14 @@ class Evolve(Runner):
             send(("end",))
             return result, reselection
 
-        bars, fitted = {}, [0]
+        bars, fitted, ran_on = {}, [0], {}
 
         def show(i, message):
             if message[0] == "start":
                 label, r = jobs[i]
                 total, done = message[1:]
+                if i in bars:  # its Ray task runs again (its node died)
+                    bars.pop(i).close()
                 bars[i] = ctx.progress(total=total, desc=f"{label + ' ' if label else ''}run {r}")
                 bars[i].update(min(done, total or done))
             elif message[0] == "generation":
@@ -358,11 +365,17 @@ class Evolve(Runner):
                 bars.pop(i).close()
 
         started = time.perf_counter()
-        workers = min(self.workers or available_cores(), len(jobs))
-        if workers > 1:
+        workers = worker_count(self.workers, len(jobs))
+        address = resolve_ray_address(self.config.ray_address) if workers == RAY else None
+        if workers == RAY or workers > 1:
             self.warm_up(ctx, task, controllers.values())
+
+        def record_place(i, place):
+            label, r = jobs[i]
+            ran_on.setdefault(f"{prefix[label]}run{r}", []).append(place)
+
         try:
-            fits = run_jobs(jobs, fit, workers=workers, on_message=show)
+            fits = run_jobs(jobs, fit, workers=workers, on_message=show, on_start=record_place, ray_address=address)
         finally:
             for bar in bars.values():
                 bar.close()
@@ -383,6 +396,9 @@ class Evolve(Runner):
                 "seconds": fit_seconds,
                 "robot_steps_fitted": fitted[0],
                 "robot_steps_per_s": fitted[0] / max(fit_seconds, 1e-9),
+                "workers": workers,
+                "ray_address": address,
+                "ran_on": ran_on,  # per run, where each attempt started: host, pid, Ray node (a retried run has several)
                 "note": "resumed runs count only the generations fitted in this process; seconds include re-evaluation",
             },
         )
