@@ -698,7 +698,7 @@ class Runner(ABC):
     refused with the config, before anything runs. None (the default) declares nothing and is not checked.
 
     A run ends by naming what its folder holds (``framework.results.produced``): ``table.md`` with its
-    sentence on agreement, which is the first paragraph after its first table, the other ``*.md``
+    sentence on agreement (its paragraph that starts with ``Agreement:``), the other ``*.md``
     reports and the figures (in the folder or under ``figures/``); a runner prints none of them itself.
     """
 

@@ -232,22 +232,14 @@ def hydra_errors_in_one_line():
 FIGURE_SUFFIXES = (".png", ".gif", ".svg")
 
 
+AGREEMENT = "Agreement:"  # starts a table.md's sentence on agreement with the thesis
+
+
 def agreement_sentence(table_md: str) -> str | None:
-    """A ``table.md``'s sentence on agreement with the thesis: by convention the first paragraph after
-    its first table (``Runner``'s docstring); None when it has none."""
-    lines = table_md.splitlines()
-    start = next((i for i, line in enumerate(lines) if line.startswith("|")), None)
-    if start is None:
-        return None
-    rest = lines[start:]
-    rest = rest[next((i for i, line in enumerate(rest) if not line.startswith("|")), len(rest)) :]
-    paragraph = []
-    for line in rest:
-        if line.strip() and not line.startswith(("|", "#")):
-            paragraph.append(line.strip())
-        elif paragraph or line.startswith(("|", "#")):
-            break
-    return " ".join(paragraph) or None
+    """A ``table.md``'s sentence on agreement with the thesis: its paragraph that starts with
+    ``AGREEMENT`` (``Runner``'s docstring); None when it has none."""
+    paragraphs = [" ".join(p.split()) for p in table_md.split("\n\n")]
+    return next((p for p in paragraphs if p.startswith(AGREEMENT)), None)
 
 
 def produced(folder: str | os.PathLike) -> list[str]:

@@ -101,7 +101,7 @@ def write_table(
             f"| {label or ctx.cfg.controller.get('plugin')} | {max(m['generations'])} | {' | '.join(thesis)} | "
             f"{' | '.join(ours)} | {success} |"
         )
-    lines += ["", agreement(by_label, reference, runs)]
+    lines += ["", f"Agreement: {agreement(by_label, reference, runs)}"]
     if reference.get("scale"):
         lines += ["", f"The thesis plots {reference['scale']:g} x this fitness."]
     if reference.get("note"):

@@ -287,7 +287,7 @@ class Localization(Runner):
         ordered = sorted(compared, key=errors.get) == sorted(compared, key=THESIS_CM.get)
         at_or_under = [LABELS[n] for n in compared if n != "dead_reckoning" and errors[n] <= THESIS_CM[n]]
         verdict = (
-            f"The thesis' ordering ({' > '.join(LABELS[n] for n in sorted(compared, key=THESIS_CM.get, reverse=True))}) "
+            f"Agreement: the thesis' ordering ({' > '.join(LABELS[n] for n in sorted(compared, key=THESIS_CM.get, reverse=True))}) "
             f"{'holds' if ordered else 'does NOT hold'} here; at or under the thesis' error: "
             f"{', '.join(at_or_under) or 'none'}. Dead reckoning's error depends on the odometry error model "
             "(the robot option) and the route's length, neither of which the thesis gives."

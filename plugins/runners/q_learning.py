@@ -297,7 +297,7 @@ class QLearningRunner(Runner):
             f"| greedy test episode length | (Fig. 1.8, curve only) | {metrics['test_length_learned']:.1f} |",
             f"| random policy test episode length | - | {metrics['test_length_random']:.1f} |",
             "",
-            "The thesis shows curves only (learned episodes grow to the 800-step budget); ours: greedy test "
+            "Agreement: the thesis shows curves only (learned episodes grow to the 800-step budget); ours: greedy test "
             f"episodes last {metrics['test_length_learned']:.0f} steps against {metrics['test_length_random']:.0f} "
             f"for a random policy, {100 * metrics['test_full_episodes_learned']:.0f} % of them the whole "
             f"{self.test_steps}-step test budget"
