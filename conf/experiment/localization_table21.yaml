@@ -21,6 +21,15 @@ robot:
       axle_error: 0.02
       random_error: 0.001
 runner:
+  # Mapped first, as the thesis' robot: experiment map_localization_arena's walk (the runner's map_* defaults:
+  # 8 Braitenberg random walks of 4000 steps, the IR at the true poses, 5 % motor noise) into 1 cm cells;
+  # the MCL and EKF rows then weigh readings against that map, and again against the true arena (table.md's
+  # last column). runner.mapper=null: the true arena only.
+  mapper: {plugin: occupancy, resolution: 0.01}
+  tuned:
+    robot.sensors.odometry: >-
+      diameter_mismatch 0.004, axle_error 0.02, random_error 0.001 (Fig. 2.2's are 0.001 / 0.01 / 0.0005):
+      chosen so that dead reckoning gives the thesis' 4.9 cm on this route
   passes: 2           # the route is ~1 m: there and back, turning on the spot at the goal
   # One full turn on the spot at the start (135 steps x 32 ms at 1.46 rad/s, the follower's 0.3 command):
   # the camera sweeps all three landmarks, so the uniform belief can converge before the drive. The thesis

@@ -29,6 +29,7 @@ from framework.interfaces import Preprocessor, Runner
 from framework.schema import bounded
 from framework.world.grid import write_map
 from plugins.mapping.occupancy import OccupancyMapper, agreement, true_grid, with_clearance
+from plugins.mapping.walk import random_walk
 from plugins.tasks.loop import SensorimotorLoop
 
 
@@ -90,21 +91,19 @@ class BuildMap(Runner):
         )
         loop = SensorimotorLoop(robot, self.inputs, self.preprocess, [], where="runner")
         controller = ctx.build("controller", cfg.controller, where="controller", n_inputs=loop.n_inputs, n_outputs=2)
-        controller.load(np.repeat(np.asarray(controller.initial_params(), np.float64)[None], self.n_envs, axis=0))
-        sensor = robot.sensors[self.sensor]
-        self.mapper.start(world.arena.bounds, sensor)
-        world.reset(ctx.rng("world"))
-        robot.reset(ctx.rng("robot"))
-        controller.reset()
-        trajectory = np.zeros((self.steps + 1, self.n_envs, 2))
-        trajectory[0] = world.poses[:, 0, :2]
         started = time.perf_counter()
-        for t in ctx.progress(range(self.steps), total=self.steps, desc="build_map"):
-            if t % self.map_every == 0:
-                self.mapper.update(world.poses, sensor.read(world))
-            obs, _ = loop.observe(world, check=t == 0)
-            loop.drive(world, controller.act(obs), who=f"controller '{cfg.controller.get('plugin')}'")
-            trajectory[t + 1] = world.poses[:, 0, :2]
+        trajectory = random_walk(
+            ctx,
+            robot,
+            world,
+            controller,
+            loop,
+            self.mapper,
+            self.sensor,
+            self.steps,
+            self.map_every,
+            f"controller '{cfg.controller.get('plugin')}'",
+        )
         seconds = time.perf_counter() - started
 
         built = self.mapper.occupancy_grid()

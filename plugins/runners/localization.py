@@ -21,8 +21,14 @@ Mean error (metrics ``error_cm.<row>``, table.md): the distance between the true
 position, averaged over every step from step ``settle_steps`` until the run reaches its last waypoint,
 over all runs (the first ``settle_steps`` are the global belief's convergence).
 
+Mapped first (``mapper``): as the thesis' robot, the runner first builds the arena's occupancy grid from random
+walks at the true poses (``plugins.mapping.walk``, experiment ``map_localization_arena``'s walk: the same
+``map.yaml``), and the filters weigh readings against that map and the arena's landmarks; every row runs on the
+true arena too (``error_cm_true_map``, table.md's last column). ``tuned`` names the parameters chosen until a
+thesis number appeared; table.md lists them.
+
 Figures: ``figures/particles.png`` (Fig. 2.3: the particle cloud of an unknown-start filter at the start
-and ``cloud_steps`` later, in this arena and in an empty rectangle of the same size with IR bumpers
+and ``cloud_steps`` later, with the true pose, in this arena and in an empty rectangle of the same size with IR bumpers
 only, where the symmetry keeps the belief multimodal) and ``figures/trajectory.png`` (run 0: the true
 path and every estimate).
 """
@@ -41,6 +47,10 @@ from framework.errors import ConfigError, UserError
 from framework.hookspecs import hookimpl
 from framework.interfaces import Runner
 from framework.schema import bounded
+from framework.world.grid import read_map, write_map
+from plugins.mapping.occupancy import agreement, true_grid
+from plugins.mapping.walk import random_walk
+from plugins.tasks.loop import SensorimotorLoop
 
 # Thesis Table 2.1, "Average of a localization error from 30 runs" (cm).
 THESIS_CM = {"dead_reckoning": 4.9, "mcl_no_landmarks": 3.75, "mcl_landmarks": 1.43}
@@ -96,6 +106,20 @@ class LocalizationConfig:
     start_spread: list[float] = bounded(factory=lambda: [0.02, 0.2], ge=0)  # m, rad around the start pose
     odometry: str = "odometry"  # the wheel-encoder sensor in robot.sensors
     cloud_steps: int = bounded(50, ge=0)  # Fig. 2.3: "the state of particle filter 50 steps later"
+    # Mapped first (thesis 2.5: "As a first step, E-puck robot was guided to map the environment"): map_episodes
+    # random walks of map_controller from random starts, map_steps each, the robot's map_sensor integrated by
+    # the mapper at the true poses with map_motor_noise on the wheels (experiment map_localization_arena's
+    # walk); the filters then weigh readings against that map (its walls, the arena's landmarks), and each
+    # localizer row runs on the true arena too. None: the true arena only.
+    mapper: Optional[Any] = component_field("mapper", default=None)
+    map_controller: Any = component_field("controller", built=False, default_factory=lambda: {"plugin": "braitenberg"})
+    map_sensor: str = "ir"
+    map_steps: int = bounded(4000, ge=1)
+    map_episodes: int = bounded(8, ge=1)
+    map_motor_noise: float = bounded(0.05, ge=0, lt=1)
+    # parameter -> what it was tuned to (table.md lists them: a number tuned until the thesis' appeared is no
+    # reproduction of it)
+    tuned: dict[str, str] = field(default_factory=dict)
     figures: bool = True
 
     def __post_init__(self):
@@ -122,10 +146,22 @@ class LocalizationConfig:
 class Localization(Runner):
     """Dead reckoning, MCL and EKF side by side on ``runs`` drives along a route."""
 
-    metric_names = ("error_cm", "runs", "route_completed", "steps_mean", "settle_steps", "recoveries")
+    metric_names = (
+        "error_cm",
+        "error_cm_true_map",
+        "mapping_*",
+        "runs",
+        "route_completed",
+        "steps_mean",
+        "settle_steps",
+        "recoveries",
+    )
 
-    def __init__(self, config: LocalizationConfig):
+    def __init__(self, config: LocalizationConfig, *, mapper=None):
         c = self.config = config
+        self.mapper, self.tuned = mapper, dict(c.tuned)
+        self.map_controller, self.map_sensor, self.map_steps = c.map_controller, c.map_sensor, c.map_steps
+        self.map_episodes, self.map_motor_noise = c.map_episodes, float(c.map_motor_noise)
         self.localizers = {name: node for name, node in c.localizers.items() if node is not None}
         self.starts = {name: list(c.starts.get(name) or ["unknown"]) for name in self.localizers}
         self.runs, self.max_steps, self.settle_steps, self.cloud_steps = (
@@ -166,20 +202,86 @@ class Localization(Runner):
         poses = world.arena.start_poses[0] + spread * rng.uniform(-1, 1, (self.runs, 3))
         return poses[:, None, :]
 
-    def _filters(self, ctx, world, robot) -> dict[str, list]:
-        """Row name -> one filter per run, each reset by its row's start protocol."""
-        filters, truth = {}, world.poses[:, 0]
-        for row, (name, start) in self.rows().items():
-            # one config path per row and run: build seeds each filter's generator from it, so they draw apart
-            filters[row] = [
-                ctx.build("localizer", self.localizers[name], f"runner.localizers.{row}[{b}]", world=world, robot=robot)
-                for b in range(self.runs)
+    def variants(self, maps: list[str]) -> dict[str, tuple[str, str, str]]:
+        """Filter name -> (row, start protocol, map): every row on each of ``maps``; the first map's keep the
+        row's name (the column compared with the thesis), the others' are ``<row>_<map>``."""
+        return {
+            (row if i == 0 else f"{row}_{label}"): (row, start, label)
+            for i, label in enumerate(maps)
+            for row, (_, start) in self.rows().items()
+        }
+
+    def _filters(self, ctx, maps: dict, robot, truth: np.ndarray) -> dict[str, list]:
+        """Filter name (``variants``) -> one filter per run on its map's world, reset by its start protocol."""
+        filters = {}
+        for key, (row, start, label) in self.variants(list(maps)).items():
+            # one config path per row, map and run: build seeds each filter's generator from it, so they draw apart
+            # (the true arena's keep the paths they had before maps were built, and so their numbers)
+            paths = [
+                f"runner.localizers.{row}[{b}]" + ("" if label == "true_map" else f".{label}") for b in range(self.runs)
             ]
-            for b, localizer in enumerate(filters[row]):
-                localizer.reset(
-                    ctx.rng(f"runner.localizers.{row}[{b}].run"), pose=truth[b].copy() if start == "known" else None
-                )
+            node = self.localizers[self.rows()[row][0]]
+            filters[key] = [ctx.build("localizer", node, path, world=maps[label], robot=robot) for path in paths]
+            for b, localizer in enumerate(filters[key]):
+                localizer.reset(ctx.rng(f"{paths[b]}.run"), pose=truth[b].copy() if start == "known" else None)
         return filters
+
+    def build_map(self, ctx, world) -> tuple[Any, dict[str, Any]]:
+        """The mapping walk (``plugins.mapping.walk``, the ``mapper`` fields): writes ``map.yaml`` + ``map.pgm``;
+        the world of that map with ``world``'s landmarks, which the filters weigh readings against, and the
+        map's agreement with the arena (within one cell)."""
+        cfg = ctx.cfg
+        robot_node = {**OmegaConf.to_container(cfg.robot, resolve=True), "motor_noise": self.map_motor_noise}
+        walker = ctx.build("robot", robot_node, where="robot")
+        if self.map_sensor not in walker.sensors:
+            raise ConfigError(
+                f"runner.map_sensor: the robot has no sensor '{self.map_sensor}'; it has {list(walker.sensors)}"
+            )
+        world_node = {**OmegaConf.to_container(cfg.world, resolve=True), "start": "random"}
+        walks = ctx.build(
+            "world",
+            world_node,
+            where="world",
+            body=walker.body,
+            n_envs=self.map_episodes,
+            n_robots=1,
+            mounted_lights=walker.mounted_lights,
+        )
+        loop = SensorimotorLoop(walker, [self.map_sensor], [], [], where="runner")
+        controller = ctx.build(
+            "controller", self.map_controller, where="runner.map_controller", n_inputs=loop.n_inputs, n_outputs=2
+        )
+        random_walk(
+            ctx,
+            walker,
+            walks,
+            controller,
+            loop,
+            self.mapper,
+            self.map_sensor,
+            self.map_steps,
+            1,
+            "runner.map_controller",
+        )
+        path = write_map(self.mapper.occupancy_grid(), ctx.path("map.yaml"))
+        built = read_map(path)
+        truth = true_grid(world.arena, built.resolution)
+        scores = agreement(built, truth) if truth is not None else {}
+        arena = world.arena
+        landmarks = [
+            {"position": [float(x), float(y)], "size": float(size), "colour": colour}
+            for (x, y, size), colour in zip(arena.landmarks, arena.landmark_colours)
+        ]
+        mapped_node = {
+            **world_node,
+            "arena": {"map": str(path), "name": "built map", "units": "m", "landmarks": landmarks},
+        }
+        mapped = ctx.build("world", mapped_node, where="runner.mapper", body=walker.body, n_envs=1, n_robots=1)
+        return mapped, {
+            "mapping_precision": scores.get("precision_1cell"),
+            "mapping_recall": scores.get("recall_1cell"),
+            "mapping_cells_known": scores.get("cells_known"),
+        }
 
     # ------------------------------------------------------------------------------------------ run
     def run(self, ctx):
@@ -200,10 +302,14 @@ class Localization(Runner):
             mounted_lights=robot.mounted_lights,
         )
         route, B = self._route(world), self.runs
+        maps, mapping = {"true_map": world}, {}
+        if self.mapper is not None:
+            mapped, mapping = self.build_map(ctx, world)
+            maps = {"built_map": mapped, **maps}
         world.reset(ctx.rng("world"), self._starts(ctx, world))
         robot.reset(ctx.rng("robot"))
-        filters = self._filters(ctx, world, robot)
-        known = {row for row, (_, start) in self.rows().items() if start == "known"}
+        filters, variants = self._filters(ctx, maps, robot, world.poses[:, 0]), self.variants(list(maps))
+        known = {key for key, (_, start, _) in variants.items() if start == "known"}
         followers = [ctx.build("layer", self.follow, "runner.follow", route=route) for _ in range(B)]
         odometry = robot.sensors[self.odometry]
         sensors = {n: s for n, s in robot.sensors.items() if n != self.odometry}
@@ -233,7 +339,7 @@ class Localization(Runner):
             for key, poses in [("true", truth), *estimates.items()]:
                 trace[key].append(poses[0].copy())
             if cloud_name is not None and t in (0, self.cloud_steps):
-                clouds.append(filters[cloud_name][0].particles.copy())
+                clouds.append((filters[cloud_name][0].particles.copy(), truth[0].copy()))
             steer = truth if self.steer_by == "true" else estimates[self.steer_by]
             commands = np.zeros((B, 1, 2))
             for b in np.flatnonzero(moving):
@@ -253,8 +359,15 @@ class Localization(Runner):
         ctx.write_json(
             "runs.json", {n: np.round(100.0 * error_sum[n] / np.maximum(counted, 1), 3).tolist() for n in names}
         )
+        first = next(iter(maps))
         metrics = {
-            "error_cm": errors,
+            "error_cm": {n: e for n, e in errors.items() if n == "dead_reckoning" or variants[n][2] == first},
+            **(
+                {"error_cm_true_map": {row: errors[n] for n, (row, _, label) in variants.items() if label != first}}
+                if len(maps) > 1
+                else {}
+            ),
+            **mapping,
             "runs": B,
             "route_completed": int((~moving).sum()),
             "steps_mean": float(steps.mean()),
@@ -265,33 +378,58 @@ class Localization(Runner):
             "timings.json",
             {"seconds": seconds, "filter_updates_per_s": float(steps.sum()) * len(filters) / max(seconds, 1e-9)},
         )
-        ctx.write_text("table.md", self.table(errors, metrics))
+        ctx.write_text("table.md", self.table(metrics))
         if self.figures:
+            shown = {"true": "true path", "dead_reckoning": LABELS["dead_reckoning"]}
+            for key, (row, start, label) in variants.items():
+                if label == first:  # the column compared with the thesis
+                    shown[key] = f"{LABELS.get(self.rows()[row][0], row)}, {start} start"
             ctx.save_figure(
-                trajectory_figure(world.arena, {k: np.array(v) for k, v in trace.items()}), "figures/trajectory.png"
+                trajectory_figure(world.arena, {shown[k]: np.array(trace[k]) for k in shown}), "figures/trajectory.png"
             )
-            panels = [(world.arena, c, f"{cloud_name}: step {s}") for c, s in zip(clouds, (0, self.cloud_steps))]
+            cloud_label = shown.get(cloud_name, "")
+            panels = [
+                (world.arena, c, pose, f"{cloud_label}: step {s}")
+                for (c, pose), s in zip(clouds, (0, self.cloud_steps))
+            ]
             panels += self.symmetric_clouds(ctx, robot, world.arena.size)
             if panels:
                 ctx.save_figure(particle_figure(panels), "figures/particles.png")
         return metrics
 
-    def table(self, errors: dict[str, float], metrics: dict[str, Any]) -> str:
+    def table(self, metrics: dict[str, Any]) -> str:
+        errors, true_map = metrics["error_cm"], metrics.get("error_cm_true_map")
         rows = {"dead_reckoning": ("dead_reckoning", "known"), **self.rows()}
-        lines = ["| Algorithm | start | thesis (cm) | ours (cm) |", "|---|---|---|---|"]
+        if true_map is None:
+            lines = ["| Algorithm | start | thesis (cm) | ours (cm) |", "|---|---|---|---|"]
+        else:
+            lines = [
+                "| Algorithm | start | thesis (cm) | ours, on the built map (cm) | ours, on the true arena (cm) |",
+                "|---|---|---|---|---|",
+            ]
         for row, value in errors.items():
             name, start = rows[row]
             thesis = THESIS_CM.get(row, "")  # only beside the row compared with the thesis
-            lines.append(f"| {LABELS.get(name, name)} | {start} | {thesis} | {value:.2f} |")
+            other = "" if true_map is None else f" {true_map.get(row, value):.2f} |"  # dead reckoning needs no map
+            lines.append(f"| {LABELS.get(name, name)} | {start} | {thesis} | {value:.2f} |{other}")
         compared = [n for n in THESIS_CM if n in errors]
         ordered = sorted(compared, key=errors.get) == sorted(compared, key=THESIS_CM.get)
         at_or_under = [LABELS[n] for n in compared if n != "dead_reckoning" and errors[n] <= THESIS_CM[n]]
         verdict = (
-            f"Agreement: the thesis' ordering ({' > '.join(LABELS[n] for n in sorted(compared, key=THESIS_CM.get, reverse=True))}) "
-            f"{'holds' if ordered else 'does NOT hold'} here; at or under the thesis' error: "
-            f"{', '.join(at_or_under) or 'none'}. Dead reckoning's error depends on the odometry error model "
-            "(the robot option) and the route's length, neither of which the thesis gives."
+            f"The thesis' ordering ({' > '.join(LABELS[n] for n in sorted(compared, key=THESIS_CM.get, reverse=True))}) "
+            f"{'holds' if ordered else 'does NOT hold'} here{' on the built map' if true_map is not None else ''}; "
+            f"at or under the thesis' error: {', '.join(at_or_under) or 'none'}."
         )
+        if "dead_reckoning" in errors:
+            verdict += (
+                f" Dead reckoning's {errors['dead_reckoning']:.2f} cm against the thesis' 4.9 is no reproduction: the "
+                "thesis gives neither its odometry errors nor its route's length, and"
+                + (
+                    " ours were chosen to give 4.9 cm (tuned parameters, below)."
+                    if self.tuned
+                    else " ours are assumed."
+                )
+            )
         definition = (
             f"Mean error: the distance between the true and the estimated position, averaged over every step from "
             f"step {metrics['settle_steps']} until the run reached its last waypoint, over all {metrics['runs']} runs "
@@ -301,7 +439,31 @@ class Localization(Runner):
             f"the robot did not know its starting position\"); 'known': reset at the true start pose (tracking), as "
             f"dead reckoning is. The thesis' number sits beside the row compared with it."
         )
-        return "\n".join(["# Localization error (thesis Table 2.1)", "", *lines, "", verdict, "", definition, ""])
+        parts = ["# Localization error (thesis Table 2.1)", "", *lines, "", verdict, "", definition, ""]
+        if true_map is not None:
+            precision, recall = metrics.get("mapping_precision"), metrics.get("mapping_recall")
+            parts += [
+                "Built map: as the thesis' robot (\"As a first step, E-puck robot was guided to map the environment, "
+                f'producing the occupancy grid"), ours mapped the arena first ({self.map_episodes} random walks of '
+                f"{self.map_steps} steps, {self.map_sensor} at the true poses: map.yaml, "
+                + (
+                    f"{precision:.3f} of its occupied cells within one cell of a wall, {recall:.3f} of the walls' cells "
+                    "within one cell of an occupied one"
+                    if precision is not None
+                    else "no agreement measured"
+                )
+                + "); the filters weigh the readings against its walls and the arena's landmarks. The last column is "
+                "the same filters on the arena's own walls.",
+                "",
+            ]
+        if self.tuned:
+            parts += [
+                "Tuned until a thesis number appeared (these rows reproduce nothing of the thesis' through them):",
+                "",
+                *(f"- `{key}`: {why}" for key, why in self.tuned.items()),
+                "",
+            ]
+        return "\n".join(parts)
 
     def symmetric_clouds(self, ctx, robot, size: tuple[float, float]) -> list:
         """Fig. 2.3 bottom: an IR-only global-start MCL in an empty rectangle, turning in front of a wall."""
@@ -326,13 +488,22 @@ class Localization(Runner):
         odometry = robot.sensors[self.odometry]
         sensors = {n: s for n, s in robot.sensors.items() if n != self.odometry}
         odometry.read(world)
-        panels = [(world.arena, localizer.particles.copy(), "empty rectangle, IR only: step 0")]
+        panels = [
+            (world.arena, localizer.particles.copy(), world.poses[0, 0].copy(), "empty rectangle, IR only: step 0")
+        ]
         turn = np.array([[[-0.3, 0.3]]]) * robot.body.max_wheel_speed  # turn on the spot: the bumpers sweep the wall
         for _ in range(self.cloud_steps):
             world.step(robot.wheel_speeds(turn))
             localizer.predict(odometry.read(world)[0, 0])
             localizer.update({n: s.read(world)[0, 0] for n, s in sensors.items()})
-        panels.append((world.arena, localizer.particles.copy(), f"empty rectangle, IR only: step {self.cloud_steps}"))
+        panels.append(
+            (
+                world.arena,
+                localizer.particles.copy(),
+                world.poses[0, 0].copy(),
+                f"empty rectangle, IR only: step {self.cloud_steps}",
+            )
+        )
         return panels
 
 
@@ -346,33 +517,45 @@ def _axes(fig, arena, where):
 
 
 def trajectory_figure(arena, traces: dict[str, np.ndarray]):
-    """Run 0's true path and each estimate (``traces``: name -> poses [T, 3])."""
+    """Run 0's true path and each estimate (``traces``: legend label -> poses [T, 3], the true path first),
+    the legend beside the arena so that it hides no landmark."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(8, 6.5))
+    fig = Figure(figsize=(10, 5.5))
     FigureCanvasAgg(fig)
     ax = _axes(fig, arena, (1, 1, 1))
-    for name, poses in traces.items():
-        style = {"color": "black", "linewidth": 2.0} if name == "true" else {"linewidth": 1.0}
-        ax.plot(poses[:, 0], poses[:, 1], label=LABELS.get(name, name), **style)
-    ax.legend(loc="upper right", fontsize=8)
+    for i, (label, poses) in enumerate(traces.items()):
+        style = {"color": "black", "linewidth": 2.0} if i == 0 else {"linewidth": 1.0}
+        ax.plot(poses[:, 0], poses[:, 1], label=label, **style)
+    for (x, y, _), colour in zip(arena.landmarks, arena.landmark_colours):
+        ax.plot([], [], "s", color=colour, label=f"{colour} landmark")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8)
     ax.set_title("run 0: true path and estimates")
     fig.tight_layout()
     return fig
 
 
 def particle_figure(panels: list):
-    """Particle clouds, one panel per ``(arena, particles [M, 3], title)``, two per row (Fig. 2.3)."""
+    """Particle clouds, one panel per ``(arena, particles [M, 3], true pose [3], title)``, two per row (Fig. 2.3)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     rows = (len(panels) + 1) // 2
     fig = Figure(figsize=(11, 4.2 * rows))
     FigureCanvasAgg(fig)
-    for i, (arena, particles, title) in enumerate(panels):
+    for i, (arena, particles, pose, title) in enumerate(panels):
         ax = _axes(fig, arena, (rows, 2, i + 1))
-        ax.plot(particles[:, 0], particles[:, 1], ".", markersize=1.5, color="tab:blue", alpha=0.5)
+        ax.plot(particles[:, 0], particles[:, 1], ".", markersize=1.5, color="tab:blue", alpha=0.5, label="particles")
+        length = 0.06 * max(arena.size)
+        ax.annotate(
+            "",
+            xy=(pose[0] + length * np.cos(pose[2]), pose[1] + length * np.sin(pose[2])),
+            xytext=(pose[0], pose[1]),
+            arrowprops={"arrowstyle": "->", "color": "tab:red", "lw": 1.5},
+        )
+        ax.plot(pose[0], pose[1], "o", color="tab:red", markersize=5, label="true pose")
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7)
         ax.set_title(title, fontsize=9)
     fig.tight_layout()
     return fig

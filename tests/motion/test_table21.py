@@ -36,6 +36,11 @@ def test_reduced_table21_keeps_the_thesis_ordering(tmp_path):
     metrics = run_table21(tmp_path, [*REDUCED, "runner.cloud_steps=20"])
     errors = metrics["error_cm"]
     assert set(errors) == {"dead_reckoning", "mcl_no_landmarks", "mcl_landmarks", "ekf"}
+    # the rows ran on the map the robot built first (map_localization_arena's walk: 0.996 / 0.902 measured, the
+    # same map.pgm as that experiment's), and again on the true arena
+    assert set(metrics["error_cm_true_map"]) == {"mcl_no_landmarks", "mcl_landmarks", "ekf"}
+    assert metrics["mapping_precision"] > 0.95 and metrics["mapping_recall"] > 0.85
+    assert (tmp_path / "map.yaml").exists() and (tmp_path / "map.pgm").exists()
     assert metrics["route_completed"] == 1 and metrics["recoveries"] == 0
     # The ordering is the claim reproduced, with a 20 % margin between neighbours: in the full experiment
     # (30 runs, runs.json) every single run kept it with room (dead reckoning / bumper-only MCL >= 1.29,
@@ -52,7 +57,9 @@ def test_reduced_table21_keeps_the_thesis_ordering(tmp_path):
     assert (tmp_path / "figures" / "trajectory.png").stat().st_size > 10_000
     assert json.loads((tmp_path / "timings.json").read_text())["seconds"] > 0
     per_run = json.loads((tmp_path / "runs.json").read_text())
-    assert set(per_run) == set(errors) and per_run["dead_reckoning"] == [errors["dead_reckoning"]]
+    assert set(per_run) == set(errors) | {f"{row}_true_map" for row in metrics["error_cm_true_map"]}
+    assert per_run["dead_reckoning"] == [errors["dead_reckoning"]]
+    assert "ours, on the true arena (cm)" in table and "`robot.sensors.odometry`: diameter_mismatch 0.004" in table
 
 
 def test_an_unknown_start_protocol_is_one_clear_error(tmp_path):
