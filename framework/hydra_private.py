@@ -1,6 +1,7 @@
 """Every use of Hydra's private modules (``hydra._internal``), in one place, for the versions the project
 supports (``hydra-core>=1.3.8,<1.4``, pinned in pyproject.toml; ``tests/core/test_hydra_private.py``
-checks each function against the installed Hydra). Hydra offers no public API for these three needs."""
+checks each function against the installed Hydra). Hydra offers no public API for these needs, nor
+its Optuna sweeper for the search space it parses."""
 
 from __future__ import annotations
 
@@ -37,3 +38,11 @@ def wrapped_run_and_report(wrap: Callable[[Callable[[], Any]], Callable[[], Any]
         yield
     finally:
         hydra_utils.run_and_report = original
+
+
+def optuna_search_space(arguments: Sequence[str]) -> dict[str, Any]:
+    """The Optuna distributions the Optuna sweeper draws from for these overrides (``key=interval(...)``,
+    ``choice(...)``, ``range(...)``), by its own parsing; fixed overrides are left out."""
+    from hydra_plugins.hydra_optuna_sweeper._impl import create_params_from_overrides
+
+    return create_params_from_overrides(list(arguments))[0]

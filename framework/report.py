@@ -6,8 +6,8 @@ markdown tables rendered, every figure, the learning curves (``evolve``'s per-ge
 min of every run from its checkpoints; ``q_learning``'s episode lengths from ``episodes.npz``) and a
 replay of each ``trajectories*.npz`` (``framework.trajectories``) over a time slider. A sweep's report
 shows its jobs (a table sorted by clicking a column), the failed ones with their one-line errors, the
-objective against each swept parameter, and Optuna's own plots when the sweep's study is stored in its
-``optuna.db`` (``framework.sweep`` stores it for every Optuna sweep).
+objective against each swept parameter, and Optuna's own plots of the sweep's study, rebuilt from its
+jobs (``_optuna_study``).
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ from __future__ import annotations
 import base64
 import html
 import math
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -39,7 +40,7 @@ th { background: #f3f3f3; } table.sortable th { cursor: pointer; user-select: no
 pre { background: #f7f7f7; padding: .6em; overflow: auto; max-height: 30em; font-size: .85em; }
 img { max-width: 100%; border: 1px solid #eee; margin: .3em 0; } figure { margin: 1em 0; }
 .FAILED, .INTERRUPTED, .MISSING { color: #b00; font-weight: bold; } .COMPLETED { color: #070; }
-.note { color: #666; font-style: italic; }
+.note { color: #666; font-style: italic; } .wide { overflow-x: auto; }
 """
 
 # Sorts a table.sortable by the clicked column: numbers (data-value) numerically, the rest as text.
@@ -102,7 +103,9 @@ def _page(title: str, body: list[str]) -> str:
 
 # ------------------------------------------------------------------------------------------------ pieces
 def _plot(fig, div_id: str) -> str:
-    return fig.to_html(full_html=False, include_plotlyjs=False, div_id=div_id, config={"responsive": True})
+    return fig.to_html(
+        full_html=False, include_plotlyjs=False, div_id=div_id, auto_play=False, config={"responsive": True}
+    )
 
 
 def _pre(text: str) -> str:
@@ -435,7 +438,9 @@ def _sweep(folder: Path) -> tuple[str, list[str]]:
     ]
     body.append(
         '<h2>Jobs</h2><p class="note">Click a column\'s title to sort by it.</p>'
+        + '<div class="wide">'
         + _table(["job", "status", *swept, *metric_keys], table_rows, sortable=True, table_id="jobs")
+        + "</div>"
     )
     failed = [r for r in rows if r["status"] != COMPLETED]
     if failed:
@@ -456,7 +461,9 @@ def _sweep(folder: Path) -> tuple[str, list[str]]:
                 + "".join(plots)
                 + "</div>"
             )
-    body += _optuna_plots(folder)
+    study = _optuna_study(folder, rows, best[0]) if best is not None else None
+    if study is not None:
+        body += _optuna_plots(study)
     reports = [r for r in rows if (r["dir"] / FILE).is_file()]
     if reports:
         body.append(
@@ -497,36 +504,69 @@ def _objective_figure(rows: list[dict[str, Any]], key: str, objective: str):
     return fig
 
 
-def _optuna_plots(folder: Path) -> list[str]:
-    """Optuna's own plots of the sweep's stored study; a plot Optuna refuses (too few trials, a
-    missing optional package) is named with its reason instead."""
-    from framework.sweep import OPTUNA_STUDY
-
-    db = folder / OPTUNA_STUDY
-    if not db.is_file():
-        return []
+def _optuna_study(folder: Path, rows: list[dict[str, Any]], objective: str):
+    """The sweep's Optuna study rebuilt from its jobs (the sweeper keeps it in memory, and Optuna 2.10,
+    which hydra-optuna-sweeper needs, cannot store one in SQLite under SQLAlchemy 2): a trial per job,
+    its parameters from the job's overrides in the sweeper's own search space, the objective its value,
+    a job that did not complete a failed trial. None for a sweep that did not run Optuna."""
     import optuna
+
+    from framework.hydra_private import optuna_search_space
+    from framework.pipeline import COMPLETED
+
+    sweeper = OmegaConf.load(folder / "multirun.yaml").hydra
+    arguments = [str(o) for o in sweeper.overrides.task]
+    sweeper = sweeper.sweeper
+    if "optuna" not in str(sweeper.get("_target_", "")).lower() or not isinstance(sweeper.get("direction"), str):
+        return None
+    given = {a.split("=", 1)[0].lstrip("+~") for a in arguments}
+    arguments += [f"{k}={v}" for k, v in (sweeper.get("params") or {}).items() if k not in given]
+    space = optuna_search_space(arguments)
+    verbosity = optuna.logging.get_verbosity()
+    optuna.logging.set_verbosity(optuna.logging.WARNING)  # no "A new study created in memory" line
+    try:
+        study = optuna.create_study(study_name=folder.name, direction=str(sweeper.direction))
+    finally:
+        optuna.logging.set_verbosity(verbosity)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)  # add_trial, create_trial
+        for row in rows:
+            params = {k: _external(row["overrides"][k], space[k]) for k in space if k in row["overrides"]}
+            value = _numeric(row["metrics"].get(objective)) if row["status"] == COMPLETED else None
+            study.add_trial(
+                optuna.trial.create_trial(
+                    params=params,
+                    distributions={k: space[k] for k in params},
+                    value=value,
+                    state=optuna.trial.TrialState.COMPLETE if value is not None else optuna.trial.TrialState.FAIL,
+                )
+            )
+    return study
+
+
+def _external(text: str, distribution) -> Any:
+    """An override's value as the distribution's own: a choice by its text, else the number."""
+    import optuna
+
+    if isinstance(distribution, optuna.distributions.CategoricalDistribution):
+        return next(c for c in distribution.choices if str(c) == text)
+    integer = (optuna.distributions.IntUniformDistribution, optuna.distributions.IntLogUniformDistribution)
+    return int(float(text)) if isinstance(distribution, integer) else float(text)
+
+
+def _optuna_plots(study) -> list[str]:
+    """Optuna's own plots of ``study``; a plot Optuna refuses (too few trials, a missing optional
+    package) is named with its reason instead."""
     import optuna.visualization as vis
 
-    storage = f"sqlite:///{db.resolve()}"
-    names = [s.study_name for s in optuna.get_all_study_summaries(storage=storage)]
-    if not names:
-        return []
-    study = optuna.load_study(study_name=names[-1], storage=storage)
-    out = [f"<h2>Optuna: study {html.escape(study.study_name)}</h2>"]
-    for i, plot in enumerate(
-        (
-            vis.plot_optimization_history,
-            vis.plot_slice,
-            vis.plot_parallel_coordinate,
-            vis.plot_contour,
-            vis.plot_param_importances,
-        )
-    ):
+    out = [f'<h2>Optuna: the study of {len(study.trials)} trials</h2><div id="optuna">']
+    plots = [vis.plot_optimization_history, vis.plot_slice, vis.plot_parallel_coordinate, vis.plot_param_importances]
+    if len({name for trial in study.trials for name in trial.params}) > 1:  # a contour needs two parameters
+        plots.insert(3, vis.plot_contour)
+    for i, plot in enumerate(plots):
         try:
             out.append(_plot(plot(study), f"optuna-{i}"))
         except Exception as error:  # noqa: BLE001 - one plot Optuna cannot draw leaves the others
-            out.append(
-                f'<p class="note">{plot.__name__}: {html.escape(str(error).splitlines()[0] if str(error) else type(error).__name__)}</p>'
-            )
-    return out
+            reason = str(error).splitlines()[0] if str(error) else type(error).__name__
+            out.append(f'<p class="note">{plot.__name__}: {html.escape(reason)}</p>')
+    return out + ["</div>"]

@@ -21,7 +21,8 @@ After learning, every run's greedy table (no exploration) and a uniformly random
 episode from each of the run's starts (at most ``test_steps`` steps, ending on a crash); their lengths are
 the ``test_*`` metrics. Files: ``q_tables.npy`` ``[runs, states, actions]``, ``episodes.npz`` (per-run
 episode lengths and returns), ``figures/learning.png`` (Fig. 1.7: mean episode length over episodes, and
-the test lengths: Fig. 1.8), ``table.md`` (Table 1.3 from the thesis beside the best run's table);
+the test lengths: Fig. 1.8), ``trajectories.npz`` (the best run's greedy test episode from its first
+start, for the report's replay), ``table.md`` (Table 1.3 from the thesis beside the best run's table);
 wall-clock time goes to ``timings.json`` only.
 """
 
@@ -186,17 +187,21 @@ class QLearningRunner(Runner):
         bar.close()
         return lengths, returns, crashes, visits
 
-    def test(self, starts: np.ndarray, rng: np.random.Generator | None) -> np.ndarray:
-        """``int[B, K]``: steps of one episode from each start, greedy (``rng`` None) or uniformly random."""
+    def test(self, starts: np.ndarray, rng: np.random.Generator | None, trace: list | None = None) -> np.ndarray:
+        """``int[B, K]``: steps of one episode from each start, greedy (``rng`` None) or uniformly random;
+        ``trace`` (a list) gets the poses ``[B, 1, 3]`` of every step of the episodes from the first start."""
         B, K = self.runs, self.n_starts
         out = np.zeros((B, K), dtype=np.int64)
         for k in range(K):
             self.world.reset(np.random.default_rng(k), starts[:, k])
             alive = np.ones(B, dtype=bool)
+            record = trace.append if trace is not None and k == 0 else lambda poses: None
+            record(self.world.poses.copy())
             s = self.controller.state_index(self.observe())
             for _ in range(self.test_steps):
                 a = self.controller.greedy(s) if rng is None else rng.integers(self.controller.n_actions, size=B)
                 _, crashed = self.drive(a, alive)
+                record(self.world.poses.copy())
                 out[:, k] += alive
                 alive &= ~crashed
                 if not alive.any():
@@ -215,7 +220,8 @@ class QLearningRunner(Runner):
         started = time.perf_counter()
         lengths, returns, crashes, visits = self.learn(ctx, starts, ctx.rng("runner.episodes"))
         learn_s = time.perf_counter() - started
-        learned = self.test(starts, None)
+        greedy_trace: list[np.ndarray] = []
+        learned = self.test(starts, None, greedy_trace)
         random = self.test(starts, ctx.rng("runner.random_policy"))
         seconds = time.perf_counter() - started
         tables = self.controller.table
@@ -267,6 +273,16 @@ class QLearningRunner(Runner):
         ctx.write_text("table.md", self.table_md(tables[best], visits[best], best, metrics))
         if self.figure:
             ctx.save_figure(self.learning_figure(lengths, learned, random), "figures/learning.png")
+            from plugins.worlds.replay import save_trajectories
+
+            save_trajectories(
+                ctx,
+                self.world.arena,
+                {"robot": np.stack(greedy_trace)[:, best]},
+                dt=self.world.dt,
+                radius=self.robot.body.radius,
+                title=f"{self.world.arena.name}: run {best}'s greedy test episode from its first start",
+            )
         return metrics
 
     # -------------------------------------------------------------------------------------- reports
