@@ -3,32 +3,28 @@
 One robot-step = one time step of one robot as a learning run spends it: sensors (ray casts, sensor
 model, noise), preprocessing, controller, motor stages, world step and the task's per-step reward
 (``EpisodeTask.run``). Measured on the same GA generation (the initial population of the ``ga``
-learner, population 100) of experiment 1's task, the thesis' section 1.4.1: ``obstacle_avoidance``
-with its defaults (2 trials x 800 steps: B = 200 episodes of one E-puck), RBF 5 units, Table 1.1
-perceptions and pairing, motor quantisation, ``conf/world/epuck_training_maze.yaml``:
+learner, population 100) for each network of chapter 1, every task as its experiment builds it:
 
-- ``fused``: the task as the experiment builds it (``fused: true``, ``plugins.tasks.fused.FusedLoop``:
-  after the first step, the episodes run in compiled blocks of many steps, reward included);
-- ``generic``: the same task with ``fused: false`` (``SensorimotorLoop.step``), the same fitness;
-- ``box2d``: world engine box2d (the generic path; the fused one needs the batched engine), only
-  ``--box2d-steps`` steps per trial (default 20) since it is slow;
-- ``exploration``: task ``exploration`` (Khepera, MLP 5, ``conf/world/khepera_exploration_maze.yaml``,
-  4 trials: B = 400), ``--exploration-steps`` steps per trial (default 200), fused and generic.
+- RBF 5: experiment 1's task (thesis 1.4.1): ``obstacle_avoidance`` with its defaults (2 trials x 800
+  steps: B = 200 episodes of one E-puck), Table 1.1 perceptions and pairing, motor quantisation,
+  ``conf/world/epuck_training_maze.yaml``;
+- MLP 5 and Elman 5: Table 1.4's task (thesis 1.4.4): ``exploration`` (Khepera, 4 trials x 500 steps:
+  B = 400), ``conf/world/khepera_exploration_maze.yaml``.
 
-Then a profile of one fused generation by part (cProfile for the compiled blocks and the glue, the
-blocks' parts timed apart; see ``profile``). The
-last two lines are ``GA robot-steps/s (fused, population 100): N`` and ``fused/generic speed
-ratio: X``. Run alone with ``.venv/bin/python bench/learning.py``; about 15 s (numba's
-cache warm). The speed of a shared machine varies from minute to minute: compare rates from one run,
-and see ``bench/world.py --quick`` for the engine alone at the same moment.
+Each runs in compiled blocks (``fused: true``, ``plugins.tasks.blocks``: after the first step, many
+steps per compiled call composed from the parts' kernels) and per step (``fused: false``: the same
+kernels called step by step through ``SensorimotorLoop.step``), side by side in this process, and the
+bench checks that both give the same fitness. Then RBF on the box2d engine (per step, ``--box2d-steps``
+steps per trial). The last four lines are ``GA robot-steps/s (population 100, <network>): N`` for RBF,
+MLP and Elman (compiled blocks) and ``compiled/per-step ratio (RBF, MLP, Elman): X, Y, Z``. Run alone
+with ``.venv/bin/python bench/learning.py``; about a minute (numba's cache warm). The speed of a shared
+machine varies from minute to minute: compare rates from one run.
 """
 
 from __future__ import annotations
 
 import argparse
-import cProfile
 import os
-import pstats
 import sys
 import time
 from pathlib import Path
@@ -46,7 +42,7 @@ POPULATION = 100
 REGISTRY = None
 
 
-def make_task(task: str, robot: str, world: str, controller: str, engine: str = "batched", **fields):
+def make_task(task: str, robot: str, world: str, controller: dict, engine: str = "batched", **fields):
     """``(task, controller)`` built as the evolve runner builds them (schema defaults plus ``fields``)."""
     robot = build("robot", {"plugin": robot}, registry=REGISTRY, seed=0)
     node = yaml.safe_load((ROOT / "conf" / "world" / f"{world}.yaml").read_text())
@@ -66,7 +62,7 @@ def make_task(task: str, robot: str, world: str, controller: str, engine: str = 
         )
 
     task = build("task", {"plugin": task, **fields}, registry=REGISTRY, robot=robot, make_world=make_world)
-    net = task.make_controller(lambda **kw: build("controller", {"plugin": controller}, registry=REGISTRY, **kw))
+    net = task.make_controller(lambda **kw: build("controller", controller, registry=REGISTRY, **kw))
     return task, net
 
 
@@ -92,122 +88,52 @@ def rate(task, net, population, repeats: int) -> tuple[float, np.ndarray]:
     return len(population) * task.trials * task.steps * task.n_robots / best, fitness
 
 
-# cProfile entries (file name ending, function) of the compiled episode blocks; the rest of the time is glue
-BLOCK_KERNEL = ("fused.py", "_rbf_steps")
-RAYS = "ray casts (the world's kernel)"
-STEP = "world step (the world's kernel)"
-EXP = "RBF units' exp"
-REST = "sensor model, preprocessing, RBF, motor stages, reward (the rest of the blocks)"
-NOISE = "sensor noise draws (numpy, a block at a time, on a second thread while the blocks run)"
-GLUE = "Python glue: EpisodeTask.run, block set-up, the first step (generic), waiting for draws, cProfile itself"
-
-
-def timed_apart(call, times: int) -> float:
-    """Seconds ``times`` calls of ``call`` take (parts of one compiled call, or numpy's C methods, which
-    cProfile books to their caller)."""
-    call()
-    started = time.perf_counter()
-    for _ in range(times):
-        call()
-    return time.perf_counter() - started
-
-
-def profile(task, net, population) -> dict[str, float]:
-    """Share of one fused generation's main-thread time per part, and the sensor noise draws' time as a
-    share of it (they run on a second thread, ahead of the blocks). cProfile gives the compiled blocks'
-    time and the rest; within the blocks, the world's kernels and the units' ``exp`` are timed apart (as
-    many calls as the blocks make, on the world as the generation left it; their call overhead is
-    counted with them), as are the noise draws."""
-    net.load(population)
-    profiler = cProfile.Profile()
-    profiler.runcall(task.evaluate, net, np.random.default_rng(1))
-    stats = pstats.Stats(profiler).stats
-    blocks = sum(
-        entry[2]
-        for (filename, _, name), entry in stats.items()
-        if filename.endswith(BLOCK_KERNEL[0]) and name == BLOCK_KERNEL[1]
-    )  # the block kernel's own time
-    total = sum(entry[2] for entry in stats.values())
-    episodes, steps = len(population) * task.trials, task.steps - 1  # the first step is a generic one
-    world, sensor = task.world(episodes), task.robot.sensors[task.loop.proximity]
-    plan = task.loop._plan(world, net)
-    shares = {
-        RAYS: timed_apart(
-            lambda: world.cast_rays_flat(sensor.ray_angles, sensor.ray_offsets, sensor.max_range, group=sensor.n_rays),
-            steps,
-        ),
-        STEP: timed_apart(lambda: world.step_flat(plan.vl, plan.vr), steps),
-    }
-    net.load(np.repeat(population, task.trials * task.n_robots, axis=0))
-    codes = np.random.default_rng(0).integers(0, 7, (len(net.params), net.n_inputs))  # Table 1.1 perceptions
-    exponent = -((codes[:, None, :] - net.centres) ** 2).sum(-1) / (np.abs(net.widths) + 1e-6) ** 2
-    phi = np.empty_like(exponent)
-    shares[EXP] = timed_apart(lambda: np.exp(exponent, out=phi), steps)
-    shares[REST] = max(0.0, blocks - sum(shares.values()))
-    shares[GLUE] = max(0.0, total - blocks)
-    main = {part: seconds / sum(shares.values()) for part, seconds in shares.items()}
-    draws = np.empty(steps * episodes * task.n_robots * sensor.spec.channels)
-    noise = np.random.default_rng(0)
-    return main, timed_apart(lambda: noise.standard_normal(out=draws), 1) / sum(shares.values())
+NETWORKS = {  # label: (task, robot, world, controller node)
+    "RBF 5": ("obstacle_avoidance", "epuck", "epuck_training_maze", {"plugin": "rbf", "units": 5}),
+    "MLP 5": ("exploration", "khepera", "khepera_exploration_maze", {"plugin": "mlp", "hidden": [5]}),
+    "Elman 5": ("exploration", "khepera", "khepera_exploration_maze", {"plugin": "elman", "hidden": 5}),
+}
 
 
 def main(argv=None) -> None:
     global REGISTRY
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=3, help="timed generations per batched cell (best counts)")
+    parser.add_argument("--repeats", type=int, default=3, help="timed generations per cell (best counts)")
     parser.add_argument("--box2d-steps", type=int, default=20, help="steps per trial on the box2d engine")
-    parser.add_argument("--exploration-steps", type=int, default=200, help="steps per trial of the exploration task")
     args = parser.parse_args(argv)
     os.environ.setdefault("NUMBA_NUM_THREADS", "1")
     REGISTRY = load_registry([])
-    experiment = dict(task="obstacle_avoidance", robot="epuck", world="epuck_training_maze", controller="rbf")
-    fused_task, net = make_task(**experiment, fused=True)
-    population = generation(net)
     print(
-        f"One GA generation of experiment 1: population {POPULATION}, {fused_task.trials} trials x "
-        f"{fused_task.steps} steps (B = {POPULATION * fused_task.trials} episodes), {os.cpu_count()} CPUs, "
-        "numba on one thread (the fused path draws its noise on a second one)\n"
+        f"One GA generation (population {POPULATION}) per network, {os.cpu_count()} CPUs, numba on one thread "
+        "(the compiled blocks draw their noise on a second one)\n"
     )
-    fused, fitness = rate(fused_task, net, population, args.repeats)
-    generic_task, generic_net = make_task(**experiment, fused=False)
-    generic, generic_fitness = rate(generic_task, generic_net, population, max(1, args.repeats - 1))
-    box2d_task, box2d_net = make_task(**experiment, engine="box2d", fused=False, steps=args.box2d_steps)
-    box2d, _ = rate(box2d_task, box2d_net, population, 1)
-    explore = dict(
-        task="exploration",
-        robot="khepera",
-        world="khepera_exploration_maze",
-        controller="mlp",
-        steps=args.exploration_steps,
+    rows, compiled, ratios, same = [], {}, [], True
+    for label, (task_name, robot, world, controller) in NETWORKS.items():
+        rates, fitness = {}, {}
+        for path in ("compiled", "per step"):
+            task, net = make_task(task_name, robot, world, controller, fused=path == "compiled")
+            rates[path], fitness[path] = rate(task, net, generation(net), args.repeats)
+            rows.append((f"{task_name}, {robot}, {label}" if path == "compiled" else "", task.path, rates[path]))
+            rows[-1] += (task.trials * POPULATION, task.steps)
+        equal = np.array_equal(fitness["compiled"], fitness["per step"])
+        same &= equal
+        compiled[label] = rates["compiled"]
+        ratios.append(rates["compiled"] / rates["per step"])
+        print(f"{label}: compiled blocks and per step give the same fitness: {'yes' if equal else 'NO'}")
+    task_name, robot, world, controller = NETWORKS["RBF 5"]
+    box2d_task, box2d_net = make_task(
+        task_name, robot, world, controller, engine="box2d", fused=True, steps=args.box2d_steps
     )
-    rows = [
-        ("obstacle_avoidance, E-puck, RBF 5 (experiment 1)", "fused", fused, fused_task.steps),
-        ("", "generic", generic, generic_task.steps),
-        ("", "box2d (generic)", box2d, box2d_task.steps),
-    ]
-    explore_rates = {}
-    for label in ("fused", "generic"):
-        task, mlp = make_task(**explore, fused=label == "fused")
-        explore_rates[label], _ = rate(task, mlp, generation(mlp), 1)
-        rows.append(
-            ("exploration, Khepera, MLP 5" if label == "fused" else "", label, explore_rates[label], task.steps)
-        )
-    print(f"{'task':<50} | {'path':<15} | {'steps':>5} | {'robot-steps/s':>13}")
-    print("-" * 93)
-    for task_label, path, value, steps in rows:
-        print(f"{task_label:<50} | {path:<15} | {steps:>5} | {value:>13,.0f}")
-    same = np.array_equal(fitness, generic_fitness)
-    print(
-        f"\nfused and generic fitness identical: {'yes' if same else 'NO'}; fused/box2d: {fused / box2d:,.0f}x; "
-        f"exploration fused/generic: {explore_rates['fused'] / explore_rates['generic']:.1f}x\n"
-    )
-    print("Where a fused generation's time goes (cProfile, experiment 1), on the main thread:")
-    main, drawing = profile(fused_task, net, population)
-    for part, share in main.items():
-        print(f"  {share:6.1%}  {part}")
-    print(f"and on the drawing thread, overlapped: {drawing:.1%} of that time, {NOISE}")
-    print(f"\nGA robot-steps/s (fused, population {POPULATION}): {fused:,.0f}")
-    print(f"fused/generic speed ratio: {fused / generic:.1f}")
+    box2d, _ = rate(box2d_task, box2d_net, generation(box2d_net), 1)
+    rows.append(("", f"box2d: {box2d_task.path}", box2d, box2d_task.trials * POPULATION, box2d_task.steps))
+    print(f"\n{'task':<40} | {'path':<58} | {'B':>4} | {'steps':>5} | {'robot-steps/s':>13}")
+    print("-" * 134)
+    for task_label, path, value, episodes, steps in rows:
+        print(f"{task_label:<40} | {path:<58} | {episodes:>4} | {steps:>5} | {value:>13,.0f}")
+    print(f"\nfitness identical on both paths for every network: {'yes' if same else 'NO'}")
+    for label, value in compiled.items():
+        print(f"GA robot-steps/s (population {POPULATION}, {label}): {value:,.0f}")
+    print(f"compiled/per-step ratio (RBF, MLP, Elman): {', '.join(f'{r:.1f}' for r in ratios)}")
 
 
 if __name__ == "__main__":

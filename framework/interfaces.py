@@ -147,6 +147,31 @@ class Preprocessor(ABC):
 
 
 @dataclass(frozen=True)
+class Kernel:
+    """A component's compiled implementation, which its numpy-facing method (``read``, ``__call__``,
+    ``act``, ``wheel_speeds``, ``reward``) calls and a learning loop composes into compiled blocks of
+    many steps (``plugins.tasks.blocks``): ``function`` a module-level numba ``njit`` function, called as
+    ``function(<the role's arguments>, *state)``; ``draws(shape)`` its random numbers for ``shape``
+    (``shape[0]`` steps' worth at once are the draws of that many calls one after another), from
+    ``generator``; ``rays`` ``(angles, offsets, max_range, group)`` for a sensor whose input is a ray cast."""
+
+    function: Any
+    state: tuple = ()
+    draws: Callable[[tuple[int, ...]], np.ndarray] | None = None
+    generator: np.random.Generator | None = None
+    rays: tuple | None = None
+
+
+class Compiled(ABC):
+    """A component with a ``Kernel``; ``kernel()`` gives it as configured now (its state arrays are the
+    component's own, shared, not copies), or None where this instance has none (then the loop runs per
+    step). A subclass that changes the numpy-facing method must override ``kernel`` too."""
+
+    @abstractmethod
+    def kernel(self) -> Kernel | None: ...
+
+
+@dataclass(frozen=True)
 class RobotBody:
     """A differential-drive body.
 
@@ -313,6 +338,28 @@ class World(ABC):
         c, s = np.cos(poses[..., 2:3]), np.sin(poses[..., 2:3])
         ox, oy = np.asarray(offsets, dtype=np.float64)[:, 0], np.asarray(offsets, dtype=np.float64)[:, 1]
         return np.stack([poses[..., 0:1] + ox * c - oy * s, poses[..., 1:2] + ox * s + oy * c], axis=-1)
+
+
+class CompiledWorld(ABC):
+    """A world whose step and ray casts are compiled kernels that a learning loop calls inside its
+    compiled blocks. Its flat arrays hold robot ``r`` of episode ``b`` at index ``r * B + b``."""
+
+    @abstractmethod
+    def ray_kernel(
+        self, angles: np.ndarray, offsets: np.ndarray, max_range: float, group: int = 1
+    ) -> tuple[Kernel, np.ndarray]:
+        """``(kernel, out)``: ``kernel.function(*kernel.state)`` casts ``cast_rays``' rays into ``out``,
+        ``float32[K // group, R * B]``."""
+
+    @abstractmethod
+    def step_kernel(self) -> tuple[Kernel, np.ndarray, np.ndarray]:
+        """``(kernel, left, right)``: ``kernel.function(*kernel.state)`` is ``step`` with the wheel speeds
+        written into ``left`` and ``right`` (``float32[R * B]`` each, m/s), the crash flags left in
+        ``flat_state()[3]``."""
+
+    @abstractmethod
+    def flat_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(x, y, theta, crashed)``, ``[R * B]`` each: the world's own arrays, as the kernels leave them."""
 
 
 # ------------------------------------------------------------------------------------------- behaviour

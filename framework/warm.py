@@ -1,7 +1,7 @@
 """Fill numba's cache once, at ``make setup``: ``python -m framework.warm``.
 
 The compiled kernels (``cache=True``: the batched world, the sensors' rays, value iteration, MCL, the
-occupancy mapper, the fused tasks, the routing DP and local search) are compiled on their first call
+occupancy mapper, the learning loop's kernels and its generated compiled blocks, the routing DP and local search) are compiled on their first call
 and cached beside their source. Without this step the first run after installing pays for the
 compilation, inside its own budget: the first ``route`` solve with ``time_limit=1`` took 5 s. The
 routing runners also warm their kernels before their clock starts (``plugins.runners.routing``), so a
@@ -32,13 +32,24 @@ WARM_RUNS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("laser rays, occupancy mapping", ("experiment=map_building", "runner.steps=2", "runner.n_envs=2")),
     ("MCL, value iteration, waste collection", ("experiment=waste_collection", "runner.steps=3")),
     (
-        "fused tasks (evolution)",
+        "compiled blocks and kernels of experiment 1 (RBF)",
         (
             "experiment=obstacle_avoidance_rbf",
             "runner.runs=1",
             "learner.generations=1",
             "learner.population=4",
             "task.steps=5",
+        ),
+    ),
+    (
+        "compiled blocks and kernels of Table 1.4 (MLP, Elman, RBF)",
+        (
+            "experiment=exploration_nn_comparison",
+            "runner.runs=1",
+            "learner.generations=1",
+            "learner.population=4",
+            "task.steps=5",
+            "runner.figure=false",
         ),
     ),
 )

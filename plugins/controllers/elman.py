@@ -14,11 +14,21 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from framework.hookspecs import hookimpl
-from framework.interfaces import Controller
+from framework.interfaces import Compiled, Controller, Kernel
 from framework.schema import bounded
-from plugins.controllers.networks import check_params, check_row, check_sizes, sigmoid, to_command, torch_module
+from plugins.controllers.networks import (
+    check_params,
+    check_row,
+    check_sizes,
+    command_of,
+    dense,
+    forward,
+    sigmoid_of,
+    torch_module,
+)
 
 
 @dataclass
@@ -28,7 +38,7 @@ class ElmanConfig:
     input_scale: float = bounded(1.0, gt=0)  # inputs are divided by this (raw E-puck IR: 4095)
 
 
-class Elman(Controller):
+class Elman(Controller, Compiled):
     """Elman recurrent network (thesis 1.1.2): a sigmoid hidden layer fed back through a copy layer per row."""
 
     def __init__(self, config: ElmanConfig, *, n_inputs: int, n_outputs: int):
@@ -66,12 +76,12 @@ class Elman(Controller):
             self.context[np.asarray(mask, dtype=bool)] = 0.0
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        x = np.asarray(obs, dtype=np.float64) / self.input_scale
-        net = np.einsum("bhi,bi->bh", self.w_in, x) + np.einsum("bhk,bk->bh", self.w_ctx, self.context) + self.b_h
-        h = sigmoid(net, self.steepness)
-        out = to_command(np.einsum("boh,bh->bo", self.w_out, h) + self.b_out, self.steepness)
-        self.context = h
-        return out
+        return forward(self, obs)
+
+    def kernel(self) -> Kernel:
+        """``elman_forward(params, obs, out, context, steepness, input_scale)``; the copy layer
+        ``context`` is updated in place."""
+        return Kernel(elman_forward, (self.context, self.steepness, self.input_scale))
 
     def to_torch(self, row: int = 0):
         """Policy ``row`` as a ``torch.nn.Module`` with its own copy layer (zeros, whatever row ``row``'s
@@ -87,6 +97,33 @@ class Elman(Controller):
             self.steepness,
             self.input_scale,
         )
+
+
+@njit(cache=True, error_model="numpy")
+def elman_forward(params, obs, out, context, steepness, input_scale):
+    """Every row's step: ``h = sigma(W_in x + W_ctx c + b_h)`` (sums in input, then copy-layer order),
+    outputs ``2 * sigma(W_out h + b_out) - 1``, then ``c <- h``."""
+    n, hidden, m = obs.shape[1], context.shape[1], out.shape[1]
+    x, h, net = np.empty(n), np.empty(hidden), np.empty(max(hidden, m))
+    w_ctx, b_h = hidden * n, hidden * n + hidden * hidden
+    w_out = b_h + hidden
+    for row in range(obs.shape[0]):
+        p = params[row]
+        for i in range(n):
+            x[i] = obs[row, i] / input_scale
+        for j in range(hidden):
+            v = 0.0
+            for i in range(n):
+                v += p[j * n + i] * x[i]
+            c = 0.0
+            for k in range(hidden):
+                c += p[w_ctx + j * hidden + k] * context[row, k]
+            h[j] = sigmoid_of(v + c + p[b_h + j], steepness)
+        dense(p, w_out, m, h, hidden, net)
+        for o in range(m):
+            out[row, o] = command_of(net[o], steepness)
+        for j in range(hidden):
+            context[row, j] = h[j]
 
 
 @hookimpl

@@ -15,17 +15,20 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from framework.hookspecs import hookimpl
-from framework.interfaces import Controller
+from framework.interfaces import Compiled, Controller, Kernel
 from framework.schema import bounded
 from plugins.controllers.networks import (
     check_params,
     check_row,
     check_sizes,
+    command_of,
+    dense,
     dense_layout,
-    sigmoid,
-    to_command,
+    forward,
+    sigmoid_of,
     torch_module,
 )
 
@@ -37,7 +40,7 @@ class MLPConfig:
     input_scale: float = bounded(1.0, gt=0)  # inputs are divided by this (raw E-puck IR: 4095)
 
 
-class MLP(Controller):
+class MLP(Controller, Compiled):
     """Multilayer perceptron (thesis eq. 1.1-1.2): sigmoid hidden layers, outputs 2*sigmoid-1 in [-1, 1]."""
 
     def __init__(self, config: MLPConfig, *, n_inputs: int, n_outputs: int):
@@ -48,6 +51,7 @@ class MLP(Controller):
         self.steepness, self.input_scale = float(config.steepness), float(config.input_scale)
         self.sizes = [self.n_inputs, *self.hidden, self.n_outputs]
         self.layout, self._n_params = dense_layout(self.sizes)
+        self.layer_sizes = np.array(self.sizes, dtype=np.int64)
         self.load(np.zeros((1, self._n_params)))
 
     @property
@@ -64,12 +68,11 @@ class MLP(Controller):
         """Stateless: nothing to clear."""
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        h = np.asarray(obs, dtype=np.float64) / self.input_scale
-        last = len(self.weights) - 1
-        for i, (w, b) in enumerate(zip(self.weights, self.biases)):
-            net = np.einsum("boi,bi->bo", w, h) + b
-            h = to_command(net, self.steepness) if i == last else sigmoid(net, self.steepness)
-        return h
+        return forward(self, obs)
+
+    def kernel(self) -> Kernel:
+        """``mlp_forward(params, obs, out, sizes, steepness, input_scale)``."""
+        return Kernel(mlp_forward, (self.layer_sizes, self.steepness, self.input_scale))
 
     def to_torch(self, row: int = 0):
         """Policy ``row`` as a ``torch.nn.Module`` (``x[..., n_inputs] -> [..., n_outputs]``), same outputs."""
@@ -77,6 +80,28 @@ class MLP(Controller):
         return torch_module(
             "MLPModule", [w[row] for w in self.weights], [b[row] for b in self.biases], self.steepness, self.input_scale
         )
+
+
+@njit(cache=True, error_model="numpy")
+def mlp_forward(params, obs, out, sizes, steepness, input_scale):
+    """Every row through the layers ``sizes[0] -> sizes[1] -> ...``: sigmoid hidden units, outputs
+    ``2 * sigma - 1`` (``plugins.controllers.networks``)."""
+    width = sizes.max()
+    h, net = np.empty(width), np.empty(width)
+    last = sizes.shape[0] - 2
+    for row in range(obs.shape[0]):
+        p = params[row]
+        for i in range(sizes[0]):
+            h[i] = obs[row, i] / input_scale
+        at = 0
+        for layer in range(last + 1):
+            n_in, n_out = sizes[layer], sizes[layer + 1]
+            dense(p, at, n_out, h, n_in, net)
+            at += n_out * (n_in + 1)
+            for o in range(n_out):
+                h[o] = command_of(net[o], steepness) if layer == last else sigmoid_of(net[o], steepness)
+        for o in range(out.shape[1]):
+            out[row, o] = h[o]
 
 
 @hookimpl

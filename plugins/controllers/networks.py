@@ -14,19 +14,49 @@ controller contract's [-1, 1] keeps the thesis' unit while letting a wheel go ba
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from framework.errors import ConfigError
 
 
-def sigmoid(x: np.ndarray, t: float) -> np.ndarray:
-    """Eq. 1.2, ``1 / (1 + exp(-x t))``, computed without overflow for large ``|x t|``."""
-    z = np.asarray(x, dtype=np.float64) * t
-    return 0.5 * (1.0 + np.tanh(0.5 * z))
+def forward(controller, obs: np.ndarray) -> np.ndarray:
+    """``controller.act(obs)`` through its kernel (``framework.interfaces.Compiled``):
+    ``function(params, obs, out, *state)`` for every loaded row."""
+    obs = np.ascontiguousarray(obs, dtype=np.float64)
+    params = controller.params
+    if obs.shape != (len(params), controller.n_inputs):
+        raise ValueError(
+            f"controller {type(controller).__name__}: observations of shape {list(obs.shape)} for "
+            f"{len(params)} loaded policies of {controller.n_inputs} inputs"
+        )
+    out = np.empty((len(params), controller.n_outputs))
+    kernel = controller.kernel()
+    kernel.function(params, obs, out, *kernel.state)
+    return out
 
 
-def to_command(x: np.ndarray, t: float) -> np.ndarray:
+@njit(cache=True, error_model="numpy", inline="always")
+def dense(params, at, n_out, h, n_in, out):
+    """A dense layer's net inputs ``out[o] = sum_i W[o, i] h[i] + b[o]`` for one row of ``params``
+    (``W`` row-major at ``at``, then ``b``), summed in input order."""
+    for o in range(n_out):
+        v = 0.0
+        for i in range(n_in):
+            v += params[at + o * n_in + i] * h[i]
+        out[o] = v + params[at + n_out * n_in + o]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def sigmoid_of(net, t):
+    """Eq. 1.2, ``1 / (1 + exp(-x t))``, of one net input, computed as ``(1 + tanh(x t / 2)) / 2``
+    (no overflow for large ``|x t|``)."""
+    return 0.5 * (1.0 + np.tanh(0.5 * (net * t)))
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def command_of(net, t):
     """An output unit's net input -> a wheel command in [-1, 1]: ``2 * sigma(x) - 1``."""
-    return np.tanh(0.5 * t * np.asarray(x, dtype=np.float64))
+    return np.tanh(0.5 * t * net)
 
 
 def dense_layout(sizes: list[int], start: int = 0) -> tuple[list[tuple[slice, slice, tuple[int, int]]], int]:

@@ -20,11 +20,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from framework.hookspecs import hookimpl
-from framework.interfaces import Controller
+from framework.interfaces import Compiled, Controller, Kernel
 from framework.schema import bounded
-from plugins.controllers.networks import WIDTH_EPS, check_params, check_row, check_sizes, torch_module
+from plugins.controllers.networks import WIDTH_EPS, check_params, check_row, check_sizes, forward, torch_module
 
 
 @dataclass
@@ -33,7 +34,7 @@ class RBFConfig:
     input_scale: float = bounded(1.0, gt=0)  # inputs are divided by this (1: Table 1.1's perception codes as they come)
 
 
-class RBF(Controller):
+class RBF(Controller, Compiled):
     """RBF network (thesis eq. 1.3-1.5): Gaussian units, linear outputs plus bias clipped to [-1, 1]."""
 
     def __init__(self, config: RBFConfig, *, n_inputs: int, n_outputs: int):
@@ -100,8 +101,11 @@ class RBF(Controller):
         return np.exp(-d2 / (np.abs(self.widths) + WIDTH_EPS) ** 2)
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        out = np.einsum("bh,bhm->bm", self.hidden(obs), self.weights) + self.bias
-        return np.clip(out, -1.0, 1.0)
+        return forward(self, obs)
+
+    def kernel(self) -> Kernel:
+        """``rbf_forward(params, obs, out, units, input_scale)``."""
+        return Kernel(rbf_forward, (self.units, self.input_scale))
 
     def to_torch(self, row: int = 0):
         """Policy ``row`` as a ``torch.nn.Module`` (``x[..., n_inputs] -> [..., n_outputs]``), same outputs."""
@@ -109,6 +113,32 @@ class RBF(Controller):
         return torch_module(
             "RBFModule", self.centres[row], self.widths[row], self.weights[row], self.bias[row], self.input_scale
         )
+
+
+@njit(cache=True, error_model="numpy")
+def rbf_forward(params, obs, out, units, input_scale):
+    """Every row's outputs ``clip(bias + sum_j w_j exp(-||x - c_j||^2 / (|b_j| + eps)^2), -1, 1)``, the
+    sums in unit and input order."""
+    n, m = obs.shape[1], out.shape[1]
+    block = n + 1 + m
+    x = np.empty(n)
+    acc = np.empty(m)
+    for row in range(obs.shape[0]):
+        for i in range(n):
+            x[i] = obs[row, i] / input_scale
+        acc[:] = 0.0
+        for j in range(units):
+            at = j * block
+            d2 = 0.0
+            for i in range(n):
+                d = x[i] - params[row, at + i]
+                d2 += d * d
+            width = abs(params[row, at + n]) + WIDTH_EPS
+            phi = np.exp(-d2 / (width * width))
+            for s in range(m):
+                acc[s] = params[row, at + n + 1 + s] * phi + acc[s]
+        for s in range(m):
+            out[row, s] = min(max(acc[s] + params[row, units * block + s], -1.0), 1.0)
 
 
 # ------------------------------------------------------------------------------ three-step learning

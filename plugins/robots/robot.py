@@ -6,9 +6,10 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 import numpy as np
+from numba import njit
 
 from framework.errors import ComponentError, ConfigError, UserError
-from framework.interfaces import Mount, Robot, RobotBody, RobotHardware, Sensor, SensorSpec
+from framework.interfaces import Compiled, Kernel, Mount, Robot, RobotBody, RobotHardware, Sensor, SensorSpec
 from framework.seeding import child
 
 
@@ -17,7 +18,7 @@ class WheelCommandError(ComponentError, ValueError):
     controller) broke its contract."""
 
 
-class DifferentialRobot(Robot):
+class DifferentialRobot(Robot, Compiled):
     """A robot model (``model``) whose hardware is data: ``mounts`` (sensor kind -> ``Mount``, from
     ``plugins.robots.hardware``) plus the configured body make its ``hardware``, which every sensor it
     carries gets through ``Sensor.mount``. Any sensor can be carried: one that needs a mount this robot
@@ -87,21 +88,65 @@ class DifferentialRobot(Robot):
                 f"robot '{self.model}': wheel commands{who} must be [B, R, 2] (left, right), "
                 f"got shape {list(commands.shape)}"
             )
-        if not np.isfinite(commands).all():
+        kernel = self.kernel()
+        flat = np.ascontiguousarray(commands.reshape(-1, 2))
+        noise = kernel.draws(commands.shape).reshape(-1) if kernel.draws is not None else NO_NOISE
+        speeds = np.empty(flat.shape)
+        status = kernel.function(flat, noise, speeds, *kernel.state)
+        if status:
+            self.refuse(commands, status, who)
+        return speeds.reshape(commands.shape)
+
+    def refuse(self, commands: np.ndarray, status: int, who: str) -> None:
+        """The ``WheelCommandError`` for ``commands`` that the kernel refused with ``status``."""
+        if status == NOT_FINITE:
             raise WheelCommandError(f"robot '{self.model}': wheel command{who} is NaN or infinite")
         limit = self.body.max_wheel_speed
-        if (np.abs(commands) > limit * (1 + 1e-9)).any():
-            worst = commands.flat[np.argmax(np.abs(commands))]
-            raise WheelCommandError(
-                f"robot '{self.model}': wheel command {worst:g}{who} is outside "
-                f"[-{limit:g}, {limit:g}] {self.body.motor_units}"
-            )
-        speeds = commands * self.body.metres_per_unit
+        worst = commands.flat[np.argmax(np.abs(commands))]
+        raise WheelCommandError(
+            f"robot '{self.model}': wheel command {worst:g}{who} is outside "
+            f"[-{limit:g}, {limit:g}] {self.body.motor_units}"
+        )
+
+    def kernel(self) -> Kernel:
+        """``wheels(commands[N, 2], noise[2 N] (uniform in +-motor_noise; empty without), speeds[N, 2],
+        limit, metres_per_unit) -> status`` (0, or ``NOT_FINITE`` / ``OUT_OF_RANGE``, nothing written)."""
+        rng = None
         if self.motor_noise > 0:
             if self._motor_rng is None:
                 raise ComponentError(
                     f"robot '{self.model}': motor_noise needs reset(rng) before wheel_speeds "
                     "(the motors draw their noise from the generator reset gives)"
                 )
-            speeds = speeds * (1.0 + self._motor_rng.uniform(-self.motor_noise, self.motor_noise, speeds.shape))
-        return speeds
+            rng = self._motor_rng
+        m = self.motor_noise
+        return Kernel(
+            wheels,
+            (self.body.max_wheel_speed, self.body.metres_per_unit),
+            draws=(lambda shape: rng.uniform(-m, m, shape)) if rng is not None else None,
+            generator=rng,
+        )
+
+
+NO_NOISE = np.zeros(0)
+NOT_FINITE, OUT_OF_RANGE = 1, 2
+
+
+@njit(cache=True, error_model="numpy")
+def wheels(commands, noise, speeds, limit, metres_per_unit):
+    """Commands in motor units -> wheel speeds (m/s), times ``1 + noise`` where drawn; refused (a status,
+    nothing written) when one is not finite or beyond ``limit``."""
+    bound = limit * (1 + 1e-9)
+    for i in range(commands.shape[0]):
+        for s in range(2):
+            if not np.isfinite(commands[i, s]):
+                return NOT_FINITE
+    for i in range(commands.shape[0]):
+        for s in range(2):
+            if abs(commands[i, s]) > bound:
+                return OUT_OF_RANGE
+    for i in range(commands.shape[0]):
+        for s in range(2):
+            v = commands[i, s] * metres_per_unit
+            speeds[i, s] = v * (1.0 + noise[2 * i + s]) if noise.shape[0] else v
+    return 0

@@ -5,6 +5,9 @@ beyond the table's last distance. A sensor sees a cone: ``rays_per_sensor`` rays
 ``+-spread_deg`` (Enki casts 3 rays at -15, 0, +15 degrees) and the nearest hit counts, so the thin end of
 a wall between two sensors is not missed; noise is Gaussian with a standard deviation relative to the value,
 interpolated from the table's third column (``noise_scale`` multiplies it; 0 turns noise off).
+
+The response, noise and clip are one compiled kernel (``ir_readings``) that ``read`` calls and the
+learning loop's compiled blocks call too.
 """
 
 from __future__ import annotations
@@ -13,9 +16,10 @@ from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
+from numba import njit
 
 from framework.errors import ConfigError
-from framework.interfaces import RobotHardware, SensorSpec
+from framework.interfaces import Compiled, Kernel, RobotHardware, SensorSpec
 from framework.schema import bounded
 from plugins.robots.hardware import ResponseTable
 from plugins.sensors.base import MountedSensor, check_poses, pose_arrays
@@ -40,7 +44,7 @@ class IRProximityConfig:
             _table(self.table)
 
 
-class IRProximity(MountedSensor):
+class IRProximity(MountedSensor, Compiled):
     """Active IR proximity sensors at the robot's 'ir' mount (E-puck: 0..4095 up to ~8 cm; Khepera:
     0..1023 up to ~5 cm), or at explicit positions with an explicit table."""
 
@@ -85,23 +89,97 @@ class IRProximity(MountedSensor):
         self.ray_angles = (angles[:, None] + fan[None, :]).reshape(-1)  # [K * n]
         self.ray_offsets = np.repeat(offsets, n, axis=0)  # [K * n, 2]
         self.distances, self.values, self.sigmas = rows[:, 0], rows[:, 1], rows[:, 2]
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            dx = np.diff(self.distances)  # the interpolation's slopes (one table row: none)
+            self.slopes = (np.diff(self.values) / dx, np.diff(self.sigmas) / dx)
         self.max_range = float(rows[-1, 0])
         self.max_value = float(rows[:, 1].max())
         self.spec = SensorSpec(self.name, len(angles), 0.0, self.max_value, "raw IR units")
 
     def response(self, distance: np.ndarray) -> np.ndarray:
         """Noiseless value for distances (m); 0 beyond the table."""
-        v = np.interp(distance, self.distances, self.values, right=0.0)
-        return np.where(distance >= self.max_range, 0.0, v)
+        d = np.ascontiguousarray(distance, dtype=np.float64)
+        out = np.empty(d.shape)
+        ir_readings(d.reshape(-1), NO_NOISE, out.reshape(-1), *self._table_state(0.0, np.inf))
+        return out
 
     def read(self, world) -> np.ndarray:
         self._mounted()
         d = world.cast_rays(self.ray_angles, self.ray_offsets, self.max_range, group=self.n_rays)
-        value = self.response(d)
-        if self.noise_scale > 0:
-            sigma = np.interp(d, self.distances, self.sigmas) * self.noise_scale * value
-            value = value + sigma * self._rng().standard_normal(value.shape)
-        return np.clip(value, 0.0, self.max_value).astype(np.float32)
+        d = np.ascontiguousarray(d, dtype=np.float32)
+        kernel = self.kernel()
+        noise = kernel.draws(d.shape) if kernel.draws is not None else NO_NOISE
+        out = np.empty(d.shape, np.float32)
+        kernel.function(d.reshape(-1), noise.reshape(-1), out.reshape(-1), *kernel.state)
+        return out
+
+    def kernel(self) -> Kernel:
+        """``ir_readings(distances[M], noise[M] (standard normal; empty when noiseless), out[M], *state)``,
+        the distances of ``rays`` in (episode, robot, sensor) order."""
+        noisy = self.noise_scale > 0
+        rng = self._rng() if noisy else None
+        return Kernel(
+            ir_readings,
+            self._table_state(self.noise_scale, self.max_value),
+            draws=rng.standard_normal if noisy else None,
+            generator=rng,
+            rays=(self.ray_angles, self.ray_offsets, self.max_range, self.n_rays),
+        )
+
+    def _table_state(self, noise_scale: float, max_value: float) -> tuple:
+        tables = (self.distances, self.values, self.sigmas, *self.slopes)
+        return (*tables, noise_scale, max_value, np.float32(self.max_range))
+
+
+NO_NOISE = np.zeros(0)
+
+
+@njit(cache=True, error_model="numpy")
+def ir_readings(d, noise, out, xp, values, sigmas, value_slopes, sigma_slopes, noise_scale, max_value, max_range):
+    """Each distance's reading: the table's value (``np.interp``'s formula; 0 at ``max_range`` and beyond),
+    plus ``sigma * noise`` with ``sigma`` the table's relative sigma times ``noise_scale`` times the value
+    (when ``noise`` holds draws), clipped to ``[0, max_value]``."""
+    n = xp.shape[0]
+    for i in range(d.shape[0]):
+        if d[i] >= max_range:
+            out[i] = 0.0
+            continue
+        x = np.float64(d[i])
+        j = _interval(x, xp, n)
+        v = _interp(x, j, xp, values, value_slopes, n, 0.0)
+        if noise.shape[0]:
+            sigma = _interp(x, j, xp, sigmas, sigma_slopes, n, sigmas[n - 1]) * noise_scale * v
+            v = v + sigma * noise[i]
+        out[i] = min(max(v, 0.0), max_value)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _interval(x, xp, n):
+    """-1 below ``xp[0]``, ``n`` above ``xp[n - 1]``, else the ``j`` with ``xp[j] <= x < xp[j + 1]``
+    (``n - 1`` at ``xp[n - 1]`` itself)."""
+    if x > xp[n - 1]:
+        return n
+    if x < xp[0]:
+        return -1
+    if x == xp[n - 1]:
+        return n - 1
+    j = 0
+    for i in range(1, n - 1):  # a count, not a bisection: no unpredictable branches
+        j += xp[i] <= x
+    return j
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _interp(x, j, xp, fp, slopes, n, right):
+    """Linear interpolation in interval ``j`` of ``_interval`` (``slopes[j]`` precomputed), ``fp[0]``
+    below the table and ``right`` above it."""
+    if j < 0:
+        return fp[0]
+    if j == n:
+        return right
+    if j == n - 1 or xp[j] == x:
+        return fp[j]
+    return slopes[j] * (x - xp[j]) + fp[j]
 
 
 def _table(table, where: str = "table") -> np.ndarray:

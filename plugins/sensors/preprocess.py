@@ -3,6 +3,10 @@
 - ``perception``: raw IR values -> the perceptions of Table 1.1 (NOWHERE .. CRASHED, as 0..6);
 - ``pairing``: sensors grouped (two left, two front, two right) and reduced by max or mean;
 - ``motor_quantise``: wheel commands rounded to the nearest allowed value ([-500, -100, 200, 300, 500]).
+
+Each is a compiled kernel, ``kernel(values[N, n_in], out[N, size], *state)`` computing in float64 (the
+float32 stages round their results to float32), which ``__call__`` calls and the learning loop's
+compiled blocks call too.
 """
 
 from __future__ import annotations
@@ -11,9 +15,10 @@ from dataclasses import dataclass, field
 from typing import Optional
 
 import numpy as np
+from numba import njit
 
 from framework.errors import ConfigError
-from framework.interfaces import Preprocessor
+from framework.interfaces import Compiled, Kernel, Preprocessor
 from framework.schema import bounded
 
 # Table 1.1: 0-50 NOWHERE, 51-300 FEEL, 301-500 VERYFAR, 501-1000 FAR, 1001-2000 NEAR,
@@ -32,7 +37,7 @@ class PerceptionConfig:
             raise ConfigError(f"upper: the bounds must increase, got {list(self.upper)}")
 
 
-class Perception(Preprocessor):
+class Perception(Preprocessor, Compiled):
     """Raw IR values -> perception index (Table 1.1): value <= upper[i] (and > upper[i-1]) gives i."""
 
     names = PERCEPTIONS
@@ -44,8 +49,10 @@ class Perception(Preprocessor):
         return n_in
 
     def __call__(self, values: np.ndarray) -> np.ndarray:
-        # integer readings: 50 is NOWHERE, 51 is FEEL; so compare with the upper bound, right-closed
-        return np.searchsorted(self.upper, np.asarray(values), side="left").astype(np.float32)
+        return run_kernel(self, values, np.shape(values)[-1], np.float32)
+
+    def kernel(self) -> Kernel:
+        return Kernel(perceive, (self.upper,))
 
 
 @dataclass
@@ -64,7 +71,7 @@ class PairingConfig:
             raise ConfigError(f"groups: non-empty lists of sensor indices, got {list(self.groups)}")
 
 
-class Pairing(Preprocessor):
+class Pairing(Preprocessor, Compiled):
     """Groups of sensors reduced to one value each (max or mean), in the order of ``groups``; or, with
     ``sectors``, the inputs split into that many equal runs (e.g. a laser scan into sectors)."""
 
@@ -84,9 +91,13 @@ class Pairing(Preprocessor):
         return len(self.groups)
 
     def __call__(self, values: np.ndarray) -> np.ndarray:
-        values = np.asarray(values)
-        f = np.max if self.reduce == "max" else np.mean
-        return np.stack([f(values[..., g], axis=-1) for g in self.groups], axis=-1).astype(np.float32)
+        return run_kernel(self, values, len(self.groups), np.float32)
+
+    def kernel(self) -> Kernel:
+        members = np.full((len(self.groups), max(len(g) for g in self.groups)), -1, dtype=np.int64)
+        for i, group in enumerate(self.groups):
+            members[i, : len(group)] = group
+        return Kernel(pair, (members, self.reduce == "mean"))
 
 
 @dataclass
@@ -98,7 +109,7 @@ class MotorQuantiseConfig:
             raise ConfigError("levels: at least one level")
 
 
-class MotorQuantise(Preprocessor):
+class MotorQuantise(Preprocessor, Compiled):
     """Wheel commands (motor units) -> the nearest allowed level (thesis 1.4: -500, -100, 200, 300, 500)."""
 
     def __init__(self, config: MotorQuantiseConfig):
@@ -108,12 +119,69 @@ class MotorQuantise(Preprocessor):
         return n_in
 
     def __call__(self, values: np.ndarray) -> np.ndarray:
-        v = np.asarray(values, dtype=np.float64)
-        idx = np.clip(np.searchsorted(self.levels, v), 1, len(self.levels) - 1) if len(self.levels) > 1 else None
-        if idx is None:
-            return np.full(v.shape, self.levels[0])
-        lo, hi = self.levels[idx - 1], self.levels[idx]
-        return np.where(np.abs(v - lo) <= np.abs(hi - v), lo, hi)
+        return run_kernel(self, values, np.shape(values)[-1], np.float64)
+
+    def kernel(self) -> Kernel:
+        return Kernel(quantise, (self.levels,))
+
+
+def run_kernel(stage: Compiled, values: np.ndarray, width: int, dtype) -> np.ndarray:
+    """``stage``'s kernel on ``values[..., n_in]``: ``[..., width]`` of ``dtype``."""
+    values = np.asarray(values)
+    rows = np.ascontiguousarray(values.reshape(-1, values.shape[-1]), dtype=np.float64)
+    out = np.empty((len(rows), width))
+    kernel = stage.kernel()
+    kernel.function(rows, out, *kernel.state)
+    return out.reshape(*values.shape[:-1], width).astype(dtype, copy=False)
+
+
+@njit(cache=True, error_model="numpy")
+def perceive(values, out, upper):
+    """Table 1.1's index of each value: how many upper bounds lie below it (integer readings: 50 is
+    NOWHERE, 51 is FEEL, so the bounds are right-closed)."""
+    for row in range(values.shape[0]):
+        for c in range(values.shape[1]):
+            level = 0
+            for u in range(upper.shape[0]):
+                level += upper[u] < values[row, c]
+            out[row, c] = level
+
+
+@njit(cache=True, error_model="numpy")
+def pair(values, out, members, mean):
+    """Each group's max (or mean, rounded to float32) of its members (``members[g]``, -1 pads)."""
+    for row in range(values.shape[0]):
+        for g in range(members.shape[0]):
+            v = values[row, members[g, 0]]
+            size = 1
+            for m in range(1, members.shape[1]):
+                c = members[g, m]
+                if c < 0:
+                    break
+                if mean:
+                    v += values[row, c]
+                elif not v >= values[row, c]:  # NaN wins, as numpy's max
+                    v = values[row, c]
+                size += 1
+            out[row, g] = np.float32(v / size) if mean else v
+
+
+@njit(cache=True, error_model="numpy")
+def quantise(values, out, levels):
+    """The nearest of the sorted ``levels`` (the lower one on a tie)."""
+    n = levels.shape[0]
+    for row in range(values.shape[0]):
+        for c in range(values.shape[1]):
+            v = values[row, c]
+            if n == 1:
+                out[row, c] = levels[0]
+                continue
+            i = 0
+            for k in range(n):  # how many levels lie below v
+                i += levels[k] < v
+            i = min(max(i, 1), n - 1)
+            lo, hi = levels[i - 1], levels[i]
+            out[row, c] = lo if abs(v - lo) <= abs(hi - v) else hi
 
 
 @dataclass

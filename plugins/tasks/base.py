@@ -31,15 +31,16 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from functools import partial
 from typing import Any, Optional
 
 import numpy as np
 
 from framework.build import component_field
 from framework.errors import ComponentError, ConfigError
-from framework.interfaces import Controller, EpisodicTask, Preprocessor
+from framework.interfaces import Controller, EpisodicTask, Kernel, Preprocessor
 from framework.schema import bounded
+from plugins.tasks.blocks import PER_STEP, compose, run_blocks
+from plugins.tasks.kernels import account, flat_positions, speed_and_zones, step_scores
 from plugins.tasks.loop import SensorimotorLoop, Step
 from plugins.tasks.zones import ZoneVisits  # noqa: F401 (the tasks import it from here)
 
@@ -56,7 +57,8 @@ class EpisodeTaskConfig:
     normalise: bool = False  # each input sensor divided by its maximum, into [0, 1]
     preprocess: list[Any] = component_field("preprocessor", default_factory=list)  # on the observations
     postprocess: list[Any] = component_field("preprocessor", default_factory=list)  # on the wheel commands
-    fused: bool = True  # the compiled loop for built-in parts (same numbers; False: generic)
+    fused: bool = True  # steps fused into compiled blocks where every part has a kernel (same numbers;
+    # False: per step)
 
     def __post_init__(self):
         if not self.inputs:
@@ -73,16 +75,14 @@ class SpeedScoredConfig(EpisodeTaskConfig):
 
 def step_score(left: np.ndarray, right: np.ndarray, proximity: np.ndarray) -> np.ndarray:
     """Thesis 1.4.1's ``T = V (1 - sqrt(dV)) (1 - i)`` in [0, 1] from speeds in [-1, 1] (fractions of the
-    task's ``full_speed``: ``EpisodeTask.speeds``) and ``i`` in [0, 1]: ``V = (|l| + |r|) / 2`` and
-    ``dV = |(l/2 + 0.5) - (r/2 + 0.5)|`` (each speed shifted into [0, 1])."""
-    left, right, proximity = np.asarray(left, np.float64), np.asarray(right, np.float64), np.asarray(proximity)
-    if left.ndim == 1 and left.shape == right.shape == proximity.shape and proximity.dtype.char in "fd":
-        from plugins.tasks.kernels import step_scores  # compiled, the same operations in the same order
-
-        return step_scores(left, right, proximity)
-    v = (np.abs(left) + np.abs(right)) / 2.0
-    dv = np.abs((left / 2 + 0.5) - (right / 2 + 0.5))
-    return v * (1.0 - np.sqrt(dv)) * (1.0 - np.asarray(proximity, np.float64))
+    task's ``full_speed``: ``SpeedScoredTask.speeds``) and ``i`` in [0, 1]: ``V = (|l| + |r|) / 2`` and
+    ``dV = |(l/2 + 0.5) - (r/2 + 0.5)|`` (each speed shifted into [0, 1]); the compiled
+    ``plugins.tasks.kernels.step_score`` on every element."""
+    arrays = np.broadcast_arrays(*(np.asarray(a, dtype=np.float64) for a in (left, right, proximity)))
+    flat = [np.ascontiguousarray(a).reshape(-1) for a in arrays]
+    out = np.empty(len(flat[0]))
+    step_scores(*flat, out)
+    return out.reshape(arrays[0].shape)
 
 
 class EpisodeTask(EpisodicTask):
@@ -108,12 +108,7 @@ class EpisodeTask(EpisodicTask):
             raise ConfigError(f"task '{self.name}': needs robot= and make_world= (the evolve runner passes them)")
         self.trials, self.steps = int(config.trials), int(config.steps)
         self.robot, self.make_world = robot, make_world
-        loop_class = SensorimotorLoop
-        if config.fused:
-            from plugins.tasks.fused import FusedLoop
-
-            loop_class = FusedLoop
-        self.loop = loop_class(
+        self.loop = SensorimotorLoop(
             robot,
             config.inputs,
             preprocess,
@@ -124,6 +119,7 @@ class EpisodeTask(EpisodicTask):
             where="task",
         )
         self.fused = bool(config.fused)
+        self.path = PER_STEP  # the path the last run took: COMPILED or "per step (why)" (``blocks.compose``)
         self.n_inputs = self.loop.n_inputs
         self._worlds: dict[tuple, Any] = {}
 
@@ -169,7 +165,20 @@ class EpisodeTask(EpisodicTask):
         return {}
 
     def reward(self, world, episode: dict[str, Any], step: Step) -> np.ndarray:
-        raise NotImplementedError
+        """This step's reward through ``reward_kernel`` (a task without one overrides this)."""
+        kernel = self.reward_kernel(world, episode)
+        if kernel is None:
+            raise NotImplementedError(f"task '{self.name}': no reward and no reward_kernel")
+        x, y = flat_positions(world)
+        out = np.empty(world.n_envs)
+        kernel.function(step.commands, step.proximity, step.crashed, x, y, out, *kernel.state)
+        return out
+
+    def reward_kernel(self, world, episode: dict[str, Any]) -> Kernel | None:
+        """The compiled reward ``function(sent[B, R, 2], proximity[B, R], crashed[B, R], x[R * B],
+        y[R * B], out[B], *state)`` (``plugins.tasks.blocks``; positions as ``plugins.tasks.kernels``
+        has them), or None: then ``reward`` is the task's own and its episodes run per step."""
+        return None
 
     @property
     def evaluations(self) -> dict[str, dict[str, Any]]:
@@ -201,9 +210,11 @@ class EpisodeTask(EpisodicTask):
         and ``crash_steps[P, J]`` (steps with any robot crashing), the task's ``summarise`` numbers as
         ``[P, J, ...]``; with ``trace=e`` also ``trajectory[steps + 1, R, 3]``, ``crashed[steps + 1, R]``,
         ``zone_centres[Z, 2]``, the controller's ``inputs[steps, R, n_inputs]`` and the ``commands[steps,
-        R, 2]`` sent (fractions of the maximum) of episode e (a traced run takes the generic path). ``world_overrides`` build the world differently (e.g.
-        the collective task's light-off test: ``mounted_lights=[]``). With ``fused``, the steps after the
-        first may run as compiled blocks (``FusedLoop.rewarded_steps``), with the same numbers."""
+        R, 2]`` sent (fractions of the maximum) of episode e (a traced run goes per step).
+        ``world_overrides`` build the world differently (e.g. the collective task's light-off test:
+        ``mounted_lights=[]``). With ``fused``, the steps after the first run as compiled blocks where
+        every part has a kernel (``plugins.tasks.blocks``), with the same numbers; ``path`` says which
+        path ran, and why."""
         params = getattr(controller, "params", None)
         if params is None:
             raise ComponentError(
@@ -231,27 +242,21 @@ class EpisodeTask(EpisodicTask):
             inputs = np.zeros((self.steps, R, self.n_inputs))
             commands = np.zeros((self.steps, R, 2))
             trajectory[0] = world.poses[trace]
-        advance = self.loop.step if trace is None else partial(SensorimotorLoop.step, self.loop)
+        self.path = PER_STEP if trace is None else f"{PER_STEP} (a traced run)"
         try:
             for t in range(self.steps):
-                if (
-                    t == 1
-                    and trace is None
-                    and self.fused
-                    and self.loop.rewarded_steps(self, world, controller, episode, self.steps - 1, total, crash_steps)
-                ):
-                    break  # the fused loop ran the remaining steps in compiled blocks
                 moving = alive if self.stop_on_crash else None
-                step = advance(world, controller, moving, extra, check=t == 0)
+                if t == 1 and trace is None and self.fused:
+                    blocks, self.path = compose(self.loop, self, world, controller, episode)
+                    if blocks is not None:
+                        run_blocks(
+                            blocks, self.loop, self, world, controller, episode, self.steps - 1, moving, extra,
+                            total, crash_steps,
+                        )  # fmt: skip
+                        break
+                step = self.loop.step(world, controller, moving, extra, check=t == 0)
                 reward = np.asarray(self.reward(world, episode, step), dtype=np.float64)
-                crashed = step.crashed.any(axis=1)
-                if self.stop_on_crash:
-                    total += np.where(alive, reward, 0.0)
-                    crash_steps += crashed & alive
-                    alive &= ~crashed
-                else:
-                    total += reward
-                    crash_steps += crashed
+                account(reward, np.asarray(step.crashed, dtype=np.bool_), self.stop_on_crash, alive, total, crash_steps)
                 if trace is not None:
                     trajectory[t + 1] = world.poses[trace]
                     crashed_trace[t + 1] = step.crashed[trace]
@@ -296,6 +301,13 @@ class SpeedScoredTask(EpisodeTask):
         limit = self.robot.body.max_wheel_speed
         self.full_speed = limit if config.full_speed is None else float(config.full_speed)
         self.speed_scale = limit / self.full_speed  # Step.commands (fractions of the limit) -> of full_speed
+
+    def speed_zone_kernel(self, world, episode: dict[str, Any], divisor: float) -> Kernel:
+        """The reward kernel ``step_score(speeds, i) / divisor`` of robot 0, summed into
+        ``episode["score"]``, plus the zones of ``episode["zones"]`` entered."""
+        zones = episode["zones"]
+        state = (0, self.speed_scale, float(divisor), episode["score"])
+        return Kernel(speed_and_zones, (*state, *zones.arguments(flat_positions(world)[0]), zones.visited))
 
     def speeds(self, step: Step, robot: int = 0) -> tuple[np.ndarray, np.ndarray]:
         """Robot ``robot``'s wheel commands of ``step`` as fractions of ``full_speed``, clipped to [-1, 1]:

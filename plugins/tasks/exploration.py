@@ -20,8 +20,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from framework.schema import bounded
-from plugins.tasks.base import SpeedScoredConfig, SpeedScoredTask, ZoneVisits, step_score
+from plugins.tasks.base import SpeedScoredConfig, SpeedScoredTask, ZoneVisits
 
 
 @dataclass
@@ -39,11 +41,11 @@ class Exploration(SpeedScoredTask):
 
     def begin(self, world, rng, policies):
         super().begin(world, rng, policies)
-        return {"zones": ZoneVisits(world)}
+        return {"zones": ZoneVisits(world), "score": np.zeros(world.n_envs)}
 
-    def reward(self, world, episode, step):
-        score = step_score(*self.speeds(step), step.proximity[:, 0])
-        return score / (self.steps * self.trials) + episode["zones"].update(world)
+    def reward_kernel(self, world, episode):
+        """``step_score(speeds, i) / (steps * trials)`` plus the zone entered."""
+        return self.speed_zone_kernel(world, episode, self.steps * self.trials)
 
     def summarise(self, world, episode):
         visited = episode["zones"].visited

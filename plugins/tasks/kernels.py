@@ -1,42 +1,48 @@
-"""Compiled per-step kernels of the tasks (``plugins.tasks.base``): the thesis 1.4.1 step score and the
-zone bookkeeping on a ``BatchedWorld``, in the numpy versions' order of operations. The fused loop
-(``plugins.tasks.fused``) inlines the same kernels; this module imports neither, so that neither the
-tasks nor the fused loop import each other in a circle."""
+"""The tasks' compiled kernels: thesis 1.4.1's step score, the zone bookkeeping, the speed-and-zones
+reward of ``obstacle_avoidance`` and ``exploration``, and ``EpisodeTask.run``'s per-step sums. The
+per-step path (``EpisodeTask.run`` step by step, ``reward``) and the compiled blocks
+(``plugins.tasks.blocks``) call the same kernels.
+
+Positions are the world's flat ``x, y [R * B]`` (robot ``r`` of episode ``b`` at ``r * B + b``):
+a ``CompiledWorld``'s own arrays, or ``flat_positions`` of any other world's poses.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
 
-from plugins.worlds.batched import BatchedWorld
+from framework.interfaces import CompiledWorld
 
 
-def step_scores(left: np.ndarray, right: np.ndarray, proximity: np.ndarray) -> np.ndarray:
-    """``plugins.tasks.base.step_score`` of 1-D float arrays of one length, in its order of operations."""
-    out = np.empty(left.shape[0])
-    _step_scores(left, right, proximity, out)
-    return out
-
-
-@njit(cache=True, error_model="numpy")
-def _step_scores(left, right, proximity, out):
-    # an output argument rather than a returned array: boxing a new array costs more than this loop
-    for i in range(left.shape[0]):
-        out[i] = _step_score(left[i], right[i], proximity[i])
+def flat_positions(world) -> tuple[np.ndarray, np.ndarray]:
+    """``(x, y)``, ``[R * B]`` each, in the kernels' order."""
+    if isinstance(world, CompiledWorld):
+        return world.flat_state()[:2]
+    poses = np.asarray(world.poses)
+    return np.ascontiguousarray(poses[..., 0].T).reshape(-1), np.ascontiguousarray(poses[..., 1].T).reshape(-1)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _step_score(left, right, proximity):
+def step_score(left, right, proximity):
+    """``plugins.tasks.base.step_score`` of one robot's speeds and proximity term."""
     v = (abs(left) + abs(right)) / 2.0
     dv = abs((left / 2 + 0.5) - (right / 2 + 0.5))
     return v * (1.0 - np.sqrt(dv)) * (1.0 - np.float64(proximity))
 
 
 @njit(cache=True, error_model="numpy")
-def _zone_entries(x, y, first, centres, is_rect, rects, radii2, visited, out):
-    """``ZoneVisits.update`` on a BatchedWorld: robot ``first + b`` of the world's float32 positions
-    against each zone as ``ArenaWorld._inside`` tests it (a disc in float64, a rectangle in float32),
-    ``visited`` updated in place; ``out[b]``: the number of zones entered for the first time."""
+def step_scores(left, right, proximity, out):
+    for i in range(left.shape[0]):
+        out[i] = step_score(left[i], right[i], proximity[i])
+
+
+@njit(cache=True, error_model="numpy")
+def zone_entries(x, y, first, centres, is_rect, rects, radii2, visited, out):
+    """``ZoneVisits.update``: robot ``first + b`` of the flat positions against each zone as
+    ``ArenaWorld._inside`` tests it (a disc in float64, a rectangle in the positions' precision:
+    ``rects`` of their dtype), ``visited[B, Z]`` updated in place; ``out[b]``: the zones entered for the
+    first time."""
     B, Z = visited.shape
     for b in range(B):
         px, py = x[first + b], y[first + b]
@@ -54,33 +60,37 @@ def _zone_entries(x, y, first, centres, is_rect, rects, radii2, visited, out):
         out[b] = entered
 
 
-class ZoneTest:
-    """The compiled ``ZoneVisits.update(world)`` for robot ``robot`` of a BatchedWorld, as a function of
-    ``visited``; ``zone_entries`` makes it."""
-
-    def __init__(self, world: BatchedWorld, robot: int):
-        zones = world.arena.zones
-        self.world, self.first = world, robot * world.n_envs
-        self.is_rect = np.array([zone.rect is not None for zone in zones], dtype=np.bool_)
-        self.rects = np.array(
-            [zone.rect if zone.rect is not None else (0, 0, 0, 0) for zone in zones], dtype=np.float32
-        ).reshape(-1, 4)
-        self.radii2 = np.array([zone.radius**2 for zone in zones], dtype=np.float64)
-
-    def arguments(self, visited: np.ndarray) -> tuple:
-        """``_zone_entries``' arguments after the positions and before its output, for the world's zones
-        as they are now."""
-        return self.first, self.world.zone_centres, self.is_rect, self.rects, self.radii2, visited
-
-    def __call__(self, visited: np.ndarray) -> np.ndarray:
-        out = np.empty(len(visited))
-        _zone_entries(self.world._x, self.world._y, *self.arguments(visited), out)
-        return out
+@njit(cache=True, error_model="numpy")
+def speed_and_zones(
+    sent, proximity, crashed, x, y, out, robot, scale, divisor, score, centres, is_rect, rects, radii2, visited
+):
+    """The reward of ``obstacle_avoidance`` and ``exploration``: robot ``robot``'s step score from its
+    commands ``sent[B, R, 2]`` as fractions of ``full_speed`` (``sent * scale`` clipped to [-1, 1]) and
+    ``proximity[B, R]``, over ``divisor``, added to ``score[B]``, plus the zones entered for the first
+    time (``zone_entries``)."""
+    B = out.shape[0]
+    zone_entries(x, y, robot * B, centres, is_rect, rects, radii2, visited, out)
+    for b in range(B):
+        left = min(max(sent[b, robot, 0] * scale, -1.0), 1.0)
+        right = min(max(sent[b, robot, 1] * scale, -1.0), 1.0)
+        value = step_score(left, right, proximity[b, robot]) / divisor
+        score[b] += value
+        out[b] = value + out[b]
 
 
-def zone_entries(world, robot: int) -> ZoneTest | None:
-    """The compiled ``ZoneVisits.update`` (a ``ZoneTest``) for robot ``robot`` of a BatchedWorld; None for
-    any other world (which goes through ``world.in_zones``)."""
-    if type(world) is not BatchedWorld or not 0 <= robot < world.n_robots:
-        return None
-    return ZoneTest(world, robot)
+@njit(cache=True, error_model="numpy")
+def account(reward, crashed, stop_on_crash, alive, total, crash_steps):
+    """``EpisodeTask.run``'s sums of one step: ``total += reward`` and one crash step per episode with a
+    robot crashed (``crashed[B, R]``); with ``stop_on_crash`` only while ``alive``, which the crash ends."""
+    for b in range(total.shape[0]):
+        hit = False
+        for r in range(crashed.shape[1]):
+            hit |= crashed[b, r]
+        if stop_on_crash:
+            if alive[b]:
+                total[b] += reward[b]
+                crash_steps[b] += hit
+            alive[b] &= not hit
+        else:
+            total[b] += reward[b]
+            crash_steps[b] += hit

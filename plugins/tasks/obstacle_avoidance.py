@@ -24,7 +24,7 @@ import numpy as np
 
 from framework.build import component_field
 from framework.schema import bounded
-from plugins.tasks.base import SpeedScoredConfig, SpeedScoredTask, ZoneVisits, step_score
+from plugins.tasks.base import SpeedScoredConfig, SpeedScoredTask, ZoneVisits
 
 
 @dataclass
@@ -44,17 +44,14 @@ class ObstacleAvoidance(SpeedScoredTask):
     """Thesis 1.4.1: E-puck maze, fitness sum over trials of mean V(1-sqrt dV)(1-i) + zones visited."""
 
     name = "obstacle_avoidance"
-    #: the reward ``plugins.tasks.fused`` compiles; read from this class itself, so a subclass is not fused
-    fused_reward = "obstacle_avoidance"
 
     def begin(self, world, rng, policies):
         super().begin(world, rng, policies)
         return {"zones": ZoneVisits(world), "score": np.zeros(world.n_envs)}
 
-    def reward(self, world, episode, step):
-        score = step_score(*self.speeds(step), step.proximity[:, 0]) / self.steps
-        episode["score"] += score
-        return score + episode["zones"].update(world)
+    def reward_kernel(self, world, episode):
+        """``step_score(speeds, i) / steps``, summed into ``score``, plus the zones entered."""
+        return self.speed_zone_kernel(world, episode, self.steps)
 
     def summarise(self, world, episode):
         visited = episode["zones"].visited

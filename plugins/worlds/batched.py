@@ -8,15 +8,18 @@ See ``plugins.worlds.kernels`` for the loops and bench/world.py for the speed.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from framework.errors import UserError
+from framework.interfaces import CompiledWorld, Kernel
 from framework.world.base import ArenaWorld
 from plugins.worlds import MAPS_DIR, kernels
 from plugins.worlds.geometry import CompiledGeometry
 
 
-class BatchedWorld(ArenaWorld):
+class BatchedWorld(ArenaWorld, CompiledWorld):
     """B episodes of R differential-drive robots as array operations (numba kernels, one thread)."""
 
     geometry_class = CompiledGeometry
@@ -80,31 +83,24 @@ class BatchedWorld(ArenaWorld):
 
     def step_flat(self, vl: np.ndarray, vr: np.ndarray) -> np.ndarray:
         """``step`` for wheel speeds already in the kernel's order (``float32[R * B]`` each, m/s)."""
-        g, f = self.geometry, self._f32
-        kernels.step(
-            self._x,
-            self._y,
-            self._th,
-            vl,
-            vr,
-            self._odo,
-            self.n_robots,
-            self.n_envs,
-            f["dt"],
-            f["axle"],
-            f["radius"],
-            self.collision == "slide",
-            g.ax,
-            g.ay,
-            g.ex,
-            g.ey,
-            g.sinv,
-            g.cx,
-            g.cy,
-            g.cr,
-            self._crashed,
-        )
+        self._vl[:] = vl
+        self._vr[:] = vr
+        kernel = self._step
+        kernel.function(*kernel.state)
         return self.crashed
+
+    @functools.cached_property
+    def _step(self) -> Kernel:
+        g, f = self.geometry, self._f32
+        state = (self._x, self._y, self._th, self._vl, self._vr, self._odo, self.n_robots, self.n_envs)
+        state += (f["dt"], f["axle"], f["radius"], self.collision == "slide", g.ax, g.ay, g.ex, g.ey, g.sinv)
+        return Kernel(kernels.step, (*state, g.cx, g.cy, g.cr, self._crashed))
+
+    def step_kernel(self) -> tuple[Kernel, np.ndarray, np.ndarray]:
+        return self._step, self._vl, self._vr
+
+    def flat_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        return self._x, self._y, self._th, self._crashed
 
     # ---------------------------------------------------------------------------------------- sensing
     def _ray_setup(self, angles: np.ndarray, offsets: np.ndarray, group: int) -> tuple:
@@ -123,33 +119,19 @@ class BatchedWorld(ArenaWorld):
             self._rays[key] = setup
         return setup
 
-    def cast_rays_flat(self, angles: np.ndarray, offsets: np.ndarray, max_range: float, group: int = 1) -> np.ndarray:
-        """``cast_rays`` in the kernel's layout: ``float32[K // group, R * B]`` (a reused buffer: copy to keep)."""
+    def ray_kernel(
+        self, angles: np.ndarray, offsets: np.ndarray, max_range: float, group: int = 1
+    ) -> tuple[Kernel, np.ndarray]:
         rc, rs, ox, oy, out = self._ray_setup(angles, offsets, int(group))
         g = self.geometry
-        kernels.cast_rays(
-            self._x,
-            self._y,
-            self._th,
-            self.n_robots,
-            self.n_envs,
-            rc,
-            rs,
-            ox,
-            oy,
-            np.float32(max_range),
-            *g.ray_walls,
-            g.cx,
-            g.cy,
-            g.cr,
-            self._f32["radius"],
-            out,
-            g.grid,
-            *g.grid_origin,
-            g.grid_res,
-            g.use_grid,
-            int(group),
-        )
+        state = (self._x, self._y, self._th, self.n_robots, self.n_envs, rc, rs, ox, oy, np.float32(max_range))
+        state += (*g.ray_walls, g.cx, g.cy, g.cr, self._f32["radius"], out, g.grid, *g.grid_origin, g.grid_res)
+        return Kernel(kernels.cast_rays, (*state, g.use_grid, int(group))), out
+
+    def cast_rays_flat(self, angles: np.ndarray, offsets: np.ndarray, max_range: float, group: int = 1) -> np.ndarray:
+        """``cast_rays`` in the kernel's layout: ``float32[K // group, R * B]`` (a reused buffer: copy to keep)."""
+        kernel, out = self.ray_kernel(angles, offsets, max_range, group)
+        kernel.function(*kernel.state)
         return out
 
     def cast_rays(self, angles: np.ndarray, offsets: np.ndarray, max_range: float, group: int = 1) -> np.ndarray:

@@ -11,7 +11,7 @@ from framework.build import build
 from framework.testing import check_controller
 from plugins.controllers.elman import Elman, ElmanConfig
 from plugins.controllers.mlp import MLP, MLPConfig
-from plugins.controllers.networks import sigmoid
+from plugins.controllers.networks import sigmoid_of
 from plugins.controllers.qtable import QTable, QTableConfig
 from plugins.controllers.rbf import RBF, RBFConfig, cover_widths, kmeans, three_step
 from tests.conftest import run_cli
@@ -58,7 +58,7 @@ def test_mlp_flat_layout():
     h = 1 / (1 + np.exp(-(w1 @ x[0] + b1) * 2.0))
     expected = 2 / (1 + np.exp(-(w2 @ h + b2) * 2.0)) - 1
     assert np.allclose(c.act(x)[0], expected)
-    assert np.allclose(sigmoid(np.array([-1e4, 0, 1e4]), 1.0), [0, 0.5, 1])
+    assert np.allclose([sigmoid_of(v, 1.0) for v in (-1e4, 0.0, 1e4)], [0, 0.5, 1])  # no overflow
 
 
 def test_elman_state_per_row_and_reset_mask():
