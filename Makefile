@@ -18,6 +18,7 @@ $(STAMP): pyproject.toml examples/embodied-hello/pyproject.toml
 	$(PIP) install -q -e '.[dev,bench,mlflow]'
 	$(PIP) install -q -e examples/embodied-hello
 	@$(MAKE) --no-print-directory minizinc
+	@$(MAKE) --no-print-directory chromium
 	@# numba compiles its kernels on first use: fill its cache now, not inside the first run's budget.
 	$(PY) -m framework.warm
 	@touch $(STAMP)
@@ -33,8 +34,21 @@ minizinc:
 	  echo "MiniZinc is missing: run 'sudo apt-get install minizinc' (the CP-SAT planners work without it)"; \
 	fi
 
+# The report tests render report.html in Debian's headless Chromium (tests/report/); they skip without it.
+.PHONY: chromium
+chromium:
+	@if command -v chromium >/dev/null 2>&1; then \
+	  true; \
+	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	  echo "installing the chromium Debian package"; \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; \
+	else \
+	  echo "Chromium is missing: run 'sudo apt-get install chromium' (the report tests skip without it)"; \
+	fi
+
+# report=true: the run ends by writing report.html into its folder and printing its path.
 run: setup
-	$(VENV)/bin/embodied experiment=waste_collection
+	$(VENV)/bin/embodied experiment=waste_collection report=true
 
 # Two workers (pytest-xdist): most tests run the `embodied` command in a subprocess.
 test: setup
