@@ -128,9 +128,11 @@ def episode_gif(
     fps: int = 15,
     zone_centres=None,
     bulbs=(),
+    overlay=None,
 ) -> Path:
     """An animated GIF of one episode (``trajectory [T, R, 3]``), one frame per ``every`` steps; written
-    atomically."""
+    atomically. ``overlay(ax)``, if given, draws what else the run shows and returns ``update(t)``, called
+    before frame ``t`` is drawn (a caption, targets that come and go)."""
     from matplotlib.patches import Circle
     from PIL import Image
 
@@ -143,6 +145,7 @@ def episode_gif(
     heads = [ax.plot([], [], color="black", linewidth=1.0)[0] for r in range(R)]
     stars = {r: ax.plot([], [], marker="*", color="gold", markersize=12, markeredgecolor="black")[0] for r in bulbs}
     bodies = [ax.add_patch(Circle((0, 0), radius, color=colours[r], alpha=0.8)) for r in range(R)]
+    update = overlay(ax) if overlay is not None else None
     frames = []
     steps = list(range(0, len(trajectory), max(1, every)))
     if steps[-1] != len(trajectory) - 1:  # always end on the last pose, once
@@ -155,6 +158,8 @@ def episode_gif(
             bodies[r].center = (x, y)
             if r in stars:
                 stars[r].set_data([x], [y])
+        if update is not None:
+            update(t)
         fig.canvas.draw()
         frames.append(Image.fromarray(np.asarray(fig.canvas.buffer_rgba())[..., :3]).quantize(colors=64))
     path = Path(path)
