@@ -335,7 +335,7 @@ class Evolve(Runner):
                 task,
                 controllers[label],
                 ctx.rng(f"{prefix[label]}run{r}"),
-                callback=lambda g, stats: send(("generation", robot_steps, stats["best_ever"])),
+                callback=lambda g, stats: send(("generation", robot_steps, stats["best_ever"], task.path)),
                 checkpoint=save if self.checkpoint else None,
             )
             reselection = None
@@ -347,7 +347,7 @@ class Evolve(Runner):
             send(("end",))
             return result, reselection
 
-        bars, fitted, ran_on = {}, [0], {}
+        bars, fitted, ran_on, hot_loop = {}, [0], {}, {}  # hot_loop: per run, the path its episodes took
 
         def show(i, message):
             if message[0] == "start":
@@ -360,7 +360,8 @@ class Evolve(Runner):
             elif message[0] == "generation":
                 fitted[0] += message[1]
                 bars[i].update(1)
-                bars[i].set_postfix(best=f"{message[2]:.3f}")
+                bars[i].set_postfix(best=f"{message[2]:.3f}", loop=message[3])
+                hot_loop[f"{prefix[jobs[i][0]]}run{jobs[i][1]}"] = message[3]
             else:
                 bars.pop(i).close()
 
@@ -399,6 +400,7 @@ class Evolve(Runner):
                 "workers": workers,
                 "ray_address": address,
                 "ran_on": ran_on,  # per run, where each attempt started: host, pid, Ray node (a retried run has several)
+                "hot_loop": hot_loop,  # per run: "compiled blocks", or "per step (<the part without a kernel>)"
                 "note": "resumed runs count only the generations fitted in this process; seconds include re-evaluation",
             },
         )
