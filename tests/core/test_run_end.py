@@ -7,12 +7,13 @@ from __future__ import annotations
 import logging
 import logging.config
 
+import pytest
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
 from framework.logs import SweepLog
 from framework.results import agreement_sentence, produced
-from tests.conftest import ROOT
+from tests.conftest import ROOT, run_cli
 
 TABLE = """# Table
 
@@ -72,3 +73,22 @@ def test_alembics_setup_lines_go_to_the_sweeps_log_not_the_console(tmp_path, cap
         "setup plugin alembic.autogenerate.schemas",
         "setup plugin alembic.ext.checkconstraint_byname",
     ]
+
+
+@pytest.mark.campaign
+def test_an_optuna_sweep_prints_hydras_lines_and_logs_alembics(tmp_path):
+    result = run_cli(
+        "-m",
+        "experiment=demo",
+        "runner.steps=50",
+        "hydra/sweeper=optuna",
+        "hydra.sweeper.n_trials=2",
+        "controller.input_scale=interval(100,2000)",
+        "objective=distance_m",
+        cwd=tmp_path,
+    )
+    assert result.returncode == 0, result
+    assert "setup plugin" not in result.stdout + result.stderr, result
+    assert "Best value:" in result.stdout and "sweep summary:" in result.stderr, result
+    (sweep,) = (tmp_path / "outputs" / "sweeps").iterdir()
+    assert "setup plugin alembic" in (sweep / "multirun.log").read_text()
