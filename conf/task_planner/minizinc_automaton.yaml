@@ -1,4 +1,4 @@
-# MiniZinc + Gecode: the thesis' automaton model (needs `apt-get install minizinc`); resolution 1e5.
+# MiniZinc + Gecode: the thesis' automaton model, min-dom search (needs `apt-get install minizinc`); resolution 1e5.
 defaults:
   - base_minizinc_automaton
   - _self_

@@ -1,10 +1,14 @@
 """Runners of the routing experiments (thesis 3.3): one instance per run, or one size of a scaling study.
 
 Every job writes ``plan.json`` (or, for a scaling job, only ``timings.json``) and ``timings.json``
-(wall-clock: first plan, best plan, proof, every improving solution); ``metrics.json`` keeps what
-does not depend on the clock (instance size, greedy cost, the DP optimum where it is computed, and
-what the planner says it is: ``TaskPlanner.describe()``). What a sweep of them reports (figures,
-``table.md``) lives in ``plugins.runners.routing_report``; each runner's ``report_sweep`` hands over.
+(wall-clock: first plan, best plan, proof, every improving solution). ``metrics.json`` holds the
+instance size, the greedy cost, the DP optimum where it is computed, what the planner says it is
+(``TaskPlanner.describe()``) and the headline numbers of the plan (``PLAN_METRICS``: its cost,
+whether it is proven optimal, and the seconds to the first plan, the best plan and the proof), so
+that a sweep can optimise them (``objective=cost``). Those depend on the clock wherever the time
+limit cut the search short; the rest do not. Each runner declares its keys (``metric_names``). What
+a sweep of them reports (figures, ``table.md``) lives in ``plugins.runners.routing_report``; each
+runner's ``report_sweep`` hands over.
 """
 
 from __future__ import annotations
@@ -29,7 +33,7 @@ from plugins.task_planners.instances import (
     instance_to_dict,
     load_instance,
 )
-from plugins.task_planners.runs import build_planner, planner_metrics
+from plugins.task_planners.runs import PLANNER_METRICS, build_planner, planner_metrics
 
 _KERNELS_WARM = False
 
@@ -51,6 +55,12 @@ def warm_kernels() -> None:
     route = dp_route(tiny, max_states=1e6)
     iterated_local_search(tiny, route, time.perf_counter() + 0.005, lambda _: None, np.random.default_rng(0))
     _KERNELS_WARM = True
+
+
+#: The plan's headline numbers that ``solve_timed`` measures and the one-instance runners report as metrics.
+PLAN_METRICS = ("cost", "optimal", "first_plan_s", "best_plan_s", "proof_s")
+#: What every one-instance runner reports about its instance.
+INSTANCE_METRICS = ("instance", "n_wastes", "n_collectors", "cap", "greedy_cost")
 
 
 def solve_timed(planner: TaskPlanner, instance: RoutingInstance, time_limit: float) -> tuple[Plan, dict[str, Any]]:
@@ -97,6 +107,8 @@ class RouteConfig:
 class RouteRunner(Runner):
     """Solve one instance file with the configured task planner (default: hybrid); write plan.json."""
 
+    metric_names = (*INSTANCE_METRICS, *PLANNER_METRICS, *PLAN_METRICS)
+
     def __init__(self, config: RouteConfig):
         self.config = config
         self.instance, self.time_limit = config.instance, float(config.time_limit)
@@ -120,6 +132,7 @@ class RouteRunner(Runner):
             "n_collectors": instance.n_collectors,
             "cap": instance.cap,
             "greedy_cost": route_cost(instance, greedy_route(instance)),
+            **{key: timing[key] for key in PLAN_METRICS},
         }
 
 
@@ -136,6 +149,8 @@ class GeneratedConfig:
 
 class GeneratedRunner(Runner):
     """Solve one generated instance (section 3.3) and record the cost over time (the unit of a sweep)."""
+
+    metric_names = (*INSTANCE_METRICS, *PLANNER_METRICS, *PLAN_METRICS, "optimum")
 
     def __init__(self, config: GeneratedConfig):
         c = self.config = config
@@ -157,6 +172,7 @@ class GeneratedRunner(Runner):
             "cap": self.instance.cap,
             "optimum": optimum,
             "greedy_cost": route_cost(self.instance, greedy_route(self.instance)),
+            **{key: timing[key] for key in PLAN_METRICS},
         }
 
 
@@ -197,7 +213,21 @@ class ScalingConfig:
 
 
 class ScalingRunner(Runner):
-    """Runtime to prove optimality on ``instances`` generated instances of one size (Fig. 3.4, 3.7, 3.8)."""
+    """Runtime to prove optimality on ``instances`` generated instances of one size (Fig. 3.4, 3.7, 3.8).
+
+    Its headline numbers (one cell of the figures) are ``mean_proof_s``, the mean seconds to prove an
+    instance optimal with each timeout counted as ``time_limit``, and ``timeouts``."""
+
+    metric_names = (
+        *PLANNER_METRICS,
+        "n_wastes",
+        "n_collectors",
+        "cap",
+        "instances",
+        "time_limit",
+        "mean_proof_s",
+        "timeouts",
+    )
 
     def __init__(self, config: ScalingConfig):
         c = self.config = config
@@ -213,12 +243,16 @@ class ScalingRunner(Runner):
             _, timing = solve_timed(planner, instance, self.time_limit)
             records.append({"instance": instance.name, **{k: v for k, v in timing.items() if k != "solutions"}})
         ctx.write_json("timings.json", {"instances": records, "time_limit": self.time_limit})
+        proof_s = [r["proof_s"] if r["optimal"] else self.time_limit for r in records]
         return {
             **planner_metrics(planner),
             "n_wastes": self.n_wastes,
             "n_collectors": self.n_collectors,
             "cap": self.cap,
             "instances": self.count,
+            "time_limit": self.time_limit,
+            "mean_proof_s": sum(proof_s) / len(proof_s),
+            "timeouts": sum(not r["optimal"] for r in records),
         }
 
     @classmethod

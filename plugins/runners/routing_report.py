@@ -248,22 +248,37 @@ def large(sweep) -> None:
     )
 
 
+def _trend(faster: np.ndarray, collectors: list[int], backend: str) -> str:
+    """Whether Fig. 3.8's trend appears: the automaton ahead with the fewest collectors, the flow model
+    with the most (``faster``: mean flow - automaton seconds per collector count, ascending)."""
+    if len(collectors) < 2:
+        return "the thesis' trend over collectors cannot be seen with one collector count"
+    few, many = faster[0], faster[-1]
+    if few > 0 > many:
+        verdict = "appears"
+    elif few > many:
+        verdict = "appears in part (the automaton's lead shrinks with more collectors, but the sign does not flip)"
+    else:
+        verdict = "does not appear"
+    return (
+        f"the thesis' trend (automaton faster with few collectors, flow faster with many) {verdict} on "
+        f"{backend}: {few:+.3g} s with {collectors[0]} collector(s), {many:+.3g} s with {collectors[-1]}"
+    )
+
+
 def scaling(sweep) -> None:
     """Fig. 3.4, 3.7, 3.8: seconds to prove optimality per size; flow minus automaton per backend."""
     import matplotlib.pyplot as plt
 
-    cells = {}  # (planner, K, L) -> (mean seconds with timeouts at the limit, timeouts, n)
+    cells = {}  # (planner, K, L) -> (mean seconds with timeouts at the limit, timeouts), the jobs' metrics
     kind = {}  # planner -> (formulation, backend), as the planner describes itself
     limit = None
     for row in sweep.rows:
         if row["status"] != "COMPLETED":
             continue
         m = row["metrics"]
-        timing = results.read_json(Path(row["dir"]) / "timings.json", {})
-        limit = timing.get("time_limit", limit)
-        seconds = [r["seconds"] if r["optimal"] else timing["time_limit"] for r in timing["instances"]]
-        timeouts = sum(not r["optimal"] for r in timing["instances"])
-        cells[m["planner"], m["n_wastes"], m["n_collectors"]] = (float(np.mean(seconds)), timeouts, len(seconds))
+        limit = m["time_limit"]
+        cells[m["planner"], m["n_wastes"], m["n_collectors"]] = (m["mean_proof_s"], m["timeouts"])
         kind[m["planner"]] = (m.get("planner_formulation"), m.get("planner_backend"))
     if not cells:
         return
@@ -274,7 +289,7 @@ def scaling(sweep) -> None:
     def grid(p):
         g = np.full((len(ls), len(ks)), np.nan)
         t = np.zeros((len(ls), len(ks)), dtype=int)
-        for (q, k, n), (s, to, _) in cells.items():
+        for (q, k, n), (s, to) in cells.items():
             if q == p:
                 g[ls.index(n), ks.index(k)], t[ls.index(n), ks.index(k)] = s, to
         return g, t
@@ -305,7 +320,10 @@ def scaling(sweep) -> None:
 
     lines = [
         f"# Runtime to prove optimality (Fig. 3.4, 3.7, 3.8)\n\nMean seconds over the instances of each size; "
-        f"an instance not proven within {limit} s counts as {limit} s and is listed as a timeout (T/O).\n"
+        f"an instance not proven within {limit} s counts as {limit} s and is listed as a timeout (T/O). "
+        "A thesis model whose label has no [portfolio] is searched as the thesis states (3.2.1: edges "
+        "at 1 first, nearest waste, else nearest collector; 3.2.2: greedy first solution, then min-dom "
+        "branch and bound); the thesis ran the flow model on Choco and the automaton on SICStus.\n"
     ]
     grids = {}
     for p in planners:
@@ -324,7 +342,9 @@ def scaling(sweep) -> None:
             for y, n in enumerate(ls)
         ]
         lines += [f"\n## {p}\n", _markdown(header, body)]
-    # The thesis compares the two formulations on one solver: one difference per backend with both.
+    # The thesis ran each formulation on its own solver (flow on Choco, the automaton on SICStus), so its
+    # Fig. 3.8 mixes model and solver; here a difference is taken per backend that ran both, which
+    # compares the formulations alone.
     pairs = []
     for backend in sorted({b for _, b in kind.values() if b is not None}):
         flow = next((p for p in planners if kind[p] == ("flow", backend)), None)
@@ -359,6 +379,7 @@ def scaling(sweep) -> None:
                     f"mean over wastes of {flow} - {automaton} by collectors: "
                     + ", ".join(f"{n}: {v:+.3g} s" for n, v in zip(ls, faster)),
                     f"the automaton model is faster in {int((diff > 0).sum())} of {int(np.isfinite(diff).sum())} cells",
+                    _trend(faster, ls, backend),
                 ],
             )
         )

@@ -10,26 +10,25 @@ vertex), ``1..K`` (wastes) or ``K+1..K+L`` (collectors) — the matrix indices o
 * redundant (3.16-3.17): ``Node[N-1-D] > 0`` (an element constraint) and ``D <= N - MinPathLength``;
 * link (3.19-3.20) and capa (3.21-3.22): table constraints over ``(Node[i], Cost[i], Node[i+1])``
   and ``(Cap[i], Node[i+1], Cap[i+1])``;
-* search: the greedy route as the first solution (a complete hint) and the thesis' min-dom variable
-  choice over ``Node`` with values in order (wastes before collectors); ``fixed_search`` makes CP-SAT
-  follow that strategy alone instead of its portfolio.
+* search (3.2.2, "Search Procedure"): the greedy route first (the plan's first solution and a complete
+  hint), then branch and bound over ``Node`` alone by the thesis' min-dom variable choice with values
+  in the problem's order (wastes before collectors; the dummy 0 first, which the occurrence constraint
+  refutes until every waste is placed), CP-SAT following only that strategy (``search=thesis``, its
+  restarts included); ``search=portfolio`` leaves the search to CP-SAT.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
-
-import numpy as np
 
 from framework.routing import RoutingInstance
 from plugins.task_planners.common import END
 from plugins.task_planners.cpsat_base import (
     TABLE_LOAD_SECONDS_PER_ROW,
     BuiltModel,
-    CpSatConfig,
-    CpSatPlanner,
     Neighbourhood,
+    ThesisSearchConfig,
+    ThesisSearchPlanner,
     ValueFn,
     cp_model,
 )
@@ -57,8 +56,15 @@ def min_path_length(k: int, cap: int) -> int:
     return 1 + k + -(-k // cap)
 
 
+def add_min_dom_search(model, nodes) -> None:
+    """The thesis' automaton search (3.2.2): the Node variable of the smallest domain first, its smallest value first."""
+    model.AddDecisionStrategy(nodes, cp_model.CHOOSE_MIN_DOMAIN_SIZE, cp_model.SELECT_MIN_VALUE)
+
+
 class AutomatonModel(BuiltModel):
-    def __init__(self, instance: RoutingInstance, resolution: float, deadline: float = float("inf")):
+    def __init__(
+        self, instance: RoutingInstance, resolution: float, deadline: float = float("inf"), thesis_search: bool = True
+    ):
         super().__init__(instance, resolution, deadline)
         m, c = self.model, self.cost
         k, n_col = instance.n_wastes, instance.n_collectors
@@ -101,7 +107,8 @@ class AutomatonModel(BuiltModel):
         m.AddElement(last_index, self.node, self.last_node)  # (3.16), and it is a collector
 
         m.Minimize(cp_model.LinearExpr.Sum(self.cost_var))  # (3.18)
-        m.AddDecisionStrategy(self.node[1:], cp_model.CHOOSE_MIN_DOMAIN_SIZE, cp_model.SELECT_MIN_VALUE)
+        if thesis_search:
+            add_min_dom_search(m, self.node[1:])
         self.on_time()
 
     def arc_used(self, a: int, b: int) -> list[list]:
@@ -151,7 +158,12 @@ class WindowModel(BuiltModel):
     """
 
     def __init__(
-        self, instance: RoutingInstance, resolution: float, move: Neighbourhood, deadline: float = float("inf")
+        self,
+        instance: RoutingInstance,
+        resolution: float,
+        move: Neighbourhood,
+        deadline: float = float("inf"),
+        thesis_search: bool = True,
     ):
         super().__init__(instance, resolution, deadline)
         m, c, k = self.model, self.cost, instance.n_wastes
@@ -210,7 +222,8 @@ class WindowModel(BuiltModel):
         for v in [*R, TARGET]:
             m.AddExactlyOne([self.is_[j][v] for j in range(1, M + 1)])
         m.Minimize(cp_model.LinearExpr.Sum(self.cost_var))
-        m.AddDecisionStrategy(self.node[1:], cp_model.CHOOSE_MIN_DOMAIN_SIZE, cp_model.SELECT_MIN_VALUE)
+        if thesis_search:
+            add_min_dom_search(m, self.node[1:])
         self.gap_s = s
         self.on_time()
 
@@ -247,19 +260,10 @@ class WindowModel(BuiltModel):
         return out
 
 
-@dataclass
-class AutomatonConfig(CpSatConfig):
-    fixed_search: bool = False  # follow only the thesis' min-dom search (no CP-SAT portfolio)
-
-
-class AutomatonPlanner(CpSatPlanner):
+class AutomatonPlanner(ThesisSearchPlanner):
     """The thesis' automaton model (eq. 3.13-3.22) in CP-SAT: tables, cardinality, min-dom search."""
 
-    label, formulation = "cpsat_automaton", "automaton"
-
-    def __init__(self, num_workers: int, resolution: float, log: bool, fixed_search: bool, rng: np.random.Generator):
-        super().__init__(num_workers, resolution, log, rng)
-        self.fixed_search = bool(fixed_search)
+    model_name, formulation = "cpsat_automaton", "automaton"
 
     def improve(self, instance: RoutingInstance, recorder, time_limit: float) -> bool:
         # CP-SAT expands the 2K link tables (about (K+L)^2 rows each) before it can be interrupted:
@@ -278,11 +282,8 @@ class AutomatonPlanner(CpSatPlanner):
         self, instance: RoutingInstance, move: Neighbourhood | None = None, deadline: float = float("inf")
     ) -> BuiltModel:
         if move is None:
-            return AutomatonModel(instance, self.resolution, deadline)
-        return WindowModel(instance, self.resolution, move, deadline)
+            return AutomatonModel(instance, self.resolution, deadline, self.thesis_search)
+        return WindowModel(instance, self.resolution, move, deadline, self.thesis_search)
 
-    def make_solver(self, time_limit: float) -> cp_model.CpSolver:
-        solver = super().make_solver(time_limit)
-        if self.fixed_search:
-            solver.parameters.search_branching = cp_model.FIXED_SEARCH
-        return solver
+
+AutomatonConfig = ThesisSearchConfig

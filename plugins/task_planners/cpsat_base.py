@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from framework import interrupts
-from framework.errors import ComponentError
+from framework.errors import ComponentError, ConfigError
 from framework.imports import lazy_module
 from framework.routing import RoutingInstance
 from framework.schema import bounded
@@ -64,6 +64,21 @@ class CpSatConfig:
     resolution: float = bounded(100000.0, ge=1, lt=MAX_RESOLUTION)  # the longest arc in integer units
     # (framework.routing.integer_distances)
     log: bool = False  # CP-SAT's search log on stdout
+
+
+#: How a thesis model is searched: ``thesis``, CP-SAT follows only the model's decision strategy (the
+#: search its section of the thesis states; ``search_branching = FIXED_SEARCH``); ``portfolio``, CP-SAT's
+#: own search from the greedy hint, no decision strategy (a variant beyond the thesis).
+SEARCHES = ("thesis", "portfolio")
+
+
+@dataclass
+class ThesisSearchConfig(CpSatConfig):
+    search: str = "thesis"  # thesis (the model's own search, followed alone) or portfolio (CP-SAT's)
+
+    def __post_init__(self):
+        if self.search not in SEARCHES:
+            raise ConfigError(f"search: '{self.search}' is not one of {', '.join(SEARCHES)}")
 
 
 class ModelTimeout(Exception):
@@ -342,3 +357,31 @@ class CpSatPlanner(AnytimePlanner):
             if built.cuts(solver.Value) == 0:
                 raise AssertionError("the model returned an assignment that is no route and adds no cut")
         return False
+
+
+class ThesisSearchPlanner(CpSatPlanner):
+    """A thesis model (flow or automaton) whose decision strategy CP-SAT follows alone (``search=thesis``)
+    or not at all (``search=portfolio``); ``build`` gives the model the strategy where ``thesis_search``."""
+
+    model_name: str  # the label of the thesis' search; the portfolio variant's adds [portfolio]
+
+    def __init__(self, num_workers: int, resolution: float, log: bool, search: str, rng: np.random.Generator):
+        super().__init__(num_workers, resolution, log, rng)
+        self.search_kind = search  # checked by ThesisSearchConfig
+
+    @property
+    def thesis_search(self) -> bool:
+        return self.search_kind == "thesis"
+
+    @property
+    def label(self) -> str:  # the variant is named in every table: cpsat_flow, cpsat_flow[portfolio]
+        return self.model_name if self.thesis_search else f"{self.model_name}[{self.search_kind}]"
+
+    def describe(self) -> dict:
+        return {**super().describe(), "search": self.search_kind}
+
+    def make_solver(self, time_limit: float) -> cp_model.CpSolver:
+        solver = super().make_solver(time_limit)
+        if self.thesis_search:  # every decision from the model's strategy, none from CP-SAT's heuristics
+            solver.parameters.search_branching = cp_model.FIXED_SEARCH
+        return solver

@@ -7,6 +7,13 @@ the end entered from a collector (3.8), which rules out loops made only of waste
 from both ends; what remains are loops through collectors that never meet the start (Fig. 3.3).
 Those are cut lazily (3.6-3.7): solve, find the components of the used edges that do not contain I,
 add ``sum of edges leaving S1 >= 1`` for each, and solve again from the best route so far.
+
+Search (3.2.1, "Search Procedure"): set to 1 the edge from the path's last vertex to the nearest
+waste, else (capacity) to the nearest collector; the alternative branch sets it to 0; branch and
+bound on the cost. CP-SAT and Gecode take only static variable orders, so ``thesis_flow_order``
+unrolls that rule along the greedy route: on the first descent the solver takes exactly the thesis'
+decisions (and finds the greedy plan); after backtracking it keeps the greedy route's order where the
+thesis' Choco brancher chose the new path's end.
 """
 
 from __future__ import annotations
@@ -15,16 +22,58 @@ from collections import defaultdict
 from collections.abc import Sequence
 
 from framework.routing import RoutingInstance
-from plugins.task_planners.common import END, require_symmetric_wastes
+from plugins.task_planners.common import END, greedy_route, require_symmetric_wastes
 from plugins.task_planners.cpsat_base import (
     Arc,
     BuiltModel,
-    CpSatConfig,
-    CpSatPlanner,
     Neighbourhood,
+    ThesisSearchConfig,
+    ThesisSearchPlanner,
     ValueFn,
     cp_model,
 )
+
+
+def flow_edge(a: int, b: int, k: int) -> Arc:
+    """The flow model's name of the arc a -> b: an undirected waste edge as ``(min, max)``."""
+    return (min(a, b), max(a, b)) if 1 <= a <= k and 1 <= b <= k else (a, b)
+
+
+def thesis_flow_order(instance: RoutingInstance) -> list[Arc]:
+    """Every edge of the flow model (``flow_edge`` names, ``(c, END)`` for c -> D) in the order the
+    thesis' search tries them, unrolled along the greedy route (``greedy_route``, the thesis' rule).
+
+    A vertex prefers its nearest waste, then its nearest collector (the start: wastes only; a
+    collector: wastes, then D); ties go to the lower index. Walking the greedy path, each vertex adds
+    its preferences up to the edge the path takes, so the solver, trying each edge at 1 first and
+    skipping those propagation has fixed, rebuilds the greedy path on its first descent; then every
+    vertex's remaining edges follow in the same preference, start and wastes before collectors.
+    """
+    d, k = instance.distance, instance.n_wastes
+    wastes, collectors = range(1, k + 1), range(k + 1, instance.n_vertices)
+
+    def preference(u: int) -> list[Arc]:
+        near = sorted((w for w in wastes if w != u), key=lambda w: d[u, w])  # stable: ties by index
+        if u == 0:
+            heads = near
+        elif u <= k:
+            heads = near + sorted(collectors, key=lambda c: d[u, c])
+        else:
+            heads = [*near, END]
+        return [flow_edge(u, h, k) for h in heads]
+
+    order: dict[Arc, None] = {}
+    path = [0, *greedy_route(instance), END]
+    for u, nxt in zip(path, path[1:]):
+        taken = flow_edge(u, nxt, k)
+        for arc in preference(u):
+            order.setdefault(arc)
+            if arc == taken:
+                break
+    for u in (0, *wastes, *collectors):
+        for arc in preference(u):
+            order.setdefault(arc)
+    return list(order)
 
 
 def flow_loops(used: Sequence[tuple[int, int]]) -> list[set[int]]:
@@ -91,7 +140,12 @@ def flow_route(k: int, used: Sequence[tuple[int, int]]) -> list[int] | None:
 
 class FlowModel(BuiltModel):
     def __init__(
-        self, instance: RoutingInstance, resolution: float, fixed_arcs: Sequence[Arc], deadline: float = float("inf")
+        self,
+        instance: RoutingInstance,
+        resolution: float,
+        fixed_arcs: Sequence[Arc],
+        deadline: float = float("inf"),
+        thesis_search: bool = True,
     ):
         super().__init__(instance, resolution, deadline)
         m, c, k, cap = self.model, self.cost, instance.n_wastes, instance.cap
@@ -139,10 +193,13 @@ class FlowModel(BuiltModel):
         m.Minimize(cp_model.LinearExpr.WeightedSum([x for x, _ in terms], [int(q) for _, q in terms]))  # (3.12)
         for a, b in fixed_arcs:
             m.Add(self._arc_var(a, b) == 1)
+        if thesis_search:  # each edge at 1 first, the alternative 0; loads are left to inference (3.2.1)
+            order = [self._arc_var(a, b) for a, b in thesis_flow_order(instance)]
+            m.AddDecisionStrategy(order, cp_model.CHOOSE_FIRST, cp_model.SELECT_MAX_VALUE)
         self.on_time()
 
     def _e(self, u: int, v: int):
-        return self.edge[min(u, v), max(u, v)]
+        return self.edge[flow_edge(u, v, self.k)]
 
     def _arc_var(self, a: int, b: int):
         if a == 0:
@@ -177,10 +234,8 @@ class FlowModel(BuiltModel):
 
     def hint(self, route: Sequence[int]) -> None:
         m, k = self.model, self.k
-        arcs = set()
         path = [0, *route]
-        for a, b in zip(path, path[1:]):
-            arcs.add((min(a, b), max(a, b)) if 1 <= a <= k and 1 <= b <= k else (a, b))
+        arcs = {flow_edge(a, b, k) for a, b in zip(path, path[1:])}
         arcs.add((route[-1], END))
         for w, x in self.start.items():
             m.AddHint(x, (0, w) in arcs)
@@ -199,15 +254,16 @@ class FlowModel(BuiltModel):
                 m.AddHint(self.load[v], load)
 
 
-class FlowPlanner(CpSatPlanner):
-    """The thesis' network-flow model (eq. 3.1-3.12) in CP-SAT with lazily added sub-tour cuts."""
+class FlowPlanner(ThesisSearchPlanner):
+    """The thesis' network-flow model (eq. 3.1-3.12) in CP-SAT with lazily added sub-tour cuts, searched
+    as 3.2.1 states (``thesis_flow_order``) or by CP-SAT's portfolio."""
 
-    label, formulation = "cpsat_flow", "flow"
+    model_name, formulation = "cpsat_flow", "flow"
 
     def build(
         self, instance: RoutingInstance, move: Neighbourhood | None = None, deadline: float = float("inf")
     ) -> FlowModel:
-        return FlowModel(instance, self.resolution, move.kept_arcs if move else (), deadline)
+        return FlowModel(instance, self.resolution, move.kept_arcs if move else (), deadline, self.thesis_search)
 
 
-FlowConfig = CpSatConfig
+FlowConfig = ThesisSearchConfig

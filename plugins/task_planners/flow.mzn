@@ -11,6 +11,7 @@ array[0..K+L, 0..K+L] of int: d;       % integer-scaled distances
 int: n_cuts;
 array[1..n_cuts] of set of int: cuts;  % S1 of each isolated loop found so far (3.6)
 int: ub;                               % branch and bound: only routes cheaper than the incumbent
+array[int] of int: order;              % the thesis' search order (3.2.1) as positions in X below
 
 array[W] of var bool: s;               % I -> w
 array[W, W] of var bool: e;            % {u, v}, used with u < v only
@@ -40,6 +41,9 @@ var int: obj = sum(w in W)(d[0, w] * s[w]) + sum(u, v in W where u < v)(d[u, v] 
              + sum(w in W, c in C)(d[w, c] * o[w, c] + d[c, w] * i[c, w]);              % (3.12)
 constraint obj < ub;
 
-solve :: bool_search([s[w] | w in W] ++ [e[u, v] | u, v in W where u < v] ++ [o[w, c] | w in W, c in C]
-                     ++ [i[c, w] | c in C, w in W] ++ z, input_order, indomain_max)
-      minimize obj;
+% Every edge variable, in the layout `order` indexes (minizinc_models.flow_layout).
+array[int] of var bool: X = s ++ [e[u, v] | u, v in W where u < v] ++ [o[w, c] | w in W, c in C]
+                            ++ [i[c, w] | c in C, w in W] ++ z;
+
+% The thesis' search (3.2.1): each edge at 1 first, in the order of cpsat_flow.thesis_flow_order.
+solve :: bool_search([X[j] | j in order], input_order, indomain_max, complete) minimize obj;

@@ -4,6 +4,9 @@ Branch and bound as in the thesis: the greedy plan first, then ``obj < ub`` with
 every intermediate solution of the solver recorded. The flow model's sub-tour cuts are data: after
 a solve whose solutions had isolated loops, the loops become cuts and the model is solved again
 below the best route so far. An UNSATISFIABLE answer below the incumbent proves it optimal.
+Each model carries its section's search as an annotation: ``flow.mzn`` tries each edge at 1 first in
+``cpsat_flow.thesis_flow_order`` (3.2.1: nearest waste, else nearest collector, unrolled along the
+greedy route), ``automaton.mzn`` branches on ``Node`` by min-dom with values in order (3.2.2).
 Each MiniZinc call costs about 0.1 s of compilation; these planners are for comparison, not speed.
 """
 
@@ -28,7 +31,7 @@ from framework.routing import RoutingInstance
 from plugins.task_planners.anytime import AnytimeRecorder, integer_distances
 from plugins.task_planners.common import END, AnytimePlanner, check_resolution, require_symmetric_wastes
 from plugins.task_planners.cpsat_automaton import capa_table, link_table, min_path_length
-from plugins.task_planners.cpsat_flow import flow_loops, flow_route
+from plugins.task_planners.cpsat_flow import flow_loops, flow_route, thesis_flow_order
 
 HERE = Path(__file__).resolve().parent
 MISSING = (
@@ -173,6 +176,18 @@ class MiniZincPlanner(AnytimePlanner):
         pass
 
 
+def flow_layout(k: int, n_collectors: int) -> list[tuple[int, int]]:
+    """The edges of ``flow.mzn``'s array ``X`` in its order (``cpsat_flow.flow_edge`` names)."""
+    wastes, collectors = range(1, k + 1), range(k + 1, k + n_collectors + 1)
+    return (
+        [(0, w) for w in wastes]
+        + [(u, v) for u in wastes for v in wastes if u < v]
+        + [(w, c) for w in wastes for c in collectors]
+        + [(c, w) for c in collectors for w in wastes]
+        + [(c, END) for c in collectors]
+    )
+
+
 class MiniZincFlowPlanner(MiniZincPlanner):
     """The network-flow model (eq. 3.1-3.12) in MiniZinc/Gecode, sub-tour cuts added lazily."""
 
@@ -187,6 +202,7 @@ class MiniZincFlowPlanner(MiniZincPlanner):
         require_symmetric_wastes(cost, instance.n_wastes, "minizinc_flow")
         self.new_cuts = False
         n = instance.n_vertices
+        position = {arc: j for j, arc in enumerate(flow_layout(instance.n_wastes, instance.n_collectors), 1)}
         return {
             "K": instance.n_wastes,
             "L": instance.n_collectors,
@@ -194,6 +210,7 @@ class MiniZincFlowPlanner(MiniZincPlanner):
             "d": [[int(cost[a, b]) for b in range(n)] for a in range(n)],
             "n_cuts": len(self.cuts),
             "cuts": [set(c) for c in self.cuts],
+            "order": [position[arc] for arc in thesis_flow_order(instance)],
         }
 
     def decode(self, instance, sol):

@@ -21,6 +21,16 @@ def build_planner(ctx) -> TaskPlanner:
     return planner
 
 
+#: The keys of ``planner_metrics`` (for the runners' ``metric_names``).
+PLANNER_METRICS = (
+    "planner",
+    "planner_family",
+    "planner_formulation",
+    "planner_backend",
+    "planner_exact",
+)
+
+
 def planner_metrics(planner: TaskPlanner) -> dict[str, Any]:
     """What the planner says it is, as flat metrics (``planner`` is its label in every table)."""
     info = planner.describe()

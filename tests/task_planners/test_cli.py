@@ -5,6 +5,7 @@ import json
 import pytest
 
 from framework.routing import check_plan, plan_from_dict
+from plugins.runners.routing import ConvergenceRunner, RouteRunner, ScalingRunner
 from plugins.task_planners.instances import load_instance
 from tests.conftest import ROOT, read_json, run_cli
 
@@ -16,7 +17,13 @@ def test_route_writes_a_valid_plan_with_the_default_exact_planner(tmp_path):
     assert result.returncode == 0, result
     plan = plan_from_dict(read_json(tmp_path / "plan.json"))
     check_plan(load_instance(FIG), plan)
-    assert plan.optimal and read_json(tmp_path / "metrics.json")["planner"] == "hybrid"
+    metrics = read_json(tmp_path / "metrics.json")
+    assert plan.optimal and metrics["planner"] == "hybrid"
+    # the plan's headline numbers are metrics (objective=cost), every one declared by the runner
+    assert set(metrics) == set(RouteRunner.metric_names)
+    assert metrics["cost"] == plan.cost and metrics["optimal"] is True
+    assert metrics["first_plan_s"] == plan.solutions[0].t and metrics["best_plan_s"] == plan.solutions[-1].t
+    assert metrics["proof_s"] >= metrics["best_plan_s"] >= metrics["first_plan_s"] >= 0
 
 
 def test_route_with_a_named_planner_and_zero_time_gives_greedy(tmp_path):
@@ -66,6 +73,12 @@ def test_sweep_over_instances_and_scaling_report(tmp_path):
     assert result.returncode == 0, result
     table = (tmp_path / "scaling" / "table.md").read_text()
     assert "cpsat_flow" in table and "cpsat_automaton" in table and "Difference" in table
+    assert "searched as the thesis states" in table and "the thesis' trend" in table
+    for job in (tmp_path / "scaling").glob("[0-9]*"):
+        metrics, timings = read_json(job / "metrics.json"), read_json(job / "timings.json")
+        assert set(metrics) == set(ScalingRunner.metric_names)
+        proofs = [r["proof_s"] if r["optimal"] else 5 for r in timings["instances"]]
+        assert metrics["mean_proof_s"] == pytest.approx(sum(proofs) / 2)
     for name in ("runtime_cpsat_flow.png", "runtime_cpsat_automaton.png", "runtime_difference.png"):
         assert (tmp_path / "scaling" / name).exists()
 
@@ -84,6 +97,9 @@ def test_convergence_lns_and_large_sweeps_write_their_figures(tmp_path):
     assert (tmp_path / "conv" / "table.md").exists(), result
     assert "cpsat_flow" in (tmp_path / "conv" / "table.md").read_text()
     assert (tmp_path / "conv" / "convergence.png").exists()
+    for job in (tmp_path / "conv").glob("[0-9]*"):
+        metrics, plan = read_json(job / "metrics.json"), read_json(job / "plan.json")
+        assert set(metrics) == set(ConvergenceRunner.metric_names) and metrics["cost"] == plan["cost"]
 
     lns = ["task_planner=cpsat_flow,lns", "runner.instance_seed=0,1"]
     result = run_cli("-m", "experiment=routing_lns", *lns, *small, f"hydra.sweep.dir={tmp_path / 'lns'}")

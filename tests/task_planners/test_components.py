@@ -62,12 +62,15 @@ def test_no_planner_has_a_seed_parameter_of_its_own(name):
 
 
 def test_the_lns_inner_planner_is_a_nested_component():
-    lns = build("task_planner", {"plugin": "lns", "inner": {"plugin": "cpsat_automaton", "fixed_search": True}}, seed=0)
-    assert type(lns.inner).__name__ == "AutomatonPlanner" and lns.inner.fixed_search is True
-    with pytest.raises(ConfigError, match=r"task_planner.inner.*fixed_serch"):
+    lns = build(
+        "task_planner", {"plugin": "lns", "inner": {"plugin": "cpsat_automaton", "search": "portfolio"}}, seed=0
+    )
+    assert type(lns.inner).__name__ == "AutomatonPlanner" and not lns.inner.thesis_search
+    assert lns.label == "lns(cpsat_automaton[portfolio])"
+    with pytest.raises(ConfigError, match=r"task_planner.inner.*serch"):
         build(
             "task_planner",
-            {"plugin": "lns", "inner": {"plugin": "cpsat_automaton", "fixed_serch": True}},
+            {"plugin": "lns", "inner": {"plugin": "cpsat_automaton", "serch": "thesis"}},
             seed=0,
             where="task_planner",
         )
@@ -119,13 +122,15 @@ def test_reports_tell_planners_apart_by_what_they_say(tmp_path):
     rows = [
         job(
             10 + i,
-            {**meta, "n_wastes": 3, "n_collectors": 1},
-            {"time_limit": 5, "instances": [{"seconds": s, "optimal": True}]},
+            {**meta, "n_wastes": 3, "n_collectors": n, "time_limit": 5, "mean_proof_s": s, "timeouts": 0},
+            {},
         )
-        for i, (meta, s) in enumerate([(flow, 0.5), (automaton, 0.2)])
+        for i, (meta, n, s) in enumerate([(flow, 1, 0.5), (automaton, 1, 0.2), (flow, 4, 0.1), (automaton, 4, 0.4)])
     ]
     routing_report.scaling(SweepReport(tmp_path, rows, OmegaConf.create({})))
-    assert "## Difference one - two" in (tmp_path / "table.md").read_text()
+    table = (tmp_path / "table.md").read_text()
+    assert "## Difference one - two" in table and "| 1 | +0.3 |" in table and "| 4 | -0.3 |" in table
+    assert "flow faster with many) appears on cp-sat: +0.3 s with 1 collector(s), -0.3 s with 4" in table
     assert (tmp_path / "runtime_difference.png").exists()
 
 

@@ -2,6 +2,7 @@
 
 import dataclasses
 import math
+from datetime import timedelta
 
 import numpy as np
 import pytest
@@ -11,7 +12,9 @@ from framework.errors import UserError
 from framework.routing import check_route, route_cost
 from framework.testing import check_task_planner
 from plugins.task_planners import minizinc_models
-from plugins.task_planners.common import greedy_route
+from plugins.task_planners.anytime import integer_distances
+from plugins.task_planners.common import greedy_route, route_arcs
+from plugins.task_planners.cpsat_flow import flow_edge, thesis_flow_order
 from plugins.task_planners.dp import DpConfig, DpPlanner, dp_route
 from plugins.task_planners.instances import generate_instance, instance_from_dict, instance_to_dict
 from tests.task_planners.conftest import MEDIUM, SMALL, geodesic_instance, make, needs_minizinc
@@ -34,11 +37,18 @@ def oracle(instance):
     return route_cost(instance, dp_route(instance, max_states=1e8))
 
 
+def fast(name, spec):
+    """The planner as the tests of its optimality run it: on 12 wastes the flow model with CP-SAT's own
+    search, which proves 12 + 3 in 2.3 s where the thesis' edge order takes 16.6 s (the thesis' search
+    is proven on the smaller instances)."""
+    return planner(name, search="portfolio") if name == "cpsat_flow" and spec[0] >= 12 else planner(name)
+
+
 @pytest.mark.parametrize("spec", SMALL + MEDIUM[:2], ids=str)
 @pytest.mark.parametrize("name", FAST_EXACT)
 def test_fast_exact_planners_match_the_dp(name, spec):
     instance = make(spec)
-    plan = check_task_planner(planner(name), instance, time_limit=30, deterministic=True)
+    plan = check_task_planner(fast(name, spec), instance, time_limit=30, deterministic=True)
     assert plan.optimal
     assert math.isclose(plan.cost, oracle(instance), rel_tol=RTOL)
 
@@ -48,7 +58,7 @@ def test_fast_exact_planners_prove_the_dp_optimum_on_12_wastes_and_5_collectors(
     # A CP-SAT proof takes 20-30 s here (hybrid's DP: 0.1 s): one solve, of the thesis' network-flow
     # model; cpsat_circuit proves the instances above, and the determinism of a second solve is shown there.
     instance = make(MEDIUM[2])
-    plan = planner(name).solve(instance, 60)
+    plan = fast(name, MEDIUM[2]).solve(instance, 60)
     assert plan.optimal and math.isclose(plan.cost, oracle(instance), rel_tol=RTOL)
 
 
@@ -60,10 +70,71 @@ def test_automaton_model_matches_the_dp(name, spec):
     assert plan.optimal and math.isclose(plan.cost, oracle(instance), rel_tol=RTOL)
 
 
-def test_automaton_thesis_search_alone_matches_the_dp():
+@pytest.mark.parametrize("name", ["cpsat_flow", "cpsat_automaton"])
+def test_the_portfolio_variant_of_a_thesis_model_matches_the_dp(name):
     instance = make(SMALL[4])
-    plan = planner("cpsat_automaton", fixed_search=True).solve(instance, 30)
+    solver = planner(name, search="portfolio")
+    plan = solver.solve(instance, 30)
+    assert solver.label == f"{name}[portfolio]" and not solver.thesis_search
     assert plan.optimal and math.isclose(plan.cost, oracle(instance), rel_tol=RTOL)
+
+
+def _edges(instance, route):
+    """A route's edges as the flow model names them (it does not order a collector's visits)."""
+    return sorted(flow_edge(a, b, instance.n_wastes) for a, b in route_arcs(route))
+
+
+@pytest.mark.parametrize("spec", [(7, 2, 3, 24), (9, 4, 2, 19), (5, 1, 5, 3), (12, 3, 4, 0)], ids=str)
+def test_cp_sat_follows_the_thesis_flow_search_to_the_greedy_plan_first(spec):
+    # 3.2.1: the flow search's first descent is the greedy plan (nearest waste, else nearest collector).
+    # CP-SAT told to follow only the model's strategy, with no hint, stops at its first solution; a
+    # collector visited twice may be walked in another order (the flow model has no order), so the
+    # edges are compared.
+    from ortools.sat.python import cp_model
+
+    from plugins.task_planners.cpsat_flow import FlowModel
+
+    instance = make(spec)
+    model = FlowModel(instance, 1e5, ())
+    solver = planner("cpsat_flow").make_solver(10.0)
+    assert solver.parameters.search_branching == cp_model.FIXED_SEARCH
+    solver.parameters.stop_after_first_solution = True
+    assert solver.Solve(model.model) == cp_model.FEASIBLE
+    assert _edges(instance, model.decode(solver.Value)) == _edges(instance, greedy_route(instance))
+
+
+def test_the_thesis_flow_order_names_every_edge_once_and_starts_as_greedy():
+    instance = make((9, 4, 2, 19))
+    k, order = instance.n_wastes, thesis_flow_order(instance)
+    layout = minizinc_models.flow_layout(k, instance.n_collectors)
+    assert sorted(order) == sorted(layout) and len(set(order)) == len(order)
+    taken = [flow_edge(a, b, k) for a, b in route_arcs(greedy_route(instance))]
+    assert [arc for arc in order if arc in taken][:2] == taken[:2]  # the start's arc, then the first waste's
+    assert order[0] == min(((0, w) for w in range(1, k + 1)), key=lambda arc: instance.distance[arc])
+
+
+@needs_minizinc
+def test_gecode_follows_the_thesis_flow_search_to_the_greedy_plan_first():
+    # The annotation of flow.mzn over its edge layout: Gecode's first solution, with no bound, is greedy.
+    import asyncio
+
+    import minizinc
+
+    instance = make((7, 2, 3, 24))
+    mzn_planner = planner("minizinc_flow")
+    mzn_planner.reset()
+    cost, _ = integer_distances(instance, 1e5)
+    mzn = minizinc.Instance(minizinc_models.gecode(), minizinc.Model(minizinc_models.HERE / "flow.mzn"))
+    for key, value in {**mzn_planner.data(instance, cost), "ub": int(cost.sum())}.items():
+        mzn[key] = value
+
+    async def first():
+        async for result in mzn.solutions(intermediate_solutions=True, time_limit=timedelta(seconds=20)):
+            if result.solution is not None:
+                return result.solution
+
+    route = mzn_planner.decode(instance, asyncio.run(first()))
+    assert _edges(instance, route) == _edges(instance, greedy_route(instance))
 
 
 @needs_minizinc
