@@ -6,8 +6,8 @@ A command gets its experiment's budget appended (a key the command sets itself i
 sweep at most ``SWEEP_CAP`` jobs or trials of the ones it names, and placeholders the folders made before
 it: ``outputs/sweeps/<time>_demo`` and ``outputs/runs/<time>_demo`` the last demo sweep and run,
 ``<run folder>`` the last run, ``<run dir>/map.yaml`` a map built by ``map_localization_arena`` at its
-reduced budget, ``<dir>`` an empty plugin folder. Ray's commands need the ``[ray]`` extra and are run by
-``make ray-test`` (``tests/core/test_ray_launcher.py``).
+reduced budget, ``<dir>`` an empty plugin folder. The commands for Ray or SLURM (``CLUSTER``) need the
+``[ray]`` extra or a cluster and are run by ``make ray-test`` and ``make cluster-test``.
 """
 
 from __future__ import annotations
@@ -21,7 +21,8 @@ import pytest
 from tests.conftest import ROOT, run_cli
 
 README = ROOT / "README.md"
-RAY = "hydra/launcher=ray"  # tests/core/test_ray_launcher.py, in .venv-ray
+# Commands for Ray or SLURM need the [ray] extra or a cluster: make ray-test and make cluster-test run them.
+CLUSTER = ("hydra/launcher=ray", "runner.workers=ray", "hydra/launcher=slurm")
 # The experiments outside the README's chapter tables (demos, chapter 3, the navigation systems, infomax).
 OTHER_BUDGETS = {
     "demo": ["runner.steps=100"],
@@ -139,7 +140,7 @@ def test_every_command_of_the_readme_runs(tmp_path):
     (tmp_path / "dir").mkdir()
     made = {"<run dir>": newest(runs), "<dir>": tmp_path / "dir"}
     for command in commands():
-        if RAY in command:
+        if any(word in command for word in CLUSTER):
             continue
         args = prepared(command, made)
         result = run_cli(*args, cwd=tmp_path, timeout=900)
