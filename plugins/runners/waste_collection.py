@@ -420,6 +420,7 @@ class WasteCollection(Runner):
             ctx.save_figure(
                 self._figure(
                     world,
+                    known.arena,
                     self.dark_zones,
                     truth,
                     estimates,
@@ -450,12 +451,13 @@ class WasteCollection(Runner):
             from plugins.worlds.render import episode_gif
 
             episode_gif(
-                world.arena,
+                known.arena,
                 truth[:, None, :],
                 world.robot_radius,
                 ctx.path("figures/waste_collection.gif"),
                 every=max(1, len(truth) // self.gif_frames),
                 fps=8,
+                overlay=gif_overlay(world.arena.boxes, targets, run, dt, self.capacity),
             )
         return {k: v for k, v in metrics.items() if v is not None}
 
@@ -530,13 +532,15 @@ class WasteCollection(Runner):
         return bool(known.geometry.clearance(pose[None, :2])[0] < radius)
 
     @staticmethod
-    def _figure(world, dark_zones, truth, estimates, clouds, targets, visits, spots, found, metrics):
+    def _figure(world, mapped, dark_zones, truth, estimates, clouds, targets, visits, spots, found, metrics):
+        """Fig. 2.10's map panel: the robot's map (``mapped``: the one it built, or the map file), the boxes
+        it was not told of, the driven path, the estimate, what it found and burnt in, and the targets."""
         from matplotlib.patches import Rectangle
 
-        from plugins.worlds.render import trajectory_figure
+        from plugins.worlds.render import ROBOT_COLOURS, trajectory_figure
 
         fig = trajectory_figure(
-            world.arena,
+            mapped,
             truth[:, None, :],
             world.robot_radius,
             title=(
@@ -545,6 +549,9 @@ class WasteCollection(Runner):
             ),
         )
         ax = fig.axes[0]
+        ax.plot([], [], color=ROBOT_COLOURS[0], linewidth=1.0, label="path driven (true)")
+        ax.plot(*truth[0, :2], "o", color=ROBOT_COLOURS[0], markerfacecolor="none", markersize=7, label="start")
+        draw_boxes(ax, world.arena.boxes)
         for i, (x, y, w, h) in enumerate(dark_zones.boxes):
             ax.add_patch(Rectangle((x, y), w, h, color="tab:blue", alpha=0.2, label=None if i else "dark zones"))
         ax.plot(estimates[:, 0], estimates[:, 1], color="tab:red", linewidth=0.8, linestyle="--", label="estimate")
@@ -553,17 +560,12 @@ class WasteCollection(Runner):
         if len(spots):
             ax.plot(spots[:, 0], spots[:, 1], "+", color="tab:green", markersize=4, label="re-localization places")
         if len(found):
-            ax.plot(found[:, 0], found[:, 1], "s", color="tab:orange", markersize=2, label="obstacles found")
+            ax.plot(found[:, 0], found[:, 1], "s", color="tab:orange", markersize=2, label="obstacles found, burnt in")
         order = [targets[v["target"]] for v in visits]
         if order:
             route = np.array([truth[0, :2], *order])
-            ax.plot(route[:, 0], route[:, 1], ":", color="tab:purple", linewidth=1.0, label="route driven")
-        wastes = np.array([p for k, p in targets.items() if k[0] == "w"])
-        collectors = np.array([p for k, p in targets.items() if k[0] == "c"])
-        ax.plot(wastes[:, 0], wastes[:, 1], "o", color="red", markeredgecolor="black", markersize=6, label="wastes")
-        for x, y in collectors:
-            ax.add_patch(Rectangle((x - 0.4, y - 0.4), 0.8, 0.8, color="gold", ec="black"))
-        ax.plot([], [], "s", color="gold", markeredgecolor="black", label="collectors")
+            ax.plot(route[:, 0], route[:, 1], ":", color="tab:purple", linewidth=1.0, label="visiting order")
+        draw_targets(ax, targets)
         ax.legend(loc="upper right", fontsize=6)
         return fig
 
@@ -599,6 +601,56 @@ class WasteCollection(Runner):
             means = [np.mean([float(r[c]) for r in rows if r.get(c) is not None] or [np.nan]) for c in columns]
             lines.append(f"| {key} | {len(rows)} | " + " | ".join(f"{m:.3g}" for m in means) + " |")
         sweep.write_text("comparison.md", "\n".join(lines) + "\n")
+
+
+def draw_boxes(ax, boxes: np.ndarray) -> None:
+    """The world's boxes (not on the robot's map), outlined."""
+    from matplotlib.patches import Rectangle
+
+    for i, (x, y, w, h) in enumerate(boxes):
+        label = None if i else "boxes (not on the map)"
+        ax.add_patch(Rectangle((x, y), w, h, fill=False, ec="black", linewidth=1.0, label=label))
+
+
+def draw_targets(ax, targets: dict) -> dict:
+    """Wastes (red) and collectors (gold) on ``ax``; the wastes' markers by name."""
+    from matplotlib.patches import Rectangle
+
+    markers = {}
+    for name, (x, y) in targets.items():
+        if name[0] == "w":
+            markers[name] = ax.plot(x, y, "o", color="red", markeredgecolor="black", markersize=6)[0]
+        else:
+            ax.add_patch(Rectangle((x - 0.4, y - 0.4), 0.8, 0.8, color="gold", ec="black"))
+    ax.plot([], [], "o", color="red", markeredgecolor="black", markersize=6, label="wastes")
+    ax.plot([], [], "s", color="gold", markeredgecolor="black", label="collectors")
+    return markers
+
+
+def gif_overlay(boxes: np.ndarray, targets: dict, run: Collection, dt: float, capacity: int):
+    """``episode_gif``'s overlay: the boxes and targets, each waste from its arrival until its pickup, and a
+    caption with the time, the load and the wastes picked up so far."""
+
+    def overlay(ax):
+        draw_boxes(ax, boxes)
+        markers = draw_targets(ax, targets)
+        ax.legend(loc="upper right", fontsize=6)
+        caption = ax.set_title("")
+        appear = {a["waste"]: a["t_s"] for a in run.arrival_log}
+        visits = [(v["t_s"], v["target"], v["load"]) for v in run.visits]
+
+        def update(t: int) -> None:
+            now = t * dt
+            done = [v for v in visits if v[0] <= now]
+            for name, marker in markers.items():
+                marker.set_visible(appear.get(name, 0.0) <= now and not any(v[1] == name for v in done))
+            load = done[-1][2] if done else 0
+            picked = sum(1 for v in done if v[1][0] == "w")
+            caption.set_text(f"t = {now:.0f} s, load {load}/{capacity}, {picked}/{len(markers)} wastes picked up")
+
+        return update
+
+    return overlay
 
 
 class Collection:
