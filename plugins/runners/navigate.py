@@ -160,6 +160,17 @@ class Navigate(Runner):
             ctx.save_figure(
                 self._figure(world, truth, estimates, clouds, goals, value_functions, metrics), "figures/navigation.png"
             )
+            from plugins.worlds.replay import save_trajectories
+
+            save_trajectories(
+                ctx,
+                world.arena,
+                {"true pose": truth, "estimate": estimates},
+                dt=float(world.dt),
+                radius=world.body.radius,
+                title=f"{world.arena.name}: navigation",
+                markers={"goals": goals},
+            )
         return {k: v for k, v in metrics.items() if v is not None}
 
     @staticmethod
@@ -181,7 +192,7 @@ class Navigate(Runner):
             shown = np.where(np.isfinite(values.values), values.values, np.nan)
             x0, y0 = values.origin[:2]
             h, w = shown.shape
-            ax.imshow(
+            image = ax.imshow(
                 shown,
                 origin="lower",
                 cmap="viridis",
@@ -189,6 +200,7 @@ class Navigate(Runner):
                 interpolation="nearest",
                 extent=(x0, x0 + w * values.resolution, y0, y0 + h * values.resolution),
             )
+            fig.colorbar(image, ax=ax, shrink=0.8, label="cost-to-go to the last goal (m of path, occupancy-weighted)")
         ax.plot(estimates[:, 0], estimates[:, 1], color="tab:red", linewidth=0.8, linestyle="--", label="estimate")
         for label, colour in (("start", "0.5"), ("end", "tab:red")):
             if clouds.get(label) is not None:
