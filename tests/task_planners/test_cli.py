@@ -3,6 +3,7 @@
 import json
 
 import pytest
+from omegaconf import OmegaConf
 
 from framework.routing import check_plan, plan_from_dict
 from plugins.runners.routing import ConvergenceRunner, RouteRunner, ScalingRunner
@@ -77,6 +78,7 @@ def test_sweep_over_instances_and_scaling_report(tmp_path):
     for job in (tmp_path / "scaling").glob("[0-9]*"):
         metrics, timings = read_json(job / "metrics.json"), read_json(job / "timings.json")
         assert set(metrics) == set(ScalingRunner.metric_names)
+        assert OmegaConf.load(job / ".hydra" / "config.yaml").task_planner.search == "thesis"  # 3.2.1, 3.2.2
         proofs = [r["proof_s"] if r["optimal"] else 5 for r in timings["instances"]]
         assert metrics["mean_proof_s"] == pytest.approx(sum(proofs) / 2)
     for name in ("runtime_cpsat_flow.png", "runtime_cpsat_automaton.png", "runtime_difference.png"):
