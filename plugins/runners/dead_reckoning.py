@@ -140,6 +140,16 @@ class DeadReckoning(Runner):
             ctx.save_figure(
                 self._figure(world.arena, truth[:, 0], estimate[:, 0], metrics), "figures/dead_reckoning.png"
             )
+            from plugins.worlds.replay import save_trajectories
+
+            save_trajectories(
+                ctx,
+                world.arena,
+                {"true pose": truth[:, 0], "dead reckoning": estimate[:, 0]},
+                dt=float(world.dt),
+                radius=body.radius,
+                title=f"{world.arena.name}: dead reckoning, episode 0",
+            )
         return metrics
 
     def _figure(self, arena, truth: np.ndarray, estimate: np.ndarray, metrics: dict):

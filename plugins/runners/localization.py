@@ -387,6 +387,16 @@ class Localization(Runner):
             ctx.save_figure(
                 trajectory_figure(world.arena, {shown[k]: np.array(trace[k]) for k in shown}), "figures/trajectory.png"
             )
+            from plugins.worlds.replay import save_trajectories
+
+            save_trajectories(
+                ctx,
+                world.arena,
+                {shown[k]: np.array(trace[k]) for k in shown},
+                dt=float(world.dt),
+                radius=robot.body.radius,
+                title=f"{world.arena.name}: localization, run 0",
+            )
             cloud_label = shown.get(cloud_name, "")
             panels = [
                 (world.arena, c, pose, f"{cloud_label}: step {s}")

@@ -7,7 +7,9 @@ report, takes a screenshot, and the page is checked through the DevTools protoco
 the curves and the replay drawn, the slider moving the robot to the pose the run recorded.
 """
 
+import fcntl
 import json
+import os
 import re
 import shutil
 from pathlib import Path
@@ -43,10 +45,16 @@ needs_chromium = pytest.mark.skipif(CHROMIUM is None, reason=f"chromium is not i
 
 @pytest.fixture(scope="module")
 def sweep(tmp_path_factory) -> Path:
-    root = tmp_path_factory.mktemp("report")
-    result = run_cli(*SWEEP, f"hydra.sweep.dir={root / 'sweep'}", cwd=root)
-    assert result.returncode == 0, result
-    assert f"report: {root / 'sweep' / FILE}" in result.stderr, result
+    """The sweep, run once for all pytest-xdist workers (the session's folder above each worker's)."""
+    base = tmp_path_factory.getbasetemp()
+    root = (base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base) / "report-sweep"
+    root.mkdir(exist_ok=True)
+    with open(root / ".lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not (root / "sweep" / FILE).is_file():
+            result = run_cli(*SWEEP, f"hydra.sweep.dir={root / 'sweep'}", cwd=root)
+            assert result.returncode == 0, result
+            assert f"report: {root / 'sweep' / FILE}" in result.stderr, result
     return root / "sweep"
 
 
