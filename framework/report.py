@@ -152,6 +152,22 @@ def _picture(path: Path, folder: Path) -> str:
     )
 
 
+def _figures(folder: Path, skip: set[str] = frozenset()) -> list[str]:
+    """Every picture under ``folder`` (not in hidden folders nor in the top-level folders ``skip``), less
+    a screenshot of the report itself (``report.png`` beside it)."""
+    pictures = sorted(
+        p
+        for p in folder.rglob("*")
+        if p.suffix.lower() in PICTURES
+        and p.is_file()
+        and p.relative_to(folder).parts[0] not in {*skip, f"{Path(FILE).stem}{p.suffix}"}
+        and not any(part.startswith(".") for part in p.relative_to(folder).parts)
+    )
+    if not pictures:
+        return []
+    return ['<h2>Figures</h2><div id="figures">' + "".join(_picture(p, folder) for p in pictures) + "</div>"]
+
+
 def _flat(metrics: Any, prefix: str = "") -> list[tuple[str, Any]]:
     """Dotted keys of every value; lists shortened to their first entries."""
     if isinstance(metrics, dict):
@@ -198,13 +214,7 @@ def _run(folder: Path) -> tuple[str, list[str]]:
     ]
     if replays:
         body.append('<h2>Trajectories</h2><div id="trajectories">' + "".join(replays) + "</div>")
-    pictures = sorted(
-        p
-        for p in folder.rglob("*")
-        if p.suffix.lower() in PICTURES and p.is_file() and not any(part.startswith(".") for part in p.parts)
-    )
-    if pictures:
-        body.append('<h2>Figures</h2><div id="figures">' + "".join(_picture(p, folder) for p in pictures) + "</div>")
+    body += _figures(folder)
     if config.is_file():
         body.append("<h2>Config</h2>" + _pre(config.read_text()))
     name = manifest.get("experiment") or folder.name
@@ -474,6 +484,7 @@ def _sweep(folder: Path) -> tuple[str, list[str]]:
     for md in sorted(folder.glob("*.md")):
         if md.name != "summary.md":  # its table is the jobs table above
             body.append(f"<h2>{html.escape(md.name)}</h2>" + _markdown(md.read_text()))
+    body += _figures(folder, skip={r["dir"].name for r in rows})  # the runner's own, across jobs
     multirun = folder / "multirun.yaml"
     overrides = OmegaConf.select(OmegaConf.load(multirun), "hydra.overrides.task", default=[]) or []
     body.append("<h2>Sweep overrides</h2>" + _pre(" ".join(str(o) for o in overrides) or "(none)"))
