@@ -127,3 +127,22 @@ def test_compiled_zone_visits_equal_the_worlds_in_zones():
         np.testing.assert_array_equal(entered, (inside & ~seen).sum(axis=1))
         seen |= inside
         np.testing.assert_array_equal(zones.visited, seen)
+
+
+@pytest.mark.parametrize("fused", [True, False])
+def test_commands_refused_in_the_middle_of_a_block_fail_as_a_step_does(fused):
+    """An RBF whose units sit at a near-wall perception: 800 steps/s ahead in open
+    space, then, near a wall, 4000 (the loop's limit and the quantiser's levels widened after the
+    loop's checks): the robot refuses them in a block as step by step, with the same message."""
+    from plugins.robots.robot import WheelCommandError
+
+    task_node, robot, world = TASKS["obstacle_avoidance"]
+    task, make = make_task({**task_node, "steps": 400, "fused": fused}, robot, world, {"plugin": "rbf"})
+    net = make()
+    task.loop.limit = 4000.0
+    task.loop.postprocess[0].levels = np.array([-4000.0, 800.0, 4000.0])
+    centres = np.full((5, 3), [3.0, 5.0, 3.0])  # VERYFAR, NEAR, VERYFAR: a wall ahead
+    net.load(net.pack(centres, np.full(5, 2.0), np.full((5, 2), 2.0), [0.2, 0.2])[None])
+    with pytest.raises(WheelCommandError, match=r"wheel command 4000 from controller RBF is outside \[-1000, 1000\]"):
+        task.run(net, np.random.default_rng(0))
+    assert task.path == (COMPILED if fused else "per step")
