@@ -106,6 +106,10 @@ def _without_kernel(loop, task, world, controller, episode) -> str:
         return f"task '{task.name}' has no compiled reward"
     if loop.proximity is None:
         return "no proximity sensor"
+    kernels = [loop.robot.sensors[name].kernel() for name in loop.names] + [loop.robot.kernel()]
+    generators = [id(kernel.generator) for kernel in kernels if kernel.draws is not None]
+    if len(set(generators)) != len(generators):  # a block draws each part's numbers apart, a step interleaves them
+        return "two parts draw from one generator"
     return ""
 
 
@@ -280,9 +284,6 @@ def run_blocks(blocks: Blocks, loop, task, world, controller, episode, steps, mo
         noisy.append((kernel, N * K))
     robot_kernel = loop.robot.kernel()
     parts = [*noisy, (robot_kernel, 2 * N)]
-    generators = [kernel.generator for kernel, _ in parts if kernel.draws is not None]
-    if len({id(g) for g in generators}) != len(generators):
-        raise RuntimeError("compiled blocks: two parts draw from one generator")  # compose's check
     raw = np.zeros((N, loop.robot.channels(loop.names)), np.float32)
     inputs = np.concatenate([np.arange(loop.columns[n].start, loop.columns[n].stop) for n in loop.inputs])
     scale = np.asarray(loop.input_scale if loop.normalise else np.zeros(0), dtype=np.float64)
@@ -341,7 +342,6 @@ def run_blocks(blocks: Blocks, loop, task, world, controller, episode, steps, mo
             final = commands[-1].reshape(B, R, 2).copy()
             loop.robot.refuse(final, robot_status(final, loop.robot), f" from {who}")
             raise RuntimeError("compiled blocks: commands refused that the robot takes")
-    return True
 
 
 def robot_status(commands: np.ndarray, robot) -> int:
