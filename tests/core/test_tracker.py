@@ -4,13 +4,18 @@ be written is a warning, never a failed run."""
 
 from __future__ import annotations
 
+import importlib.util
 import os
 
 import pytest
 
 from tests.conftest import read_json, run_cli
 
-mlflow = pytest.importorskip("mlflow", reason="the [mlflow] extra: pip install -e '.[mlflow]' (make setup does)")
+# Found, not imported: importing MLflow takes seconds, which collection would pay in every xdist worker.
+pytestmark = pytest.mark.skipif(
+    importlib.util.find_spec("mlflow") is None,
+    reason="the [mlflow] extra: pip install -e '.[mlflow]' (make setup does)",
+)
 
 # Two Q-learning runs side by side, 20 episodes of at most 50 steps: a curve of 20 points in seconds.
 TINY_Q = ["experiment=obstacle_avoidance_q", "runner.runs=2", "runner.episodes=20", "runner.steps=50"]
@@ -24,6 +29,60 @@ def _client(store):
     return MlflowClient(tracking_uri=store.resolve().as_uri())
 
 
+def test_a_folder_is_logged_as_a_child_of_its_sweep_with_its_curves(tmp_path, monkeypatch):
+    """The callback's own work, in this process, on a run folder laid out as a run leaves it."""
+    import numpy as np
+    from omegaconf import OmegaConf
+
+    from framework.results import atomic_write_json
+    from framework.tracking import PARENT_RUN, MlflowTracker
+
+    monkeypatch.delenv(PARENT_RUN, raising=False)
+    sweep, job = tmp_path / "sweep", tmp_path / "sweep" / "0"
+    (job / ".hydra").mkdir(parents=True)
+    (job / ".hydra" / "config.yaml").write_text("name: toy\nseed: 3\nrunner: {plugin: toy, steps: 7, tags: [a, b]}\n")
+    atomic_write_json(job / "metrics.json", {"score": 1.5, "per_run": [1, 2], "arena": "maze", "v": {"mlp5+ga": 2}})
+    atomic_write_json(job / "status.json", {"status": "COMPLETED"})
+    atomic_write_json(job / "manifest.json", {"seed": 3})
+    np.savez(job / "episodes.npz", lengths=np.array([[1.0, 3.0, 5.0], [3.0, 5.0, 7.0]]))
+    (sweep / "summary.md").write_text("# the summary\n")
+    tracker = MlflowTracker(str(tmp_path / "mlruns"))
+    sweep_cfg = OmegaConf.create({"name": "toy", "hydra": {"sweep": {"dir": str(sweep)}}})
+    tracker.on_multirun_start(sweep_cfg)
+    tracker.on_job_end(OmegaConf.create({"name": "toy", "hydra": {"runtime": {"output_dir": str(job)}}}))
+    tracker.on_multirun_end(sweep_cfg)
+
+    client = _client(tmp_path / "mlruns")
+    tracking = read_json(job / "manifest.json")["tracking"]
+    run, parent = client.get_run(tracking["run_id"]), client.get_run(tracking["parent_run_id"])
+    assert tracking["uri"] == (tmp_path / "mlruns").resolve().as_uri() and read_json(job / "manifest.json")["seed"] == 3
+    assert parent.info.run_name == "sweep" and parent.info.status == "FINISHED"
+    assert run.info.run_name == "sweep/0" and run.info.status == "FINISHED"
+    assert run.data.tags["mlflow.parentRunId"] == parent.info.run_id and run.data.tags["metric.arena"] == "maze"
+    assert run.data.params == {
+        "name": "toy",
+        "seed": "3",
+        "runner.plugin": "toy",
+        "runner.steps": "7",
+        "runner.tags": '["a", "b"]',
+    }
+    assert run.data.metrics["score"] == 1.5 and run.data.metrics["v.mlp5_ga"] == 2  # '+' is not in MLflow's keys
+    history = sorted(client.get_metric_history(run.info.run_id, "per_run"), key=lambda m: m.step)
+    assert [(m.step, m.value) for m in history] == [(0, 1.0), (1, 2.0)]
+    curve = sorted(client.get_metric_history(run.info.run_id, "episode_length.mean"), key=lambda m: m.step)
+    assert [(m.step, m.value) for m in curve] == [(0, 2.0), (1, 4.0), (2, 6.0)]
+    assert {a.path for a in client.list_artifacts(run.info.run_id)} == {
+        ".hydra",
+        "episodes.npz",
+        "manifest.json",
+        "metrics.json",
+        "status.json",
+    }
+    assert [a.path for a in client.list_artifacts(parent.info.run_id)] == ["summary.md"]
+    assert PARENT_RUN not in os.environ
+
+
+@pytest.mark.campaign
 def test_a_sweep_is_a_parent_run_whose_jobs_are_children_with_their_curves(tmp_path):
     result = run_cli("-m", *TINY_Q, "seed=0,1", cwd=tmp_path)
     assert result.returncode == 0, result
