@@ -6,7 +6,7 @@ PIP := $(VENV)/bin/pip
 TORCH_PIN := torch==2.13.0
 STAMP := $(VENV)/.setup-done
 
-.PHONY: setup run test test-fast test-campaign lint bench ray-setup ray-test clean
+.PHONY: setup run test test-fast test-campaign lint bench ray-setup ray-test cluster-test clean
 
 setup: $(STAMP)
 
@@ -75,7 +75,8 @@ bench: setup
 	$(PY) bench/planning.py
 	$(PY) bench/localization.py
 
-# Ray conflicts with joblib's cloudpickle, so it gets an environment of its own.
+# Ray (~400 MB) gets an environment of its own, so that `make setup` stays without it; pip resolves
+# joblib 1.5 there (Hydra's Ray launcher wants cloudpickle < 3, joblib >= 1.6 wants >= 3): README, "On a cluster".
 RAY_VENV := .venv-ray
 RAY_STAMP := $(RAY_VENV)/.setup-done
 ray-setup: $(RAY_STAMP)
@@ -85,10 +86,16 @@ $(RAY_STAMP): pyproject.toml examples/embodied-hello/pyproject.toml
 	$(RAY_VENV)/bin/pip install -q $(TORCH_PIN)
 	$(RAY_VENV)/bin/pip install -q -e '.[dev,ray]'
 	$(RAY_VENV)/bin/pip install -q -e examples/embodied-hello
+	$(RAY_VENV)/bin/python -m framework.warm
 	@touch $(RAY_STAMP)
 
 ray-test: ray-setup
-	$(RAY_VENV)/bin/python -m pytest -q -m ray tests/core/test_ray_launcher.py
+	$(RAY_VENV)/bin/python -m pytest -q -m ray tests/core/test_ray_launcher.py tests/core/test_workers.py
+
+# A two-node Ray cluster on this machine (tests/cluster/): one experiment's runs and a sweep's jobs on
+# both nodes, the second node killed mid-run; stopped with all its processes, also when a step fails.
+cluster-test: ray-setup
+	$(RAY_VENV)/bin/python -m pytest -q -s -p no:cacheprovider -m ray tests/cluster
 
 clean:
 	rm -rf $(VENV) $(RAY_VENV) outputs/runs outputs/sweeps

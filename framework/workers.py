@@ -207,7 +207,7 @@ def _run_on_ray(jobs, work, address, on_message, on_start) -> list[Any]:
         inbox = Queue()
         shipped = ray.put(work)
         task = ray.remote(_ray_job).options(max_retries=RAY_RETRIES, retry_exceptions=False)
-        pending = {task.remote(shipped, i, job, inbox): i for i, job in enumerate(jobs)}
+        pending = {task.remote([shipped], i, job, inbox): i for i, job in enumerate(jobs)}
 
         def deliver():
             for i, kind, payload in inbox.get_nowait_batch(inbox.qsize()):
@@ -238,10 +238,15 @@ def _run_on_ray(jobs, work, address, on_message, on_start) -> list[Any]:
     return [results[i] for i in range(len(jobs))]
 
 
-def _ray_job(work, i, job, inbox):
-    """One job in a Ray worker: where it started and its messages into ``inbox``, then its result or error."""
+def _ray_job(shipped, i, job, inbox):
+    """One job in a Ray worker: where it started and its messages into ``inbox``, then its result or
+    error. ``work`` comes in a list, so that Ray does not load it before the start is recorded: an
+    attempt whose node dies while it loads is recorded too."""
+    import ray
+
     inbox.put((i, "start", _place()))
     try:
+        work = ray.get(shipped[0])
         return "result", work(job, lambda message: inbox.put((i, "message", message)))
     except Exception as error:  # noqa: BLE001 - a job's failure goes back to the parent, not to Ray's retries
         return "error", _pickled_error(error, f"Ray task on {platform.node()} (node {ray_node()})")
