@@ -83,8 +83,9 @@ class BatchedWorld(ArenaWorld, CompiledWorld):
 
     def step_flat(self, vl: np.ndarray, vr: np.ndarray) -> np.ndarray:
         """``step`` for wheel speeds already in the kernel's order (``float32[R * B]`` each, m/s)."""
-        self._vl[:] = vl
-        self._vr[:] = vr
+        if vl is not self._vl:  # the step kernel reads the world's own buffers
+            self._vl[:] = vl
+            self._vr[:] = vr
         kernel = self._step
         kernel.function(*kernel.state)
         return self.crashed
@@ -113,7 +114,7 @@ class BatchedWorld(ArenaWorld, CompiledWorld):
                 raise ValueError(f"cast_rays: {len(a)} rays do not split into groups of {group}")
             f32 = lambda v: np.ascontiguousarray(v, dtype=np.float32)  # noqa: E731
             out = np.empty((len(a) // group, self.n_robots * self.n_envs), np.float32)
-            setup = (f32(np.cos(a)), f32(np.sin(a)), f32(o[:, 0]), f32(o[:, 1]), out)
+            setup = (f32(np.cos(a)), f32(np.sin(a)), f32(o[:, 0]), f32(o[:, 1]), out, {})  # {}: ray_kernel's
             if len(self._rays) > 64:  # callers with ever-changing rays: do not grow without bound
                 self._rays.clear()
             self._rays[key] = setup
@@ -122,11 +123,15 @@ class BatchedWorld(ArenaWorld, CompiledWorld):
     def ray_kernel(
         self, angles: np.ndarray, offsets: np.ndarray, max_range: float, group: int = 1
     ) -> tuple[Kernel, np.ndarray]:
-        rc, rs, ox, oy, out = self._ray_setup(angles, offsets, int(group))
-        g = self.geometry
-        state = (self._x, self._y, self._th, self.n_robots, self.n_envs, rc, rs, ox, oy, np.float32(max_range))
-        state += (*g.ray_walls, g.cx, g.cy, g.cr, self._f32["radius"], out, g.grid, *g.grid_origin, g.grid_res)
-        return Kernel(kernels.cast_rays, (*state, g.use_grid, int(group))), out
+        setup = self._ray_setup(angles, offsets, int(group))
+        entry = setup[-1].get(max_range)
+        if entry is None:  # built once per ray set and range: the world's own arrays, filled in place
+            rc, rs, ox, oy, out, _ = setup
+            g = self.geometry
+            state = (self._x, self._y, self._th, self.n_robots, self.n_envs, rc, rs, ox, oy, np.float32(max_range))
+            state += (*g.ray_walls, g.cx, g.cy, g.cr, self._f32["radius"], out, g.grid, *g.grid_origin, g.grid_res)
+            entry = setup[-1][max_range] = Kernel(kernels.cast_rays, (*state, g.use_grid, int(group))), out
+        return entry
 
     def cast_rays_flat(self, angles: np.ndarray, offsets: np.ndarray, max_range: float, group: int = 1) -> np.ndarray:
         """``cast_rays`` in the kernel's layout: ``float32[K // group, R * B]`` (a reused buffer: copy to keep)."""
