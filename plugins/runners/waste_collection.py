@@ -693,6 +693,7 @@ class Collection:
         self.arrivals, self.arrival_log = list(runner.arrivals), []
         self.visits, self.relocalization_log = [], []
         self.relocalizing, self.fallback, self.progress = False, False, []
+        self.replan_pending = None  # the waste whose arrival still awaits its replan
         self.last_fix = None  # the estimated position when the belief was last below half the uncertainty bound
         self.spots = np.zeros((0, 2))
         if runner.uncertainty_bound is not None:
@@ -748,6 +749,8 @@ class Collection:
         """The mission's part of a step once localized (before the robot acts); True when every waste is delivered."""
         mission = self.mission
         self.take_arrivals(t_s)
+        if self.replan_pending is not None and not self.relocalizing:
+            self.retry_replan()
         self.watch_uncertainty(t_s)
         if not self.relocalizing and mission.target is not None:
             self.discover()
@@ -768,7 +771,17 @@ class Collection:
             self.targets[name] = self.mission.wastes[name] = at
             self.fields.add(name, at)
             self.arrival_log.append({"t_s": round(t_s, 3), "waste": name, "at": at.round(3).tolist()})
-            self.replan(self.nav.pose[:2], name)
+            self.replan_pending = name
+            self.retry_replan()
+
+    def retry_replan(self) -> None:
+        """Replan for the waste that appeared; from an estimate no target is reachable from (drifted into a
+        wall) it stays pending, retried every step and at the next target, while the robot goes on."""
+        try:
+            self.replan(self.nav.pose[:2], self.replan_pending)
+            self.replan_pending = None
+        except UserError:
+            pass
 
     def watch_uncertainty(self, t_s: float) -> None:
         """Past ``uncertainty_bound``: a re-localization move until the std is below half the bound, to where the
@@ -837,6 +850,10 @@ class Collection:
         self.arrive(t_s)
         if mission.done():
             return True
+        if self.replan_pending is not None:  # plan from the target reached, which lies on the map
+            self.replan(mission.position(mission.target), self.replan_pending)
+            self.replan_pending = None
+            return False
         remainder = mission.rest
         if self.background is not None:
             state, solve = self.background
