@@ -256,8 +256,10 @@ def _trend(faster: np.ndarray, collectors: list[int], backend: str) -> str:
     few, many = faster[0], faster[-1]
     if few > 0 > many:
         verdict = "appears"
+    elif many >= 0 and few > many:
+        verdict = "appears in part (the automaton is faster throughout, by less with more collectors)"
     elif few > many:
-        verdict = "appears in part (the automaton's lead shrinks with more collectors, but the sign does not flip)"
+        verdict = "does not appear (the flow model is faster throughout, by more with more collectors)"
     else:
         verdict = "does not appear"
     return (
