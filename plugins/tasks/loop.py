@@ -7,9 +7,9 @@ commands in [-1, 1] (fractions of the motors' maximum). With ``normalise`` each 
 are divided by its spec's maximum first (thesis 1.5: "17 values from the interval [0, 1]"). Optional ``extra_inputs`` columns (e.g. the
 collective task's "I lead" bit) are appended after the preprocessing.
 
-``SensorimotorLoop.step`` is the generic path: any sensor, preprocessor and controller a plugin
-registers goes through it. ``plugins.tasks.fused.FusedLoop`` replaces ``step`` by compiled kernels for
-the built-in parts and gives the same numbers. The first step of an episode (``check=True``) checks
+``SensorimotorLoop.step`` is the per-step path: any sensor, preprocessor and controller a plugin
+registers goes through it (the built-in ones call their compiled kernels). ``plugins.tasks.blocks``
+composes the same kernels into compiled blocks of many steps, with the same numbers. The first step of an episode (``check=True``) checks
 every sensor's readings against its spec, every preprocessor's output against its size and the
 controller's commands: a component that breaks its contract is a ``ComponentError`` naming it.
 """
