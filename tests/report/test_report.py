@@ -178,3 +178,16 @@ def test_the_sweep_report_sorts_its_jobs_and_draws_the_objective_and_optunas_plo
     page.click(*header)
     assert page.evaluate(values) == sorted(page.evaluate(values), reverse=True)
     assert (sweep / "report.png").stat().st_size > 10_000
+
+
+def test_the_optuna_search_space_is_the_sweepers_own_parsing():
+    from optuna.distributions import CategoricalDistribution, IntUniformDistribution, UniformDistribution
+
+    from framework.hydra_private import optuna_search_space
+
+    space = optuna_search_space(["a=interval(0.1,0.5)", "b=choice(x,y)", "c=range(1,5)", "name=fixed"])
+    assert space == {
+        "a": UniformDistribution(0.1, 0.5),
+        "b": CategoricalDistribution(["x", "y"]),
+        "c": IntUniformDistribution(1, 5),  # the Optuna sweeper's range includes its stop, unlike the basic one's
+    }
