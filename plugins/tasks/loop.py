@@ -31,8 +31,8 @@ class Step:
     """What one step did: ``commands[B, R, 2]`` sent (after ``postprocess``) as fractions of the maximum
     wheel speed in [-1, 1]; ``proximity[B, R]`` the proximity sensor's most active channel over its
     maximum, in [0, 1], read before the move (None without a proximity sensor); ``crashed[B, R]``;
-    ``observations[B * R, n_inputs]`` what the controller saw (the generic path keeps them; a fused
-    path may leave None)."""
+    ``observations[B * R, n_inputs]`` what the controller saw (None in a ``Step`` built without them,
+    as the Gymnasium environments build theirs)."""
 
     commands: np.ndarray
     proximity: np.ndarray | None
