@@ -21,8 +21,14 @@ runner:
     elman10: {plugin: elman, hidden: 10}
     rbf5: {plugin: rbf, units: 5}
     rbf10: {plugin: rbf, units: 10}
+  success_fitness: 4        # the zone found in all four trials: the integer part of the fitness counts zones
   reference:
     source: Table 1.4
+    # "every run ... ended in finding a successful network that was able to find the zone from each
+    # trial. MLP networks and recurrent networks with 5 units fall into this group. The second group
+    # ... typically, one out of ten runs of EA did not produce the optimal solution."
+    runs_successful: {mlp5: 10, mlp10: 10, elman5: 10, elman10: about 9, rbf5: about 9, rbf10: about 9}
+    success_definition: the run's best network found the zone from each of the four trials
     fitness:
       mlp5: {mean: 4.29, std: 0.08, min: 4.20, max: 4.44}
       mlp10: {mean: 4.32, std: 0.07, min: 4.24, max: 4.46}
@@ -33,4 +39,7 @@ runner:
     note: >-
       Fitness = zones reached in the four trials (integer part) + mean speed-and-avoidance term
       (fractional part); the thesis: "the most successful individuals could have achieved a fitness
-      value in a range from 4 to 5".
+      value in a range from 4 to 5". The test arena (Fig. 1.9 right) has no zone, so success there
+      is not applicable. Not tuned to a thesis number: the GA's settings (conf/learner/ga_exploration.yaml:
+      100 generations of 50, mutation probability 1.0 per chromosome for every network) and
+      task.steps 500 (the thesis refers to its [71]).

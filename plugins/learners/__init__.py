@@ -15,8 +15,8 @@ def register_components(register):
         "ga",
         GeneticAlgorithm,
         GAConfig,
-        "genetic algorithm (thesis Alg. 1): roulette selection, elites, one-point crossover, "
-        "additive mutation; RBF block operators (Alg. 4-5) for controllers with `blocks`",
+        "genetic algorithm (thesis Alg. 1): roulette selection, elites, one-point crossover, additive "
+        "mutation of one gene (Alg. 2-3); RBF block operators (Alg. 4-5) and three-step learning (1.1.3)",
     )
     register(
         "learner",

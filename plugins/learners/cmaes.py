@@ -43,7 +43,7 @@ from typing import Any
 
 import numpy as np
 
-from framework.interfaces import Controller
+from framework.interfaces import Controller, Task
 from framework.schema import bounded
 from plugins.learners.generational import GenerationalLearner
 
@@ -114,7 +114,7 @@ class CMAES(GenerationalLearner):
         }
         return cma.CMAEvolutionStrategy(start, self.sigma0, options)
 
-    def start(self, controller: Controller, rng: np.random.Generator) -> None:
+    def start(self, controller: Controller, rng: np.random.Generator, task: Task | None = None) -> None:
         n, saved = int(controller.n_params), self.state["strategy"]
         strategy = self.new_strategy(np.asarray(controller.initial_params(), dtype=float).reshape(n))
         if saved is not None:

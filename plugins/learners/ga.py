@@ -5,29 +5,36 @@ parameter vector each, "direct floating-point encoding") is evaluated once per g
 best go unchanged into the next population; the selection operator (roulette wheel in all of the
 thesis' experiments) chooses ``N - E`` parents ``P'``; the crossover step copies the first parent
 unchanged into ``P''`` when ``P'`` is odd, then crosses consecutive pairs ``(C, D)`` (each pair with
-``crossover_probability``); the mutation step mutates every chromosome of ``P''``. After ``G_max``
-generations the best individual found is returned.
+``crossover_probability``); the mutation step applies the mutation operator to every chromosome of
+``P''``, each with ``mutation_probability`` ("both the crossover and mutation are applied with
+certain probabilities only"). After ``G_max`` generations the best individual found is returned.
 
-Operators, each a small pure function of numpy arrays and an explicit generator:
+The operators depend on the network ("the exact form of these operators depends on the type of
+neural network"), and every network gets its own with the same probabilities:
 
-- ``one_point_crossover`` (Alg. 2): a cut point ``k`` in ``1..n-1`` (both parts non-empty), tails swapped.
-- ``additive_mutation`` (Alg. 3): each gene, with ``mutation_probability``, gets ``delta ~ U(-s, s)``.
-  The thesis gives the range only for the RBF version (Alg. 4: ``delta <- random(-1.0, 1.0)``), so
-  ``mutation_scale`` is the half-width ``s`` of a *uniform* range (not a sigma), default 1.0.
-- ``block_crossover`` (Alg. 5) and ``block_mutation`` (Alg. 4), used when ``block_operators`` is true
-  and the controller has a ``blocks`` property (one slice of the parameter vector per RBF unit,
-  ``B_k = (c_k, b_k, w_k)``): the cut falls between blocks ``k`` and ``k+1`` (``k`` in ``1..h-1``);
-  mutation picks one block uniformly and adds ``U(-s, s)`` to every one of its genes. Alg. 4 mutates
-  exactly one block, so there ``mutation_probability`` is the probability *per individual*. Every
-  slice in ``blocks`` is one block: the RBF controller's ``blocks`` end with its output biases' slice
-  (not in the thesis' eq. 1.7), which is then swapped and mutated whole like one more unit, so the
-  biases evolve too and no unit is ever split. Genes outside every block stay with their parent and
-  are not mutated.
-- ``roulette_select``: probability proportional to fitness. The thesis' fitness is non-negative; a
-  population with a negative fitness is shifted by its minimum (``w = f - min f``, so the worst gets
-  weight 0), and all-zero weights (all fitness equal) give a uniform choice.
-- ``tournament_select`` (not in the thesis, an option): the best of ``tournament_size`` drawn uniformly
-  with replacement.
+- a flat chromosome (MLP, Elman: 1.1.1-1.1.2, "one-point crossover (Algorithm 2) and additive
+  mutation (Algorithm 3)"): ``one_point_crossover`` cuts at a gene ``k`` in ``1..n-1`` and swaps the
+  tails; ``additive_mutation`` adds ``delta ~ U(-s, s)`` to one gene chosen uniformly. The body of
+  Algorithm 3 is a figure missing from our copy of the thesis; this is Algorithm 4 with one-gene
+  blocks, as Algorithm 5 is Algorithm 2 with cuts between blocks.
+- an RBF network (1.1.3, the controller's ``blocks``, one per unit ``B_k = (c_k, b_k, w_k)``, eq.
+  1.6-1.7): ``block_crossover`` (Alg. 5) cuts between blocks ``k`` and ``k+1`` (``k`` in
+  ``1..h-1``); ``block_mutation`` (Alg. 4) picks one block uniformly and adds ``U(-s, s)`` to every
+  one of its genes. Every slice in ``blocks`` is one block: the RBF controller's ``blocks`` end with
+  its output biases' slice (not in the thesis' eq. 1.7), swapped and mutated whole like one more
+  unit. ``block_operators: false`` gives an RBF the flat operators.
+
+``mutation_scale`` is the half-width ``s`` of a *uniform* range (Alg. 4: ``delta <- random(-1.0,
+1.0)``, default 1.0). With ``three_step`` an RBF controller learns as 1.1.3's "learning algorithm that
+we use for RBF networks": its centres by k-means on the inputs the robot meets and its widths so that
+the units cover them (``plugins.controllers.rbf.three_step``), fixed; the GA then evolves only the
+output weights and biases (``RBF.output_indices``), each block restricted to them. The inputs are
+those of one traced trial per start of ``trials`` random policies of ``P(0)``'s distribution.
+
+``roulette_select``: probability proportional to fitness. The thesis' fitness is non-negative; a
+population with a negative fitness is shifted by its minimum (``w = f - min f``, so the worst gets
+weight 0), and all-zero weights (all fitness equal) give a uniform choice. ``tournament_select``
+(not in the thesis, an option): the best of ``tournament_size`` drawn uniformly with replacement.
 """
 
 from __future__ import annotations
@@ -40,8 +47,9 @@ from typing import Any
 import numpy as np
 
 from framework.errors import ConfigError
-from framework.interfaces import Controller
+from framework.interfaces import Controller, EpisodicTask, Task
 from framework.schema import bounded
+from plugins.controllers.rbf import RBF, three_step
 from plugins.learners.generational import GenerationalLearner
 
 SELECTIONS = ("roulette", "tournament")
@@ -54,14 +62,15 @@ class GAConfig:
     elites: int = bounded(2, ge=0)  # E: keeps the best two (the best ever survives noise-free tasks)
     generations: int = bounded(200, ge=1)  # G_max: the thesis' RBF exploration runs lasted 200 generations
     crossover_probability: float = bounded(0.8, ge=0, le=1)  # per pair: the usual 0.6-0.9 range of GA practice
-    mutation_probability: float = bounded(0.1, ge=0, le=1)  # per gene (Alg. 3); per individual with block
-    # operators (Alg. 4)
+    mutation_probability: float = bounded(1.0, ge=0, le=1)  # per chromosome, every network: Alg. 1 mutates
+    # "every chromosome"
     mutation_scale: float = bounded(1.0, ge=0, lt=math.inf)  # half-width s of delta ~ U(-s, s): Alg. 4's
     # random(-1.0, 1.0)
     init_scale: float = bounded(1.0, ge=0, lt=math.inf)  # initial genes: initial_params() + U(-s, s)
     selection: str = "roulette"  # roulette (the thesis) | tournament
     tournament_size: int = bounded(3, ge=1)  # only for selection=tournament
     block_operators: bool = True  # Algorithms 4-5 when the controller exposes `blocks`
+    three_step: bool = False  # an RBF's centres and widths from its inputs, the GA on its output weights (1.1.3)
 
     def __post_init__(self):
         if self.elites > self.population:
@@ -112,8 +121,8 @@ def one_point_crossover(a: np.ndarray, b: np.ndarray, rng: np.random.Generator) 
     return np.concatenate([a[:k], b[k:]]), np.concatenate([b[:k], a[k:]])
 
 
-def _block_index(blocks: Sequence[slice], n: int) -> list[np.ndarray]:
-    """Gene indices of each block; blocks must be disjoint and inside ``0..n``."""
+def _block_index(blocks: Sequence[slice | np.ndarray], n: int) -> list[np.ndarray]:
+    """Gene indices of each block (a slice or an index array); blocks must be disjoint and inside ``0..n``."""
     index = [np.arange(n)[s] for s in blocks]
     every = np.concatenate(index) if index else np.zeros(0, int)
     if len(np.unique(every)) != len(every):
@@ -122,7 +131,7 @@ def _block_index(blocks: Sequence[slice], n: int) -> list[np.ndarray]:
 
 
 def block_crossover(
-    a: np.ndarray, b: np.ndarray, blocks: Sequence[slice], rng: np.random.Generator
+    a: np.ndarray, b: np.ndarray, blocks: Sequence[slice | np.ndarray], rng: np.random.Generator
 ) -> tuple[np.ndarray, np.ndarray]:
     """Alg. 5: ``k`` in ``1..h-1``; children keep blocks ``1..k`` of one parent and ``k+1..h`` of the
     other (genes outside every block stay with their parent). ``h < 2``: copies."""
@@ -155,19 +164,25 @@ def crossover_population(
 
 
 # ------------------------------------------------------------------------------------------- mutation
-def additive_mutation(x: np.ndarray, probability: float, scale: float, rng: np.random.Generator) -> np.ndarray:
-    """Alg. 3: every gene (of one chromosome or a population), with ``probability``, plus ``U(-scale, scale)``."""
-    x = np.asarray(x, dtype=float)
-    hit = rng.random(x.shape) < probability
-    delta = rng.uniform(-scale, scale, x.shape)
-    return np.where(hit, x + delta, x)
+def additive_mutation(
+    population: np.ndarray, probability: float, scale: float, rng: np.random.Generator, genes: np.ndarray | None = None
+) -> np.ndarray:
+    """Alg. 3 per chromosome (row), with ``probability``: one gene chosen uniformly (of ``genes``, default
+    all) plus ``U(-scale, scale)``: Alg. 4 with blocks of one gene."""
+    population = np.array(population, dtype=float, ndmin=2)
+    genes = np.arange(population.shape[1]) if genes is None else np.asarray(genes)
+    return block_mutation(population, [genes[i : i + 1] for i in range(len(genes))], probability, scale, rng)
 
 
 def block_mutation(
-    population: np.ndarray, blocks: Sequence[slice], probability: float, scale: float, rng: np.random.Generator
+    population: np.ndarray,
+    blocks: Sequence[slice | np.ndarray],
+    probability: float,
+    scale: float,
+    rng: np.random.Generator,
 ) -> np.ndarray:
-    """Alg. 4 per chromosome (row), with ``probability``: one block ``k`` chosen uniformly, every gene of
-    it plus its own ``U(-scale, scale)``."""
+    """Alg. 4 per chromosome (row), with ``probability``: one block ``k`` chosen uniformly (a slice or the
+    indices of its genes), every gene of it plus its own ``U(-scale, scale)``."""
     population = np.array(population, dtype=float, ndmin=2)
     n_rows, n = population.shape
     index = _block_index(blocks, n)
@@ -215,6 +230,7 @@ class GeneticAlgorithm(GenerationalLearner):
         selection: str,
         tournament_size: int,
         block_operators: bool,
+        three_step: bool,
         rng: np.random.Generator | None = None,
         checkpoint: Callable[[int, "GeneticAlgorithm"], None] | None = None,
     ):
@@ -223,7 +239,9 @@ class GeneticAlgorithm(GenerationalLearner):
         self.mutation_probability, self.mutation_scale = float(mutation_probability), float(mutation_scale)
         self.init_scale, self.selection = float(init_scale), str(selection)
         self.tournament_size, self.block_operators = int(tournament_size), bool(block_operators)
-        self._blocks: list[slice] | None = None
+        self.three_step = bool(three_step)
+        self._blocks: list[slice | np.ndarray] | None = None  # in the coordinates of the evolved genes
+        self._free: np.ndarray | None = None  # the genes the GA evolves (None: all)
         super().__init__(rng, checkpoint)
 
     def extra_state(self) -> dict[str, Any]:
@@ -237,6 +255,26 @@ class GeneticAlgorithm(GenerationalLearner):
         blocks = getattr(controller, "blocks", None)
         return None if blocks is None else list(blocks)
 
+    def operators(self, controller: Controller) -> str:
+        """In words, what this GA does to ``controller``'s chromosomes (for reports)."""
+        rbf_three_step = self.three_step and isinstance(controller, RBF)
+        blocks = self.blocks_of(controller) is not None
+        evolved = (
+            "its output weights and biases only, centres by k-means and widths covering them (1.1.3's three-step learning)"
+            if rbf_three_step
+            else "every parameter"
+        )
+        crossover = "block crossover between units (Alg. 5)" if blocks else "one-point crossover (Alg. 2)"
+        mutation = (
+            "additive mutation of one unit's block (Alg. 4)" if blocks else "additive mutation of one gene (Alg. 3)"
+        )
+        return (
+            f"the GA on {evolved}: {crossover} with probability {self.crossover_probability:g} per pair, "
+            f"{mutation}, U(-{self.mutation_scale:g}, {self.mutation_scale:g}), with probability "
+            f"{self.mutation_probability:g} per chromosome; population {self.population}, elites {self.elites}, "
+            f"{self.selection} selection"
+        )
+
     def select(self, fitness: np.ndarray, k: int, rng: np.random.Generator) -> np.ndarray:
         if self.selection == "tournament":
             return tournament_select(fitness, k, self.tournament_size, rng)
@@ -247,28 +285,44 @@ class GeneticAlgorithm(GenerationalLearner):
         population: np.ndarray,
         fitness: np.ndarray,
         rng: np.random.Generator,
-        blocks: Sequence[slice] | None = None,
+        blocks: Sequence[slice | np.ndarray] | None = None,
+        free: np.ndarray | None = None,
     ) -> np.ndarray:
-        """Algorithm 1's creation of ``P(i+1)`` from ``P(i)`` and its fitness."""
+        """Algorithm 1's creation of ``P(i+1)`` from ``P(i)`` and its fitness. With ``free`` only those
+        genes are crossed and mutated (``blocks`` then index into them); the others stay the parent's."""
         elites = population[elite_indices(fitness, self.elites)]
         parents = population[self.select(fitness, self.population - self.elites, rng)]
+        genes = parents if free is None else parents[:, free]
         if blocks is None:
-            children = crossover_population(parents, self.crossover_probability, rng)
-            children = additive_mutation(children, self.mutation_probability, self.mutation_scale, rng)
+            genes = crossover_population(genes, self.crossover_probability, rng)
+            genes = additive_mutation(genes, self.mutation_probability, self.mutation_scale, rng)
         else:
-            children = crossover_population(
-                parents, self.crossover_probability, rng, lambda a, b, r: block_crossover(a, b, blocks, r)
+            genes = crossover_population(
+                genes, self.crossover_probability, rng, lambda a, b, r: block_crossover(a, b, blocks, r)
             )
-            children = block_mutation(children, blocks, self.mutation_probability, self.mutation_scale, rng)
+            genes = block_mutation(genes, blocks, self.mutation_probability, self.mutation_scale, rng)
+        children = genes
+        if free is not None:
+            children = parents.copy()
+            children[:, free] = genes
         return np.concatenate([elites, children.reshape(-1, population.shape[1])])
 
     # ------------------------------------------------------------------------------------ the loop's steps
-    def start(self, controller: Controller, rng: np.random.Generator) -> None:
+    def start(self, controller: Controller, rng: np.random.Generator, task: Task | None = None) -> None:
         s, n = self.state, int(controller.n_params)
-        self._blocks = self.blocks_of(controller)
+        self._blocks, self._free = self.blocks_of(controller), None
+        if self.three_step and isinstance(controller, RBF):
+            self._free = np.asarray(controller.output_indices)
+            if self._blocks is not None:
+                within = [np.flatnonzero(np.isin(self._free, np.arange(n)[b])) for b in self._blocks]
+                self._blocks = [b for b in within if len(b)]
         if s["population"] is None:  # Alg. 1 "Start": P(0) random
             centre = np.asarray(controller.initial_params(), dtype=float).reshape(n)
-            s["population"] = centre + rng.uniform(-self.init_scale, self.init_scale, (self.population, n))
+            noise = rng.uniform(-self.init_scale, self.init_scale, (self.population, n))
+            if self._free is not None:
+                centre = self.centres_and_widths(task, controller, centre + noise, rng)
+                noise[:, np.setdiff1d(np.arange(n), self._free)] = 0.0
+            s["population"] = centre + noise
             s["fitness"] = None
         if s["population"].shape != (self.population, n):
             raise ValueError(
@@ -276,10 +330,23 @@ class GeneticAlgorithm(GenerationalLearner):
                 f"expected [{self.population}, {n}] (population, the controller's n_params)"
             )
 
+    def centres_and_widths(self, task: Task | None, controller: RBF, randoms: np.ndarray, rng) -> np.ndarray:
+        """Steps 1-2 of the three-step learning: ``three_step`` on the inputs of one traced trial per start
+        of the first ``trials`` random policies ``randoms`` (policy p traced in trial p mod trials)."""
+        if not isinstance(task, EpisodicTask):
+            raise ValueError("learner 'ga': three_step samples the inputs of an EpisodicTask (fit passes it)")
+        policies = randoms[: task.trials]
+        samples = []
+        for p in range(len(policies)):
+            controller.load(policies)
+            traced = task.diagnostics(controller, rng, episode=p * task.trials + p % task.trials)
+            samples.append(np.asarray(traced["inputs"]).reshape(-1, controller.n_inputs))
+        return three_step(controller, np.concatenate(samples), rng)
+
     def propose(self, rng: np.random.Generator) -> np.ndarray:
         s = self.state
         if s["fitness"] is not None:
-            s["population"] = self.next_population(s["population"], s["fitness"], rng, self._blocks)
+            s["population"] = self.next_population(s["population"], s["fitness"], rng, self._blocks, self._free)
         return s["population"]
 
     def learn(self, population: np.ndarray, fitness: np.ndarray, rng: np.random.Generator) -> None:

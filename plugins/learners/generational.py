@@ -62,8 +62,8 @@ class GenerationalLearner(EpisodicLearner):
         """The subclass' own state keys with their values before the first generation."""
         return {}
 
-    def start(self, controller: Controller, rng: np.random.Generator) -> None:
-        """Prepare ``fit`` (fresh or continued from ``self.state``) for ``controller``."""
+    def start(self, controller: Controller, rng: np.random.Generator, task: Task | None = None) -> None:
+        """Prepare ``fit`` (fresh or continued from ``self.state``) for ``controller`` on ``task``."""
 
     def propose(self, rng: np.random.Generator) -> np.ndarray:
         """This generation's ``float[population, n_params]``."""
@@ -106,7 +106,7 @@ class GenerationalLearner(EpisodicLearner):
                 f"learner '{self.name}': the state's best has {s['best_params'].size} parameters, "
                 f"expected {n} (the controller's n_params)"
             )
-        self.start(controller, rng)
+        self.start(controller, rng, task)
         while s["generation"] < self.generations:
             g = s["generation"]
             population = np.asarray(self.propose(rng), dtype=float)

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from framework.interfaces import Controller
+from framework.interfaces import Controller, Task
 from framework.schema import bounded
 from plugins.learners.generational import GenerationalLearner
 
@@ -47,7 +47,7 @@ class RandomSearch(GenerationalLearner):
         self._centre: np.ndarray | None = None
         super().__init__(rng, checkpoint)
 
-    def start(self, controller: Controller, rng: np.random.Generator) -> None:
+    def start(self, controller: Controller, rng: np.random.Generator, task: Task | None = None) -> None:
         self._centre = np.asarray(controller.initial_params(), dtype=float).reshape(int(controller.n_params))
 
     def propose(self, rng: np.random.Generator) -> np.ndarray:

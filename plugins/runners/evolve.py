@@ -30,15 +30,19 @@ never loaded: loading one can run code); nothing is overwritten. Variant labels 
 and are checked like ``name=``.
 
 Results: ``[<v>/]run<r>/best_params.npy`` (replay with ``simulate``: see table.md),
-``figures/fitness[_<v>].png`` (best, mean and worst per generation: thesis Fig. 1.6, 1.10, 1.11,
-1.13), ``figures/comparison.png`` with variants (Fig. 1.15 left), ``figures/best_run.png`` (and
+``figures/fitness[_<v>].png`` (the mean, minimal and maximal best fitness over the runs per
+generation: thesis Fig. 1.6; run 0's population: Fig. 1.10, 1.11, 1.13), ``figures/comparison.png``
+with variants (Table 1.4, Fig. 1.15 left), ``figures/best_run.png`` (and
 ``figures/test_run.png``), ``table.md`` (the thesis' numbers from ``reference`` beside ours, with a
 sentence on agreement), metrics (deterministic) and ``timings.json`` (wall clock). The best
 controller of every run is re-evaluated in the training world (``runs_successful``: the task's
 ``success``; with ``success_sets`` > 1 also ``success_rate``, the fraction of that many fresh trial sets
-it succeeds in), in ``test_world`` if given, and under the task's ``evaluations`` (e.g. the light-off
-test). With ``reselect``, a run's best is first chosen again, of its best-ever and its final
-population's fittest, by mean fitness or success rate over fresh trial sets (``reselected`` in the
+it succeeds in), in ``test_world`` if given (``test_runs_successful`` only where its arena has zones:
+in one without, the tasks' zone tests cannot fail), and under the task's ``evaluations`` (e.g. the
+light-off test). With ``success_fitness``, ``runs_successful_best_fitness`` counts the runs whose
+best-ever training fitness reaches it: the thesis' own count (Table 1.4: its best network found the
+zone from every trial). With ``reselect``, a run's best is first chosen again, of its best-ever and its
+final population's fittest, by mean fitness or success rate over fresh trial sets (``reselected`` in the
 metrics).
 """
 
@@ -67,6 +71,7 @@ from framework.hookspecs import hookimpl
 from framework.interfaces import EpisodicLearner, EpisodicTask, Runner
 from framework.schema import bounded, check_bounds
 from framework.workers import RAY, check_workers, resolve_ray_address, run_jobs, worker_count
+from plugins.learners.ga import GeneticAlgorithm
 from plugins.runners.evolve_report import figures, write_table
 from plugins.tasks.building import build_task
 
@@ -101,6 +106,8 @@ class EvolveConfig:
     ray_address: Optional[str] = None  # the Ray cluster of workers=ray; null: RAY_ADDRESS, else auto
     reselect: Optional[Reselect] = None  # {candidates: K, trial_sets: S, by: fitness|success} (Reselect)
     success_sets: int = bounded(1, ge=1)  # trial sets the bests' success is judged on (success_rate)
+    success_fitness: Optional[float] = None  # the thesis' count: a run succeeds when its best-ever training
+    # fitness reaches this (Table 1.4: 4, the zone found in all four trials; Fig. 1.6: 6, "a successful walk")
     figure: bool = True  # figures/*.png
 
     def __post_init__(self):
@@ -134,9 +141,9 @@ class Evolve(Runner):
     # One variant: its numbers at the top level; several: "table" and "variants" by label; runner.evaluate:
     # "policies" and each world's scores ("test_" for the test world); "<evaluation>_means" as the task names them.
     metric_names = (
-        "runs", "table", "variants", "generations", "runs_successful", "fitness_best_mean", "fitness_best",
-        "mean", "std", "min", "max", "success_rate", "success_rate_mean", "reselected", "train_*", "test_*",
-        "*_means", "policies", "arena", "fitness", "trial_fitness", "crash_steps", "successful",
+        "runs", "table", "variants", "generations", "runs_successful", "runs_successful_best_fitness",
+        "fitness_best_mean", "fitness_best", "mean", "std", "min", "max", "success_rate", "success_rate_mean",
+        "reselected", "train_*", "test_*", "*_means", "policies", "arena", "fitness", "trial_fitness", "crash_steps", "successful",
     )  # fmt: skip
 
     def __init__(self, config: EvolveConfig):
@@ -152,6 +159,7 @@ class Evolve(Runner):
         self.reference = _plain(c.reference) or {}
         self.evaluate = None if c.evaluate is None else str(c.evaluate)
         self.checkpoint, self.figure = bool(c.checkpoint), bool(c.figure)
+        self.success_fitness = None if c.success_fitness is None else float(c.success_fitness)
 
     def variants(self, ctx, task) -> list[tuple[str, Any, Any]]:
         """``[(label, controller node, learner node)]``, every node checked (nothing has run yet)."""
@@ -293,7 +301,7 @@ class Evolve(Runner):
         controllers = {label: self.controller(ctx, task, label, c_node) for label, c_node, _ in variants}
         learner_nodes = {label: l_node for label, _, l_node in variants}
         jobs = [(label, r) for label, _, _ in variants for r in range(self.runs)]
-        bindings, states, digest = {}, {}, config_hash(cfg)
+        bindings, states, digest, operators = {}, {}, config_hash(cfg), {}
         if self.checkpoint:
             folder = ctx.path("checkpoints")
             if folder.exists() and not folder.is_dir():
@@ -301,6 +309,8 @@ class Evolve(Runner):
             clean_stale(folder)  # left by a kill during a write (the run holds its folder: nothing else writes)
         for label, r in jobs:
             fresh = ctx.build("learner", learner_nodes[label], where="learner")
+            if isinstance(fresh, GeneticAlgorithm):
+                operators[label] = fresh.operators(controllers[label])
             bindings[label, r] = self.binding(cfg, digest, label, r, fresh, learner_nodes[label], controllers[label])
             path = ctx.path(f"checkpoints/{prefix[label]}run{r}.npz")
             if self.checkpoint:
@@ -388,6 +398,7 @@ class Evolve(Runner):
             )
             if self.reselect is not None:
                 report[label]["reselection"] = [reselection for _, reselection in fitted_here]
+            report[label]["operators"] = operators.get(label)
         fit_seconds = time.perf_counter() - started
 
         metrics = self.metrics(report)
@@ -404,9 +415,9 @@ class Evolve(Runner):
                 "note": "resumed runs count only the generations fitted in this process; seconds include re-evaluation",
             },
         )
-        write_table(ctx, metrics, report, self.reference, task, self.success_sets)
+        write_table(ctx, metrics, report, self.reference, task, self.success_sets, self.success_fitness)
         if self.figure:
-            figures(ctx, report, task, test_task, robot)
+            figures(ctx, report, task, test_task, robot, self.reference, self.success_fitness)
         return metrics
 
     def score_saved(self, ctx, task, test_task, robot, variants) -> dict[str, Any]:
@@ -459,7 +470,8 @@ class Evolve(Runner):
         if test_task is not None:
             controller.load(best)
             entry["test"] = test_task.diagnostics(controller, ctx.rng(f"{key}evaluate.test"), episode=0)
-            entry["test_success"] = test_task.success(entry["test"])
+            if np.shape(entry["test"].get("visited", np.zeros((1, 1, 1))))[-1] > 0:  # a zoneless arena: no test
+                entry["test_success"] = test_task.success(entry["test"])
         if self.success_sets > 1:
             successes = [entry["success"]]
             for s in range(1, self.success_sets):
@@ -500,22 +512,25 @@ class Evolve(Runner):
     def metrics(self, report) -> dict[str, Any]:
         """Deterministic numbers: flat for one variant (``runs_successful``, ``fitness_best_mean``, ...),
         and ``table.<label>.{mean, std, min, max}`` of the runs' best fitness per variant."""
-        per_variant = {label: self.variant_metrics(entry) for label, entry in report.items()}
+        per_variant = {label: self.variant_metrics(entry, self.success_fitness) for label, entry in report.items()}
         if list(per_variant) == [""]:
             return {"runs": self.runs, **per_variant[""]}
-        table = {
-            label: {k: m[k] for k in ("mean", "std", "min", "max", "runs_successful")}
-            for label, m in per_variant.items()
-        }
+        keys = ("mean", "std", "min", "max", "runs_successful", "runs_successful_best_fitness", "train_fitness_mean")
+        table = {label: {k: m[k] for k in keys if k in m} for label, m in per_variant.items()}
         return {"runs": self.runs, "table": table, "variants": per_variant}
 
     @staticmethod
-    def variant_metrics(entry) -> dict[str, Any]:
+    def variant_metrics(entry, success_fitness: float | None = None) -> dict[str, Any]:
         results, train = entry["results"], entry["train"]
         best = np.array([res.best_fitness for res in results])
         out: dict[str, Any] = {
             "generations": [len(res.history) for res in results],
             "runs_successful": int(entry["success"].sum()),
+            **(
+                {"runs_successful_best_fitness": int((best >= success_fitness).sum())}
+                if success_fitness is not None
+                else {}
+            ),
             "fitness_best_mean": float(best.mean()),
             "fitness_best": best.tolist(),
             "mean": float(best.mean()),
@@ -523,6 +538,7 @@ class Evolve(Runner):
             "min": float(best.min()),
             "max": float(best.max()),
             "train_fitness": train["fitness"].tolist(),
+            "train_fitness_mean": float(train["fitness"].mean()),
             "train_crash_steps": train["crash_steps"].tolist(),
         }
         if "success_rate" in entry:
@@ -540,9 +556,10 @@ class Evolve(Runner):
                     "test_fitness": test["fitness"].tolist(),
                     "test_fitness_mean": float(test["fitness"].mean()),
                     "test_crash_steps": test["crash_steps"].tolist(),
-                    "test_runs_successful": int(entry["test_success"].sum()),
                 }
             )
+            if "test_success" in entry:
+                out["test_runs_successful"] = int(entry["test_success"].sum())
             if "zones" in test:
                 out["test_zones"] = test["zones"].tolist()
         for name, result in {"train": train, **entry["evaluations"]}.items():

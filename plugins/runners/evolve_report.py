@@ -3,8 +3,10 @@ agreement) and the figures (fitness curves, the comparison of variants, trajecto
 
 ``reference`` (the runner's field, from the experiment file) holds the thesis' numbers:
 ``source`` (where they are printed), ``fitness`` (``{mean, std, min, max}`` of the runs' best fitness,
-per variant label when the experiment has variants), ``runs_successful`` (a number, or per label),
-``scale`` (what the thesis' plot multiplies our fitness by, e.g. 100 for Fig. 1.6) and ``note``.
+per variant label when the experiment has variants), ``runs_successful`` (a number or words such as
+"about 9", or per label), ``success_definition`` (in words, what the thesis counts as a successful
+run: the runner's ``success_fitness`` is its threshold on the best-ever fitness), ``scale`` (what the
+thesis' plot multiplies our fitness by, e.g. 100 for Fig. 1.6) and ``note``.
 """
 
 from __future__ import annotations
@@ -24,9 +26,10 @@ def _per_label(value: Any, label: str) -> Any:
 
 
 def agreement(metrics_by_label: dict[str, dict[str, Any]], reference: dict[str, Any], runs: int) -> str:
-    """How ours agrees with the thesis: how many variants' mean best fitness lies within the thesis'
-    spread of its mean (one thesis or one of our standard deviations, whichever is larger), or, where
-    the thesis gives only its count of successful runs, ours beside it; and the rankings by mean."""
+    """How ours agrees with the thesis: for how many variants the mean over runs of each run's best-ever
+    training fitness (what the thesis' tables give) lies within one of the thesis' standard deviations
+    of its mean, and the same for the re-evaluated fitness of those controllers; or, where the thesis
+    gives only its count of successful runs, ours beside it; and the rankings by mean."""
     fitness = reference.get("fitness") or {}
     pairs = [(label, m, _per_label(fitness, label)) for label, m in metrics_by_label.items()]
     pairs = [(label, m, ref) for label, m, ref in pairs if isinstance(ref, dict) and "mean" in ref]
@@ -34,12 +37,19 @@ def agreement(metrics_by_label: dict[str, dict[str, Any]], reference: dict[str, 
     success = _per_label(reference.get("runs_successful"), first)
     sentences = []
     if pairs:
-        close = [
-            label for label, m, ref in pairs if abs(m["mean"] - ref["mean"]) <= max(ref.get("std", 0.0), m["std"], 1e-9)
-        ]
+
+        def within(key):
+            return [label or "ours" for label, m, ref in pairs if abs(m[key] - ref["mean"]) <= ref.get("std", 0.0)]
+
+        best, again = within("mean"), within("train_fitness_mean")
+        n = f"{len(pairs)} {'variants' if len(pairs) > 1 else 'compared'}"
         text = (
-            f"Our mean best fitness is within one standard deviation of the thesis' for {len(close)} of "
-            f"{len(pairs)} {'variants' if len(pairs) > 1 else 'compared'}"
+            "Compared: the mean over runs of each run's best-ever training fitness (its fittest single "
+            "evaluation, the statistic of the thesis' table), against the thesis' mean plus or minus the "
+            f"thesis' standard deviation: within it for {len(best)} of {n}"
+            f"{' (' + ', '.join(best) + ')' if best and len(pairs) > 1 else ''}; the same controllers "
+            f"re-evaluated on fresh noise: within it for {len(again)} of {n}"
+            f"{' (' + ', '.join(again) + ')' if again and len(pairs) > 1 else ''}"
         )
         if len(pairs) > 1:
             theirs = " > ".join(label for label, _, ref in sorted(pairs, key=lambda p: -p[2]["mean"]))
@@ -76,6 +86,7 @@ def write_table(
     reference: dict[str, Any],
     task,
     success_sets: int = 1,
+    success_fitness: float | None = None,
 ) -> None:
     by_label = {"": metrics} if list(report) == [""] else metrics["variants"]
     source = reference.get("source", "the thesis")
@@ -84,24 +95,48 @@ def write_table(
         f"# {ctx.cfg.get('name', 'evolve')}: {type(task).__name__} ({task.trials} trials x {task.steps} steps"
         f"{f', {task.n_robots} robots' if task.n_robots > 1 else ''})",
         "",
-        f"Best fitness per run ({runs} runs), thesis ({source}) beside ours:",
+        f"Best fitness per run ({runs} runs), thesis ({source}) beside ours (each run's best-ever training "
+        "fitness, and those controllers re-evaluated once on fresh noise):",
         "",
-        "| variant | generations | thesis mean | std | min | max | ours mean | std | min | max | "
-        "runs successful (thesis) |",
+        "| variant | generations | thesis mean | std | min | max | ours mean | std | min | max | re-evaluated mean |",
         "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     fitness_ref, success_ref = reference.get("fitness") or {}, reference.get("runs_successful")
+    name = {label: label or ctx.cfg.controller.get("plugin") for label in by_label}
     for label, m in by_label.items():
         ref = _per_label(fitness_ref, label) or {}
         thesis = [f"{ref[k]:g}" if k in ref else "-" for k in STATS]
         ours = [f"{m[k]:.3f}" for k in STATS]
-        ref_success = _per_label(success_ref, label)
-        success = f"{m['runs_successful']} / {runs}" + (f" ({ref_success} / 10)" if ref_success is not None else "")
         lines.append(
-            f"| {label or ctx.cfg.controller.get('plugin')} | {max(m['generations'])} | {' | '.join(thesis)} | "
-            f"{' | '.join(ours)} | {success} |"
+            f"| {name[label]} | {max(m['generations'])} | {' | '.join(thesis)} | {' | '.join(ours)} | "
+            f"{m['train_fitness_mean']:.3f} |"
         )
     lines += ["", f"Agreement: {agreement(by_label, reference, runs)}"]
+    by_fitness = f"best-ever fitness >= {success_fitness:g}" if success_fitness is not None else None
+    lines += [
+        "",
+        "Runs successful: the thesis' count, ours by the thesis' definition"
+        + (
+            f" ({by_fitness}: {reference['success_definition']})"
+            if by_fitness and "success_definition" in reference
+            else f" ({by_fitness})"
+            if by_fitness
+            else " (not defined here: see the next column)"
+        )
+        + ", and ours re-evaluated on fresh noise by the task's own test (stricter):",
+        "",
+        "| variant | thesis | ours, thesis' definition | ours, re-evaluated |",
+        "|---|---|---|---|",
+    ]
+    for label, m in by_label.items():
+        ref_success = _per_label(success_ref, label)
+        thesis = f"{ref_success} / 10" if ref_success is not None else "-"
+        ours = f"{m['runs_successful_best_fitness']} / {runs}" if "runs_successful_best_fitness" in m else "-"
+        lines.append(f"| {name[label]} | {thesis} | {ours} | {m['runs_successful']} / {runs} |")
+    operators = {label: entry.get("operators") for label, entry in report.items() if entry.get("operators")}
+    if operators:
+        lines += ["", "Learning per network (`plugins/learners/ga.py`):", ""]
+        lines += [f"- {name[label]}: {text}" for label, text in operators.items()]
     if reference.get("scale"):
         lines += ["", f"The thesis plots {reference['scale']:g} x this fitness."]
     if reference.get("note"):
@@ -160,7 +195,9 @@ def write_table(
             "|---|---|---|",
         ]
         lines += [
-            f"| {label or '-'} | {m['test_fitness_mean']:.3f} | {m['test_runs_successful']} / {runs} |"
+            f"| {label or '-'} | {m['test_fitness_mean']:.3f} | "
+            + (f"{m['test_runs_successful']} / {runs}" if "test_runs_successful" in m else "not applicable (no zone)")
+            + " |"
             for label, m in by_label.items()
         ]
     lines += ["", "| variant | run | best fitness | re-evaluated | crash steps per trial |", "|---|---|---|---|---|"]
@@ -183,38 +220,70 @@ def write_table(
     ctx.write_text("table.md", "\n".join(lines))
 
 
-def figures(ctx, report: dict[str, dict[str, Any]], task, test_task, robot) -> None:
+def figures(
+    ctx,
+    report: dict[str, dict[str, Any]],
+    task,
+    test_task,
+    robot,
+    reference: dict[str, Any] | None = None,
+    success_fitness: float | None = None,
+) -> None:
+    """``figures/fitness[_<variant>].png``: left, the mean, minimal and maximal fitness over the runs of
+    each generation's best (thesis Fig. 1.6), with the thesis' success line where there is one; right,
+    run 0's population, its maximal, mean and minimal fitness (Fig. 1.10, 1.11, 1.13: "a typical EA
+    run"). ``figures/comparison.png`` with variants; the best variant's trajectories."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    reference = reference or {}
     for label, entry in report.items():
         results = entry["results"]
-        fig, ax = plt.subplots(figsize=(7, 4))
-        for r, res in enumerate(results[1:], start=1):
-            ax.plot(
-                [h["best"] for h in res.history],
-                color="tab:blue",
-                alpha=0.25,
-                lw=0.8,
-                label="best, other runs" if r == 1 else None,
-            )
+        name = label or ctx.cfg.controller.get("plugin")
+        length = min(len(res.history) for res in results)
+        best = np.array([[h["best"] for h in res.history[:length]] for res in results])  # [runs, generations]
+        fig, (over, run0) = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
+        for key, values, colour in (
+            ("maximal", best.max(axis=0), "tab:green"),
+            ("mean", best.mean(axis=0), "tab:blue"),
+            ("minimal", best.min(axis=0), "tab:red"),
+        ):
+            over.plot(values, color=colour, lw=1.5, label=key)
+        over.set_title(f"{name}: the best of each generation over {len(results)} runs")
         first = results[0].history
-        for key, colour in (("best", "tab:blue"), ("mean", "tab:orange"), ("min", "tab:gray")):
-            ax.plot([h[key] for h in first], color=colour, lw=2, label=f"{'max' if key == 'best' else key}, run 0")
-        ax.set_xlabel("generation")
-        ax.set_ylabel("fitness")
-        ax.set_title(f"{label or ctx.cfg.controller.get('plugin')}: {len(results)} runs")
-        ax.legend(loc="lower right", fontsize=8)
+        for key, colour in (("best", "tab:green"), ("mean", "tab:blue"), ("min", "tab:red")):
+            run0.plot(
+                [h[key] for h in first], color=colour, lw=1.5, label={"best": "maximal", "min": "minimal"}.get(key, key)
+            )
+        run0.set_title(f"{name}: run 0's population")
+        for ax in (over, run0):
+            if success_fitness is not None:
+                ax.axhline(success_fitness, color="k", ls="--", lw=1, label=f"thesis' success ({success_fitness:g})")
+            ax.set_xlabel("generation")
+            ax.legend(loc="lower right", fontsize=8)
+        over.set_ylabel("fitness")
         ctx.save_figure(fig, f"figures/fitness{'_' + label.replace('+', '_') if label else ''}.png")
         plt.close(fig)
     if len(report) > 1:
         fig, ax = plt.subplots(figsize=(1.2 * len(report) + 3, 4))
         labels = list(report)
         ax.boxplot([[res.best_fitness for res in report[k]["results"]] for k in labels], tick_labels=labels)
+        thesis = [_per_label(reference.get("fitness") or {}, k) or {} for k in labels]
+        shown = [i for i, ref in enumerate(thesis) if "mean" in ref]
+        if shown:
+            ax.errorbar(
+                [i + 1.25 for i in shown],
+                [thesis[i]["mean"] for i in shown],
+                yerr=[thesis[i].get("std", 0.0) for i in shown],
+                fmt="o",
+                color="tab:red",
+                label="thesis: mean ± std",
+            )
+            ax.legend(fontsize=8)
         ax.set_ylabel("best fitness per run")
-        ax.set_title("variants compared (thesis Table 1.4 / Fig. 1.15 left)")
+        ax.set_title(f"networks compared: ours (boxes) and the thesis ({reference.get('source', 'the thesis')})")
         ctx.save_figure(fig, "figures/comparison.png")
         plt.close(fig)
     best = max(report, key=lambda k: np.mean([res.best_fitness for res in report[k]["results"]]))

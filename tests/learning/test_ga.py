@@ -116,16 +116,33 @@ def test_odd_population_keeps_the_first_parent_and_pairs_the_rest():
 
 
 # ------------------------------------------------------------------------------------------- mutation
-def test_additive_mutation_probability_and_uniform_range():
-    x = np.zeros((1000, 100))
+def test_additive_mutation_changes_one_gene_per_chromosome_with_its_probability():
+    x = np.zeros((20000, 10))
     out = additive_mutation(x, 0.2, 0.5, rng())
     hit = out != 0
-    assert abs(hit.mean() - 0.2) < TOL
+    rows = hit.any(axis=1)
+    assert abs(rows.mean() - 0.2) < TOL  # the probability is per chromosome (Alg. 1's mutation step)
+    assert (hit.sum(axis=1) <= 1).all()  # Alg. 3: one gene
+    assert np.abs(frequencies(np.argmax(hit[rows], axis=1), 10) - 0.1).max() < 0.02  # chosen uniformly
     delta = out[hit]
     assert np.abs(delta).max() <= 0.5 and np.abs(delta).max() > 0.49
     assert abs(np.abs(delta).mean() - 0.25) < 0.01  # |U(-s, s)| has mean s / 2
     assert abs(delta.mean()) < 0.01
     assert np.array_equal(additive_mutation(x, 0.0, 0.5, rng()), x)
+    only = additive_mutation(x, 1.0, 0.5, rng(), genes=np.array([2, 7]))
+    assert (only != 0).any(axis=1).all() and not (only[:, [0, 1, 3, 4, 5, 6, 8, 9]] != 0).any()
+
+
+def test_every_network_gets_the_same_mutation_probability_per_chromosome():
+    """Table 1.4 and Fig. 1.15 compare networks: an RBF's block mutation and an MLP's gene mutation hit a
+    chromosome with the same probability (not per gene for one and per chromosome for the other)."""
+    x = np.zeros((20000, 12))
+    flat = (additive_mutation(x, 0.3, 1.0, rng(1)) != 0).any(axis=1).mean()
+    blocked = (block_mutation(x, BLOCKS_OF_4, 0.3, 1.0, rng(2)) != 0).any(axis=1).mean()
+    assert abs(flat - 0.3) < TOL and abs(blocked - 0.3) < TOL
+
+
+BLOCKS_OF_4 = [slice(0, 4), slice(4, 8), slice(8, 12)]
 
 
 # ----------------------------------------------------------------------------------- block operators
@@ -317,3 +334,32 @@ def test_block_operators_with_the_rbf_controller():
     for child in children:
         for s in controller.unit_blocks:
             assert any(np.array_equal(child[s], parent[s]) for parent in population)
+
+
+def test_only_the_free_genes_are_crossed_and_mutated():
+    population = rng(1).standard_normal((9, 12))
+    population[:, :6] = np.arange(6.0)  # genes 0-5 fixed, the same in every chromosome
+    ga = make_ga(population=9, elites=1, crossover_probability=1.0, mutation_probability=1.0)
+    free = np.arange(6, 12)
+    children = ga.next_population(population, np.arange(9.0), rng(2), [np.array([0, 1, 2]), np.array([3, 4, 5])], free)
+    assert np.array_equal(children[:, :6], population[:, :6])
+    changed = ~np.isclose(children[1:, None, 6:], population[None, :, 6:]).all(axis=2).any(axis=1)
+    assert changed.all()  # every child's free part differs from every parent's (each was mutated)
+
+
+def test_three_step_learning_fixes_kmeans_centres_and_widths_and_evolves_the_output_weights():
+    """Thesis 1.1.3: centres by k-means on the inputs the robot meets, widths covering them, the GA on
+    the output weights only: every individual keeps the same centres and widths (those of
+    ``three_step`` on the sampled inputs), and the output weights evolve."""
+    from tests.learning.builders import obstacle_avoidance
+
+    task, controller = obstacle_avoidance(steps=40, fused=False)  # the generic loop: no kernel to compile
+    ga = make_ga(population=8, elites=1, generations=3, three_step=True)
+    result = ga.fit(task, controller, rng(0))
+    final = result.final_population
+    fixed = np.setdiff1d(np.arange(controller.n_params), controller.output_indices)
+    assert np.allclose(final[:, fixed], final[0, fixed]) and np.allclose(result.best_params[fixed], final[0, fixed])
+    centres = final[0].reshape(-1)[: controller.units * controller.block_size].reshape(controller.units, -1)[:, :3]
+    assert len(np.unique(centres.round(9), axis=0)) == controller.units  # k-means: distinct centres
+    assert np.ptp(final[:, controller.output_indices], axis=0).max() > 0  # the weights vary and evolve
+    assert not np.allclose(final[0, fixed], controller.initial_params()[fixed])
