@@ -404,3 +404,40 @@ def test_cfg_job_refuses_an_out_of_range_runner_value_in_one_line(tmp_path):
         "error: runner.workers: must be >= 1, got 0 (runner 'evolve')"
     ), result
     assert not (tmp_path / "run").exists()
+
+
+# ----------------------------------------------------------------------------- the thesis' definitions
+def test_runs_successful_by_the_thesis_definition_beside_the_re_evaluated_count_and_no_test_without_zones():
+    """Table 1.4 counts a run successful when its best network found the zone from every trial (best-ever
+    fitness >= 4); the re-evaluated count is stricter and kept beside it; a test arena without a zone
+    has no success to report (every zone test would pass)."""
+    from framework.interfaces import LearnResult
+    from plugins.runners.evolve import Evolve
+
+    results = [LearnResult(best_params=np.zeros(2), best_fitness=f, history=[{}]) for f in (4.3, 3.9, 4.0)]
+    zoneless = {"fitness": np.full(3, 0.2), "crash_steps": np.zeros((3, 4), int), "visited": np.zeros((3, 4, 0))}
+    entry = {
+        "results": results,
+        "train": {"fitness": np.array([4.2, 3.1, 3.3]), "crash_steps": np.zeros((3, 4), int)},
+        "success": np.array([True, False, False]),
+        "test": zoneless,
+        "evaluations": {},
+    }
+    m = Evolve.variant_metrics(entry, success_fitness=4.0)
+    assert m["runs_successful_best_fitness"] == 2 and m["runs_successful"] == 1
+    assert m["train_fitness_mean"] == pytest.approx(3.5333, abs=1e-3)
+    assert "test_runs_successful" not in m and m["test_fitness_mean"] == pytest.approx(0.2)
+    assert "runs_successful_best_fitness" not in Evolve.variant_metrics(entry)
+
+
+def test_agreement_is_judged_against_the_thesis_std_not_ours():
+    from plugins.runners.evolve_report import agreement
+
+    reference = {"fitness": {"a": {"mean": 4.0, "std": 0.1}, "b": {"mean": 4.0, "std": 0.1}}}
+    ours = {  # a's mean is 0.5 off with a std of 1 of its own: it does not agree
+        "a": {"mean": 4.5, "std": 1.0, "train_fitness_mean": 4.05},
+        "b": {"mean": 4.05, "std": 0.0, "train_fitness_mean": 3.0},
+    }
+    text = agreement(ours, reference, 10)
+    assert "within it for 1 of 2 variants (b)" in text and "thesis' standard deviation" in text
+    assert "re-evaluated on fresh noise: within it for 1 of 2 variants (a)" in text
