@@ -38,3 +38,7 @@ runner:
       Fitness = the sum over 5 trials x 500 steps of 1 per step near the cylinder and 0.5 near a wall
       (at most 2500). The thesis' RBF-10 row cannot be right as printed: a minimum of 2077.5 and a
       maximum of 2359.5 over 10 runs give a mean of at least 2105.7, not 2079.4; we copy it unchanged.
+      Not tuned to a thesis number, chosen where the thesis gives none: the GA's 100 generations of 50
+      (conf/learner/ga_wall_cylinder.yaml; every network its own operators, mutation probability 1.0
+      per chromosome, the RBF by three-step learning), task.wall_distance 0.04 m (about the IR range),
+      the cylinder's radius and place and the 8 cm reward zone (conf/world/wall_cylinder_arena.yaml).
