@@ -191,6 +191,7 @@ def _run_on_ray(jobs, work, address, on_message, on_start) -> list[Any]:
     """``run_jobs`` over a Ray cluster: one task per job, retried where its worker or node dies."""
     ray = _import_ray()
     from ray.util.queue import Queue
+    from ray.util.scheduling_strategies import NodeAffinitySchedulingStrategy
 
     joined = not ray.is_initialized()  # inside a Ray task (a Ray launcher's sweep job) it already is
     if joined:
@@ -204,7 +205,10 @@ def _run_on_ray(jobs, work, address, on_message, on_start) -> list[Any]:
             ) from None
     inbox, pending, results = None, {}, {}
     try:
-        inbox = Queue()
+        # the queue lives on this node, which the run cannot outlive anyway: the death of another node
+        # (whose tasks are retried) must not take the messages of every job with it
+        here = NodeAffinitySchedulingStrategy(node_id=ray.get_runtime_context().get_node_id(), soft=False)
+        inbox = Queue(actor_options={"num_cpus": 0, "scheduling_strategy": here})
         shipped = ray.put(work)
         task = ray.remote(_ray_job).options(max_retries=RAY_RETRIES, retry_exceptions=False)
         pending = {task.remote([shipped], i, job, inbox): i for i, job in enumerate(jobs)}
