@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
-INSTALL = "make chromium (or: sudo apt-get install chromium)"
+INSTALL = "run: sudo apt-get install chromium"
 
 
 class Browser:
