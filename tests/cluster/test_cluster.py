@@ -1,6 +1,6 @@
 """`make cluster-test`: a two-node Ray cluster on this machine (tests/cluster/cluster.py) runs (a) the runs
 of one experiment (`runner.workers=ray`) on both nodes with the metrics of local workers, (b) a sweep's
-jobs (`hydra/launcher=ray`) on both nodes, and (c) the experiment again while its second node is killed:
+jobs (`hydra/launcher=ray_cluster`) on both nodes, and (c) the experiment again while its second node is killed:
 the runs it held are retried on the head and the metrics are the same. Then the cluster stops and no
 process of it is left. Each step prints which run or job ran on which node."""
 
