@@ -40,6 +40,7 @@ import importlib.util
 import inspect
 import os
 import sys
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -229,9 +230,16 @@ def _source(names: tuple[tuple[str, str], ...], shape: tuple[int, int, int, bool
 
 
 def _cache_dir() -> Path:
-    """Where the generated modules live: numba's cache directory, else beside this module's bytecode."""
+    """Where the generated modules live: numba's cache directory, else beside this module's bytecode,
+    else (a read-only install) the temporary directory."""
     root = os.environ.get("NUMBA_CACHE_DIR")
-    return Path(root) / "embodied-blocks" if root else Path(__file__).resolve().parent / "__pycache__" / "blocks"
+    folder = Path(root) / "embodied-blocks" if root else Path(__file__).resolve().parent / "__pycache__" / "blocks"
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        folder = Path(tempfile.gettempdir()) / f"embodied-blocks-{os.getuid()}"
+        folder.mkdir(exist_ok=True)
+    return folder
 
 
 @functools.cache
@@ -242,9 +250,7 @@ def _block_function(names: tuple[tuple[str, str], ...], shape: tuple[int, int, i
     for module in sorted({module for module, _ in names} | {account.py_func.__module__}):
         digest.update(Path(inspect.getfile(sys.modules[module])).read_bytes())
     name = f"block_{digest.hexdigest()[:20]}"
-    folder = _cache_dir()
-    folder.mkdir(parents=True, exist_ok=True)
-    path = folder / f"{name}.py"
+    path = _cache_dir() / f"{name}.py"
     if not path.exists():  # an unchanged file keeps numba's cache of it valid
         partial = path.with_suffix(f".{os.getpid()}.tmp")
         partial.write_text(source)
