@@ -5,7 +5,7 @@ here, from a fresh folder, at the experiment's reduced budget (the chapter table
 A command gets its experiment's budget appended (a key the command sets itself is left as it is), a
 sweep at most ``SWEEP_CAP`` jobs or trials of the ones it names, and placeholders the folders made before
 it: ``outputs/sweeps/<time>_demo`` and ``outputs/runs/<time>_demo`` the last demo sweep and run,
-``<run folder>`` the last run, ``<run dir>/map.yaml`` a map built by ``map_localization_arena`` at its
+``<run folder>`` (``<run or sweep folder>``) the last run, ``<run dir>/map.yaml`` a map built by ``map_localization_arena`` at its
 reduced budget, ``<dir>`` an empty plugin folder. The commands for Ray or SLURM (``CLUSTER``) need the
 ``[ray]`` extra or a cluster and are run by ``make ray-test`` and ``make cluster-test``.
 """
@@ -145,7 +145,7 @@ def test_every_command_of_the_readme_runs(tmp_path):
         args = prepared(command, made)
         result = run_cli(*args, cwd=tmp_path, timeout=900)
         assert result.returncode == 0, (args, result)
-        made["<run folder>"] = newest(runs)
+        made["<run folder>"] = made["<run or sweep folder>"] = newest(runs)
         if _experiment(command) == "demo":
             made["outputs/sweeps/<time>_demo" if command.startswith("-m") else "outputs/runs/<time>_demo"] = (
                 newest(sweeps) if command.startswith("-m") else newest(runs)
