@@ -9,7 +9,6 @@ import sys
 import numpy as np
 import pytest
 
-from framework.build import resolve
 from framework.errors import ConfigError, UserError
 from framework.workers import can_fork, check_workers, run_jobs
 
@@ -86,12 +85,13 @@ def test_a_workers_value_that_is_no_count_nor_ray_is_refused(value, message):
 
 
 @pytest.mark.skipif(importlib.util.find_spec("ray") is not None, reason="Ray is installed here")
-def test_workers_ray_without_ray_is_refused_with_the_config_in_one_line_saying_how_to_install_it():
+def test_workers_ray_without_ray_is_refused_in_one_line_saying_how_to_install_it():
+    """The schemas' check (evolve's: ``runner.workers: ... (runner 'evolve')`` at ``--cfg job``)."""
     with pytest.raises(ConfigError) as raised:
-        resolve("runner", {"plugin": "evolve", "workers": "ray"}, where="runner")
+        check_workers("ray")
     assert str(raised.value) == (
-        "runner.workers: ray needs Ray. Ray is not installed: pip install -e '.[ray]' "
-        "(or `make ray-setup`, which builds .venv-ray) (runner 'evolve')"
+        "workers: ray needs Ray. Ray is not installed: pip install -e '.[ray]' "
+        "(or `make ray-setup`, which builds .venv-ray)"
     )
     assert "ray" not in sys.modules
 
