@@ -29,4 +29,10 @@ runner:
       0.5 per chromosome (0.1 gave 8 of 10 at the full budget; conf/learner/ga_obstacle_avoidance.yaml).
       Chosen, not tuned: learner.population 100 (the thesis gives none). The RBF learns by the
       thesis' three-step learning (learner.three_step; 1.1.3); learner.three_step=false evolves whole
-      units by Alg. 4-5 instead, the reading of Alg. 4-5's blocks (c, b, w).
+      units by Alg. 4-5 instead, the reading of Alg. 4-5's blocks (c, b, w). Rule 2 ("if the robot
+      sees nothing, it rotates to the left", Appendix 2: 100, 500): with the text's motor levels
+      [-500, -100, 200, 300, 500] 5 of the 10 full-budget bests rotate left when nothing is sensed (4
+      on the spot, -500, 500; one -100, 500), 5 drive straight; with the tables' levels
+      (task=obstacle_avoidance_appendix2: -500, -100, 100, 300, 500; 3 runs x 60 generations) 2 of 3
+      rotate left on the spot and none chose the thesis' 100, 500. Neither reading reproduces the
+      printed rule exactly; both reproduce its direction in part of the runs.
