@@ -40,3 +40,18 @@ runner:
       in all ten trials; trial scores above 400 (of 1000) mean "well trained individuals, in which
       the grouping behavior is clearly present"; without the light "no group behavior was present".
       Ours: the fitness is the sum of the ten trial scores (so 4000 = 400 per trial).
+      What caps the trial score (issue 22 point 7): with T = L x M1 x M2, a team parked in the home
+      area scores L = Z = 1 (V = 0) times M1 x M2, M = 1 - gap / 200 mm between the bodies, so 0.90
+      a step at 1 cm gaps (touching ends the trial): at most about 451 of 1000 for a team parked at
+      home from the first step, and "above 400" needs the team grouped and home within about the
+      first 50 of the 500 steps. Moving inside the 10 cm home adds V (1 - sqrt dV)(1 - i), small
+      while turning in a small circle next to the followers. With the literal random starts both
+      followers begin beyond the light's 20 cm in about 96 % of trials, where T is 0 until they
+      group: in 16-generation probes (population 30, the GA of this commit) the best-ever fitness was
+      160 (16 a trial) with uniform starts against 852 (85 a trial) with task.group_start=0.2. So
+      the literal reading keeps the average trial score well below 400 (ours about 260 at the full
+      budget); the thesis' level is within reach only of trials that start grouped near home, or if
+      Fig. 1.13's "trial score" is not one trial's S_j. Chosen, not in the thesis: task.measure
+      surfaces (so M spans the thesis' [0, 1]). Tuned: learner.elites 5 (robust teams survive the
+      fresh noise: the final population's 8 best averaged about 2450 against 1690 with 2); the
+      reselection and the 20 fresh trial sets of success are ours.
