@@ -29,15 +29,10 @@ likely a mapped wall seen from a wrong pose). Discovery pauses while the belief'
 ``discovery_margin``: seen from a pose that uncertain, a mapped wall is no evidence of a new obstacle.
 
 Beyond the thesis (its future work): with ``uncertainty_bound`` set (m), when the belief's position
-standard deviation grows past it, the robot inserts a re-localization move: it drives back to where
-its belief was last below half the bound (the way it came, out of whatever spread the belief: a dark
-zone's end is where the laser works again) until the deviation is below half the bound, then replans
-from there (from an estimate no target can be reached from, a lost robot's, it goes on re-localizing).
-Where that place is no goal, or the move jams (the estimate moves less than ``stuck_radius`` in
-``JAM_STEPS`` steps: boxes not on the map, which discovery does not burn in while the belief is that
-wide), it heads for the nearest place where a scan fixes the position best instead
-(``plugins.waste.localizability``), and back again at the next jam (``relocalization_jams``).
-``null``: uncertainty-blind.
+standard deviation grows past it, the robot inserts a re-localization move: it drives towards the
+nearest place where a scan fixes the position best (``plugins.waste.localizability``) until the
+deviation is below half the bound, then replans from there (from an estimate no target can be reached
+from, a lost robot's, it goes on re-localizing). ``null``: uncertainty-blind.
 
 A controlled source of that uncertainty: ``dark_zones`` (rectangles ``[x, y, w, h]``, m) are parts of the
 building where the laser gives the localizer nothing (``plugins.waste.localizability.DarkZones``): while
@@ -49,7 +44,7 @@ still get every scan. No re-localization place lies in a zone.
 Metrics (``metrics.json``): ``wastes_total``, ``wastes_collected``, ``failed_pickups`` (believed reached,
 truly farther than ``pickup_radius``), ``capacity``, ``max_load``, ``collisions_with_map`` (steps touching
 a mapped wall) and ``collisions`` (any), ``replans``, ``plan_switches``, ``relocalizations``,
-``relocalization_jams`` (aware only), ``back_offs``, ``grid_updates`` and ``obstacle_cells`` (cells burnt in),
+``back_offs``, ``grid_updates`` and ``obstacle_cells`` (cells burnt in),
 ``dark_zone_time_s`` (time truly in a dark zone;
 with ``dark_zones`` only), ``distance_m`` (true path), ``planned_cost_m`` (the first plan's geodesic cost),
 ``localization_error_m_mean`` (after localizing), ``completed``, and with ``mapper`` the map's
@@ -92,7 +87,6 @@ from plugins.waste.known_map import map_of, map_view, map_world
 from plugins.waste.localizability import DarkZones, relocalization_spots
 
 WHERE = "runner 'waste_collection'"
-JAM_STEPS = 150  # a re-localization move whose estimate moved less than stuck_radius in this many steps is jammed
 
 
 def points(value, what: str) -> np.ndarray:
@@ -222,7 +216,6 @@ class WasteCollection(Runner):
         "replans",
         "plan_switches",
         "relocalizations",
-        "relocalization_jams",
         "back_offs",
         "grid_updates",
         "obstacle_cells",
@@ -377,7 +370,6 @@ class WasteCollection(Runner):
             "replans": counts["replans"],
             "plan_switches": counts["plan_switches"],
             "relocalizations": counts["relocalizations"],
-            "relocalization_jams": counts["relocalization_jams"] if self.uncertainty_bound is not None else None,
             "back_offs": nav.back_offs,
             "grid_updates": nav.grid_updates,
             "obstacle_cells": nav.obstacle_cells,
@@ -685,16 +677,14 @@ class Collection:
             collisions=0,
             collisions_with_map=0,
             dark_steps=0,
-            relocalization_jams=0,
         )
         self.timing = dict(replan_latency_s=[], plan_wait_s=[], first_plan_s=None)
         self.background: tuple | None = None  # (StateInstance, BackgroundSolve) of what follows the target
         self.planned_cost = None
         self.arrivals, self.arrival_log = list(runner.arrivals), []
         self.visits, self.relocalization_log = [], []
-        self.relocalizing, self.fallback, self.progress = False, False, []
+        self.relocalizing = False
         self.replan_pending = None  # the waste whose arrival still awaits its replan
-        self.last_fix = None  # the estimated position when the belief was last below half the uncertainty bound
         self.spots = np.zeros((0, 2))
         if runner.uncertainty_bound is not None:
             self.spots = relocalization_spots(
@@ -784,47 +774,22 @@ class Collection:
             pass
 
     def watch_uncertainty(self, t_s: float) -> None:
-        """Past ``uncertainty_bound``: a re-localization move until the std is below half the bound, to where the
-        belief was last that tight (the way the robot came, so out of what spread it), or where that is no
-        goal, to the nearest place a scan fixes best; a move that jams (the estimate moves less than
-        ``stuck_radius`` in ``JAM_STEPS`` steps) switches to the other of the two."""
+        """Past ``uncertainty_bound``: drive to a re-localization place until the std is below half the bound."""
         bound, nav = self.runner.uncertainty_bound, self.nav
-        if bound is None:
-            return
-        std, xy = nav.std, nav.pose[:2].copy()
-        if not self.relocalizing and std < bound / 2:
-            self.last_fix = xy
-        if not self.relocalizing and std > bound:
-            self.relocalizing, self.fallback = True, self.last_fix is None
+        std = nav.std
+        if bound is not None and not self.relocalizing and std > bound:
+            self.relocalizing = True
             self.counts["relocalizations"] += 1
-            self.relocalization_log.append({"t_s": round(t_s, 3), "at": xy.round(3).tolist(), "std": round(std, 3)})
-            self.relocalize(xy)
+            self.relocalization_log.append(
+                {"t_s": round(t_s, 3), "at": nav.pose[:2].round(3).tolist(), "std": round(std, 3)}
+            )
+            nav.go_to(self.spots[self.passable(self.spots)])
         elif self.relocalizing and (std < bound / 2 or nav.arrived()):
             try:
-                self.replan(xy, "relocalized")
+                self.replan(nav.pose[:2], "relocalized")
                 self.relocalizing = False
             except UserError:  # the estimate lies where no target is reachable from (lost): go on re-localizing
-                self.fallback = True
-                self.relocalize(xy)
-        elif self.relocalizing:
-            self.progress.append(xy)
-            if (
-                len(self.progress) > JAM_STEPS
-                and np.hypot(*(xy - self.progress[-JAM_STEPS])) < self.runner.stuck_radius
-            ):
-                self.counts["relocalization_jams"] += 1
-                self.relocalization_log[-1].setdefault("jams", []).append(round(t_s, 3))
-                self.fallback = not self.fallback
-                self.relocalize(xy)
-
-    def relocalize(self, xy: np.ndarray) -> None:
-        """Head for where the belief was last tight, or (``fallback``) the nearest re-localization place."""
-        self.progress = [xy]
-        back = None if self.fallback or self.last_fix is None else self.last_fix[None, :]
-        if back is not None and self.passable(back).all():
-            self.nav.go_to(back)
-        else:
-            self.nav.go_to(self.spots[self.passable(self.spots)])
+                nav.go_to(self.spots[self.passable(self.spots)])
 
     def discover(self) -> None:
         """What the laser sees off the map blocks the path ahead, or the robot is stuck: burn it into the grid,
