@@ -49,8 +49,8 @@ runner:
       followers begin beyond the light's 20 cm in about 96 % of trials, where T is 0 until they
       group: in 16-generation probes (population 30, the GA of this commit) the best-ever fitness was
       160 (16 a trial) with uniform starts against 852 (85 a trial) with task.group_start=0.2. So
-      the literal reading keeps the average trial score well below 400 (ours about 260 at the full
-      budget); the thesis' level is within reach only of trials that start grouped near home, or if
+      the literal reading keeps the average trial score well below 400 (about 260 at the full budget
+      with the GA before this change of its mutation; not rerun since); the thesis' level is within reach only of trials that start grouped near home, or if
       Fig. 1.13's "trial score" is not one trial's S_j. Chosen, not in the thesis: task.measure
       surfaces (so M spans the thesis' [0, 1]). Tuned: learner.elites 5 (robust teams survive the
       fresh noise: the final population's 8 best averaged about 2450 against 1690 with 2); the
