@@ -70,7 +70,8 @@ class GAConfig:
     selection: str = "roulette"  # roulette (the thesis) | tournament
     tournament_size: int = bounded(3, ge=1)  # only for selection=tournament
     block_operators: bool = True  # Algorithms 4-5 when the controller exposes `blocks`
-    three_step: bool = False  # an RBF's centres and widths from its inputs, the GA on its output weights (1.1.3)
+    three_step: bool = False  # an RBF's centres and widths from its inputs, the GA on its output weights (1.1.3);
+    # other networks learn every parameter (a comparison's MLP and Elman variants share the node)
 
     def __post_init__(self):
         if self.elites > self.population:
