@@ -50,4 +50,4 @@ hydra:
     handlers:
       sweep_log: {class: framework.logs.SweepLog, formatter: simple}
     loggers:
-      alembic: {handlers: [sweep_log], propagate: false}
+      alembic: {level: INFO, handlers: [sweep_log], propagate: false}
