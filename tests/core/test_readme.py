@@ -23,7 +23,7 @@ from tests.conftest import ROOT, run_cli
 README = ROOT / "README.md"
 # Commands for Ray or SLURM need the [ray] extra or a cluster: make ray-test and make cluster-test run them.
 CLUSTER = ("hydra/launcher=ray", "runner.workers=ray", "hydra/launcher=slurm")
-# The experiments outside the README's chapter tables (demos, chapter 3, the navigation systems, infomax).
+# The experiments outside the README's chapter tables (demos, the navigation systems, infomax).
 OTHER_BUDGETS = {
     "demo": ["runner.steps=100"],
     "building_braitenberg": ["runner.steps=50"],
@@ -45,11 +45,6 @@ OTHER_BUDGETS = {
         "runner.policies.learned.iterations=2",
     ],
     "infomax_sweep": ["runner.rooms=4", "runner.steps=20", "runner.policies.learned.iterations=2"],
-    "route": ["instance=conf/instances/w7_c3.json", "time_limit=1"],
-    "routing_convergence": ["runner.time_limit=1"],
-    "routing_large": ["runner.n_wastes=10", "runner.time_limit=1"],
-    "routing_lns": ["runner.n_wastes=7", "runner.time_limit=1"],
-    "routing_scaling": ["runner.instances=1", "runner.time_limit=1"],
 }
 SWEEP_CAP = {"hydra.sweeper.n_trials": "2"}
 
