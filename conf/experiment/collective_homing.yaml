@@ -47,8 +47,8 @@ runner:
       first 50 of the 500 steps. Moving inside the 10 cm home adds V (1 - sqrt dV)(1 - i), small
       while turning in a small circle next to the followers. With the literal random starts both
       followers begin beyond the light's 20 cm in about 96 % of trials, where T is 0 until they
-      group: in 16-generation probes (population 30, the GA of this commit) the best-ever fitness was
-      160 (16 a trial) with uniform starts against 852 (85 a trial) with task.group_start=0.2. So
+      group: in 60-generation probes (population 30, the per-chromosome GA) the best-ever fitness was
+      280 (28 a trial) with uniform starts against 1337 (134 a trial) with task.group_start=0.2. So
       the literal reading keeps the average trial score well below 400 (about 260 at the full budget
       with the GA before this change of its mutation; not rerun since); the thesis' level is within reach only of trials that start grouped near home, or if
       Fig. 1.13's "trial score" is not one trial's S_j. Chosen, not in the thesis: task.measure
