@@ -97,11 +97,11 @@ class IRProximity(MountedSensor, Compiled):
         self.spec = SensorSpec(self.name, len(angles), 0.0, self.max_value, "raw IR units")
 
     def response(self, distance: np.ndarray) -> np.ndarray:
-        """Noiseless value for distances (m); 0 beyond the table."""
-        d = np.ascontiguousarray(distance, dtype=np.float64)
+        """Noiseless value for distances (m); 0 beyond the table. A scalar distance gives a scalar."""
+        d = np.asarray(distance, dtype=np.float64)
         out = np.empty(d.shape)
-        ir_readings(d.reshape(-1), NO_NOISE, out.reshape(-1), *self._table_state(0.0, np.inf))
-        return out
+        ir_readings(np.ascontiguousarray(d).reshape(-1), NO_NOISE, out.reshape(-1), *self._table_state(0.0, np.inf))
+        return out[()]
 
     def read(self, world) -> np.ndarray:
         self._mounted()
