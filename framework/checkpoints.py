@@ -226,7 +226,7 @@ def clean_stale(folder: str | Path) -> list[Path]:
 
 
 # Keys that do not change a run's results: a checkpoint written under one value continues under another.
-UNBOUND_KEYS = ("hydra", "runner.workers", "runner.ray_address", "runner.figure")
+UNBOUND_KEYS = ("hydra", "runner.workers", "runner.ray_address", "runner.figure", "report", "tracker")
 
 
 def config_hash(cfg: DictConfig | dict) -> str:

@@ -533,3 +533,14 @@ def test_a_killed_cmaes_run_resumes_to_the_metrics_of_an_uninterrupted_one(tmp_p
     again = run_cli([*args, f"hydra.run.dir={cut}"], cwd=tmp_path)
     assert again.returncode == 0, again.stderr
     assert (cut / "metrics.json").read_bytes() == (whole / "metrics.json").read_bytes()
+
+
+def test_the_config_hash_ignores_what_does_not_change_the_numbers_and_sees_what_does():
+    from omegaconf import OmegaConf
+
+    base = {"seed": 0, "runner": {"workers": 2, "figure": True}, "report": False, "tracker": None}
+    onlookers = {**base, "runner": {"workers": "ray", "figure": False}, "report": True, "tracker": {"plugin": "mlflow"}}
+    assert checkpoints.config_hash(OmegaConf.create(base)) == checkpoints.config_hash(OmegaConf.create(onlookers))
+    assert checkpoints.config_hash(OmegaConf.create(base)) != checkpoints.config_hash(
+        OmegaConf.create({**base, "seed": 1})
+    )
