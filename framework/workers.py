@@ -190,6 +190,7 @@ def _import_ray():
 def _run_on_ray(jobs, work, address, on_message, on_start) -> list[Any]:
     """``run_jobs`` over a Ray cluster: one task per job, retried where its worker or node dies."""
     ray = _import_ray()
+    from ray import cloudpickle
     from ray.util.queue import Queue
     from ray.util.scheduling_strategies import NodeAffinitySchedulingStrategy
 
@@ -209,9 +210,9 @@ def _run_on_ray(jobs, work, address, on_message, on_start) -> list[Any]:
         # (whose tasks are retried) must not take the messages of every job with it
         here = NodeAffinitySchedulingStrategy(node_id=ray.get_runtime_context().get_node_id(), soft=False)
         inbox = Queue(actor_options={"num_cpus": 0, "scheduling_strategy": here})
-        shipped = ray.put(work)
+        shipped = ray.put(cloudpickle.dumps(work))
         task = ray.remote(_ray_job).options(max_retries=RAY_RETRIES, retry_exceptions=False)
-        pending = {task.remote([shipped], i, job, inbox): i for i, job in enumerate(jobs)}
+        pending = {task.remote(shipped, i, job, inbox): i for i, job in enumerate(jobs)}
 
         def deliver():
             for i, kind, payload in inbox.get_nowait_batch(inbox.qsize()):
@@ -242,15 +243,16 @@ def _run_on_ray(jobs, work, address, on_message, on_start) -> list[Any]:
     return [results[i] for i in range(len(jobs))]
 
 
-def _ray_job(shipped, i, job, inbox):
+def _ray_job(shipped: bytes, i, job, inbox):
     """One job in a Ray worker: where it started and its messages into ``inbox``, then its result or
-    error. ``work`` comes in a list, so that Ray does not load it before the start is recorded: an
-    attempt whose node dies while it loads is recorded too."""
-    import ray
+    error. ``work`` comes pickled and is loaded (its modules imported) after the start is recorded, so
+    that an attempt whose node dies meanwhile is recorded too; fetching it with a blocking ``ray.get``
+    here instead would lend the task's CPU to another task meanwhile (Ray does so for blocked tasks)."""
+    from ray import cloudpickle
 
     inbox.put((i, "start", _place()))
     try:
-        work = ray.get(shipped[0])
+        work = cloudpickle.loads(shipped)
         return "result", work(job, lambda message: inbox.put((i, "message", message)))
     except Exception as error:  # noqa: BLE001 - a job's failure goes back to the parent, not to Ray's retries
         return "error", _pickled_error(error, f"Ray task on {platform.node()} (node {ray_node()})")
