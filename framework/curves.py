@@ -28,22 +28,30 @@ class Curve:
     values: list[float]
 
 
-def learning_curves(folder: str | Path) -> list[Curve]:
-    folder = Path(folder)
-    curves = []
-    checkpoints = folder / "checkpoints"
+def generation_histories(folder: str | Path) -> dict[str, list[tuple[str, list[dict]]]]:
+    """``evolve``'s per-generation history of every run, by variant ("" where it has none): ``[(run, history)]``."""
+    checkpoints = Path(folder) / "checkpoints"
+    histories: dict[str, list[tuple[str, list[dict]]]] = {}
     for path in sorted(checkpoints.rglob("run*.npz")) if checkpoints.is_dir() else []:
         state = read_checkpoint(path)
         history = state.get("history") if isinstance(state, dict) else None
-        if not history:
-            continue
-        variant = path.parent.relative_to(checkpoints).as_posix()
-        prefix = "" if variant == "." else variant.replace("/", ".") + "."
-        steps = [int(entry["generation"]) for entry in history]
-        for stat in GENERATION_STATS:
-            if all(stat in entry for entry in history):
-                values = [float(entry[stat]) for entry in history]
-                curves.append(Curve(f"{prefix}fitness_{stat}.{path.stem}", steps, values))
+        if history:
+            variant = path.parent.relative_to(checkpoints).as_posix()
+            histories.setdefault("" if variant == "." else variant, []).append((path.stem, history))
+    return histories
+
+
+def learning_curves(folder: str | Path) -> list[Curve]:
+    folder = Path(folder)
+    curves = []
+    for variant, runs in generation_histories(folder).items():
+        prefix = variant.replace("/", ".") + "." if variant else ""
+        for run, history in runs:
+            steps = [int(entry["generation"]) for entry in history]
+            for stat in GENERATION_STATS:
+                if all(stat in entry for entry in history):
+                    values = [float(entry[stat]) for entry in history]
+                    curves.append(Curve(f"{prefix}fitness_{stat}.{run}", steps, values))
     episodes = folder / "episodes.npz"
     if episodes.is_file():
         with np.load(episodes, allow_pickle=False) as archive:

@@ -23,6 +23,7 @@ import numpy as np
 from omegaconf import OmegaConf
 
 from framework import results, trajectories
+from framework.curves import generation_histories
 from framework.errors import UserError
 
 FILE = "report.html"
@@ -224,15 +225,8 @@ def _run(folder: Path) -> tuple[str, list[str]]:
 def _learning_curves(folder: Path) -> list[str]:
     import plotly.graph_objects as go
 
-    from framework.checkpoints import read_checkpoint
-
     figures = []
-    variants: dict[str, list[tuple[str, list[dict]]]] = {}
-    for path in sorted((folder / "checkpoints").rglob("run*.npz")):
-        history = read_checkpoint(path).get("history") or []
-        variant = str(path.parent.relative_to(folder / "checkpoints"))
-        variants.setdefault("" if variant == "." else variant, []).append((path.stem, history))
-    for variant, runs in variants.items():
+    for variant, runs in generation_histories(folder).items():
         fig = go.Figure()
         for r, (run, history) in enumerate(runs):
             x = [h["generation"] for h in history]
