@@ -151,7 +151,7 @@ def test_reduced_cli_run_writes_its_files_and_is_deterministic(tmp_path):
     assert "Table 1.3" in (outs[0] / "table.md").read_text()
 
 
-@pytest.mark.slow
+@pytest.mark.campaign  # 2 x 20 s of learning: make test stays under 10 minutes; CI runs it in make test-campaign
 @pytest.mark.parametrize("seed", [0, 1])
 def test_learned_policy_outlives_a_random_one(tmp_path, seed):
     """Greedy test episodes after a short training are longer than a random policy's from the same starts.

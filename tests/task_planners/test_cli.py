@@ -85,7 +85,7 @@ def test_sweep_over_instances_and_scaling_report(tmp_path):
         assert (tmp_path / "scaling" / name).exists()
 
 
-@pytest.mark.slow
+@pytest.mark.campaign  # 30 s of three sweeps: make test stays under 10 minutes; CI runs it in make test-campaign
 def test_convergence_lns_and_large_sweeps_write_their_figures(tmp_path):
     small = ["runner.n_wastes=8", "runner.n_collectors=2", "runner.cap=3", "runner.time_limit=1"]
     result = run_cli(
