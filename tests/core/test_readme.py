@@ -133,6 +133,10 @@ def test_every_command_of_the_readme_runs(tmp_path):
     result = run_cli("experiment=map_localization_arena", *budgets()["map_localization_arena"], cwd=tmp_path)
     assert result.returncode == 0, result
     (tmp_path / "dir").mkdir()
+    # The README's commands are typed in the project folder: their relative paths (instance=conf/instances/...)
+    # resolve as they do there.
+    (tmp_path / "conf").mkdir()
+    (tmp_path / "conf" / "instances").symlink_to(ROOT / "conf" / "instances")
     made = {"<run dir>": newest(runs), "<dir>": tmp_path / "dir"}
     for command in commands():
         if any(word in command for word in CLUSTER):
