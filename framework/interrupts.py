@@ -75,7 +75,8 @@ def check() -> None:
 def acknowledge() -> None:
     """The command has acted on the request (it is exiting with 130/143): deliver it no more."""
     global _acknowledged
-    _acknowledged = True
+    with _lock:
+        _acknowledged = True
 
 
 def reset() -> None:
@@ -105,9 +106,10 @@ def install() -> None:
 
 def uninstall() -> None:
     """Give SIGINT and SIGTERM back the handlers they had before ``install()``."""
-    for signum, previous in list(_installed.items()):
-        signal.signal(signum, previous)  # type: ignore[arg-type]
-        del _installed[signum]
+    with _lock:
+        for signum, previous in list(_installed.items()):
+            signal.signal(signum, previous)  # type: ignore[arg-type]
+            del _installed[signum]
 
 
 def native_running() -> bool:
@@ -194,9 +196,14 @@ def _handler(signum: int, frame) -> None:
 
 def _redeliver() -> None:
     global _simulated
-    while not _acknowledged and _pending is not None and _installed:
+    while True:
         time.sleep(REDELIVER_S)
-        if _acknowledged or _pending is None or _deferred or _pending not in _installed:
-            continue
-        _simulated += 1
-        _thread.interrupt_main(_pending)
+        # Under the lock that acknowledge() and uninstall() take: a redelivery after the command let the
+        # signal go would reach Python's default handler, a KeyboardInterrupt past main()'s exit code.
+        with _lock:
+            if _acknowledged or _pending is None or not _installed:
+                return
+            if _deferred or _pending not in _installed:
+                continue
+            _simulated += 1
+            _thread.interrupt_main(_pending)
