@@ -19,13 +19,14 @@ pytestmark = pytest.mark.ray
 
 from tests.cluster.cluster import NODES, LocalCluster  # noqa: E402 - only where Ray is installed
 
-# Table 1.4's experiment at a reduced budget: two networks x two runs = four Ray tasks, each a few seconds.
+# Table 1.4's experiment at a reduced budget: two networks x two runs = four Ray tasks of a few seconds each,
+# long enough that (c) finds one mid-run (at 6 x 10 a run took 0.5 s and CI's poll missed every one).
 REDUCED = [
     "experiment=exploration_nn_comparison",
     "runner.runs=2",
     "runner.only=[mlp5,rbf5]",
-    "learner.generations=6",
-    "learner.population=10",
+    "learner.generations=60",
+    "learner.population=30",
     "runner.figure=false",
 ]
 
@@ -121,10 +122,12 @@ def test_c_the_runs_of_a_node_killed_mid_run_are_retried_on_the_head_with_the_sa
     run = ray_run(cluster, out, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
     try:
         deadline = time.monotonic() + 300
-        while True:  # a worker of the second node at a run, and still at it 3 s later: mid-run
+        # A worker of the second node at a run, and still at it 2 s later: mid-run, its start recorded (a fresh
+        # worker's first put into the inbox took over 0.5 s once, and the kill left no attempt on record).
+        while True:
             assert run.poll() is None and time.monotonic() < deadline, "no run started on the second node"
             busy = cluster.running_job("second")
-            time.sleep(3 if busy else 0.1)
+            time.sleep(2 if busy else 0.05)
             if busy and cluster.running_job("second") == busy:
                 break
         cluster.kill_node("second")
