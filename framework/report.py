@@ -146,11 +146,23 @@ def _markdown(text: str) -> str:
 
 def _picture(path: Path, folder: Path) -> str:
     data = base64.b64encode(path.read_bytes()).decode()
-    name = html.escape(str(path.relative_to(folder)))
+    name = str(path.relative_to(folder))
+    alt = html.escape(f"{name}: {_in_words(path)}".rstrip(": "), quote=True)
     return (
-        f'<figure><img alt="{name}" src="data:{PICTURES[path.suffix.lower()]};base64,{data}">'
-        f"<figcaption>{name}</figcaption></figure>"
+        f'<figure><img alt="{alt}" src="data:{PICTURES[path.suffix.lower()]};base64,{data}">'
+        f"<figcaption>{html.escape(name)}</figcaption></figure>"
     )
+
+
+def _in_words(path: Path) -> str:
+    """A picture's titles and legend entries (what ``save_figure`` kept of it), for its alt text."""
+    words = results.read_figure_text(path) if path.suffix.lower() == ".png" else None
+    if not words:
+        return ""
+    parts = [words["title"], *words["legend"]]
+    for ax in words["axes"]:
+        parts += [ax["title"], *ax["legend"], ax["ylabel"] if ax["colorbar"] else ""]
+    return "; ".join(p for p in parts if p)
 
 
 def _figures(folder: Path, skip: set[str] = frozenset()) -> list[str]:

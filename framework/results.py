@@ -113,19 +113,53 @@ def atomic_write_json(path: str | os.PathLike, obj: Any) -> Path:
     return atomic_write_text(path, json.dumps(data, indent=2, sort_keys=True, allow_nan=False) + "\n")
 
 
-def save_figure(fig, path: str | os.PathLike, **savefig_kwargs) -> Path:
-    """Save a matplotlib figure atomically (format from the suffix) and close it."""
-    import io
+FIGURE_TEXT = "embodied:figure"  # the PNG text chunk that holds ``figure_text``
 
+
+def save_figure(fig, path: str | os.PathLike, **savefig_kwargs) -> Path:
+    """Save a matplotlib figure atomically (format from the suffix) and close it; a PNG keeps what the
+    figure says in words (``figure_text``) in a text chunk, read back by ``read_figure_text``."""
     import matplotlib.pyplot as plt
 
     path = Path(path)
+    form = path.suffix.lstrip(".").lower() or "png"
+    options = {"dpi": 120, "bbox_inches": "tight", **savefig_kwargs}
+    if form == "png":
+        words = json.dumps(figure_text(fig), ensure_ascii=True, sort_keys=True)  # PNG text is latin-1
+        options["metadata"] = {FIGURE_TEXT: words, **options.get("metadata", {})}
     buffer = io.BytesIO()
-    fig.savefig(
-        buffer, format=path.suffix.lstrip(".") or "png", **{"dpi": 120, "bbox_inches": "tight", **savefig_kwargs}
-    )
+    fig.savefig(buffer, format=form, **options)
     plt.close(fig)
     return atomic_write_bytes(path, buffer.getvalue())
+
+
+def figure_text(fig) -> dict[str, Any]:
+    """A matplotlib figure in words: its title (``suptitle``) and legend, and per axes its titles, axis
+    labels and legend entries; a colourbar is an axes with ``colorbar: true`` and its label."""
+    axes = []
+    for ax in fig.axes:
+        titles = [ax.get_title(loc) for loc in ("left", "center", "right")]
+        legend = ax.get_legend()
+        axes.append(
+            {
+                "title": " ".join(t for t in titles if t),
+                "xlabel": ax.get_xlabel(),
+                "ylabel": ax.get_ylabel(),
+                "legend": [t.get_text() for t in legend.get_texts()] if legend else [],
+                "colorbar": ax.get_label() == "<colorbar>",  # matplotlib's label for a colourbar's axes
+            }
+        )
+    legends = [t.get_text() for legend in fig.legends for t in legend.get_texts()]
+    return {"title": fig.get_suptitle(), "legend": legends, "axes": axes}
+
+
+def read_figure_text(path: str | os.PathLike) -> dict[str, Any] | None:
+    """``figure_text`` of a PNG that ``save_figure`` wrote; None for any other picture."""
+    from PIL import Image
+
+    with Image.open(path) as image:
+        words = getattr(image, "text", {}).get(FIGURE_TEXT)
+    return json.loads(words) if words else None
 
 
 def read_json(path: str | os.PathLike, default: Any = None) -> Any:

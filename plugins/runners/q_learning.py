@@ -19,9 +19,12 @@ exploration rate follows its own progress (episodes done over ``episodes - 1``: 
 
 After learning, every run's greedy table (no exploration) and a uniformly random policy run one test
 episode from each of the run's starts (at most ``test_steps`` steps, ending on a crash); their lengths are
-the ``test_*`` metrics. Files: ``q_tables.npy`` ``[runs, states, actions]``, ``episodes.npz`` (per-run
-episode lengths and returns), ``figures/learning.png`` (Fig. 1.7: mean episode length over episodes, and
-the test lengths: Fig. 1.8), ``trajectories.npz`` (the best run's greedy test episode from its first
+the ``test_*`` metrics. Fig. 1.8's testing phase: each run's greedy policy is kept when the run has done
+each of ``test_points`` evenly spaced episode counts, and every kept policy runs the same test after
+learning (``test_length_curve``: the mean over runs and starts at ``test_curve_episodes``). Files:
+``q_tables.npy`` ``[runs, states, actions]``, ``episodes.npz`` (per-run episode lengths and returns, the
+test curve per run), ``figures/learning.png`` (Fig. 1.7: mean episode length over episodes; Fig. 1.8: the
+test curve), ``trajectories.npz`` (the best run's greedy test episode from its first
 start, for the report's replay), ``table.md`` (Table 1.3 from the thesis beside the best run's table);
 wall-clock time goes to ``timings.json`` only.
 """
@@ -64,6 +67,7 @@ class QLearningRunnerConfig:
     runs: int = bounded(30, ge=1)  # thesis Fig. 1.7-1.8: thirty runs (side by side: n_envs = runs)
     starts: int = bounded(5, ge=1)  # thesis: one of 5 randomly chosen positions per episode
     test_steps: Optional[int] = bounded(None, ge=1)  # budget of a test episode (None: steps)
+    test_points: int = bounded(50, ge=0)  # Fig. 1.8: greedy tests at this many moments of learning (0: none)
     inputs: Optional[list[str]] = field(default_factory=lambda: ["ir"])  # robot sensors the states come from
     preprocess: list[Any] = component_field(  # Table 1.1 perceptions of the pairs left, front, right
         "preprocessor", default_factory=lambda: [{"plugin": "perception"}, {"plugin": "pairing"}]
@@ -94,6 +98,8 @@ class QLearningRunner(Runner):
         "test_length_learned_per_run",
         "test_length_random_per_run",
         "test_full_episodes_learned",
+        "test_curve_episodes",
+        "test_length_curve",
         "states_visited_mean",
         "best_run",
     )
@@ -102,6 +108,8 @@ class QLearningRunner(Runner):
         c = self.config = config
         self.episodes, self.steps, self.runs, self.n_starts = int(c.episodes), int(c.steps), int(c.runs), int(c.starts)
         self.test_steps = int(c.test_steps) if c.test_steps is not None else self.steps
+        points = min(int(c.test_points), self.episodes)
+        self.marks = np.unique(np.round(np.arange(1, points + 1) * self.episodes / max(points, 1)).astype(np.int64))
         self.inputs = None if c.inputs is None else list(c.inputs)
         self.preprocess, self.postprocess, self.figure = list(preprocess), list(postprocess), c.figure
 
@@ -155,6 +163,7 @@ class QLearningRunner(Runner):
         obs = self.observe()
         s = ctrl.state_index(obs)
         active = np.ones(B, dtype=bool)
+        policies = np.zeros((len(self.marks), B, ctrl.n_states), dtype=np.int64)  # the greedy policy at each mark
         bar = ctx.progress(total=E, desc="q-learning episodes")
         shown = 0
         while active.any():
@@ -172,6 +181,7 @@ class QLearningRunner(Runner):
                 i = done_eps[end]
                 lengths[end, i], returns[end, i], crashes[end, i] = t[end], ret[end], crashed[end]
                 done_eps += end
+                self.keep_policies(policies, end & np.isin(done_eps, self.marks), done_eps)
                 t[end], ret[end] = 0, 0.0
                 active = done_eps < E
                 poses = self.world.poses.copy()
@@ -185,10 +195,19 @@ class QLearningRunner(Runner):
                     shown = low
             obs, s = obs2, s2
         bar.close()
-        return lengths, returns, crashes, visits
+        return lengths, returns, crashes, visits, policies
 
-    def test(self, starts: np.ndarray, rng: np.random.Generator | None, trace: list | None = None) -> np.ndarray:
-        """``int[B, K]``: steps of one episode from each start, greedy (``rng`` None) or uniformly random;
+    def keep_policies(self, policies: np.ndarray, rows: np.ndarray, done: np.ndarray) -> None:
+        """Into ``policies[mark, row]``: the controller's greedy action in every state, for the ``rows`` that
+        have just done a marked number of episodes (``done``)."""
+        if not rows.any():
+            return
+        marks = np.searchsorted(self.marks, done[rows])
+        for state in range(self.controller.n_states):
+            policies[marks, np.flatnonzero(rows), state] = self.controller.greedy(np.full(self.runs, state))[rows]
+
+    def test(self, starts: np.ndarray, choose, trace: list | None = None) -> np.ndarray:
+        """``int[B, K]``: steps of one episode from each start, each step's actions ``choose(states[B])``;
         ``trace`` (a list) gets the poses ``[B, 1, 3]`` of every step of the episodes from the first start."""
         B, K = self.runs, self.n_starts
         out = np.zeros((B, K), dtype=np.int64)
@@ -199,8 +218,7 @@ class QLearningRunner(Runner):
             record(self.world.poses.copy())
             s = self.controller.state_index(self.observe())
             for _ in range(self.test_steps):
-                a = self.controller.greedy(s) if rng is None else rng.integers(self.controller.n_actions, size=B)
-                _, crashed = self.drive(a, alive)
+                _, crashed = self.drive(choose(s), alive)
                 record(self.world.poses.copy())
                 out[:, k] += alive
                 alive &= ~crashed
@@ -218,11 +236,14 @@ class QLearningRunner(Runner):
             [self.world.draw_start_poses(start_rng) for _ in range(self.n_starts)], axis=1
         )  # [B, K, 1, 3]
         started = time.perf_counter()
-        lengths, returns, crashes, visits = self.learn(ctx, starts, ctx.rng("runner.episodes"))
+        lengths, returns, crashes, visits, policies = self.learn(ctx, starts, ctx.rng("runner.episodes"))
         learn_s = time.perf_counter() - started
         greedy_trace: list[np.ndarray] = []
-        learned = self.test(starts, None, greedy_trace)
-        random = self.test(starts, ctx.rng("runner.random_policy"))
+        learned = self.test(starts, self.controller.greedy, greedy_trace)
+        random_rng, A = ctx.rng("runner.random_policy"), self.controller.n_actions
+        random = self.test(starts, lambda s: random_rng.integers(A, size=self.runs))
+        rows = np.arange(self.runs)
+        curve = np.array([self.test(starts, lambda s, p=p: p[rows, s]).mean(axis=1) for p in policies])  # [marks, B]
         seconds = time.perf_counter() - started
         tables = self.controller.table
         ctx.write_npy("q_tables.npy", tables)
@@ -234,6 +255,8 @@ class QLearningRunner(Runner):
                 crashed=crashes,
                 test_learned=learned,
                 test_random=random,
+                test_curve_episodes=self.marks,
+                test_curve=curve.reshape(len(self.marks), self.runs),
                 starts=starts[:, :, 0],
             ),
         )
@@ -259,6 +282,8 @@ class QLearningRunner(Runner):
             "test_length_learned_per_run": per_run_learned.tolist(),
             "test_length_random_per_run": random.mean(axis=1).tolist(),
             "test_full_episodes_learned": float((learned >= self.test_steps).mean()),
+            "test_curve_episodes": self.marks.tolist(),
+            "test_length_curve": curve.mean(axis=1).tolist() if len(curve) else [],
             "states_visited_mean": float((visits > 0).sum(axis=1).mean()),
             "best_run": best,
         }
@@ -272,7 +297,7 @@ class QLearningRunner(Runner):
         )
         ctx.write_text("table.md", self.table_md(tables[best], visits[best], best, metrics))
         if self.figure:
-            ctx.save_figure(self.learning_figure(lengths, learned, random), "figures/learning.png")
+            ctx.save_figure(self.learning_figure(lengths, curve, random), "figures/learning.png")
             from plugins.worlds.replay import save_trajectories
 
             save_trajectories(
@@ -348,13 +373,15 @@ class QLearningRunner(Runner):
             lines.append(f"| {', '.join(state)} | [{action[0]}, {action[1]}] | {value:.5f} | {mine} |")
         return "\n".join(lines) + "\n"
 
-    def learning_figure(self, lengths: np.ndarray, learned: np.ndarray, random: np.ndarray):
+    def learning_figure(self, lengths: np.ndarray, curve: np.ndarray, random: np.ndarray):
+        """Fig. 1.7 (the training episodes' length) and Fig. 1.8 (``curve [marks, runs]``: greedy test episodes
+        at the marks, beside a random policy's)."""
         import matplotlib
 
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4), gridspec_kw={"width_ratios": [3, 1]})
+        fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4), gridspec_kw={"width_ratios": [3, 2]})
         E = lengths.shape[1]
         x = np.arange(1, E + 1)
         mean = lengths.mean(axis=0)
@@ -366,14 +393,15 @@ class QLearningRunner(Runner):
         ax.set_ylabel("steps per episode")
         ax.set_title("training (thesis Fig. 1.7)")
         ax.legend(loc="lower right")
-        bx.bar(
-            ["greedy\n(learned)", "random"],
-            [learned.mean(), random.mean()],
-            color=["C0", "C3"],
-            yerr=[learned.mean(axis=1).std(), random.mean(axis=1).std()],
-        )
+        if len(curve):
+            mean, std = curve.mean(axis=1), curve.std(axis=1)
+            bx.plot(self.marks, mean, color="C0", marker=".", label=f"greedy policy, mean of {curve.shape[1]} runs")
+            bx.fill_between(self.marks, mean - std, mean + std, color="C0", alpha=0.2, label="± std over runs")
+        bx.axhline(random.mean(), color="C3", ls="--", label="random policy")
+        bx.set_xlabel("episodes learned")
         bx.set_ylabel("steps per test episode")
-        bx.set_title("testing (Fig. 1.8)")
+        bx.set_title("testing (thesis Fig. 1.8)")
+        bx.legend(loc="lower right", fontsize=8)
         fig.tight_layout()
         return fig
 

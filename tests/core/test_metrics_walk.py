@@ -2,7 +2,9 @@
 budget (the README's chapter tables give those of the chapter experiments, ``OTHER_BUDGETS`` the rest),
 and every number its ``table.md`` reports as ours is in its ``metrics.json``, whose top-level keys are
 those its runner declares (``Runner.metric_names``). An ``objective=`` that is no metric of the runner
-is refused with the config, and a run ends by naming its table's sentence on agreement."""
+is refused with the config, and a run ends by naming its table's sentence on agreement. Its figures say
+in words what they show: every PNG holds the text ``save_figure`` keeps of it, and the figures a reader of
+the thesis compares (``FIGURE_WORDS``) carry their titles, legends and colourbars."""
 
 from __future__ import annotations
 
@@ -13,10 +15,28 @@ import re
 import pytest
 
 from framework.config import registry_for
+from framework.results import read_figure_text
 from tests.conftest import ROOT, read_json, run_cli
 from tests.core.test_readme import budgets
 
 EXPERIMENTS = sorted(p.stem for p in (ROOT / "conf" / "experiment").glob("*.yaml"))
+# (experiment, figure): what it must say (``read_figure_text``): a title, legend entries, a colourbar's label
+FIGURE_WORDS = {
+    ("obstacle_avoidance_rbf", "figures/fitness.png"): ["maximal", "mean", "minimal", "thesis' success (6)"],
+    ("obstacle_avoidance_q", "figures/learning.png"): ["thesis Fig. 1.7", "thesis Fig. 1.8", "random policy"],
+    ("exploration_nn_comparison", "figures/comparison.png"): ["networks compared: ours (boxes) and the thesis"],
+    ("waste_collection", "figures/waste_collection.png"): [
+        "path driven (true)",
+        "start",
+        "estimate",
+        "wastes",
+        "collectors",
+        "visiting order",
+    ],
+    ("localization_table21", "figures/trajectory.png"): ["true path", "red landmark", "green landmark"],
+    ("localization_table21", "figures/particles.png"): ["particles", "true pose"],
+    ("pioneer_building", "figures/navigation.png"): ["estimate", "goals", "colourbar: cost-to-go to the last goal"],
+}
 NUMBER = re.compile(r"-?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
 
 
@@ -99,6 +119,22 @@ def test_the_numbers_of_its_table_are_metrics(experiment, tmp_path):
         assert not missing, f"{experiment}: table.md reports {missing}, which metrics.json does not hold"
         if "Agreement:" in table.read_text():
             assert f"table: {table}" in result.stderr and "  Agreement:" in result.stderr, result
+    for picture in sorted(tmp_path.glob("figures/**/*.png")):
+        assert read_figure_text(picture) is not None, f"{picture}: not written by save_figure"
+    for (name, figure), expected in FIGURE_WORDS.items():
+        if name == experiment:
+            said = words(read_figure_text(tmp_path / figure))
+            assert not [w for w in expected if not any(w in s for s in said)], f"{figure} says {said}"
+            assert not [s for s in said if "_" in s], f"{figure}: a raw key in {said}"
+
+
+def words(text: dict) -> list[str]:
+    """A figure's titles, axis labels and legend entries; a colourbar's label as 'colourbar: <label>'."""
+    said = [text["title"], *text["legend"]]
+    for ax in text["axes"]:
+        said += [ax["title"], ax["xlabel"], *ax["legend"]]
+        said.append(f"colourbar: {ax['ylabel']}" if ax["colorbar"] else ax["ylabel"])
+    return [s for s in said if s]
 
 
 def _runner_metric_names(run_dir):

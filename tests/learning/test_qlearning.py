@@ -149,6 +149,12 @@ def test_reduced_cli_run_writes_its_files_and_is_deterministic(tmp_path):
     lengths = np.load(outs[0] / "episodes.npz")["lengths"]
     assert lengths.shape == (2, 5) and (lengths >= 1).all() and (lengths <= 40).all()
     assert "Table 1.3" in (outs[0] / "table.md").read_text()
+    # Fig. 1.8: a greedy test at each of 5 episode counts (test_points 50 capped at the 5 episodes); the policy
+    # kept at the last one is the final table's, so its tests are the final test's
+    assert m0["test_curve_episodes"] == [1, 2, 3, 4, 5]
+    curve = np.load(outs[0] / "episodes.npz")["test_curve"]
+    assert curve.shape == (5, 2) and m0["test_length_curve"] == pytest.approx(curve.mean(axis=1).tolist())
+    assert curve[-1].tolist() == pytest.approx(m0["test_length_learned_per_run"])
 
 
 @pytest.mark.campaign  # 2 x 20 s of learning: make test stays under 10 minutes; CI runs it in make test-campaign
