@@ -54,7 +54,8 @@ run: setup
 test: setup
 	$(PY) -m pytest -q -n 2 -m "not ray and not campaign" --durations=25
 
-# The campaigns: kills at many moments, fuzzed run folders, lock races, cold numba caches (about 2 min).
+# The campaigns: kills at many moments, fuzzed run folders, lock races, cold numba caches, the metrics walk, the
+# README commands and the longest guide runs (about 7 min).
 test-campaign: setup
 	$(PY) -m pytest -q -n 2 -m campaign
 

@@ -27,32 +27,48 @@ class Tour:
     path: np.ndarray  # [T, 2] the true positions driven
     places_reached: int
     steps: int
+    given_up: list  # [[x, y], ...] the places skipped (unreachable from where the robot stood) or stalled on
 
 
-def guided_tour(robot, world, agent, follower, mapper, sensor: str, places, steps: int, map_every: int, progress):
+def guided_tour(
+    robot, world, agent, follower, mapper, sensor: str, places, steps: int, map_every: int, progress, back_off=None
+):
     """Drive ``robot`` (one, in ``world``'s one episode) through ``places [N, 2]`` with ``agent``, whose
     ``follower`` (a ``PlanFollowingLayer`` on the building's map) plans to each, for at most ``steps`` steps,
-    integrating ``sensor``'s readings into ``mapper`` (already ``start``-ed); ``progress`` wraps the step loop.
-    A place is given up when the robot has not moved ``STALL_M`` in ``STALL_STEPS`` steps towards it."""
-    names = list(dict.fromkeys([sensor, *(s for layer in agent.layers for s in [getattr(layer, "sensor", None)] if s)]))
+    integrating ``sensor``'s readings into ``mapper`` (already ``start``-ed); ``progress`` wraps the step loop;
+    ``back_off`` (a ``BackOff`` on the laser) reverses the robot out of what it is about to hit, as on a mission.
+    A place is skipped when the plan to it has no way from where the robot stands (``next_waypoint`` None:
+    a robot in a cell the clearance blocks still has one, to the nearest reachable cell), and given up when the robot has not moved ``STALL_M`` in ``STALL_STEPS`` steps towards it."""
+    layers = [s for layer in agent.layers for s in [getattr(layer, "sensor", None)] if s]
+    names = list(dict.fromkeys([sensor, *layers, *(["laser"] if back_off is not None else [])]))
     loop = SensorimotorLoop(robot, [sensor], [], [], where="runner.tour")
     queue = list(np.asarray(places, dtype=np.float64).reshape(-1, 2))
-    path, reached, target, since = [world.poses[0, 0, :2].copy()], 0, None, 0
+    path, reached, target, since, given_up = [world.poses[0, 0, :2].copy()], 0, None, 0, []
     for t in progress(range(steps)):
         while target is None and queue:
             place = queue.pop(0)
-            if np.isfinite(follower.plan_to(place[None, :]).value_at(world.poses[0, 0, :2])):
-                target, since = place, t  # else the guide cannot lead the robot there from here
+            descent = follower.plan_to(place[None, :])
+            if follower.at_goal(world.poses[0, 0]):
+                reached += 1
+            elif descent.next_waypoint(world.poses[0, 0]) is not None:  # from a blocked cell too: its way out
+                target, since = place, t
+            else:  # the guide cannot lead the robot there from here
+                given_up.append(place.tolist())
         if target is None:
             break
         full = {n: robot.sensors[n].read(world) for n in names}
         if t % map_every == 0:
             mapper.update(world.poses, full[sensor])
         observation = {"pose": world.poses[0, 0].copy(), **{n: r[0, 0] for n, r in full.items()}}
-        loop.drive(world, np.asarray(agent.act(observation), dtype=np.float64).reshape(1, 2), who="runner.tour")
+        command = np.asarray(agent.act(observation), dtype=np.float64).reshape(2)
+        if back_off is not None:
+            command = back_off.command(full["laser"][0, 0], command)
+        loop.drive(world, command.reshape(1, 2), who="runner.tour")
         path.append(world.poses[0, 0, :2].copy())
         if follower.at_goal(world.poses[0, 0]):
             reached, target = reached + 1, None
         elif t - since >= STALL_STEPS and np.hypot(*(path[-1] - path[-STALL_STEPS])) < STALL_M:
+            given_up.append(target.tolist())
             target = None
-    return Tour(mapper.occupancy_grid(), np.array(path), reached, len(path) - 1)
+    given_up += [place.tolist() for place in ([target] if target is not None else []) + queue]  # out of steps
+    return Tour(mapper.occupancy_grid(), np.array(path), reached, len(path) - 1, given_up)

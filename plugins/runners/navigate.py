@@ -183,7 +183,12 @@ class Navigate(Runner):
             world.body.radius,
             title=(
                 f"{world.arena.name}: {metrics['goals_reached']}/{metrics['goals']} goals, "
-                f"error {metrics.get('localization_error_m_mean') or float('nan'):.2f} m, {metrics['collisions']} collisions"
+                + (
+                    f"error {metrics['localization_error_m_mean']:.2f} m"
+                    if metrics["localization_error_m_mean"] is not None
+                    else "never localized"
+                )
+                + f", {metrics['collisions']} collisions"
             ),
         )
         ax = fig.axes[0]

@@ -77,7 +77,7 @@ from framework.world.arena import load_arena
 from framework.world.grid import write_map
 from plugins.agents.stack import build_agent
 from plugins.mapping.occupancy import agreement, true_grid
-from plugins.navigation import LASER_AVOIDANCE, NavigationStack, one_robot, particles
+from plugins.navigation import LASER_AVOIDANCE, NavigationStack, back_off_for, one_robot, particles
 from plugins.navigation.stack import Discovery, plan_follower
 from plugins.navigation.tour import guided_tour
 from plugins.task_planners.runs import build_planner, planner_metrics
@@ -503,6 +503,7 @@ class WasteCollection(Runner):
             self.tour_steps,
             self.map_every,
             lambda steps: ctx.progress(steps, total=self.tour_steps, desc="mapping tour"),
+            back_off_for(robot, building, self.back_off_distance, self.back_off_steps),
         )
         arena = load_arena(str(write_map(tour.grid, ctx.path("map.yaml"))))
         truth = true_grid(world.arena, arena.grid.resolution)
@@ -514,6 +515,7 @@ class WasteCollection(Runner):
             mapping_recall=scores.get("recall_1cell"),
             mapping_places_reached=tour.places_reached,
             mapping_places=len(self.tour) + 1,
+            mapping_places_given_up=tour.given_up,
             mapping_time_s=round(tour.steps * float(building.dt), 3),
             mapping_distance_m=float(np.hypot(*np.diff(tour.path, axis=0).T).sum()),
         )

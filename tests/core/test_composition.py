@@ -96,6 +96,7 @@ def test_named_children_do_not_depend_on_their_siblings():
 
 
 # ---------------------------------------------------------------------------------------- optuna
+@pytest.mark.campaign  # a long end-to-end run: make test-campaign (make test stays under 10 minutes)
 @pytest.mark.slow
 def test_an_optuna_sweep_optimises_the_objective_and_resume_reruns_its_failures(cli, tmp_path):
     sweep = tmp_path / "sweep"

@@ -212,6 +212,7 @@ def test_the_guides_own_tests_pass(guide, monkeypatch):
     ]
 
 
+@pytest.mark.campaign  # a long end-to-end run: make test-campaign (make test stays under 10 minutes)
 def test_a_controller_and_the_config_convention(guide):
     listing, cfg, typo, demo = commands("A controller") + commands("The config convention")
     assert listing.args[0] == "plugins" and "--cfg" in cfg.args and "--cfg" in typo.args
@@ -248,6 +249,7 @@ def test_a_task_evolved_by_config(guide):
     assert (runs[0] / "run0" / "best_params.npy").is_file() and (runs[0] / "table.md").is_file()
 
 
+@pytest.mark.campaign  # a long end-to-end run: make test-campaign (make test stays under 10 minutes)
 def test_a_runner_run_a_sweep_and_an_optuna_search(guide):
     single, sweep, optuna = commands("A runner")
     _, runs, _ = run(single, guide)
@@ -283,6 +285,7 @@ def test_a_learner_swapped_into_experiment_1(guide):
     assert (runs[0] / "checkpoints" / "run0.npz").is_file()  # its state_dict, stored without pickles
 
 
+@pytest.mark.campaign  # a long end-to-end run: make test-campaign (make test stays under 10 minutes)
 @pytest.mark.slow
 def test_a_localizer_added_to_table_2_1(guide):
     (command,) = commands("A localizer")
@@ -293,6 +296,7 @@ def test_a_localizer_added_to_table_2_1(guide):
     assert "| odometry_only | known |" in (runs[0] / "table.md").read_text()
 
 
+@pytest.mark.campaign  # a long end-to-end run: make test-campaign (make test stays under 10 minutes)
 @pytest.mark.slow
 def test_a_motion_planner_in_plan(guide):
     dijkstra, reference = commands("A motion planner")
@@ -341,6 +345,7 @@ def test_the_mistakes_a_plugin_author_makes_are_one_line(guide):
     )
 
 
+@pytest.mark.campaign  # a long end-to-end run: make test-campaign (make test stays under 10 minutes)
 @pytest.mark.slow
 def test_an_optuna_search_over_a_key_a_variant_mapping_lacks(guide):
     *_, optuna = commands("The mistakes a plugin author makes")
@@ -402,6 +407,7 @@ def installed(tmp_path_factory):
     return user, {"PYTHONPATH": str(site)}
 
 
+@pytest.mark.campaign  # a long end-to-end run: make test-campaign (make test stays under 10 minutes)
 def test_shipping_config_groups(installed):
     user, env = installed
     searchpath, tiny_room, oscillator = commands("Shipping config groups")
@@ -424,6 +430,7 @@ def _default_sigint():
     signal.signal(signal.SIGINT, signal.SIG_DFL)  # a background job's children inherit SIGINT ignored
 
 
+@pytest.mark.campaign  # a long end-to-end run: make test-campaign (make test stays under 10 minutes)
 def test_exit_codes_and_resume(installed):
     user, env = installed
     bad_value, run_value, bug, interrupted, resume = commands("Exit codes and errors")

@@ -35,7 +35,11 @@ FIGURE_WORDS = {
     ],
     ("localization_table21", "figures/trajectory.png"): ["true path", "red landmark", "green landmark"],
     ("localization_table21", "figures/particles.png"): ["particles", "true pose"],
-    ("pioneer_building", "figures/navigation.png"): ["estimate", "goals", "colourbar: cost-to-go to the last goal"],
+    ("pioneer_building", "figures/navigation.png"): ["estimate", "goals"],
+}
+# (experiment, figure): (a metric, what the figure says when the metric is true): a plan's field once localized
+FIGURE_WORDS_WHEN = {
+    ("pioneer_building", "figures/navigation.png"): ("localized", ["colourbar: cost-to-go to the last goal"]),
 }
 NUMBER = re.compile(r"-?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
 
@@ -121,7 +125,8 @@ def test_the_numbers_of_its_table_are_metrics(experiment, tmp_path):
             assert f"table: {table}" in result.stderr and "  Agreement:" in result.stderr, result
     for picture in sorted(tmp_path.glob("figures/**/*.png")):
         assert read_figure_text(picture) is not None, f"{picture}: not written by save_figure"
-    for (name, figure), expected in FIGURE_WORDS.items():
+    when = {key: said for key, (metric, said) in FIGURE_WORDS_WHEN.items() if key[0] == experiment and metrics[metric]}
+    for (name, figure), expected in [*FIGURE_WORDS.items(), *when.items()]:
         if name == experiment:
             said = words(read_figure_text(tmp_path / figure))
             assert not [w for w in expected if not any(w in s for s in said)], f"{figure} says {said}"

@@ -118,6 +118,7 @@ def test_a_reduced_run_collects_everything_and_repeats(cli, tmp_path):
     # mapped first: every wall of the 12 x 8 m office is within the laser's reach of the tour, so the built map
     # holds them all within a cell (1.0 measured); a map missing a twentieth of them would be a broken tour
     assert m["mapping_places_reached"] == m["mapping_places"] == 4  # the three places and back to the start
+    assert m["mapping_places_given_up"] == []
     assert m["mapping_precision"] > 0.95 and m["mapping_recall"] > 0.95
     built = read_map(tmp_path / "a" / "map.yaml")
     assert built.resolution == 0.05 and (built.values == 100).any() and (built.values == 0).any()

@@ -83,7 +83,9 @@ def test_every_job_writes_its_report_and_the_sweeps_optuna_study_is_rebuilt_from
         assert (sweep / str(job) / trajectories.FILE).is_file()
     for page in ((sweep / FILE).read_text(), (sweep / "0" / FILE).read_text()):
         assert page.count("* plotly.js v") == 1  # inlined once, for every plot of the page
-    assert re.search(r'<img alt="figures/learning.png" src="data:image/png;base64,', (sweep / "0" / FILE).read_text())
+    # the picture's alt text is what the figure says (framework.results.read_figure_text): its titles and legend
+    alt = r'<img alt="figures/learning.png: training \(thesis Fig\. 1\.7\);[^"]*testing \(thesis Fig\. 1\.8\)[^"]*"'
+    assert re.search(alt + ' src="data:image/png;base64,', (sweep / "0" / FILE).read_text())
 
 
 def test_a_failed_job_is_listed_with_its_one_line_error(sweep, tmp_path):

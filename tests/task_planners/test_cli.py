@@ -49,6 +49,7 @@ def test_route_without_an_instance_says_how_to_give_one(tmp_path):
     assert result.returncode == 2 and "instance=" in result.stderr, result
 
 
+@pytest.mark.campaign  # a long end-to-end run: make test-campaign (make test stays under 10 minutes)
 @pytest.mark.slow
 def test_sweep_over_instances_and_scaling_report(tmp_path):
     other = ROOT / "conf" / "instances" / "w7_c3.json"
