@@ -52,6 +52,18 @@ WARM_RUNS: tuple[tuple[str, tuple[str, ...]], ...] = (
             "runner.figure=false",
         ),
     ),
+    (
+        "compiled blocks and kernels of Fig. 1.15 (MLP, Elman, RBF)",
+        (
+            "experiment=wall_cylinder",
+            "runner.runs=1",
+            "runner.only=[mlp5,elman5,rbf5]",
+            "learner.generations=1",
+            "learner.population=4",
+            "task.steps=5",
+            "runner.figure=false",
+        ),
+    ),
 )
 
 

@@ -1,5 +1,5 @@
 """The tasks' compiled kernels: thesis 1.4.1's step score, the zone bookkeeping, the speed-and-zones
-reward of ``obstacle_avoidance`` and ``exploration``, and ``EpisodeTask.run``'s per-step sums. The
+reward of ``obstacle_avoidance`` and ``exploration``, the reward of ``wall_cylinder``, and ``EpisodeTask.run``'s per-step sums. The
 per-step path (``EpisodeTask.run`` step by step, ``reward``) and the compiled blocks
 (``plugins.tasks.blocks``) call the same kernels.
 
@@ -13,6 +13,7 @@ import numpy as np
 from numba import njit
 
 from framework.interfaces import CompiledWorld
+from plugins.worlds.kernels import clearance
 
 
 def flat_positions(world) -> tuple[np.ndarray, np.ndarray]:
@@ -37,23 +38,27 @@ def step_scores(left, right, proximity, out):
         out[i] = step_score(left[i], right[i], proximity[i])
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def in_zone(px, py, b, z, centres, is_rect, rects, radii2):
+    """Whether the point ``px, py`` of episode ``b`` lies in zone ``z``, as ``ArenaWorld._inside`` tests
+    it: a disc in float64, a rectangle in the positions' precision (``rects`` of their dtype)."""
+    if is_rect[z]:
+        return (px >= rects[z, 0]) & (px <= rects[z, 2]) & (py >= rects[z, 1]) & (py <= rects[z, 3])
+    dx = np.float64(px) - centres[b, z, 0]
+    dy = np.float64(py) - centres[b, z, 1]
+    return dx * dx + dy * dy <= radii2[z]
+
+
 @njit(cache=True, error_model="numpy")
 def zone_entries(x, y, first, centres, is_rect, rects, radii2, visited, out):
-    """``ZoneVisits.update``: robot ``first + b`` of the flat positions against each zone as
-    ``ArenaWorld._inside`` tests it (a disc in float64, a rectangle in the positions' precision:
-    ``rects`` of their dtype), ``visited[B, Z]`` updated in place; ``out[b]``: the zones entered for the
-    first time."""
+    """``ZoneVisits.update``: robot ``first + b`` of the flat positions against each zone (``in_zone``),
+    ``visited[B, Z]`` updated in place; ``out[b]``: the zones entered for the first time."""
     B, Z = visited.shape
     for b in range(B):
         px, py = x[first + b], y[first + b]
         entered = 0
         for z in range(Z):
-            if is_rect[z]:
-                inside = (px >= rects[z, 0]) & (px <= rects[z, 2]) & (py >= rects[z, 1]) & (py <= rects[z, 3])
-            else:
-                dx = np.float64(px) - centres[b, z, 0]
-                dy = np.float64(py) - centres[b, z, 1]
-                inside = dx * dx + dy * dy <= radii2[z]
+            inside = in_zone(px, py, b, z, centres, is_rect, rects, radii2)
             if inside and not visited[b, z]:
                 entered += 1
                 visited[b, z] = True
@@ -94,3 +99,33 @@ def account(reward, crashed, stop_on_crash, alive, total, crash_steps):
         else:
             total[b] += reward[b]
             crash_steps[b] += hit
+
+
+@njit(cache=True, error_model="numpy")
+def wall_cylinder_reward(
+    sent, proximity, crashed, x, y, out, zone, centres, is_rect, rects, radii2, walls, circles, radius, wall_distance,
+    cylinder_reward, wall_reward, near_cylinder, last_near,
+):  # fmt: skip
+    """The reward of ``wall_cylinder`` (thesis 1.6) for robot 0: ``cylinder_reward`` with its centre in
+    zone ``zone`` (counted in ``near_cylinder[B]``, this step's in ``last_near[B]``), else ``wall_reward``
+    with its body at most ``wall_distance`` from a wall or cylinder (``clearance`` on ``walls`` and
+    ``circles``, the world geometry's float64 segments and circles), else 0."""
+    B = out.shape[0]
+    px = np.empty(B)
+    py = np.empty(B)
+    for b in range(B):
+        px[b] = np.float64(x[b])
+        py[b] = np.float64(y[b])
+    sax, say, sex, sey, sinv = walls
+    cx, cy, cr = circles
+    gaps = clearance(px, py, sax, say, sex, sey, sinv, cx, cy, cr)
+    for b in range(B):
+        near = in_zone(x[b], y[b], b, zone, centres, is_rect, rects, radii2)
+        last_near[b] = near
+        if near:
+            near_cylinder[b] += 1
+            out[b] = cylinder_reward
+        elif gaps[b] - radius <= wall_distance:
+            out[b] = wall_reward
+        else:
+            out[b] = 0.0

@@ -18,8 +18,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from framework.errors import ConfigError
+from framework.interfaces import Kernel
 from framework.schema import bounded
 from plugins.tasks.base import EpisodeTask, EpisodeTaskConfig
+from plugins.tasks.kernels import flat_positions, wall_cylinder_reward
+from plugins.tasks.zones import ZoneVisits
 
 
 @dataclass
@@ -54,15 +57,22 @@ class WallCylinder(EpisodeTask):
 
     def begin(self, world, rng, policies):
         super().begin(world, rng, policies)
-        return {"zone": self._zone_index(world), "near_cylinder": np.zeros(world.n_envs, dtype=np.int64)}
+        B = world.n_envs
+        return {
+            "zone": self._zone_index(world),
+            "zones": ZoneVisits(world),  # the zones' shapes as the kernel tests them
+            "near_cylinder": np.zeros(B, dtype=np.int64),
+            "last_near_cylinder": np.zeros(B, dtype=np.bool_),
+        }
 
-    def reward(self, world, episode, step):
-        near_cylinder = world.in_zones()[:, 0, episode["zone"]]
-        gap = world.geometry.clearance(world.poses[:, 0, :2]) - world.robot_radius
-        near_wall = ~near_cylinder & (gap <= self.wall_distance)
-        episode["near_cylinder"] += near_cylinder
-        episode["last_near_cylinder"] = near_cylinder
-        return np.where(near_cylinder, self.cylinder_reward, np.where(near_wall, self.wall_reward, 0.0))
+    def reward_kernel(self, world, episode):
+        """``plugins.tasks.kernels.wall_cylinder_reward`` on the world geometry's walls and cylinders."""
+        geometry = world.geometry
+        state = (episode["zone"], *episode["zones"].arguments(flat_positions(world)[0]), geometry.seg64)
+        state += (geometry.circ64, float(world.robot_radius), self.wall_distance, self.cylinder_reward)
+        return Kernel(
+            wall_cylinder_reward, (*state, self.wall_reward, episode["near_cylinder"], episode["last_near_cylinder"])
+        )
 
     def summarise(self, world, episode):
         return {"steps_near_cylinder": episode["near_cylinder"], "ends_near_cylinder": episode["last_near_cylinder"]}

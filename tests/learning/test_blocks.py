@@ -21,6 +21,11 @@ TASKS = {  # the tasks with a compiled reward, reduced
         KHEPERA,
         world_node("khepera_exploration_maze"),
     ),
+    "wall_cylinder": (  # thesis 1.6: the six front IR sensors; the reward is near the cylinder or a wall
+        {"plugin": "wall_cylinder", "steps": 30, "trials": 2},
+        {**KHEPERA, "sensors": {"ir": {"plugin": "ir_proximity", "channels": [0, 1, 2, 3, 4, 5]}}},
+        world_node("wall_cylinder_arena"),
+    ),
 }
 
 
@@ -36,10 +41,12 @@ def both_paths(task_node, robot, world, controller, policies=5, seed=3):
     return results, paths
 
 
-# experiment 1's network on its task and Table 1.4's three on theirs: the compositions framework.warm compiles
+# experiment 1's network on its task, Table 1.4's three on theirs (the compositions framework.warm compiles) and
+# Fig. 1.15's
 @pytest.mark.parametrize(
     "task, network",
-    [("obstacle_avoidance", "rbf"), ("exploration", "rbf"), ("exploration", "mlp"), ("exploration", "elman")],
+    [("obstacle_avoidance", "rbf"), ("exploration", "rbf"), ("exploration", "mlp"), ("exploration", "elman")]
+    + [("wall_cylinder", network) for network in NETWORKS],
 )
 def test_compiled_blocks_give_the_per_step_numbers(task, network, monkeypatch):
     # blocks of 4 steps: a run of 29 block steps crosses several blocks and their draws made ahead
@@ -57,7 +64,7 @@ def test_compiled_blocks_give_the_per_step_numbers(task, network, monkeypatch):
     [
         ({"world": {**world_node("epuck_training_maze"), "plugin": "box2d", "engine": "box2d"}}, "world Box2DWorld"),
         ({"robot": {**EPUCK, "sensors": {"ir": {"plugin": "ir_proximity"}, "ground": {"plugin": "ground"}}}}, None),
-        ({"task": {"plugin": "wall_cylinder", "steps": 5}}, "task 'wall_cylinder' has no compiled reward"),
+        ({"reward": "numpy"}, "task 'obstacle_avoidance' has no compiled reward"),
     ],
 )
 def test_a_part_without_a_kernel_runs_per_step_and_is_named(change, why):
@@ -65,10 +72,10 @@ def test_a_part_without_a_kernel_runs_per_step_and_is_named(change, why):
     task_node, robot, world = change.get("task", task_node), change.get("robot", robot), change.get("world", world)
     if "ground" in robot.get("sensors", {}):
         task_node, why = {**task_node, "inputs": ["ir", "ground"]}, "sensor 'ground' (Ground) has no ray kernel"
-    if task_node["plugin"] == "wall_cylinder":  # its arena has the cylinder zone
-        robot, world = {"plugin": "khepera"}, world_node("wall_cylinder_arena")
-        task_node = {**task_node, "preprocess": [], "postprocess": []}
     task, make = make_task({**task_node, "steps": 5}, robot, world, NETWORKS["mlp"])
+    if "reward" in change:  # a task whose reward is its own numpy code, as a third-party task writes it
+        task.reward_kernel = lambda world, episode: None
+        task.reward = lambda world, episode, step: np.ones(world.n_envs)
     net = make()
     net.load(np.random.default_rng(0).uniform(-1, 1, (2, net.n_params)))
     task.run(net, np.random.default_rng(1))
