@@ -127,6 +127,8 @@ class WasteCollectionConfig:
     localized_std: float = bounded(0.3, gt=0)  # m: the mission starts once the belief's position std is below this
     uncertainty_bound: float | None = bounded(None, gt=0)  # m: insert a re-localization move above it; null: blind
     spot_spacing: float = bounded(1.0, gt=0)  # m: lattice of candidate re-localization places
+    relocalization_patience: float = bounded(60.0, gt=0)  # s: a re-localization move that has not brought the std
+    # under half the bound by then is given up (a jam); the robot replans and goes on until the std was under it
     spot_share: float = bounded(0.1, gt=0, le=1)  # the best share of them by scan information
     dark_zones: list[Any] = field(default_factory=list)  # [[x, y, w, h], ...] m: no laser update for the localizer
     sensors: list[str] = field(default_factory=lambda: ["laser"])
@@ -216,6 +218,7 @@ class WasteCollection(Runner):
         "replans",
         "plan_switches",
         "relocalizations",
+        "relocalizations_given_up",
         "back_offs",
         "grid_updates",
         "obstacle_cells",
@@ -249,6 +252,7 @@ class WasteCollection(Runner):
         self.known_start, self.localized_std = c.known_start, float(c.localized_std)
         self.uncertainty_bound = c.uncertainty_bound
         self.spot_spacing, self.spot_share = float(c.spot_spacing), float(c.spot_share)
+        self.relocalization_patience = float(c.relocalization_patience)
         self.dark_zones = DarkZones(c.dark_zones, "runner.dark_zones")
         self.sensors, self.layers, self.localize_layers = list(c.sensors), list(c.layers), list(c.localize_layers)
         self.figure, self.gif_frames = c.figure, c.gif_frames
@@ -370,6 +374,7 @@ class WasteCollection(Runner):
             "replans": counts["replans"],
             "plan_switches": counts["plan_switches"],
             "relocalizations": counts["relocalizations"],
+            "relocalizations_given_up": counts["relocalizations_given_up"],
             "back_offs": nav.back_offs,
             "grid_updates": nav.grid_updates,
             "obstacle_cells": nav.obstacle_cells,
@@ -579,6 +584,7 @@ class WasteCollection(Runner):
             "distance_m",
             "localization_error_m_mean",
             "relocalizations",
+            "relocalizations_given_up",
             "collisions",
             "dark_zone_time_s",
             "time_s",
@@ -594,7 +600,26 @@ class WasteCollection(Runner):
         for key, rows in sorted(groups.items()):
             means = [np.mean([float(r[c]) for r in rows if r.get(c) is not None] or [np.nan]) for c in columns]
             lines.append(f"| {key} | {len(rows)} | " + " | ".join(f"{m:.3g}" for m in means) + " |")
+        lines += _per_seed(sweep.rows)
         sweep.write_text("comparison.md", "\n".join(lines) + "\n")
+
+
+def _per_seed(rows: list[dict]) -> list[str]:
+    """comparison.md's per-seed table: the wastes collected by the aware and the blind robot on each seed
+    (where both completed), and on how many seeds the aware one did at least as well."""
+    collected: dict[str, dict[str, int]] = {}
+    for row in rows:
+        if row["status"] == "COMPLETED":
+            variant = "aware" if row["metrics"].get("uncertainty_aware") else "blind"
+            seed = str(row["overrides"].get("seed", "-"))
+            collected.setdefault(seed, {})[variant] = row["metrics"]["wastes_collected"]
+    both = {seed: v for seed, v in collected.items() if {"aware", "blind"} <= set(v)}
+    if not both:
+        return []
+    lines = ["", "Wastes collected per seed:", "", "| seed | aware | blind |", "|---|---|---|"]
+    lines += [f"| {seed} | {v['aware']} | {v['blind']} |" for seed, v in sorted(both.items())]
+    kept = sum(v["aware"] >= v["blind"] for v in both.values())
+    return [*lines, "", f"The aware robot collected at least as many as the blind one on {kept} of {len(both)} seeds."]
 
 
 def draw_boxes(ax, boxes: np.ndarray) -> None:
@@ -673,6 +698,7 @@ class Collection:
             replans=0,
             plan_switches=0,
             relocalizations=0,
+            relocalizations_given_up=0,
             failed_pickups=0,
             collected=0,
             max_load=0,
@@ -686,6 +712,7 @@ class Collection:
         self.arrivals, self.arrival_log = list(runner.arrivals), []
         self.visits, self.relocalization_log = [], []
         self.relocalizing = False
+        self.relocalizing_since, self.gave_up = 0.0, False  # gave_up: no new move until the std was under the bound
         self.replan_pending = None  # the waste whose arrival still awaits its replan
         self.spots = np.zeros((0, 2))
         if runner.uncertainty_bound is not None:
@@ -776,11 +803,15 @@ class Collection:
             pass
 
     def watch_uncertainty(self, t_s: float) -> None:
-        """Past ``uncertainty_bound``: drive to a re-localization place until the std is below half the bound."""
+        """Past ``uncertainty_bound``: drive to a re-localization place until the std is below half the bound;
+        a move that has not done so in ``relocalization_patience`` s is given up (the robot replans and goes
+        on), and the next one waits until the std has been under the bound again."""
         bound, nav = self.runner.uncertainty_bound, self.nav
         std = nav.std
-        if bound is not None and not self.relocalizing and std > bound:
-            self.relocalizing = True
+        if bound is not None and std <= bound:
+            self.gave_up = False
+        if bound is not None and not self.relocalizing and not self.gave_up and std > bound:
+            self.relocalizing, self.relocalizing_since = True, t_s
             self.counts["relocalizations"] += 1
             self.relocalization_log.append(
                 {"t_s": round(t_s, 3), "at": nav.pose[:2].round(3).tolist(), "std": round(std, 3)}
@@ -792,6 +823,14 @@ class Collection:
                 self.relocalizing = False
             except UserError:  # the estimate lies where no target is reachable from (lost): go on re-localizing
                 nav.go_to(self.spots[self.passable(self.spots)])
+        elif self.relocalizing and t_s - self.relocalizing_since > self.runner.relocalization_patience:
+            try:
+                self.replan(nav.pose[:2], "relocalization-given-up")
+                self.relocalizing, self.gave_up = False, True
+                self.counts["relocalizations_given_up"] += 1
+                self.relocalization_log[-1]["given_up_t_s"] = round(t_s, 3)
+            except UserError:  # lost: no target is reachable from the estimate; keep moving to a place
+                self.relocalizing_since = t_s
 
     def discover(self) -> None:
         """What the laser sees off the map blocks the path ahead, or the robot is stuck: burn it into the grid,

@@ -255,3 +255,86 @@ def test_in_a_dark_zone_the_belief_spreads_and_only_the_aware_robot_relocalizes(
     first, truth = aware_mission["relocalizations"][0], np.array(aware_mission["trajectory"]["true"])
     step = int(round(first["t_s"] / (aware["time_s"] / (len(truth) - 1))))  # truth[t]: the pose at step t
     assert first["std"] > 0.1 and DarkZones([zone], "zone").contains(truth[step, :2])
+
+
+def test_a_relocalization_move_that_does_not_fix_the_belief_is_given_up_until_the_belief_was_fixed():
+    """The aware task layer's jam recovery (``Collection.watch_uncertainty``): a move to a re-localization
+    place that has not brought the std under half the bound in ``relocalization_patience`` s is given up;
+    the robot replans from its estimate, and no new move starts until the std has been under the bound."""
+    from types import SimpleNamespace
+
+    from plugins.runners.waste_collection import Collection
+
+    moves, plans = [], []
+    nav = SimpleNamespace(std=0.5, pose=np.array([1.0, 2.0, 0.0]), go_to=moves.append, arrived=lambda: False)
+    run = object.__new__(Collection)  # the task layer's state without a world: what watch_uncertainty reads
+    run.runner = SimpleNamespace(uncertainty_bound=0.3, relocalization_patience=60.0)
+    run.nav, run.spots, run.passable = nav, np.array([[5.0, 5.0]]), lambda points: np.ones(len(points), bool)
+    run.replan = lambda xy, why: plans.append(why)
+    run.counts = {"relocalizations": 0, "relocalizations_given_up": 0}
+    run.relocalization_log, run.relocalizing, run.relocalizing_since, run.gave_up = [], False, 0.0, False
+    for t in range(0, 200, 10):  # the std stays at 0.5 (a jam in a dark zone)
+        run.watch_uncertainty(float(t))
+    assert run.counts == {"relocalizations": 1, "relocalizations_given_up": 1} and plans == ["relocalization-given-up"]
+    assert run.relocalization_log[0]["given_up_t_s"] == 70.0 and not run.relocalizing and len(moves) == 1
+    nav.std = 0.2  # out of the dark zone, fixed by the laser: the next spread starts a move again
+    run.watch_uncertainty(200.0)
+    nav.std = 0.5
+    run.watch_uncertainty(210.0)
+    assert run.counts["relocalizations"] == 2 and run.relocalizing and len(moves) == 2
+
+
+def test_the_gif_shows_the_wastes_until_picked_up_the_collectors_the_load_and_the_time():
+    """``gif_overlay``'s frames: each waste from its arrival to its pickup, the collectors, and a caption with
+    the time, the load and the wastes picked up so far (what ``make run``'s GIF shows)."""
+    from types import SimpleNamespace
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from plugins.runners.waste_collection import gif_overlay
+
+    targets = {"w0": np.array([1.0, 1.0]), "w1": np.array([3.0, 1.0]), "c0": np.array([5.0, 5.0])}
+    run = SimpleNamespace(
+        arrival_log=[{"waste": "w1", "t_s": 20.0}],  # w1 appears at 20 s
+        visits=[{"t_s": 10.0, "target": "w0", "load": 1}, {"t_s": 30.0, "target": "w1", "load": 2}],
+    )
+    fig, ax = plt.subplots()
+    update = gif_overlay(np.array([[2.0, 2.0, 0.5, 0.5]]), targets, run, dt=0.1, capacity=2)(ax)
+    legend = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert legend == ["boxes (not on the map)", "wastes", "collectors"]
+    shown = {}
+    for t in (0, 150, 250, 350):  # 0, 15, 25 and 35 s
+        update(t)
+        shown[t] = (ax.get_title(), [m.get_visible() for m in ax.lines[:2]])
+    plt.close(fig)
+    assert shown == {
+        0: ("t = 0 s, load 0/2, 0/2 wastes picked up", [True, False]),
+        150: ("t = 15 s, load 1/2, 1/2 wastes picked up", [False, False]),
+        250: ("t = 25 s, load 1/2, 1/2 wastes picked up", [False, True]),
+        350: ("t = 35 s, load 2/2, 2/2 wastes picked up", [False, False]),
+    }
+
+
+def test_the_uncertainty_comparison_names_each_seed_and_where_the_aware_robot_kept_up():
+    from plugins.runners.waste_collection import _per_seed
+
+    def row(seed, aware, collected, status="COMPLETED"):
+        metrics = {"uncertainty_aware": aware, "wastes_collected": collected}
+        return {"status": status, "overrides": {"seed": str(seed)}, "metrics": metrics}
+
+    rows = [row(0, True, 9), row(0, False, 9), row(1, True, 5), row(1, False, 6), row(2, True, 9)]
+    rows.append(row(2, False, 0, status="FAILED"))  # a seed without both variants completed is left out
+    assert _per_seed(rows) == [
+        "",
+        "Wastes collected per seed:",
+        "",
+        "| seed | aware | blind |",
+        "|---|---|---|",
+        "| 0 | 9 | 9 |",
+        "| 1 | 5 | 6 |",
+        "",
+        "The aware robot collected at least as many as the blind one on 1 of 2 seeds.",
+    ]
