@@ -154,12 +154,16 @@ def figure_text(fig) -> dict[str, Any]:
 
 
 def read_figure_text(path: str | os.PathLike) -> dict[str, Any] | None:
-    """``figure_text`` of a PNG that ``save_figure`` wrote; None for any other picture."""
+    """``figure_text`` of a PNG that ``save_figure`` wrote; None for any other picture, or one that cannot
+    be read (truncated, not an image)."""
     from PIL import Image
 
-    with Image.open(path) as image:
-        words = getattr(image, "text", {}).get(FIGURE_TEXT)
-    return json.loads(words) if words else None
+    try:
+        with Image.open(path) as image:
+            words = getattr(image, "text", {}).get(FIGURE_TEXT)
+        return json.loads(words) if words else None
+    except (OSError, ValueError):  # PIL's UnidentifiedImageError is an OSError; bad JSON a ValueError
+        return None
 
 
 def read_json(path: str | os.PathLike, default: Any = None) -> Any:
