@@ -243,7 +243,8 @@ class QLearningRunner(Runner):
         random_rng, A = ctx.rng("runner.random_policy"), self.controller.n_actions
         random = self.test(starts, lambda s: random_rng.integers(A, size=self.runs))
         rows = np.arange(self.runs)
-        curve = np.array([self.test(starts, lambda s, p=p: p[rows, s]).mean(axis=1) for p in policies])  # [marks, B]
+        kept = ctx.progress(policies, total=len(policies), desc="testing the kept policies (Fig. 1.8)")
+        curve = np.array([self.test(starts, lambda s, p=p: p[rows, s]).mean(axis=1) for p in kept])  # [marks, B]
         seconds = time.perf_counter() - started
         tables = self.controller.table
         ctx.write_npy("q_tables.npy", tables)
