@@ -219,8 +219,11 @@ def _hydra_main(argv: list[str]) -> int:
         if exit_.code not in (0, None):
             return EXIT_USAGE
     except KeyboardInterrupt as interruption:
+        from framework.tracking import MlflowTracker
+
         stop_sweep_workers()
         summary = SweepSummary.interrupted()
+        MlflowTracker.interrupted()  # with tracker=mlflow, its sweep ends KILLED rather than RUNNING
         interrupts.acknowledge()
         print(
             f"interrupted ({type(interruption).__name__}){'; summary of what finished: ' + str(summary) if summary else ''}",

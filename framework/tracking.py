@@ -82,8 +82,11 @@ def _warn(what: str, error: BaseException) -> None:
 
 
 class MlflowTracker(Callback):
+    active: MlflowTracker | None = None  # the tracker of the sweep this process runs, until the sweep ends
+
     def __init__(self, store: str = "outputs/mlruns") -> None:
         self.uri = tracking_uri(store)
+        self.sweep_dir: Path | None = None
 
     def _client(self):
         if self.uri.startswith("file:"):
@@ -117,22 +120,33 @@ class MlflowTracker(Callback):
                 tags={"embodied.folder": str(sweep_dir.resolve()), "embodied.kind": "sweep"},
             )
             os.environ[PARENT_RUN] = run.info.run_id
+            MlflowTracker.active, self.sweep_dir = self, sweep_dir
         except Exception as error:  # noqa: BLE001 - the tracker never fails the sweep
             _warn("the sweep is not tracked", error)
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
+        self._end_sweep("FINISHED")
+
+    @classmethod
+    def interrupted(cls) -> None:
+        """After Ctrl-C or SIGTERM (``framework.cli``, once the sweep's summary is written): the sweep's
+        parent run ends KILLED with the sweep folder's files, rather than staying RUNNING."""
+        if cls.active is not None:
+            cls.active._end_sweep("KILLED")
+
+    def _end_sweep(self, status: str) -> None:
+        MlflowTracker.active = None
         parent = os.environ.pop(PARENT_RUN, None)
-        if parent is None:
+        if parent is None or self.sweep_dir is None:
             return
         try:
             client = self._client()
-            sweep_dir = Path(config.hydra.sweep.dir)
-            for path in sorted(sweep_dir.iterdir()):
+            for path in sorted(self.sweep_dir.iterdir()):
                 if path.is_file() and not path.name.startswith(".") and not path.name.endswith(".tmp"):
                     client.log_artifact(parent, str(path))
-            if (sweep_dir / "figures").is_dir():
-                client.log_artifacts(parent, str(sweep_dir / "figures"), "figures")
-            client.set_terminated(parent, "FINISHED")
+            if (self.sweep_dir / "figures").is_dir():
+                client.log_artifacts(parent, str(self.sweep_dir / "figures"), "figures")
+            client.set_terminated(parent, status)
         except Exception as error:  # noqa: BLE001
             _warn("the sweep's files are not tracked", error)
 

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import signal
+import time
 
 import pytest
 
@@ -115,6 +117,26 @@ def test_a_sweep_is_a_parent_run_whose_jobs_are_children_with_their_curves(tmp_p
         assert [m.value for m in sorted(per_run, key=lambda m: m.step)] == metrics["test_length_learned_per_run"]
         files = {a.path for a in client.list_artifacts(child.info.run_id)}
         assert {"metrics.json", "episodes.npz", "table.md", ".hydra", "obstacle_avoidance_q.log"} <= files
+
+
+@pytest.mark.campaign
+def test_an_interrupted_sweep_ends_killed_with_its_summary_not_running(tmp_path):
+    from tests.core.test_reliability import start, wait_for
+
+    sweep = tmp_path / "sweep"
+    slow = [a for a in TINY_Q if not a.startswith(("runner.episodes", "runner.steps"))]
+    proc = start(
+        "-m", *slow, "runner.episodes=2000", "runner.steps=200", "seed=0,1", f"hydra.sweep.dir={sweep}", cwd=tmp_path
+    )
+    wait_for(sweep / "0" / "status.json")
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGINT)
+    assert proc.wait(timeout=60) == 130, proc.stderr.read()
+    client = _client(tmp_path / "outputs" / "mlruns")
+    experiment = client.get_experiment_by_name("obstacle_avoidance_q")
+    (parent,) = client.search_runs([experiment.experiment_id], "tags.`embodied.kind` = 'sweep'")
+    assert parent.info.status == "KILLED"
+    assert "summary.md" in {a.path for a in client.list_artifacts(parent.info.run_id)}
 
 
 @pytest.mark.campaign
