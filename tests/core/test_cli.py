@@ -145,6 +145,7 @@ def test_sweep_declared_in_an_experiment_file_runs_every_job(cli, tmp_path):
     assert resumed.returncode == 0 and read_json(sweep / "1" / "metrics.json")["seed"] == 8, resumed
 
 
+@pytest.mark.campaign  # a kill, race or resume campaign: make test-campaign (make test stays under 10 minutes)
 def test_resume_reruns_only_failed_and_missing_jobs(cli, toy_args, tmp_path):
     sweep, marker = tmp_path / "sweep", tmp_path / "fail-"
     (tmp_path / "fail-1").touch()

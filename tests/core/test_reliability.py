@@ -55,6 +55,7 @@ def test_claimed_folders_are_unique_under_contention(tmp_path):
     assert sorted(p.name for p in claimed)[:2] == ["same", "same-10"]
 
 
+@pytest.mark.campaign  # a kill, race or resume campaign: make test-campaign (make test stays under 10 minutes)
 @pytest.mark.slow
 def test_two_runs_and_two_sweeps_started_together_never_share_a_folder(tmp_path):
     runs = [start(*TOY, f"seed={s}", "name=twin", cwd=tmp_path) for s in (1, 2)]
@@ -95,6 +96,7 @@ def test_an_interrupted_run_is_recorded_as_interrupted(tmp_path, sig, code):
     assert not (out / "metrics.json").exists()
 
 
+@pytest.mark.campaign  # a kill, race or resume campaign: make test-campaign (make test stays under 10 minutes)
 @pytest.mark.slow
 def test_ctrl_c_stops_a_sweep_writes_its_summary_and_resume_reruns_the_rest(tmp_path):
     sweep = tmp_path / "sweep"
@@ -189,6 +191,7 @@ def test_a_run_reporting_nan_fails_naming_the_metric(cli, tmp_path):
 
 
 # ----------------------------------------------------------------------------------------- 7. resume
+@pytest.mark.campaign  # a kill, race or resume campaign: make test-campaign (make test stays under 10 minutes)
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["odd(name)[x]=1 it's", "säge"])
 def test_resume_works_from_anywhere_on_any_name_and_clears_stale_results(tmp_path, name):
@@ -219,6 +222,7 @@ def test_resume_works_from_anywhere_on_any_name_and_clears_stale_results(tmp_pat
     assert not (sweep / "1" / "stale.json").exists()
 
 
+@pytest.mark.campaign  # a kill, race or resume campaign: make test-campaign (make test stays under 10 minutes)
 def test_corrupt_sweep_files_are_one_line(cli, tmp_path):
     sweep = tmp_path / "sweep"
     assert cli("-m", *TOY, "seed=0,1", f"hydra.sweep.dir={sweep}").returncode == 0
@@ -291,6 +295,7 @@ def test_ctrl_c_during_resume_stops_it_and_keeps_the_summary(tmp_path):
     assert "0 of 2 jobs completed (1 failed, 1 interrupted)" in (sweep / "summary.md").read_text()
 
 
+@pytest.mark.campaign  # a kill, race or resume campaign: make test-campaign (make test stays under 10 minutes)
 @pytest.mark.slow
 def test_an_interrupted_run_resumes_in_its_own_folder_from_anywhere(tmp_path):
     work, elsewhere = tmp_path / "work", tmp_path / "elsewhere"

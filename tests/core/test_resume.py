@@ -71,6 +71,7 @@ def test_resume_keeps_the_config_a_run_started_with_and_reports_a_changed_file(t
 
 
 # ------------------------------------------------------------------------------ 3. checkpoints stay
+@pytest.mark.campaign  # a kill, race or resume campaign: make test-campaign (make test stays under 10 minutes)
 def test_sweep_resume_keeps_an_unfinished_jobs_checkpoints_and_clears_its_results(tmp_path):
     sweep, marker = tmp_path / "sweep", tmp_path / "fail-"
     (tmp_path / "fail-1").touch()
