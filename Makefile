@@ -55,7 +55,7 @@ test: setup
 	$(PY) -m pytest -q -n 2 -m "not ray and not campaign" --durations=25
 
 # The campaigns: kills at many moments, fuzzed run folders, lock races, cold numba caches, the metrics walk, the
-# README commands and the longest guide runs (about 7 min).
+# README commands, the longest guide runs and the resume tests (about 9 min).
 test-campaign: setup
 	$(PY) -m pytest -q -n 2 -m campaign
 
