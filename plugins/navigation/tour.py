@@ -38,7 +38,8 @@ def guided_tour(
     integrating ``sensor``'s readings into ``mapper`` (already ``start``-ed); ``progress`` wraps the step loop;
     ``back_off`` (a ``BackOff`` on the laser) reverses the robot out of what it is about to hit, as on a mission.
     A place is skipped when the plan to it has no way from where the robot stands (``next_waypoint`` None:
-    a robot in a cell the clearance blocks still has one, to the nearest reachable cell), and given up when the robot has not moved ``STALL_M`` in ``STALL_STEPS`` steps towards it."""
+    a robot in a cell the clearance blocks still has one, to the nearest reachable cell), and given up when
+    the robot has not moved ``STALL_M`` in ``STALL_STEPS`` steps towards it."""
     layers = [s for layer in agent.layers for s in [getattr(layer, "sensor", None)] if s]
     names = list(dict.fromkeys([sensor, *layers, *(["laser"] if back_off is not None else [])]))
     loop = SensorimotorLoop(robot, [sensor], [], [], where="runner.tour")
