@@ -456,8 +456,9 @@ def test_exit_codes_and_resume(installed):
         deadline = time.monotonic() + 120
         while not list(user.glob("outputs/sweeps/*_tiny_room/1/status.json")):
             assert process.poll() is None and time.monotonic() < deadline, process.communicate()
-            time.sleep(0.05)
-        time.sleep(0.5)
+            time.sleep(0.02)
+        # at once: job 1's 3000 steps took under the 0.5 s this test once slept on a quiet machine (CI saw it
+        # COMPLETED); a signal at any moment of a job is handled (tests/core/test_resume.py)
         assert process.poll() is None, "the sweep ended before it was interrupted"
         process.send_signal(signal.SIGINT)
         out, err = process.communicate(timeout=60)
