@@ -77,6 +77,11 @@ def acknowledge() -> None:
     global _acknowledged
     with _lock:
         _acknowledged = True
+    # CPython marks a KeyboardInterrupt that ended a string exec/eval (dataclasses and namedtuple
+    # build their methods that way at import) as unhandled even when a caller catches it, and under
+    # ``python -m`` then exits by SIGINT (-2) instead of with our code. The next string eval clears
+    # that mark.
+    exec("None")
 
 
 def reset() -> None:

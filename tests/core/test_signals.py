@@ -47,6 +47,26 @@ def test_a_signal_at_any_moment_ends_the_command_with_its_code(tmp_path, sig, co
             assert read_json(run / "status.json")["status"] == "INTERRUPTED"
 
 
+def test_a_signal_caught_inside_a_string_exec_still_ends_a_module_run_with_130(tmp_path):
+    # What the start-up moment above hits by chance: the signal lands while a dataclass or namedtuple
+    # is being built by exec at import, and ``python -m`` then died by SIGINT (-2) after printing 130's message.
+    (tmp_path / "interrupted_in_exec.py").write_text(
+        "import os, signal, sys\n"
+        "from framework import interrupts\n"
+        "interrupts.install()\n"
+        "try:\n"
+        "    exec('import os, signal, time\\nos.kill(os.getpid(), signal.SIGINT)\\ntime.sleep(5)')\n"
+        "except KeyboardInterrupt as error:\n"
+        "    interrupts.acknowledge()\n"
+        "    code = interrupts.exit_code(error)\n"
+        "interrupts.uninstall()\n"
+        "sys.exit(code)\n"
+    )
+    env = {**ENV, "PYTHONPATH": f"{tmp_path}{os.pathsep}{ROOT}"}
+    proc = subprocess.run([sys.executable, "-m", "interrupted_in_exec"], env=env, capture_output=True, text=True)
+    assert proc.returncode == 130, proc.stderr
+
+
 @pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
 def test_a_signal_swallowed_in_a_ctypes_callback_is_raised_again():
     # numba compiles through llvmlite's ctypes callbacks, which print "Exception ignored" and go on.
