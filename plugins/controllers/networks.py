@@ -48,15 +48,17 @@ def dense(params, at, n_out, h, n_in, out):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def sigmoid_of(net, t):
-    """Eq. 1.2, ``1 / (1 + exp(-x t))``, of one net input, computed as ``(1 + tanh(x t / 2)) / 2``
-    (no overflow for large ``|x t|``)."""
-    return 0.5 * (1.0 + np.tanh(0.5 * (net * t)))
+    """Eq. 1.2, ``1 / (1 + exp(-x t))``, of one net input. ``exp(-x t)`` overflows to inf for large
+    negative ``x t``, giving 0 as it should (the numpy error model raises nothing). Written with ``exp``
+    rather than as ``(1 + tanh(x t / 2)) / 2``: libm's tanh costs about 30 ns against exp's 12, and the
+    sigmoids were half of a compiled MLP step (``bench/learning.py``)."""
+    return 1.0 / (1.0 + np.exp(-(net * t)))
 
 
 @njit(cache=True, error_model="numpy", inline="always")
 def command_of(net, t):
     """An output unit's net input -> a wheel command in [-1, 1]: ``2 * sigma(x) - 1``."""
-    return np.tanh(0.5 * t * net)
+    return 2.0 * sigmoid_of(net, t) - 1.0
 
 
 def dense_layout(sizes: list[int], start: int = 0) -> tuple[list[tuple[slice, slice, tuple[int, int]]], int]:
