@@ -49,9 +49,13 @@ runner:
       followers begin beyond the light's 20 cm in about 96 % of trials, where T is 0 until they
       group: in 60-generation probes (population 30, the per-chromosome GA) the best-ever fitness was
       280 (28 a trial) with uniform starts against 1337 (134 a trial) with task.group_start=0.2. So
-      the literal reading keeps the average trial score well below 400 (about 260 at the full budget
-      with the GA before this change of its mutation; not rerun since); the thesis' level is within reach only of trials that start grouped near home, or if
-      Fig. 1.13's "trial score" is not one trial's S_j. Chosen, not in the thesis: task.measure
+      the literal reading keeps the average trial score well below 400. At the full budget (500
+      generations of 50, the thesis' one-gene mutation per chromosome, 2026-12-24) the best-ever was
+      2243 (224 a trial), the reselected team scored 153 a trial re-evaluated and homed in all ten
+      trials of 30 % of 20 fresh sets, and its fitness was still rising at generation 500; with
+      task.group_start=0.2 the best-ever was 2312 (231 a trial), 110 re-evaluated, 0 % of sets. So
+      neither reading reaches 400 in the thesis' budget here; the thesis' level is within reach only
+      of trials that start grouped near home, or if Fig. 1.13's "trial score" is not one trial's S_j. Chosen, not in the thesis: task.measure
       surfaces (so M spans the thesis' [0, 1]). Tuned: learner.elites 5 (robust teams survive the
       fresh noise: the final population's 8 best averaged about 2450 against 1690 with 2); the
       reselection and the 20 fresh trial sets of success are ours.
