@@ -54,20 +54,14 @@ def cache_folders(root: Path = ROOT) -> list[Path]:
 
 def refresh(root: Path = ROOT, stamp_file: Path = STAMP) -> bool:
     """Remove numba's cache files when the kernels' sources changed since the last call; whether it did.
-    A read-only install is left alone (its caches were written from its own sources)."""
+    The stamp is written first: where it cannot be (a read-only install), nothing is removed, so a
+    writable ``NUMBA_CACHE_DIR`` is not emptied at every start."""
     stamp = sources_stamp(root)
     try:
         if stamp_file.read_text() == stamp:
             return False
     except OSError:
         pass
-    for folder in cache_folders(root):
-        for suffix in CACHE_SUFFIXES:
-            for path in folder.rglob(f"*{suffix}"):
-                try:
-                    path.unlink()
-                except OSError:
-                    pass
     try:
         stamp_file.parent.mkdir(exist_ok=True)
         partial = stamp_file.with_suffix(f".{os.getpid()}.tmp")
@@ -75,4 +69,11 @@ def refresh(root: Path = ROOT, stamp_file: Path = STAMP) -> bool:
         partial.replace(stamp_file)
     except OSError:
         return False
+    for folder in cache_folders(root):
+        for suffix in CACHE_SUFFIXES:
+            for path in folder.rglob(f"*{suffix}"):
+                try:
+                    path.unlink()
+                except OSError:
+                    pass
     return True

@@ -50,3 +50,13 @@ def test_under_numba_cache_dir_only_this_trees_folders_are_dropped(tmp_path, mon
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(cache))
     assert refresh(root, stamp)
     assert not ours.exists() and theirs.exists()
+
+
+def test_where_the_stamp_cannot_be_written_no_cache_is_removed(tmp_path, monkeypatch):
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    root = _tree(tmp_path)
+    files = _cached(root)
+    unwritable = tmp_path / "a-file" / "stamp"  # its parent is a file: mkdir and write fail
+    (tmp_path / "a-file").write_text("")
+    assert not refresh(root, unwritable)
+    assert all(path.exists() for path in files)
