@@ -336,8 +336,11 @@ class World(ABC):
         """World coordinates ``[B, R, K, 2]`` (m) of points at ``offsets[K, 2]`` in each robot's frame."""
         poses = np.asarray(self.poses, dtype=np.float64)
         c, s = np.cos(poses[..., 2:3]), np.sin(poses[..., 2:3])
-        ox, oy = np.asarray(offsets, dtype=np.float64)[:, 0], np.asarray(offsets, dtype=np.float64)[:, 1]
-        return np.stack([poses[..., 0:1] + ox * c - oy * s, poses[..., 1:2] + ox * s + oy * c], axis=-1)
+        ox, oy = np.asarray(offsets, dtype=np.float64).T
+        points = np.empty(poses.shape[:-1] + (len(ox), 2))
+        points[..., 0] = poses[..., 0:1] + ox * c - oy * s
+        points[..., 1] = poses[..., 1:2] + ox * s + oy * c
+        return points
 
 
 class CompiledWorld(ABC):

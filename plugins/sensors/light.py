@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
+from numba import njit
 
 from framework.errors import ConfigError
 from framework.interfaces import RobotHardware, SensorSpec
@@ -34,7 +35,10 @@ class PassiveLightConfig:
 
 
 class PassiveLight(MountedSensor):
-    """Ambient light per IR sensor in passive mode, 0 (dark) .. 1 (a bulb at contact), occluded by walls."""
+    """Ambient light per IR sensor in passive mode, 0 (dark) .. 1 (a bulb at contact), occluded by walls.
+
+    The gains are ``light_gains``' compiled loop. Occlusion asks the world (``line_of_sight``), which
+    no compiled world kernel offers yet, so a learning loop with this sensor runs per step."""
 
     name = "light"
 
@@ -67,16 +71,18 @@ class PassiveLight(MountedSensor):
             out = np.zeros((B, R, K))
         else:
             pts = world.sensor_points(self.offsets)  # [B, R, K, 2]
-            rel = positions[:, None, None, :, :2] - pts[:, :, :, None, :]  # [B, R, K, Q, 2]
-            dz = positions[:, None, None, :, 2] - self.height
-            dist = np.sqrt((rel**2).sum(-1) + dz**2)
-            heading = world.poses[..., 2][:, :, None] + self.angles  # [B, R, K]
-            cos_phi = (
-                rel[..., 0] * np.cos(heading)[..., None] + rel[..., 1] * np.sin(heading)[..., None]
-            ) / np.maximum(np.hypot(rel[..., 0], rel[..., 1]), 1e-9)
-            gain = intensity * np.maximum(cos_phi, 0.0) * np.clip(1.0 - dist / self.range, 0.0, 1.0) ** 2
-            own = carrier[None, None, None, :] == np.arange(R)[None, :, None, None]
-            gain = np.where(own, 0.0, gain)
+            gain = np.empty((B, R, K, len(intensity)))
+            light_gains(
+                pts,
+                np.asarray(world.poses[..., 2]),
+                np.asarray(self.angles, np.float64),
+                np.asarray(positions, np.float64),
+                np.asarray(intensity, np.float64),
+                np.asarray(carrier, np.int64),
+                self.height,
+                self.range,
+                gain,
+            )
             lit = gain > 0
             if lit.any():
                 idx = np.nonzero(lit)
@@ -86,3 +92,28 @@ class PassiveLight(MountedSensor):
         if self.noise > 0:
             out = out + self.noise * self._rng().standard_normal(out.shape)
         return np.clip(out, 0.0, 1.0).astype(np.float32)
+
+
+@njit(cache=True, error_model="numpy")
+def light_gains(points, headings, angles, sources, intensity, carrier, height, light_range, out):
+    """``out[b, r, k, q]``: what source ``q`` adds to sensor ``k`` of robot ``r`` in episode ``b`` before
+    occlusion, ``intensity * max(0, cos phi) * clip(1 - d / range, 0, 1)^2`` (the module's model), 0 for
+    the robot's own bulb (``carrier[q] == r``). ``points[B, R, K, 2]`` the sensors (m), ``headings[B, R]``
+    the robots' (rad), ``angles[K]`` the sensors' relative to them, ``sources[B, Q, 3]`` (x, y, height)."""
+    B, R, K, Q = out.shape
+    for b in range(B):
+        for r in range(R):
+            for k in range(K):
+                heading = np.float64(headings[b, r]) + angles[k]
+                c, s = np.cos(heading), np.sin(heading)
+                for q in range(Q):
+                    if carrier[q] == r:
+                        out[b, r, k, q] = 0.0
+                        continue
+                    rx = sources[b, q, 0] - points[b, r, k, 0]
+                    ry = sources[b, q, 1] - points[b, r, k, 1]
+                    dz = sources[b, q, 2] - height
+                    dist = np.sqrt((rx * rx + ry * ry) + dz * dz)
+                    cos_phi = (rx * c + ry * s) / max(np.hypot(rx, ry), 1e-9)
+                    fall = min(max(1.0 - dist / light_range, 0.0), 1.0)
+                    out[b, r, k, q] = intensity[q] * max(cos_phi, 0.0) * (fall * fall)

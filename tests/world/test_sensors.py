@@ -228,6 +228,32 @@ def test_leader_bulb_is_seen_by_followers_not_by_itself():
     assert light[1].max() > 0.3 and light[0].max() == 0.0
 
 
+def test_light_gains_kernel_is_the_modules_model_in_numpy():
+    """The compiled gains are the module docstring's model, to the bit, as the numpy formula gives it
+    (own bulb 0, behind the sensor 0, beyond the range 0)."""
+    from plugins.sensors.light import light_gains
+
+    rng = np.random.default_rng(3)
+    B, R, K, Q = 40, 3, 8, 3
+    points = rng.uniform(0.0, 0.4, (B, R, K, 2))
+    headings = rng.uniform(-np.pi, np.pi, (B, R)).astype(np.float32)
+    angles = rng.uniform(-np.pi, np.pi, K)
+    sources = np.concatenate([rng.uniform(0.0, 0.4, (B, Q, 2)), rng.uniform(0.0, 0.05, (B, Q, 1))], axis=-1)
+    intensity, carrier, height, reach = rng.uniform(0.5, 1.0, Q), np.array([-1, 0, 2]), 0.01, 0.2
+    out = np.empty((B, R, K, Q))
+    light_gains(points, headings, angles, sources, intensity, carrier, height, reach, out)
+    rel = sources[:, None, None, :, :2] - points[:, :, :, None, :]
+    dist = np.sqrt((rel**2).sum(-1) + (sources[:, None, None, :, 2] - height) ** 2)
+    heading = headings[:, :, None] + angles
+    cos_phi = (rel[..., 0] * np.cos(heading)[..., None] + rel[..., 1] * np.sin(heading)[..., None]) / np.maximum(
+        np.hypot(rel[..., 0], rel[..., 1]), 1e-9
+    )
+    gain = intensity * np.maximum(cos_phi, 0.0) * np.clip(1.0 - dist / reach, 0.0, 1.0) ** 2
+    gain = np.where(carrier[None, None, None, :] == np.arange(R)[None, :, None, None], 0.0, gain)
+    np.testing.assert_array_equal(out, gain)
+    assert 0 < (out > 0).mean() < 0.5  # lit, dark and out-of-range pairs are all exercised
+
+
 def test_ground_sensor_inside_floor_zone_only():
     w = make_world("batched", SMALL, n_envs=2)
     w.reset(np.random.default_rng(0), poses=poses((0.2, 0.2, 0.0), (0.4, 0.75, 0.0)))  # home (floor), hidden
