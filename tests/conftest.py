@@ -1,6 +1,7 @@
 """Shared test helpers: running the `embodied` command as a user would, in a subprocess."""
 
 import os
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -8,6 +9,12 @@ from pathlib import Path
 import pytest
 
 from framework.results import read_json  # noqa: F401  (re-exported for the tests)
+
+# A shell without job control starts a background job with SIGINT ignored, and an ignored signal stays
+# ignored across exec: the interrupt tests' commands would never see their Ctrl-C. A handler is reset
+# to the default at exec instead, so with Python's own installed every child can be interrupted.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 ROOT = Path(__file__).resolve().parents[1]
 FIXTURE_PLUGINS = ROOT / "tests" / "fixtures" / "plugins"
