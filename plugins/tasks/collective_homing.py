@@ -41,8 +41,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from framework.errors import ConfigError
+from framework.interfaces import Kernel
 from framework.schema import bounded
-from plugins.tasks.base import SpeedScoredConfig, SpeedScoredTask, ZoneVisits, step_score
+from plugins.tasks.base import SpeedScoredConfig, SpeedScoredTask, ZoneVisits
+from plugins.tasks.kernels import flat_positions, homing_reward
 
 MEASURES = ("surfaces", "centres")
 
@@ -144,21 +146,16 @@ class CollectiveHoming(SpeedScoredTask):
         bit[:, self.leader] = 1.0
         return bit.reshape(-1, 1)
 
-    def reward(self, world, episode, step):
-        lead = self.leader
-        poses = world.poses
-        in_home = world.in_zones()[:, lead, episode["zone"]]
-        episode["home"].update(world)
-        leader_term = step_score(*self.speeds(step, lead), step.proximity[:, lead]) + in_home
-        gaps = np.linalg.norm(poses[:, self.followers, :2] - poses[:, lead : lead + 1, :2], axis=-1)  # [B, F]
-        dist = np.maximum(gaps - 2 * world.robot_radius, 0.0) if self.measure == "surfaces" else gaps
-        follow = 1.0 - np.minimum(dist / self.follow_distance, 1.0)
-        alive = episode["alive"]
-        if self.followers:  # a lone leader (robots: 1) has no distance to report
-            episode["distance"] += np.where(alive, gaps.mean(axis=1), 0.0)
-        episode["counted"] += alive
-        alive &= ~step.crashed.any(axis=1)
-        return leader_term * follow.prod(axis=1)
+    def reward_kernel(self, world, episode):
+        """``homing_reward``: T = L x M_1 x ..., with the leader's zone visits, the followers' distances
+        and the alive mask of ``episode`` updated in place."""
+        x = flat_positions(world)[0]
+        home = episode["home"]
+        gap_offset = 2 * world.robot_radius if self.measure == "surfaces" else 0.0
+        state = (self.leader, np.array(self.followers, dtype=np.int64), self.speed_scale)
+        state += (x.dtype.type(gap_offset), x.dtype.type(self.follow_distance), episode["zone"])
+        state += (*home.arguments(x), home.visited, episode["distance"], episode["counted"], episode["alive"])
+        return Kernel(homing_reward, state)
 
     def summarise(self, world, episode):
         return {

@@ -1,6 +1,6 @@
 """The tasks' compiled kernels: thesis 1.4.1's step score, the zone bookkeeping, the speed-and-zones
-reward of ``obstacle_avoidance`` and ``exploration``, the reward of ``wall_cylinder``, and ``EpisodeTask.run``'s per-step sums. The
-per-step path (``EpisodeTask.run`` step by step, ``reward``) and the compiled blocks
+reward of ``obstacle_avoidance`` and ``exploration``, the rewards of ``wall_cylinder`` and
+``collective_homing``, and ``EpisodeTask.run``'s per-step sums. The per-step path (``EpisodeTask.run`` step by step, ``reward``) and the compiled blocks
 (``plugins.tasks.blocks``) call the same kernels.
 
 Positions are the world's flat ``x, y [R * B]`` (robot ``r`` of episode ``b`` at ``r * B + b``):
@@ -129,3 +129,42 @@ def wall_cylinder_reward(
             out[b] = wall_reward
         else:
             out[b] = 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def homing_reward(
+    sent, proximity, crashed, x, y, out, leader, followers, scale, gap_offset, follow_distance, zone, centres,
+    is_rect, rects, radii2, visited, distance, counted, alive,
+):  # fmt: skip
+    """The reward of ``collective_homing`` (thesis 1.5): ``L * M_1 * ...`` with ``L`` the leader's step
+    score (``sent * scale`` clipped) plus 1 in zone ``zone``, ``M = 1 - min(max(gap - gap_offset, 0) /
+    follow_distance, 1)`` per follower, the gaps between centres in the positions' float32 as numpy takes
+    them. Updates the leader's zone visits (``visited``), the followers' mean gap summed into
+    ``distance`` and the steps into ``counted`` while ``alive``, and ``alive`` (ended by a crash)."""
+    B = out.shape[0]
+    entered = np.empty(B)
+    zone_entries(x, y, leader * B, centres, is_rect, rects, radii2, visited, entered)
+    n_followers = np.float32(followers.shape[0])
+    for b in range(B):
+        i = leader * B + b
+        left = min(max(sent[b, leader, 0] * scale, -1.0), 1.0)
+        right = min(max(sent[b, leader, 1] * scale, -1.0), 1.0)
+        home = 1.0 if in_zone(x[i], y[i], b, zone, centres, is_rect, rects, radii2) else 0.0
+        lead = step_score(left, right, proximity[b, leader]) + home
+        follow = np.float32(1.0)
+        gaps = np.float32(0.0)
+        for f in followers:
+            dx = x[f * B + b] - x[i]
+            dy = y[f * B + b] - y[i]
+            gap = np.sqrt(dx * dx + dy * dy)
+            gaps += gap
+            near = max(gap - gap_offset, np.float32(0.0))
+            follow *= np.float32(1.0) - min(near / follow_distance, np.float32(1.0))
+        if followers.shape[0] and alive[b]:
+            distance[b] += gaps / n_followers
+        counted[b] += alive[b]
+        hit = False
+        for r in range(crashed.shape[1]):
+            hit |= crashed[b, r]
+        alive[b] &= not hit
+        out[b] = lead * np.float64(follow)
