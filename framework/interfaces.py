@@ -153,13 +153,17 @@ class Kernel:
     many steps (``plugins.tasks.blocks``): ``function`` a module-level numba ``njit`` function, called as
     ``function(<the role's arguments>, *state)``; ``draws(shape)`` its random numbers for ``shape``
     (``shape[0]`` steps' worth at once are the draws of that many calls one after another), from
-    ``generator``; ``rays`` ``(angles, offsets, max_range, group)`` for a sensor whose input is a ray cast."""
+    ``generator``; ``rays`` ``(angles, offsets, max_range, group)`` for a sensor whose input is a ray cast;
+    ``query(world)`` for a sensor whose input is another of a ``CompiledWorld``'s queries: ``(the world's
+    query kernel, the arrays it fills)`` or None where the world has no such query, and then
+    ``function(*arrays, noise, out, *state)``."""
 
     function: Any
     state: tuple = ()
     draws: Callable[[tuple[int, ...]], np.ndarray] | None = None
     generator: np.random.Generator | None = None
     rays: tuple | None = None
+    query: Callable[[Any], tuple["Kernel", tuple] | None] | None = None
 
 
 class Compiled(ABC):
@@ -363,6 +367,19 @@ class CompiledWorld(ABC):
     @abstractmethod
     def flat_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """``(x, y, theta, crashed)``, ``[R * B]`` each: the world's own arrays, as the kernels leave them."""
+
+    def floor_kernel(self, offsets: np.ndarray) -> tuple[Kernel, tuple[np.ndarray]] | None:
+        """``(kernel, (on_floor,))``: ``kernel.function(*kernel.state)`` fills ``on_floor[B, R, K]`` as
+        ``on_floor(offsets)`` gives it; None: no compiled floor query (a ground sensor runs per step)."""
+        return None
+
+    def light_kernel(self, offsets: np.ndarray, max_range: float) -> tuple[Kernel, tuple] | None:
+        """``(kernel, (points, headings, sources, intensity, carrier, visible))``: the kernel fills the
+        sensor points ``[B, R, K, 2]`` (``sensor_points``), the robots' headings ``[B, R]``, the
+        ``light_sources`` (positions ``[B, Q, 3]``; intensities and carriers fixed) and ``visible[B, R,
+        K, Q]``, the ``line_of_sight`` from each point to each source less than ``max_range`` away in
+        the plane (False beyond); None: no compiled light query (a light sensor runs per step)."""
+        return None
 
 
 # ------------------------------------------------------------------------------------------- behaviour

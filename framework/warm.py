@@ -64,6 +64,18 @@ WARM_RUNS: tuple[tuple[str, tuple[str, ...]], ...] = (
             "runner.figure=false",
         ),
     ),
+    (
+        "compiled blocks and kernels of collective homing (light, ground)",
+        (
+            "experiment=collective_homing",
+            "learner.generations=1",
+            "learner.population=6",
+            "task.steps=5",
+            "runner.reselect=null",
+            "runner.success_sets=1",
+            "runner.figure=false",
+        ),
+    ),
 )
 
 

@@ -6,9 +6,10 @@ from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
+from numba import njit
 
 from framework.errors import ConfigError
-from framework.interfaces import RobotHardware, SensorSpec
+from framework.interfaces import Compiled, CompiledWorld, Kernel, RobotHardware, SensorSpec
 from framework.schema import bounded
 from plugins.sensors.base import MountedSensor
 
@@ -23,7 +24,7 @@ class GroundConfig:
             raise ConfigError(f"positions: [[x, y], ...] (m), got {self.positions!r}")
 
 
-class Ground(MountedSensor):
+class Ground(MountedSensor, Compiled):
     """Floor sensors pointing down: 1 inside a floor zone (the home area of section 1.5), else 0."""
 
     name = "ground"
@@ -42,7 +43,36 @@ class Ground(MountedSensor):
 
     def read(self, world) -> np.ndarray:
         self._mounted()
-        value = world.on_floor(self.offsets)
-        if self.flip > 0:
-            value = value ^ (self._rng().random(value.shape) < self.flip)
-        return value.astype(np.float32)
+        on = np.ascontiguousarray(world.on_floor(self.offsets), dtype=np.bool_)
+        kernel = self.kernel()
+        noise = kernel.draws(on.shape) if kernel.draws is not None else NO_NOISE
+        out = np.empty(on.shape, np.float32)
+        kernel.function(on, noise.reshape(-1), out.reshape(-1), *kernel.state)
+        return out
+
+    def kernel(self) -> Kernel:
+        """``ground_readings(on_floor[B, R, K], noise[M] (uniform; empty without flips), out[M], flip)``,
+        ``on_floor`` from the world's ``floor_kernel``."""
+        rng = self._rng() if self.flip > 0 else None
+        return Kernel(
+            ground_readings,
+            (self.flip,),
+            draws=rng.random if rng is not None else None,
+            generator=rng,
+            query=lambda world: world.floor_kernel(self.offsets) if isinstance(world, CompiledWorld) else None,
+        )
+
+
+NO_NOISE = np.zeros(0)
+
+
+@njit(cache=True, error_model="numpy")
+def ground_readings(on_floor, noise, out, flip):
+    """Each point's reading, 1 on the floor and 0 off it, flipped where its uniform draw is below ``flip``
+    (when ``noise`` holds draws)."""
+    flat = on_floor.reshape(-1)
+    for i in range(flat.shape[0]):
+        value = flat[i]
+        if noise.shape[0]:
+            value = value ^ (noise[i] < flip)
+        out[i] = np.float32(value)

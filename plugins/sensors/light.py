@@ -15,7 +15,7 @@ import numpy as np
 from numba import njit
 
 from framework.errors import ConfigError
-from framework.interfaces import RobotHardware, SensorSpec
+from framework.interfaces import Compiled, CompiledWorld, Kernel, RobotHardware, SensorSpec
 from framework.schema import bounded
 from plugins.sensors.base import MountedSensor, check_poses, pose_arrays
 
@@ -34,11 +34,12 @@ class PassiveLightConfig:
         check_poses(self.positions, self.angles_deg)
 
 
-class PassiveLight(MountedSensor):
+class PassiveLight(MountedSensor, Compiled):
     """Ambient light per IR sensor in passive mode, 0 (dark) .. 1 (a bulb at contact), occluded by walls.
 
-    The gains are ``light_gains``' compiled loop. Occlusion asks the world (``line_of_sight``), which
-    no compiled world kernel offers yet, so a learning loop with this sensor runs per step."""
+    Its kernel (``light_readings``) takes the sensor points, the sources and their line of sight from
+    the world: ``sensor_points``, ``light_sources`` and ``line_of_sight`` per step, a ``CompiledWorld``'s
+    ``light_kernel`` in compiled blocks."""
 
     name = "light"
 
@@ -65,55 +66,76 @@ class PassiveLight(MountedSensor):
 
     def read(self, world) -> np.ndarray:
         self._mounted()
-        B, R, K = world.n_envs, world.n_robots, len(self.angles)
         positions, intensity, carrier = world.light_sources()  # [B, Q, 3], [Q], [Q]
-        if len(intensity) == 0:
-            out = np.zeros((B, R, K))
-        else:
-            pts = world.sensor_points(self.offsets)  # [B, R, K, 2]
-            gain = np.empty((B, R, K, len(intensity)))
-            light_gains(
-                pts,
-                np.asarray(world.poses[..., 2]),
-                np.asarray(self.angles, np.float64),
-                np.asarray(positions, np.float64),
-                np.asarray(intensity, np.float64),
-                np.asarray(carrier, np.int64),
-                self.height,
-                self.range,
-                gain,
-            )
-            lit = gain > 0
-            if lit.any():
-                idx = np.nonzero(lit)
-                seen = world.line_of_sight(pts[idx[0], idx[1], idx[2]], positions[idx[0], idx[3], :2])
-                gain[idx] *= seen
-            out = gain.sum(-1)
-        if self.noise > 0:
-            out = out + self.noise * self._rng().standard_normal(out.shape)
-        return np.clip(out, 0.0, 1.0).astype(np.float32)
+        positions = np.asarray(positions, np.float64)
+        points = world.sensor_points(self.offsets)  # [B, R, K, 2]
+        rel = positions[:, None, None, :, :2] - points[:, :, :, None, :]  # [B, R, K, Q, 2]
+        visible = np.zeros(rel.shape[:-1], dtype=np.bool_)
+        near = (rel**2).sum(-1) < self.range**2  # the pairs light_geometry tests too
+        if near.any():
+            idx = np.nonzero(near)
+            visible[idx] = world.line_of_sight(points[idx[:3]], positions[idx[0], idx[3], :2])
+        kernel = self.kernel()
+        out = np.empty(points.shape[:3], np.float32)
+        noise = kernel.draws(out.shape) if kernel.draws is not None else NO_NOISE
+        arrays = (points, np.asarray(world.poses[..., 2]), positions, np.asarray(intensity, np.float64))
+        kernel.function(
+            *arrays, np.asarray(carrier, np.int64), visible, noise.reshape(-1), out.reshape(-1), *kernel.state
+        )
+        return out
+
+    def kernel(self) -> Kernel:
+        """``light_readings(points, headings, sources, intensity, carrier, visible, noise[M] (standard
+        normal; empty when noiseless), out[M], *state)``, the arrays of the world's ``light_kernel``."""
+        rng = self._rng() if self.noise > 0 else None
+        return Kernel(
+            light_readings,
+            (np.asarray(self.angles, np.float64), self.height, self.range, self.noise),
+            draws=rng.standard_normal if rng is not None else None,
+            generator=rng,
+            query=lambda world: (
+                world.light_kernel(self.offsets, self.range) if isinstance(world, CompiledWorld) else None
+            ),
+        )
+
+
+NO_NOISE = np.zeros(0)
 
 
 @njit(cache=True, error_model="numpy")
-def light_gains(points, headings, angles, sources, intensity, carrier, height, light_range, out):
-    """``out[b, r, k, q]``: what source ``q`` adds to sensor ``k`` of robot ``r`` in episode ``b`` before
-    occlusion, ``intensity * max(0, cos phi) * clip(1 - d / range, 0, 1)^2`` (the module's model), 0 for
-    the robot's own bulb (``carrier[q] == r``). ``points[B, R, K, 2]`` the sensors (m), ``headings[B, R]``
-    the robots' (rad), ``angles[K]`` the sensors' relative to them, ``sources[B, Q, 3]`` (x, y, height)."""
-    B, R, K, Q = out.shape
+def light_readings(
+    points, headings, sources, intensity, carrier, visible, noise, out, angles, height, light_range, noise_sd
+):
+    """Each sensor's reading, the module's model: the sum over the sources ``q`` of ``intensity * max(0,
+    cos phi) * clip(1 - d / range, 0, 1)^2`` where ``visible``, 0 for the robot's own bulb (``carrier[q]
+    == r``), added in numpy's order for up to 9 sources, plus ``noise_sd * noise`` (when ``noise`` holds
+    draws), clipped to [0, 1]. ``points[B, R, K, 2]`` the sensors (m), ``headings[B, R]`` the robots'
+    (rad), ``angles[K]`` the sensors' relative to them, ``sources[B, Q, 3]`` (x, y, height);
+    ``out[(b * R + r) * K + k]``."""
+    B, R, K, Q = visible.shape
     for b in range(B):
         for r in range(R):
             for k in range(K):
                 heading = np.float64(headings[b, r]) + angles[k]
                 c, s = np.cos(heading), np.sin(heading)
+                first, rest = 0.0, 0.0  # numpy's sum of a few: the first plus the others from 0
                 for q in range(Q):
-                    if carrier[q] == r:
-                        out[b, r, k, q] = 0.0
-                        continue
-                    rx = sources[b, q, 0] - points[b, r, k, 0]
-                    ry = sources[b, q, 1] - points[b, r, k, 1]
-                    dz = sources[b, q, 2] - height
-                    dist = np.sqrt((rx * rx + ry * ry) + dz * dz)
-                    cos_phi = (rx * c + ry * s) / max(np.hypot(rx, ry), 1e-9)
-                    fall = min(max(1.0 - dist / light_range, 0.0), 1.0)
-                    out[b, r, k, q] = intensity[q] * max(cos_phi, 0.0) * (fall * fall)
+                    gain = 0.0
+                    if carrier[q] != r:
+                        rx = sources[b, q, 0] - points[b, r, k, 0]
+                        ry = sources[b, q, 1] - points[b, r, k, 1]
+                        dz = sources[b, q, 2] - height
+                        dist = np.sqrt((rx * rx + ry * ry) + dz * dz)
+                        cos_phi = (rx * c + ry * s) / max(np.hypot(rx, ry), 1e-9)
+                        fall = min(max(1.0 - dist / light_range, 0.0), 1.0)
+                        gain = intensity[q] * max(cos_phi, 0.0) * (fall * fall)
+                        if gain > 0 and not visible[b, r, k, q]:
+                            gain = 0.0
+                    if q == 0:
+                        first = gain
+                    else:
+                        rest += gain
+                total = first + rest if Q > 1 else first
+                i = (b * R + r) * K + k
+                value = total + noise_sd * noise[i] if noise.shape[0] else total
+                out[i] = np.float32(min(max(value, 0.0), 1.0))

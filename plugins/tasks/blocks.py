@@ -6,9 +6,10 @@ Each built-in part owns one compiled kernel, which its numpy-facing method calls
 the per-step path (``SensorimotorLoop.step`` and the task's ``reward``) compute the same numbers with
 the same code. A block step is what a per-step step does, in its order:
 
-1. every sensor of ``loop.names`` (a ``Compiled`` one whose kernel has ``rays``): the world's ray
-   kernel, then ``sensor(distances[M], noise[M], out[M], *state)`` in (episode, robot, ray group)
-   order, as ``read`` calls it;
+1. every sensor of ``loop.names`` (a ``Compiled`` one whose kernel has ``rays`` or a ``query`` the world
+   answers): the world's ray kernel, then ``sensor(distances[M], noise[M], out[M], *state)`` in
+   (episode, robot, ray group) order, as ``read`` calls it; or the world's query kernel, then
+   ``sensor(*its arrays, noise[M], out[M], *state)``;
 2. the loop's glue as ``SensorimotorLoop.observe`` does it: the inputs' columns, ``normalise``, the
    proximity term (``closest / high`` in the readings' float32), then every preprocessing stage
    ``stage(values[N, n], out[N, size], *state)`` and the ``extra`` columns;
@@ -72,7 +73,7 @@ def compose(loop: SensorimotorLoop, task, world, controller, episode: dict) -> t
         return None, f"{PER_STEP} ({why})"
     sensors = [(name, loop.robot.sensors[name]) for name in loop.names]
     kernels = {
-        "rays": [world.ray_kernel(*sensor.kernel().rays)[0].function for _, sensor in sensors],
+        "queries": [_query(sensor.kernel(), world)[0].function for _, sensor in sensors],
         "sensors": [sensor.kernel().function for _, sensor in sensors],
         "stages": [stage.kernel().function for stage in loop.preprocess],
         "controller": controller.kernel().function,
@@ -81,7 +82,8 @@ def compose(loop: SensorimotorLoop, task, world, controller, episode: dict) -> t
         "move": world.step_kernel()[0].function,
         "reward": task.reward_kernel(world, episode).function,
     }
-    shape = (len(loop.names), len(loop.preprocess), len(loop.postprocess), bool(loop.extra_inputs))
+    kinds = tuple("rays" if sensor.kernel().rays is not None else "query" for _, sensor in sensors)
+    shape = (kinds, len(loop.preprocess), len(loop.postprocess), bool(loop.extra_inputs))
     function = _block_function(tuple(_name(f) for f in _flatten(kernels)), shape)
     return Blocks(function, sensors, list(loop.preprocess), list(loop.postprocess)), COMPILED
 
@@ -93,8 +95,10 @@ def _without_kernel(loop, task, world, controller, episode) -> str:
     for name in loop.names:
         sensor = loop.robot.sensors[name]
         kernel = sensor.kernel() if isinstance(sensor, Compiled) else None
-        if kernel is None or kernel.rays is None:
-            return f"sensor '{name}' ({type(sensor).__name__}) has no ray kernel"
+        if kernel is None:
+            return f"sensor '{name}' ({type(sensor).__name__}) has no kernel"
+        if kernel.rays is None and (kernel.query is None or kernel.query(world) is None):
+            return f"sensor '{name}' ({type(sensor).__name__}): world {type(world).__name__} has no query for it"
     for label, stages in (("preprocess", loop.preprocess), ("postprocess", loop.postprocess)):
         for i, stage in enumerate(stages):
             if not isinstance(stage, Compiled) or stage.kernel() is None:
@@ -114,6 +118,14 @@ def _without_kernel(loop, task, world, controller, episode) -> str:
     return ""
 
 
+def _query(kernel, world) -> tuple:
+    """``(the world's query kernel, what it fills)`` of a sensor's kernel: the ray cast's distances
+    ``[K, R * B]`` for a sensor with ``rays``, else the arrays of its ``query``."""
+    if kernel.rays is not None:
+        return world.ray_kernel(*kernel.rays)
+    return kernel.query(world)
+
+
 def _flatten(kernels: dict) -> list:
     return [f for value in kernels.values() for f in (value if isinstance(value, list) else [value])]
 
@@ -126,11 +138,13 @@ def _name(function) -> tuple[str, str]:
 
 # ------------------------------------------------------------------------------------ the generated code
 def _source(names: tuple[tuple[str, str], ...], shape: tuple[int, int, int, bool]) -> str:
-    """The block function's module for kernels ``names`` (rays per sensor, sensors, stages, controller,
-    motor stages, robot, world step, reward) and ``shape`` (sensors, stages, motor stages, extra)."""
-    n_sensors, n_stages, n_motors, extra = shape
+    """The block function's module for kernels ``names`` (the world's query per sensor, sensors, stages,
+    controller, motor stages, robot, world step, reward) and ``shape`` (each sensor's kind, "rays" or
+    "query"; stages, motor stages, extra)."""
+    kinds, n_stages, n_motors, extra = shape
+    n_sensors = len(kinds)
     order = (
-        [f"ray_{s}" for s in range(n_sensors)]
+        [f"query_{s}" for s in range(n_sensors)]
         + [f"sensor_{s}" for s in range(n_sensors)]
         + [f"stage_{i}" for i in range(n_stages)]
         + ["controller"]
@@ -157,15 +171,24 @@ def _source(names: tuple[tuple[str, str], ...], shape: tuple[int, int, int, bool
         "    value, stop_on_crash, alive, total, crash_steps = sums",
         "    for t in range(n_steps):",
     ]
-    for s in range(n_sensors):
+    for s, kind in enumerate(kinds):
+        if kind == "rays":
+            body += [
+                f"        rays, dist, K, col, d, v, state = sensors[{s}]",
+                f"        query_{s}(*rays)",
+                "        for b in range(B):",
+                "            for r in range(R):",
+                "                for k in range(K):",
+                "                    d[(b * R + r) * K + k] = dist[k, r * B + b]",
+                f"        sensor_{s}(d, noise[{s}][t], v, *state)",
+            ]
+        else:
+            body += [
+                f"        query, arrays, K, col, v, state = sensors[{s}]",
+                f"        query_{s}(*query)",
+                f"        sensor_{s}(*arrays, noise[{s}][t], v, *state)",
+            ]
         body += [
-            f"        rays, dist, K, col, d, v, state = sensors[{s}]",
-            f"        ray_{s}(*rays)",
-            "        for b in range(B):",
-            "            for r in range(R):",
-            "                for k in range(K):",
-            "                    d[(b * R + r) * K + k] = dist[k, r * B + b]",
-            f"        sensor_{s}(d, noise[{s}][t], v, *state)",
             "        for row in range(N):",
             "            for k in range(K):",
             "                raw[row, col + k] = v[row * K + k]",
@@ -282,11 +305,14 @@ def run_blocks(blocks: Blocks, loop, task, world, controller, episode, steps, mo
     sensors, noisy = [], []
     for name, sensor in blocks.sensors:
         kernel = sensor.kernel()
-        rays, dist = world.ray_kernel(*kernel.rays)
-        K = dist.shape[0]
-        column = loop.columns[name].start
-        sensors.append((rays.state, dist, K, column, np.zeros(N * K, np.float32), np.zeros(N * K, np.float32)))
-        sensors[-1] += (kernel.state,)
+        query, filled = _query(kernel, world)
+        column = loop.columns[name]
+        K = filled.shape[0] if kernel.rays is not None else column.stop - column.start
+        if kernel.rays is not None:
+            sensors.append((query.state, filled, K, column.start, np.zeros(N * K, np.float32)))
+        else:
+            sensors.append((query.state, filled, K, column.start))
+        sensors[-1] += (np.zeros(N * K, np.float32), kernel.state)
         noisy.append((kernel, N * K))
     robot_kernel = loop.robot.kernel()
     parts = [*noisy, (robot_kernel, 2 * N)]

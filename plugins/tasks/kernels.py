@@ -13,7 +13,7 @@ import numpy as np
 from numba import njit
 
 from framework.interfaces import CompiledWorld
-from plugins.worlds.kernels import clearance
+from plugins.worlds.kernels import clearance, in_zone
 
 
 def flat_positions(world) -> tuple[np.ndarray, np.ndarray]:
@@ -36,17 +36,6 @@ def step_score(left, right, proximity):
 def step_scores(left, right, proximity, out):
     for i in range(left.shape[0]):
         out[i] = step_score(left[i], right[i], proximity[i])
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def in_zone(px, py, b, z, centres, is_rect, rects, radii2):
-    """Whether the point ``px, py`` of episode ``b`` lies in zone ``z``, as ``ArenaWorld._inside`` tests
-    it: a disc in float64, a rectangle in the positions' precision (``rects`` of their dtype)."""
-    if is_rect[z]:
-        return (px >= rects[z, 0]) & (px <= rects[z, 2]) & (py >= rects[z, 1]) & (py <= rects[z, 3])
-    dx = np.float64(px) - centres[b, z, 0]
-    dy = np.float64(py) - centres[b, z, 1]
-    return dx * dx + dy * dy <= radii2[z]
 
 
 @njit(cache=True, error_model="numpy")

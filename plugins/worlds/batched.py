@@ -133,6 +133,30 @@ class BatchedWorld(ArenaWorld, CompiledWorld):
             entry = setup[-1][max_range] = Kernel(kernels.cast_rays, (*state, g.use_grid, int(group))), out
         return entry
 
+    def floor_kernel(self, offsets: np.ndarray) -> tuple[Kernel, tuple[np.ndarray]]:
+        zones = self.arena.zones
+        o = np.asarray(offsets, dtype=np.float64).reshape(-1, 2)
+        is_rect = np.array([zone.rect is not None for zone in zones], dtype=np.bool_)
+        rects = np.array([zone.rect if zone.rect is not None else (0, 0, 0, 0) for zone in zones], np.float64)
+        radii2 = np.array([zone.radius**2 for zone in zones], dtype=np.float64)
+        floor = np.array([zone.floor for zone in zones], dtype=np.bool_)
+        out = np.zeros((self.n_envs, self.n_robots, len(o)), np.bool_)
+        state = (self._x, self._y, self._th, self.n_robots, self.n_envs, o[:, 0].copy(), o[:, 1].copy())
+        state += (self.zone_centres, is_rect, rects.reshape(-1, 4), radii2, floor, out)
+        return Kernel(kernels.on_floor, state), (out,)
+
+    def light_kernel(self, offsets: np.ndarray, max_range: float) -> tuple[Kernel, tuple]:
+        _, intensity, carrier = self.light_sources()
+        o = np.asarray(offsets, dtype=np.float64).reshape(-1, 2)
+        B, R, K, Q = self.n_envs, self.n_robots, len(o), len(intensity)
+        points, headings = np.empty((B, R, K, 2)), np.empty((B, R), np.float32)
+        sources, visible = np.empty((B, Q, 3)), np.zeros((B, R, K, Q), np.bool_)
+        lamps = np.ascontiguousarray(self.arena.lights[:, :3], dtype=np.float64).reshape(-1, 3)
+        state = (self._x, self._y, self._th, R, B, o[:, 0].copy(), o[:, 1].copy(), lamps, self.mounted_lights)
+        state += (self.light_height, float(max_range), *self.geometry.seg64[:4], *self.geometry.circ64)
+        arrays = (points, headings, sources, np.asarray(intensity, np.float64), np.asarray(carrier, np.int64), visible)
+        return Kernel(kernels.light_geometry, (*state, points, headings, sources, visible)), arrays
+
     def cast_rays_flat(self, angles: np.ndarray, offsets: np.ndarray, max_range: float, group: int = 1) -> np.ndarray:
         """``cast_rays`` in the kernel's layout: ``float32[K // group, R * B]`` (a reused buffer: copy to keep)."""
         kernel, out = self.ray_kernel(angles, offsets, max_range, group)

@@ -378,3 +378,91 @@ def blocked(ox, oy, tx, ty, sax, say, sex, sey, cx, cy, cr):
                 out[m] = True
                 break
     return out
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def in_zone(px, py, b, z, centres, is_rect, rects, radii2):
+    """Whether the point ``px, py`` of episode ``b`` lies in zone ``z``, as ``ArenaWorld._inside`` tests
+    it: a disc in float64, a rectangle in the positions' precision (``rects`` of their dtype)."""
+    if is_rect[z]:
+        return (px >= rects[z, 0]) & (px <= rects[z, 2]) & (py >= rects[z, 1]) & (py <= rects[z, 3])
+    dx = np.float64(px) - centres[b, z, 0]
+    dy = np.float64(py) - centres[b, z, 1]
+    return dx * dx + dy * dy <= radii2[z]
+
+
+@njit(cache=True, error_model="numpy")
+def on_floor(x, y, th, R, B, ox, oy, centres, is_rect, rects, radii2, floor, out):
+    """``out[b, r, k]``: whether the point at ``(ox[k], oy[k])`` in robot ``r``'s frame lies in a zone
+    with ``floor[z]``, as ``ArenaWorld.on_floor`` computes it (the point in float64, ``in_zone``)."""
+    K = ox.shape[0]
+    for r in range(R):
+        for b in range(B):
+            i = r * B + b
+            px0, py0 = np.float64(x[i]), np.float64(y[i])
+            c, s = np.cos(np.float64(th[i])), np.sin(np.float64(th[i]))
+            for k in range(K):
+                px = px0 + ox[k] * c - oy[k] * s
+                py = py0 + ox[k] * s + oy[k] * c
+                hit = False
+                for z in range(floor.shape[0]):
+                    if floor[z] and in_zone(px, py, b, z, centres, is_rect, rects, radii2):
+                        hit = True
+                out[b, r, k] = hit
+
+
+@njit(cache=True, error_model="numpy")
+def light_geometry(
+    x, y, th, R, B, ox, oy, lamps, carriers, light_height, max_range, sax, say, sex, sey, cx, cy, cr, points,
+    headings, sources, visible,
+):  # fmt: skip
+    """``CompiledWorld.light_kernel``'s arrays, as ``sensor_points``, ``light_sources`` and
+    ``line_of_sight`` give them: ``lamps[L, 3]`` the fixed lights, then a bulb at ``light_height`` on
+    each robot of ``carriers``; ``visible`` tested (``blocked``) for the pairs within ``max_range`` in
+    the plane only."""
+    K = ox.shape[0]
+    L = lamps.shape[0]
+    Q = sources.shape[1]
+    for b in range(B):
+        for q in range(L):
+            for a in range(3):
+                sources[b, q, a] = lamps[q, a]
+        for m in range(carriers.shape[0]):
+            i = carriers[m] * B + b
+            sources[b, L + m, 0] = np.float64(x[i])
+            sources[b, L + m, 1] = np.float64(y[i])
+            sources[b, L + m, 2] = light_height
+    n = 0
+    reach2 = max_range * max_range
+    pair = np.empty(B * R * K * Q, np.int64)
+    for r in range(R):
+        for b in range(B):
+            i = r * B + b
+            px0, py0 = np.float64(x[i]), np.float64(y[i])
+            c, s = np.cos(np.float64(th[i])), np.sin(np.float64(th[i]))
+            headings[b, r] = th[i]
+            for k in range(K):
+                px = px0 + ox[k] * c - oy[k] * s
+                py = py0 + ox[k] * s + oy[k] * c
+                points[b, r, k, 0] = px
+                points[b, r, k, 1] = py
+                for q in range(Q):
+                    rx = sources[b, q, 0] - px
+                    ry = sources[b, q, 1] - py
+                    visible[b, r, k, q] = False
+                    if rx * rx + ry * ry < reach2:
+                        pair[n] = ((b * R + r) * K + k) * Q + q
+                        n += 1
+    fx, fy, tx, ty = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    for j in range(n):
+        q = pair[j] % Q
+        point = pair[j] // Q
+        k = point % K
+        b = point // (R * K)
+        r = (point // K) % R
+        fx[j], fy[j] = points[b, r, k, 0], points[b, r, k, 1]
+        tx[j], ty[j] = sources[b, q, 0], sources[b, q, 1]
+    hidden = blocked(fx, fy, tx, ty, sax, say, sex, sey, cx, cy, cr)
+    flat = visible.reshape(-1)
+    for j in range(n):
+        flat[pair[j]] = not hidden[j]

@@ -26,6 +26,19 @@ TASKS = {  # the tasks with a compiled reward, reduced
         {**KHEPERA, "sensors": {"ir": {"plugin": "ir_proximity", "channels": [0, 1, 2, 3, 4, 5]}}},
         world_node("wall_cylinder_arena"),
     ),
+    "collective_homing": (  # thesis 1.5: IR, light and ground; the followers start within the light's reach
+        {"plugin": "collective_homing", "steps": 30, "trials": 2, "group_start": 0.12},
+        {
+            **KHEPERA,
+            "light_bulb": [0],
+            "sensors": {
+                "ir": {"plugin": "ir_proximity"},
+                "light": {"plugin": "light"},
+                "ground": {"plugin": "ground", "flip_probability": 0.05},
+            },
+        },
+        world_node("collective_arena"),
+    ),
 }
 
 
@@ -46,7 +59,8 @@ def both_paths(task_node, robot, world, controller, policies=5, seed=3):
 @pytest.mark.parametrize(
     "task, network",
     [("obstacle_avoidance", "rbf"), ("exploration", "rbf"), ("exploration", "mlp"), ("exploration", "elman")]
-    + [("wall_cylinder", network) for network in NETWORKS],
+    + [("wall_cylinder", network) for network in NETWORKS]
+    + [("collective_homing", "mlp")],
 )
 def test_compiled_blocks_give_the_per_step_numbers(task, network, monkeypatch):
     # blocks of 4 steps: a run of 29 block steps crosses several blocks and their draws made ahead
@@ -63,15 +77,15 @@ def test_compiled_blocks_give_the_per_step_numbers(task, network, monkeypatch):
     "change, why",
     [
         ({"world": {**world_node("epuck_training_maze"), "plugin": "box2d", "engine": "box2d"}}, "world Box2DWorld"),
-        ({"robot": {**EPUCK, "sensors": {"ir": {"plugin": "ir_proximity"}, "ground": {"plugin": "ground"}}}}, None),
+        ({"robot": {**EPUCK, "sensors": {"ir": {"plugin": "ir_proximity"}, "odometry": {"plugin": "odometry"}}}}, None),
         ({"reward": "numpy"}, "task 'obstacle_avoidance' has no compiled reward"),
     ],
 )
 def test_a_part_without_a_kernel_runs_per_step_and_is_named(change, why):
     task_node, robot, world = TASKS["obstacle_avoidance"]
     task_node, robot, world = change.get("task", task_node), change.get("robot", robot), change.get("world", world)
-    if "ground" in robot.get("sensors", {}):
-        task_node, why = {**task_node, "inputs": ["ir", "ground"]}, "sensor 'ground' (Ground) has no ray kernel"
+    if "odometry" in robot.get("sensors", {}):
+        task_node, why = {**task_node, "inputs": ["ir", "odometry"]}, "sensor 'odometry' (Odometry) has no kernel"
     task, make = make_task({**task_node, "steps": 5}, robot, world, NETWORKS["mlp"])
     if "reward" in change:  # a task whose reward is its own numpy code, as a third-party task writes it
         task.reward_kernel = lambda world, episode: None

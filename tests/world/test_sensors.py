@@ -228,10 +228,10 @@ def test_leader_bulb_is_seen_by_followers_not_by_itself():
     assert light[1].max() > 0.3 and light[0].max() == 0.0
 
 
-def test_light_gains_kernel_is_the_modules_model_in_numpy():
-    """The compiled gains are the module docstring's model, to the bit, as the numpy formula gives it
-    (own bulb 0, behind the sensor 0, beyond the range 0)."""
-    from plugins.sensors.light import light_gains
+def test_light_readings_kernel_is_the_modules_model_in_numpy():
+    """The compiled readings are the module docstring's model, to the bit, as numpy gives it: own bulb
+    0, behind the sensor 0, beyond the range 0, hidden sources 0, the sources summed as numpy sums."""
+    from plugins.sensors.light import light_readings
 
     rng = np.random.default_rng(3)
     B, R, K, Q = 40, 3, 8, 3
@@ -239,9 +239,11 @@ def test_light_gains_kernel_is_the_modules_model_in_numpy():
     headings = rng.uniform(-np.pi, np.pi, (B, R)).astype(np.float32)
     angles = rng.uniform(-np.pi, np.pi, K)
     sources = np.concatenate([rng.uniform(0.0, 0.4, (B, Q, 2)), rng.uniform(0.0, 0.05, (B, Q, 1))], axis=-1)
-    intensity, carrier, height, reach = rng.uniform(0.5, 1.0, Q), np.array([-1, 0, 2]), 0.01, 0.2
-    out = np.empty((B, R, K, Q))
-    light_gains(points, headings, angles, sources, intensity, carrier, height, reach, out)
+    intensity, carrier, height, reach, sd = rng.uniform(0.5, 1.0, Q), np.array([-1, 0, 2]), 0.01, 0.2, 0.01
+    visible = rng.random((B, R, K, Q)) < 0.8
+    noise = rng.standard_normal(B * R * K)
+    out = np.empty(B * R * K, np.float32)
+    light_readings(points, headings, sources, intensity, carrier, visible, noise, out, angles, height, reach, sd)
     rel = sources[:, None, None, :, :2] - points[:, :, :, None, :]
     dist = np.sqrt((rel**2).sum(-1) + (sources[:, None, None, :, 2] - height) ** 2)
     heading = headings[:, :, None] + angles
@@ -249,9 +251,42 @@ def test_light_gains_kernel_is_the_modules_model_in_numpy():
         np.hypot(rel[..., 0], rel[..., 1]), 1e-9
     )
     gain = intensity * np.maximum(cos_phi, 0.0) * np.clip(1.0 - dist / reach, 0.0, 1.0) ** 2
-    gain = np.where(carrier[None, None, None, :] == np.arange(R)[None, :, None, None], 0.0, gain)
-    np.testing.assert_array_equal(out, gain)
-    assert 0 < (out > 0).mean() < 0.5  # lit, dark and out-of-range pairs are all exercised
+    gain = np.where(carrier[None, None, None, :] == np.arange(R)[None, :, None, None], 0.0, gain) * visible
+    expected = np.clip(gain.sum(-1) + sd * noise.reshape(B, R, K), 0.0, 1.0).astype(np.float32)
+    np.testing.assert_array_equal(out.reshape(B, R, K), expected)
+    lit = (gain > 0).sum(-1)
+    assert (lit == 0).any() and (lit >= 2).any()  # dark sensors and sums of several sources are exercised
+
+
+def test_the_compiled_floor_and_light_queries_equal_the_worlds_numpy_answers():
+    """``floor_kernel`` and ``light_kernel`` fill what ``on_floor``, ``sensor_points``, ``light_sources``
+    and ``line_of_sight`` give, to the bit: the per-step read and the compiled blocks feed the ground and
+    light kernels the same arrays. Robots around SMALL's wall, a lamp and the leader's bulb: lit,
+    hidden and floor points all occur."""
+    arena = {**SMALL, "lights": [{"position": [50, 40], "height": 3, "intensity": 1.0}]}
+    w = make_world("batched", arena, n_envs=80, n_robots=3, mounted_lights=[0])
+    rng = np.random.default_rng(0)
+    left, right = rng.uniform(0.1, 0.55, (80, 3)), rng.uniform(0.65, 0.75, (80, 3))  # either side of the wall
+    x = np.where(rng.random((80, 3)) < 0.5, left, right)
+    start = np.stack([x, rng.uniform(0.05, 0.65, (80, 3)), rng.uniform(-3, 3, (80, 3))], -1)
+    w.reset(rng, poses=start)
+    ground, light = mounted(Ground, "khepera"), mounted(PassiveLight, "khepera")
+    kernel, (on_floor,) = w.floor_kernel(ground.offsets)
+    kernel.function(*kernel.state)
+    np.testing.assert_array_equal(on_floor, w.on_floor(ground.offsets))
+    assert on_floor.any() and not on_floor.all()
+    kernel, (points, headings, sources, intensity, carrier, visible) = w.light_kernel(light.offsets, light.range)
+    kernel.function(*kernel.state)
+    np.testing.assert_array_equal(points, w.sensor_points(light.offsets))
+    np.testing.assert_array_equal(headings, w.poses[..., 2])
+    for mine, theirs in zip((sources, intensity, carrier), w.light_sources()):
+        np.testing.assert_array_equal(mine, theirs)
+    rel = sources[:, None, None, :, :2] - points[:, :, :, None, :]
+    near = (rel**2).sum(-1) < light.range**2
+    idx = np.nonzero(near)
+    assert not visible[~near].any()
+    np.testing.assert_array_equal(visible[idx], w.line_of_sight(points[idx[:3]], sources[idx[0], idx[3], :2]))
+    assert visible[idx].any() and not visible[idx].all()
 
 
 def test_ground_sensor_inside_floor_zone_only():
