@@ -9,7 +9,10 @@ learner, population 100) for each network of chapter 1, every task as its experi
   steps: B = 200 episodes of one E-puck), Table 1.1 perceptions and pairing, motor quantisation,
   ``conf/world/epuck_training_maze.yaml``;
 - MLP 5 and Elman 5: Table 1.4's task (thesis 1.4.4): ``exploration`` (Khepera, 4 trials x 500 steps:
-  B = 400), ``conf/world/khepera_exploration_maze.yaml``.
+  B = 400), ``conf/world/khepera_exploration_maze.yaml``;
+- and, in the table only, thesis 1.5's team: ``collective_homing`` (3 Kheperas with IR, light and
+  ground sensors, the leader's bulb, MLP 17-5-2; 10 trials x 500 steps: B = 1000),
+  ``conf/world/collective_arena.yaml``.
 
 Each runs in compiled blocks (``fused: true``, ``plugins.tasks.blocks``: after the first step, many
 steps per compiled call composed from the parts' kernels) and per step (``fused: false``: the same
@@ -42,9 +45,10 @@ POPULATION = 100
 REGISTRY = None
 
 
-def make_task(task: str, robot: str, world: str, controller: dict, engine: str = "batched", **fields):
-    """``(task, controller)`` built as the evolve runner builds them (schema defaults plus ``fields``)."""
-    robot = build("robot", {"plugin": robot}, registry=REGISTRY, seed=0)
+def make_task(task: str, robot: str | dict, world: str, controller: dict, engine: str = "batched", **fields):
+    """``(task, controller)`` built as the evolve runner builds them (schema defaults plus ``fields``;
+    ``robot`` a plugin name or a node)."""
+    robot = build("robot", robot if isinstance(robot, dict) else {"plugin": robot}, registry=REGISTRY, seed=0)
     node = yaml.safe_load((ROOT / "conf" / "world" / f"{world}.yaml").read_text())
     node.pop("defaults")
     node["plugin"] = node["engine"] = engine
@@ -93,6 +97,15 @@ NETWORKS = {  # label: (task, robot, world, controller node)
     "MLP 5": ("exploration", "khepera", "khepera_exploration_maze", {"plugin": "mlp", "hidden": [5]}),
     "Elman 5": ("exploration", "khepera", "khepera_exploration_maze", {"plugin": "elman", "hidden": 5}),
 }
+# beside the three: thesis 1.5's team (3 Kheperas, IR + light + ground, MLP 17-5-2), in the table only
+TEAM = {
+    "MLP 17-5-2 x 3": (
+        "collective_homing",
+        {"plugin": "khepera", "light_bulb": [0]},
+        "collective_arena",
+        NETWORKS["MLP 5"][3],
+    )
+}
 
 
 def main(argv=None) -> None:
@@ -108,17 +121,19 @@ def main(argv=None) -> None:
         "(the compiled blocks draw their noise on a second one)\n"
     )
     rows, compiled, ratios, same = [], {}, [], True
-    for label, (task_name, robot, world, controller) in NETWORKS.items():
+    for label, (task_name, robot, world, controller) in {**NETWORKS, **TEAM}.items():
         rates, fitness = {}, {}
+        name = robot["plugin"] if isinstance(robot, dict) else robot
         for path in ("compiled", "per step"):
             task, net = make_task(task_name, robot, world, controller, fused=path == "compiled")
             rates[path], fitness[path] = rate(task, net, generation(net), args.repeats)
-            rows.append((f"{task_name}, {robot}, {label}" if path == "compiled" else "", task.path, rates[path]))
+            rows.append((f"{task_name}, {name}, {label}" if path == "compiled" else "", task.path, rates[path]))
             rows[-1] += (task.trials * POPULATION, task.steps)
         equal = np.array_equal(fitness["compiled"], fitness["per step"])
         same &= equal
-        compiled[label] = rates["compiled"]
-        ratios.append(rates["compiled"] / rates["per step"])
+        if label in NETWORKS:
+            compiled[label] = rates["compiled"]
+            ratios.append(rates["compiled"] / rates["per step"])
         print(f"{label}: compiled blocks and per step give the same fitness: {'yes' if equal else 'NO'}")
     task_name, robot, world, controller = NETWORKS["RBF 5"]
     box2d_task, box2d_net = make_task(
@@ -126,10 +141,10 @@ def main(argv=None) -> None:
     )
     box2d, _ = rate(box2d_task, box2d_net, generation(box2d_net), 1)
     rows.append(("", f"box2d: {box2d_task.path}", box2d, box2d_task.trials * POPULATION, box2d_task.steps))
-    print(f"\n{'task':<40} | {'path':<58} | {'B':>4} | {'steps':>5} | {'robot-steps/s':>13}")
-    print("-" * 134)
+    print(f"\n{'task':<44} | {'path':<58} | {'B':>4} | {'steps':>5} | {'robot-steps/s':>13}")
+    print("-" * 138)
     for task_label, path, value, episodes, steps in rows:
-        print(f"{task_label:<40} | {path:<58} | {episodes:>4} | {steps:>5} | {value:>13,.0f}")
+        print(f"{task_label:<44} | {path:<58} | {episodes:>4} | {steps:>5} | {value:>13,.0f}")
     print(f"\nfitness identical on both paths for every network: {'yes' if same else 'NO'}")
     for label, value in compiled.items():
         print(f"GA robot-steps/s (population {POPULATION}, {label}): {value:,.0f}")
