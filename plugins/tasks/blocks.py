@@ -137,7 +137,7 @@ def _name(function) -> tuple[str, str]:
 
 
 # ------------------------------------------------------------------------------------ the generated code
-def _source(names: tuple[tuple[str, str], ...], shape: tuple[int, int, int, bool]) -> str:
+def _source(names: tuple[tuple[str, str], ...], shape: tuple[tuple[str, ...], int, int, bool]) -> str:
     """The block function's module for kernels ``names`` (the world's query per sensor, sensors, stages,
     controller, motor stages, robot, world step, reward) and ``shape`` (each sensor's kind, "rays" or
     "query"; stages, motor stages, extra)."""
@@ -266,7 +266,7 @@ def _cache_dir() -> Path:
 
 
 @functools.cache
-def _block_function(names: tuple[tuple[str, str], ...], shape: tuple[int, int, int, bool]):
+def _block_function(names: tuple[tuple[str, str], ...], shape: tuple[tuple[str, ...], int, int, bool]):
     """The compiled block for this combination (generated and imported once per process)."""
     source = _source(names, shape)
     digest = hashlib.sha256(source.encode())
