@@ -41,6 +41,7 @@ class BatchedWorld(ArenaWorld, CompiledWorld):
         self._vl = np.zeros(n, np.float32)
         self._vr = np.zeros(n, np.float32)
         self._rays: dict[tuple, tuple] = {}
+        self._queries: dict[tuple, tuple] = {}  # floor_kernel's and light_kernel's, built once each
         self._f32 = dict(dt=np.float32(self.dt), axle=np.float32(self.axle), radius=np.float32(self.robot_radius))
 
     # ---------------------------------------------------------------------------------------- state
@@ -134,6 +135,12 @@ class BatchedWorld(ArenaWorld, CompiledWorld):
         return entry
 
     def floor_kernel(self, offsets: np.ndarray) -> tuple[Kernel, tuple[np.ndarray]]:
+        key = ("floor", np.asarray(offsets, dtype=np.float64).tobytes())
+        if key not in self._queries:
+            self._queries[key] = self._floor_kernel(offsets)
+        return self._queries[key]
+
+    def _floor_kernel(self, offsets: np.ndarray) -> tuple[Kernel, tuple[np.ndarray]]:
         zones = self.arena.zones
         o = np.asarray(offsets, dtype=np.float64).reshape(-1, 2)
         is_rect = np.array([zone.rect is not None for zone in zones], dtype=np.bool_)
@@ -146,6 +153,12 @@ class BatchedWorld(ArenaWorld, CompiledWorld):
         return Kernel(kernels.on_floor, state), (out,)
 
     def light_kernel(self, offsets: np.ndarray, max_range: float) -> tuple[Kernel, tuple]:
+        key = ("light", np.asarray(offsets, dtype=np.float64).tobytes(), float(max_range))
+        if key not in self._queries:
+            self._queries[key] = self._light_kernel(offsets, max_range)
+        return self._queries[key]
+
+    def _light_kernel(self, offsets: np.ndarray, max_range: float) -> tuple[Kernel, tuple]:
         _, intensity, carrier = self.light_sources()
         o = np.asarray(offsets, dtype=np.float64).reshape(-1, 2)
         B, R, K, Q = self.n_envs, self.n_robots, len(o), len(intensity)
