@@ -153,7 +153,7 @@ class Kernel:
     many steps (``plugins.tasks.blocks``): ``function`` a module-level numba ``njit`` function, called as
     ``function(<the role's arguments>, *state)``; ``draws(shape)`` its random numbers for ``shape``
     (``shape[0]`` steps' worth at once are the draws of that many calls one after another), from
-    ``generator``; ``rays`` ``(angles, offsets, max_range, group)`` for a sensor whose input is a ray cast;
+    ``source`` (the object whose stream they advance, e.g. a ``plugins.noise.Draws``); ``rays`` ``(angles, offsets, max_range, group)`` for a sensor whose input is a ray cast;
     ``query(world)`` for a sensor whose input is another of a ``CompiledWorld``'s queries: ``(the world's
     query kernel, the arrays it fills)`` or None where the world has no such query, and then
     ``function(*arrays, noise, out, *state)``."""
@@ -161,7 +161,7 @@ class Kernel:
     function: Any
     state: tuple = ()
     draws: Callable[[tuple[int, ...]], np.ndarray] | None = None
-    generator: np.random.Generator | None = None
+    source: Any = None
     rays: tuple | None = None
     query: Callable[[Any], tuple["Kernel", tuple] | None] | None = None
 

@@ -11,6 +11,7 @@ from numba import njit
 from framework.errors import ComponentError, ConfigError, UserError
 from framework.interfaces import Compiled, Kernel, Mount, Robot, RobotBody, RobotHardware, Sensor, SensorSpec
 from framework.seeding import child
+from plugins.noise import Draws
 
 
 class WheelCommandError(ComponentError, ValueError):
@@ -26,7 +27,7 @@ class DifferentialRobot(Robot, Compiled):
 
     ``sensors`` maps a name to a built ``Sensor`` (a None entry is left out). ``motor_noise`` is Enki's
     uniform multiplicative motor noise (+-fraction); it draws from the generator ``child(rng, "motor")``
-    of ``reset(rng)`` and raises if used before it.
+    of ``reset(rng)`` (as a ``plugins.noise.Draws``) and raises if used before it.
     """
 
     model = "robot"
@@ -52,7 +53,7 @@ class DifferentialRobot(Robot, Compiled):
         for name, sensor in (sensors or {}).items():
             if sensor is not None:
                 self.sensors[name] = self._mount(name, sensor)
-        self._motor_rng = None
+        self._motor_noise: Draws | None = None
 
     def _mount(self, name: str, sensor: Sensor) -> Sensor:
         where = f"robot.sensors.{name}"
@@ -77,7 +78,7 @@ class DifferentialRobot(Robot, Compiled):
         return sensor
 
     def reset(self, rng: np.random.Generator) -> None:
-        self._motor_rng = child(rng, "motor")
+        self._motor_noise = Draws(child(rng, "motor")) if self.motor_noise > 0 else None
         super().reset(rng)
 
     def wheel_speeds(self, commands: np.ndarray, source: str | None = None) -> np.ndarray:
@@ -111,20 +112,20 @@ class DifferentialRobot(Robot, Compiled):
     def kernel(self) -> Kernel:
         """``wheels(commands[N, 2], noise[2 N] (uniform in +-motor_noise; empty without), speeds[N, 2],
         limit, metres_per_unit) -> status`` (0, or ``NOT_FINITE`` / ``OUT_OF_RANGE``, nothing written)."""
-        rng = None
+        noise = None
         if self.motor_noise > 0:
-            if self._motor_rng is None:
+            if self._motor_noise is None:
                 raise ComponentError(
                     f"robot '{self.model}': motor_noise needs reset(rng) before wheel_speeds "
                     "(the motors draw their noise from the generator reset gives)"
                 )
-            rng = self._motor_rng
+            noise = self._motor_noise
         m = self.motor_noise
         return Kernel(
             wheels,
             (self.body.max_wheel_speed, self.body.metres_per_unit),
-            draws=(lambda shape: rng.uniform(-m, m, shape)) if rng is not None else None,
-            generator=rng,
+            draws=(lambda shape: noise.uniform(-m, m, shape)) if noise is not None else None,
+            source=noise,
         )
 
 

@@ -8,6 +8,7 @@ import numpy as np
 
 from framework.errors import ComponentError, ConfigError
 from framework.interfaces import RobotHardware, Sensor, SensorSpec
+from plugins.noise import Draws
 
 
 def check_poses(positions: Any, angles_deg: Any) -> None:
@@ -36,11 +37,13 @@ class MountedSensor(Sensor):
     generator given to ``reset``.
 
     Subclasses set ``name`` (their registry name, for messages), implement ``_mount(hardware)`` (which
-    sets ``spec`` and the layout) and call ``self._rng()`` for noise: it raises before ``reset``.
+    sets ``spec`` and the layout) and call ``self._rng()`` for noise, or ``self._draws()`` for a kernel's
+    noise (``plugins.noise``): both raise before ``reset``.
     """
 
     name = "sensor"
     rng: np.random.Generator | None = None
+    _noise: Draws | None = None
     hardware: RobotHardware | None = None
     _spec: SensorSpec | None = None
 
@@ -69,7 +72,7 @@ class MountedSensor(Sensor):
             raise ComponentError(f"sensor '{self.name}' read before mount(hardware): mount it on a robot first")
 
     def reset(self, rng: np.random.Generator) -> None:
-        self.rng = rng
+        self.rng, self._noise = rng, None
 
     def _rng(self) -> np.random.Generator:
         if self.rng is None:
@@ -78,3 +81,9 @@ class MountedSensor(Sensor):
                 "gives each sensor its own generator) before reading"
             )
         return self.rng
+
+    def _draws(self) -> Draws:
+        """The kernel's noise: the generator of ``reset`` as a compiled stream (made at the first draw)."""
+        if self._noise is None:
+            self._noise = Draws(self._rng())
+        return self._noise

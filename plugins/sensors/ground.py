@@ -53,12 +53,12 @@ class Ground(MountedSensor, Compiled):
     def kernel(self) -> Kernel:
         """``ground_readings(on_floor[B, R, K], noise[M] (uniform; empty without flips), out[M], flip)``,
         ``on_floor`` from the world's ``floor_kernel``."""
-        rng = self._rng() if self.flip > 0 else None
+        noise = self._draws() if self.flip > 0 else None
         return Kernel(
             ground_readings,
             (self.flip,),
-            draws=rng.random if rng is not None else None,
-            generator=rng,
+            draws=noise.unit if noise is not None else None,
+            source=noise,
             query=lambda world: world.floor_kernel(self.offsets) if isinstance(world, CompiledWorld) else None,
         )
 

@@ -116,13 +116,12 @@ class IRProximity(MountedSensor, Compiled):
     def kernel(self) -> Kernel:
         """``ir_readings(distances[M], noise[M] (standard normal; empty when noiseless), out[M], *state)``,
         the distances of ``rays`` in (episode, robot, sensor) order."""
-        noisy = self.noise_scale > 0
-        rng = self._rng() if noisy else None
+        noise = self._draws() if self.noise_scale > 0 else None
         return Kernel(
             ir_readings,
             self._table_state(self.noise_scale, self.max_value),
-            draws=rng.standard_normal if noisy else None,
-            generator=rng,
+            draws=noise.normal if noise is not None else None,
+            source=noise,
             rays=(self.ray_angles, self.ray_offsets, self.max_range, self.n_rays),
         )
 

@@ -87,12 +87,12 @@ class PassiveLight(MountedSensor, Compiled):
     def kernel(self) -> Kernel:
         """``light_readings(points, headings, sources, intensity, carrier, visible, noise[M] (standard
         normal; empty when noiseless), out[M], *state)``, the arrays of the world's ``light_kernel``."""
-        rng = self._rng() if self.noise > 0 else None
+        noise = self._draws() if self.noise > 0 else None
         return Kernel(
             light_readings,
             (np.asarray(self.angles, np.float64), self.height, self.range, self.noise),
-            draws=rng.standard_normal if rng is not None else None,
-            generator=rng,
+            draws=noise.normal if noise is not None else None,
+            source=noise,
             query=lambda world: (
                 world.light_kernel(self.offsets, self.range) if isinstance(world, CompiledWorld) else None
             ),

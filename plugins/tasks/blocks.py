@@ -20,8 +20,8 @@ the same code. A block step is what a per-step step does, in its order:
    ``reward_kernel``) and ``plugins.tasks.kernels.account``, as ``EpisodeTask.run`` sums them.
 
 Random numbers: a kernel's ``draws`` for ``T`` steps at once are the draws of ``T`` steps one after
-another (numpy's generators draw a stream), so the blocks draw each part's numbers a block ahead, from
-the same generators, on a second thread while the block before runs. Commands that fail the checks
+another (a stream: ``plugins.noise``), so the blocks draw each part's numbers a block ahead, from the
+same streams, on a second thread while the block before runs. Commands that fail the checks
 stop the block at that step and raise the per-step path's error.
 
 The block function is generated source (one module per combination of kernels and of the loop's
@@ -112,9 +112,9 @@ def _without_kernel(loop, task, world, controller, episode) -> str:
     if loop.proximity is None:
         return "no proximity sensor"
     kernels = [loop.robot.sensors[name].kernel() for name in loop.names] + [loop.robot.kernel()]
-    generators = [id(kernel.generator) for kernel in kernels if kernel.draws is not None]
-    if len(set(generators)) != len(generators):  # a block draws each part's numbers apart, a step interleaves them
-        return "two parts draw from one generator"
+    sources = [id(kernel.source) for kernel in kernels if kernel.draws is not None]
+    if len(set(sources)) != len(sources):  # a block draws each part's numbers apart, a step interleaves them
+        return "two parts draw from one stream"
     return ""
 
 
