@@ -153,7 +153,8 @@ class Kernel:
     many steps (``plugins.tasks.blocks``): ``function`` a module-level numba ``njit`` function, called as
     ``function(<the role's arguments>, *state)``; ``draws(shape)`` its random numbers for ``shape``
     (``shape[0]`` steps' worth at once are the draws of that many calls one after another), from
-    ``source`` (the object whose stream they advance, e.g. a ``plugins.noise.Draws``); ``rays`` ``(angles, offsets, max_range, group)`` for a sensor whose input is a ray cast;
+    ``source`` (the object whose stream they advance: a ``plugins.noise.Draws``, or a numpy generator);
+    ``rays`` ``(angles, offsets, max_range, group)`` for a sensor whose input is a ray cast;
     ``query(world)`` for a sensor whose input is another of a ``CompiledWorld``'s queries: ``(the world's
     query kernel, the arrays it fills)`` or None where the world has no such query, and then
     ``function(*arrays, noise, out, *state)``."""

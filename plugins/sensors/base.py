@@ -83,7 +83,9 @@ class MountedSensor(Sensor):
         return self.rng
 
     def _draws(self) -> Draws:
-        """The kernel's noise: the generator of ``reset`` as a compiled stream (made at the first draw)."""
+        """The kernel's noise: the generator of ``reset`` as a compiled stream (made at the first draw).
+        The generator itself does not advance, so a sensor that uses this draws nothing from ``_rng()``
+        (it would draw the same numbers again)."""
         if self._noise is None:
             self._noise = Draws(self._rng())
         return self._noise
