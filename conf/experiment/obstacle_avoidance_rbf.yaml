@@ -20,13 +20,14 @@ runner:
     success_definition: Fig. 1.6's "successful walk through the whole maze" (600 on its 0-800 scale)
     scale: 100            # Fig. 1.6 is rescaled to 0-800
     note: >-
-      The thesis prints no per-run fitness: all 10 runs found a robot that explores the whole maze
-      without crashing ("the evolved robot was able to explore the whole maze without crashing into
-      the walls": the re-evaluated test, all three zones in both trials and not one crash step), and
-      "a successful walk through the whole maze corresponds to the fitness 600 and higher" on Fig.
-      1.6's 0-800 scale, 6 on ours (2 trials x (3 zones + mean T), T in [0, 1] with 500 motor units as
-      V = 1: task.full_speed). Tuned until the thesis' 10 of 10 appeared: learner.mutation_probability
-      0.5 per chromosome (0.1 gave 8 of 10 at the full budget; conf/learner/ga_obstacle_avoidance.yaml).
+      The thesis prints no per-run fitness. In all 10 runs "the successful behavior was found, i.e. the
+      evolved robot was able to explore the whole maze without crashing into the walls", and "a
+      successful walk through the whole maze corresponds to the fitness 600 and higher" on Fig. 1.6's
+      0-800 scale: 6 on ours (2 trials x (3 zones + mean T), T in [0, 1] with 500 motor units as V = 1:
+      task.full_speed), reached by a run's best-ever fitness. Our re-evaluation is stricter: each run's
+      best on fresh noise, every zone in both trials and not one crash step; at the full budget 8 of the
+      10 pass it (runs 3 and 6 miss a zone, in one trial and in both). Tuned: learner.mutation_probability
+      0.5 per chromosome (conf/learner/ga_obstacle_avoidance.yaml has the numbers of 0.1 beside it).
       Chosen, not tuned: learner.population 100 (the thesis gives none). The RBF learns by the
       thesis' three-step learning (learner.three_step; 1.1.3); learner.three_step=false evolves whole
       units by Alg. 4-5 instead, the reading of Alg. 4-5's blocks (c, b, w). Rule 2 ("if the robot
@@ -36,3 +37,11 @@ runner:
       (task=obstacle_avoidance_appendix2: -500, -100, 100, 300, 500; 3 runs x 60 generations) 2 of 3
       rotate left on the spot and none chose the thesis' 100, 500. Neither reading reproduces the
       printed rule exactly; both reproduce its direction in part of the runs.
+    test_note: >-
+      Of the test maze the thesis says that the evolved robot "behaved in a consistent manner, using
+      the same rules, demonstrating generalization of the behavior trained in the former maze"
+      (1.4.1); it counts no successes there, so the runs without a crash step are the comparison. The
+      task's test (every zone in both trials) cannot pass in our drawing of that maze within the 800
+      steps: the shortest tour through its three zones is 236 cm from the first start and 157 cm from
+      the second (a grid search with 3.6 cm clearance, the E-puck's radius plus 1 mm; the first zone
+      lies behind an 8 cm gap), and 800 steps at the top speed cover 164 cm.

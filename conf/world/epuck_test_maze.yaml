@@ -1,5 +1,8 @@
 # E-puck test maze, 110 x 100 cm (thesis section 1.4, Fig. 1.5 right): "a more complex (previously
-# unseen) environment". The walls are drawn to resemble the figure, not measured from it.
+# unseen) environment". The walls are drawn to resemble the figure, not measured from it. Its zones
+# measure how far a robot gets. The shortest tour through all three is 236 cm from the first start and
+# 157 cm from the second (a grid search with 3.6 cm clearance; the first zone lies behind an 8 cm
+# gap), and experiment 1's 800 steps cover 164 cm at the top speed: the first trial cannot enter them all.
 defaults:
   - base_batched
   - _self_

@@ -37,8 +37,9 @@ with variants (Table 1.4, Fig. 1.15 left), ``figures/best_run.png`` (and
 sentence on agreement), metrics (deterministic) and ``timings.json`` (wall clock). The best
 controller of every run is re-evaluated in the training world (``runs_successful``: the task's
 ``success``; with ``success_sets`` > 1 also ``success_rate``, the fraction of that many fresh trial sets
-it succeeds in), in ``test_world`` if given (``test_runs_successful`` only where its arena has zones:
-in one without, the tasks' zone tests cannot fail), and under the task's ``evaluations`` (e.g. the
+it succeeds in), in ``test_world`` if given (``test_runs_crash_free``: not one crash step in any trial;
+``test_runs_successful`` only where its arena has zones: in one without, the tasks' zone tests cannot
+fail), and under the task's ``evaluations`` (e.g. the
 light-off test). With ``success_fitness``, ``runs_successful_best_fitness`` counts the runs whose
 best-ever training fitness reaches it: the thesis' own count (Table 1.4: its best network found the
 zone from every trial). With ``reselect``, a run's best is first chosen again, of its best-ever and its
@@ -556,6 +557,7 @@ class Evolve(Runner):
                     "test_fitness": test["fitness"].tolist(),
                     "test_fitness_mean": float(test["fitness"].mean()),
                     "test_crash_steps": test["crash_steps"].tolist(),
+                    "test_runs_crash_free": int((np.asarray(test["crash_steps"]) == 0).all(axis=1).sum()),
                 }
             )
             if "test_success" in entry:

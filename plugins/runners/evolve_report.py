@@ -6,7 +6,8 @@ agreement) and the figures (fitness curves, the comparison of variants, trajecto
 per variant label when the experiment has variants), ``runs_successful`` (a number or words such as
 "about 9", or per label), ``success_definition`` (in words, what the thesis counts as a successful
 run: the runner's ``success_fitness`` is its threshold on the best-ever fitness), ``scale`` (what the
-thesis' plot multiplies our fitness by, e.g. 100 for Fig. 1.6) and ``note``.
+thesis' plot multiplies our fitness by, e.g. 100 for Fig. 1.6), ``note`` and ``test_note`` (what the
+thesis says of the test world, printed under its table).
 """
 
 from __future__ import annotations
@@ -56,12 +57,23 @@ def agreement(metrics_by_label: dict[str, dict[str, Any]], reference: dict[str, 
             text += f"; the thesis ranks them {theirs}"
         sentences.append(text + ".")
     elif isinstance(success, (int, float)):
-        ours = metrics_by_label[first]["runs_successful"]
-        verdict = "matching" if ours / runs >= success / 10 else "below"
-        sentences.append(
-            f"The thesis gives no fitness per run; {ours} of our {runs} {first + ' ' if first else ''}runs "
-            f"succeeded, {verdict} the thesis' {success:g} of 10."
-        )
+        m = metrics_by_label[first]
+        runs_of = f"our {runs} {first + ' ' if first else ''}runs"
+        if "runs_successful_best_fitness" in m:  # the thesis' own definition: compare under it
+            ours = m["runs_successful_best_fitness"]
+            verdict = "matching" if ours / runs >= success / 10 else "below"
+            sentences.append(
+                f"The thesis gives no fitness per run; by its definition of success {ours} of {runs_of} "
+                f"succeeded, {verdict} the thesis' {success:g} of 10 (re-evaluated on fresh noise by the "
+                f"task's stricter test: {m['runs_successful']} of {runs})."
+            )
+        else:
+            ours = m["runs_successful"]
+            verdict = "matching" if ours / runs >= success / 10 else "below"
+            sentences.append(
+                f"The thesis gives no fitness per run; {ours} of {runs_of} succeeded by the task's test, "
+                f"{verdict} the thesis' {success:g} of 10."
+            )
     else:
         sentences.append("The thesis gives no fitness to compare with.")
     if len(metrics_by_label) > 1:
@@ -191,15 +203,18 @@ def write_table(
     if any("test_fitness_mean" in m for m in by_label.values()):
         lines += [
             "",
-            "| variant | test world: fitness of the bests, mean | test world: runs successful |",
-            "|---|---|---|",
+            "| variant | test world: fitness of the bests, mean | test world: runs without a crash step "
+            "| test world: runs successful by the task's test |",
+            "|---|---|---|---|",
         ]
         lines += [
-            f"| {label or '-'} | {m['test_fitness_mean']:.3f} | "
+            f"| {label or '-'} | {m['test_fitness_mean']:.3f} | {m['test_runs_crash_free']} / {runs} | "
             + (f"{m['test_runs_successful']} / {runs}" if "test_runs_successful" in m else "not applicable (no zone)")
             + " |"
             for label, m in by_label.items()
         ]
+        if reference.get("test_note"):
+            lines += ["", str(reference["test_note"]).strip()]
     lines += ["", "| variant | run | best fitness | re-evaluated | crash steps per trial |", "|---|---|---|---|---|"]
     for label, m in by_label.items():
         for r in range(runs):

@@ -105,6 +105,11 @@ def test_reduced_experiment_end_to_end(tmp_path):
         assert (out / f).is_file(), f
     assert np.load(out / "run0/best_params.npy").shape == (32,)  # 5 units x (3 centre + width + 2 weights) + 2 biases
     assert "seconds" not in json.dumps(metrics)
+    crash_free = sum(all(c == 0 for c in trials) for trials in metrics["test_crash_steps"])
+    assert metrics["test_runs_crash_free"] == crash_free
+    table = (out / "table.md").read_text()
+    assert f"| {crash_free} / 2 | {metrics['test_runs_successful']} / 2 |" in table
+    assert '"behaved in a consistent manner' in table  # the thesis on the test maze: reference.test_note
     # the saved best scored again, in the training maze and the test maze, without learning
     scored = run_cli(
         [*REDUCED, f"runner.evaluate={out}/run0/best_params.npy", f"hydra.run.dir={tmp_path}/scored"],
@@ -427,7 +432,27 @@ def test_runs_successful_by_the_thesis_definition_beside_the_re_evaluated_count_
     assert m["runs_successful_best_fitness"] == 2 and m["runs_successful"] == 1
     assert m["train_fitness_mean"] == pytest.approx(3.5333, abs=1e-3)
     assert "test_runs_successful" not in m and m["test_fitness_mean"] == pytest.approx(0.2)
+    assert m["test_runs_crash_free"] == 3
+    entry["test"] = {**zoneless, "crash_steps": np.array([[0, 0, 0, 0], [0, 2, 0, 0], [0, 0, 0, 0]])}
+    assert Evolve.variant_metrics(entry)["test_runs_crash_free"] == 2
     assert "runs_successful_best_fitness" not in Evolve.variant_metrics(entry)
+
+
+def test_agreement_counts_successes_by_the_thesis_definition_and_names_the_stricter_count():
+    """Experiment 1: the thesis counts a run successful when it found a robot scoring 600 on Fig. 1.6
+    (best-ever fitness >= success_fitness); the re-evaluation on fresh noise is our stricter test and
+    is named beside it, not compared in its place. Without success_fitness the task's test is all there is."""
+    from plugins.runners.evolve_report import agreement
+
+    reference = {"runs_successful": 10}
+    ours = {"": {"runs_successful": 8, "runs_successful_best_fitness": 10}}
+    text = agreement(ours, reference, 10)
+    assert "by its definition of success 10 of our 10 runs succeeded, matching the thesis' 10 of 10" in text
+    assert "task's stricter test: 8 of 10" in text
+    ours[""]["runs_successful_best_fitness"] = 9
+    assert "9 of our 10 runs succeeded, below the thesis' 10 of 10" in agreement(ours, reference, 10)
+    text = agreement({"": {"runs_successful": 8}}, reference, 10)
+    assert "8 of our 10 runs succeeded by the task's test, below the thesis' 10 of 10" in text
 
 
 def test_agreement_is_judged_against_the_thesis_std_not_ours():
