@@ -195,13 +195,15 @@ def _source(names: tuple[tuple[str, str], ...], shape: tuple[tuple[str, ...], in
         ]
     body += [
         "        first = stages[0][0]",
-        "        for row in range(N):",
-        "            for c in range(inputs.shape[0]):",
-        "                first[row, c] = raw[row, inputs[c]] * scale[c] if scale.shape[0] else raw[row, inputs[c]]",
-        "            closest = raw[row, lo]",
-        "            for c in range(lo + 1, hi):",
-        "                closest = max(closest, raw[row, c])",
-        "            proximity[row // R, row % R] = min(max(closest / high, np.float32(0.0)), np.float32(1.0))",
+        "        for b in range(B):",
+        "            for r in range(R):",
+        "                row = b * R + r",
+        "                for c in range(inputs.shape[0]):",
+        "                    first[row, c] = raw[row, inputs[c]] * scale[c] if scale.shape[0] else raw[row, inputs[c]]",
+        "                closest = raw[row, lo]",
+        "                for c in range(lo + 1, hi):",
+        "                    closest = max(closest, raw[row, c])",
+        "                proximity[b, r] = min(max(closest / high, np.float32(0.0)), np.float32(1.0))",
     ]
     for i in range(n_stages):
         body.append(f"        stage_{i}(stages[{i}][0], stages[{i + 1}][0], *stages[{i}][1])")

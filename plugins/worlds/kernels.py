@@ -176,44 +176,46 @@ def cast_rays(
     dy = np.empty(K, np.float32)
     best = np.empty(K, np.float32)
     r2 = robot_radius * robot_radius
-    for i in range(R * B):
-        r = i // B
-        b = i - r * B
-        xi = x[i]
-        yi = y[i]
-        c = np.cos(th[i])
-        s = np.sin(th[i])
-        m = 0
-        for w in range(S):
-            if boxes[w, 0] <= xi <= boxes[w, 1] and boxes[w, 2] <= yi <= boxes[w, 3]:
-                near_ax[m] = sax[w]
-                near_ay[m] = say[w]
-                near_ex[m] = sex[w]
-                near_ey[m] = sey[w]
-                m += 1
-        for k in range(K):
-            px[k] = xi + ray_ox[k] * c - ray_oy[k] * s
-            py[k] = yi + ray_ox[k] * s + ray_oy[k] * c
-            dx[k] = ray_cos[k] * c - ray_sin[k] * s
-            dy[k] = ray_sin[k] * c + ray_cos[k] * s
-            best[k] = max_range
-        _ray_block(px, py, dx, dy, best, K, near_ax[:m], near_ay[:m], near_ex[:m], near_ey[:m], cx, cy, cr)
-        if use_grid:
+    cones = K // group  # integer divisions hoisted out of the loops: one costs more than a cone's rays
+    for r in range(R):
+        for b in range(B):
+            i = r * B + b
+            xi = x[i]
+            yi = y[i]
+            c = np.cos(th[i])
+            s = np.sin(th[i])
+            m = 0
+            for w in range(S):
+                if boxes[w, 0] <= xi <= boxes[w, 1] and boxes[w, 2] <= yi <= boxes[w, 3]:
+                    near_ax[m] = sax[w]
+                    near_ay[m] = say[w]
+                    near_ex[m] = sex[w]
+                    near_ey[m] = sey[w]
+                    m += 1
             for k in range(K):
-                best[k] = min(best[k], _grid_ray(px[k], py[k], dx[k], dy[k], best[k], grid, gx0, gy0, res))
-        # the other robots of the same episode
-        for q in range(R):
-            if q == r:
-                continue
-            xq = x[q * B + b]
-            yq = y[q * B + b]
-            for k in range(K):
-                best[k] = _circle_entry(px[k] - xq, py[k] - yq, dx[k], dy[k], r2, best[k])
-        for k in range(0, K, group):
-            nearest = best[k]
-            for g in range(k + 1, k + group):
-                nearest = min(nearest, best[g])
-            out[k // group, i] = nearest
+                px[k] = xi + ray_ox[k] * c - ray_oy[k] * s
+                py[k] = yi + ray_ox[k] * s + ray_oy[k] * c
+                dx[k] = ray_cos[k] * c - ray_sin[k] * s
+                dy[k] = ray_sin[k] * c + ray_cos[k] * s
+                best[k] = max_range
+            _ray_block(px, py, dx, dy, best, K, near_ax[:m], near_ay[:m], near_ex[:m], near_ey[:m], cx, cy, cr)
+            if use_grid:
+                for k in range(K):
+                    best[k] = min(best[k], _grid_ray(px[k], py[k], dx[k], dy[k], best[k], grid, gx0, gy0, res))
+            # the other robots of the same episode
+            for q in range(R):
+                if q == r:
+                    continue
+                xq = x[q * B + b]
+                yq = y[q * B + b]
+                for k in range(K):
+                    best[k] = _circle_entry(px[k] - xq, py[k] - yq, dx[k], dy[k], r2, best[k])
+            for cone in range(cones):
+                k = cone * group
+                nearest = best[k]
+                for g in range(k + 1, k + group):
+                    nearest = min(nearest, best[g])
+                out[cone, i] = nearest
 
 
 @njit(cache=True, fastmath=FAST, error_model="numpy", inline="always")
