@@ -437,6 +437,7 @@ def light_geometry(
     n = 0
     reach2 = max_range * max_range
     pair = np.empty(B * R * K * Q, np.int64)
+    fx, fy, tx, ty = np.empty(pair.shape[0]), np.empty(pair.shape[0]), np.empty(pair.shape[0]), np.empty(pair.shape[0])
     for r in range(R):
         for b in range(B):
             i = r * B + b
@@ -454,17 +455,10 @@ def light_geometry(
                     visible[b, r, k, q] = False
                     if rx * rx + ry * ry < reach2:
                         pair[n] = ((b * R + r) * K + k) * Q + q
+                        fx[n], fy[n] = px, py
+                        tx[n], ty[n] = sources[b, q, 0], sources[b, q, 1]
                         n += 1
-    fx, fy, tx, ty = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-    for j in range(n):
-        q = pair[j] % Q
-        point = pair[j] // Q
-        k = point % K
-        b = point // (R * K)
-        r = (point // K) % R
-        fx[j], fy[j] = points[b, r, k, 0], points[b, r, k, 1]
-        tx[j], ty[j] = sources[b, q, 0], sources[b, q, 1]
-    hidden = blocked(fx, fy, tx, ty, sax, say, sex, sey, cx, cy, cr)
+    hidden = blocked(fx[:n], fy[:n], tx[:n], ty[:n], sax, say, sex, sey, cx, cy, cr)
     flat = visible.reshape(-1)
     for j in range(n):
         flat[pair[j]] = not hidden[j]
