@@ -479,7 +479,7 @@ class Evolve(Runner):
                 controller.load(best)
                 successes.append(task.success(task.run(controller, ctx.rng(f"{key}evaluate.train{s}"))))
             entry["success_rate"] = np.mean(successes, axis=0)
-        entry["rules"] = self.rules(task, controller, train)
+        entry["rules"] = self.rules(task, controller, train, entry.get("test"))
         entry["evaluations"] = {}
         for name, overrides in task.evaluations.items():
             controller.load(best)
@@ -489,10 +489,11 @@ class Evolve(Runner):
         return entry
 
     @staticmethod
-    def rules(task, controller, train) -> str | None:
+    def rules(task, controller, train, test=None) -> str | None:
         """Table 1.2 and Appendix 2 (``plugins.runners.rules``) for an RBF controller on Table 1.1's
-        perceptions of three sensor pairs; None for anything else. ``controller`` holds the runs' bests
-        and ``train`` their re-evaluation, with run 0's first trial traced."""
+        perceptions of three sensor pairs, and with ``test`` (the test world's re-evaluation) how much of
+        its traced episode the training episode's rules cover; None for anything else. ``controller``
+        holds the runs' bests and ``train`` their re-evaluation, with run 0's first trial traced."""
         from plugins.controllers.rbf import RBF
         from plugins.sensors.preprocess import MotorQuantise, Pairing, Perception
         from plugins.tasks.base import EpisodeTask
@@ -508,7 +509,8 @@ class Evolve(Runner):
         quantise = [stage for stage in task.loop.postprocess if isinstance(stage, MotorQuantise)]
         levels = quantise[-1].levels if quantise else np.linspace(-limit, limit, 21)
         used = rules_in_use(train["inputs"][:, 0], train["commands"][:, 0], limit)
-        return rules_markdown(unit_rules(controller, 0, limit, levels), used)
+        tested = None if test is None else rules_in_use(test["inputs"][:, 0], test["commands"][:, 0], limit)
+        return rules_markdown(unit_rules(controller, 0, limit, levels), used, tested=tested)
 
     def metrics(self, report) -> dict[str, Any]:
         """Deterministic numbers: flat for one variant (``runs_successful``, ``fitness_best_mean``, ...),

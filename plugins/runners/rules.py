@@ -6,6 +6,8 @@
   network sums the Gaussians), so a unit is a rule only loosely.
 - ``rules_in_use`` (Appendix 2): the (perceptions -> command sent) pairs of one real episode, counted,
   most frequent first.
+- ``shared_rules``: how much of another episode (the test maze's) those rules cover, the measurable
+  part of the thesis' "it behaved in a consistent manner, using the same rules".
 
 Both apply to a controller that sees perceptions (``Perception`` then ``Pairing`` in the task's
 ``preprocess``: left, front, right); ``rules_markdown`` puts ours beside the thesis' tables.
@@ -76,7 +78,16 @@ def rules_in_use(
     return [(n, state, command) for (state, command), n in counts.most_common()]
 
 
-def rules_markdown(units, used, top: int = 9) -> str:
+def shared_rules(used, other) -> tuple[float, int, int]:
+    """``(share of other's steps, its rules among used, its distinct rules)``: how much of another
+    episode's ``rules_in_use`` applies a rule that ``used`` holds."""
+    known = {(state, command) for _, state, command in used}
+    steps = sum(n for n, _, _ in other)
+    shared = [n for n, state, command in other if (state, command) in known]
+    return (sum(shared) / steps if steps else 0.0), len(shared), len(other)
+
+
+def rules_markdown(units, used, top: int = 9, tested=None) -> str:
     lines = [
         "## Rules (thesis 1.4.1)",
         "",
@@ -98,6 +109,14 @@ def rules_markdown(units, used, top: int = 9) -> str:
     ]
     lines += [f"| ours | {n} | {' | '.join(p)} | {m[0]} | {m[1]} |" for n, p, m in used[:top]]
     lines += [f"| thesis | {n} | {' | '.join(p)} | {m[0]} | {m[1]} |" for n, p, m in APPENDIX_2_TOP]
+    if tested:
+        share, shared, distinct = shared_rules(used, tested)
+        lines += [
+            "",
+            f"In the test maze the same network, one episode ({sum(n for n, _, _ in tested)} steps), applies "
+            f"{shared} of its {distinct} distinct rules from the training episode above, in {100 * share:.0f} % "
+            'of its steps (the thesis: it "behaved in a consistent manner, using the same rules").',
+        ]
     lines += [
         "",
         "The thesis' text gives the motor levels as [-500, -100, 200, 300, 500] (ours); its Appendix 2 and "

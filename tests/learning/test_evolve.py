@@ -110,6 +110,7 @@ def test_reduced_experiment_end_to_end(tmp_path):
     table = (out / "table.md").read_text()
     assert f"| {crash_free} / 2 | {metrics['test_runs_successful']} / 2 |" in table
     assert '"behaved in a consistent manner' in table  # the thesis on the test maze: reference.test_note
+    assert "In the test maze the same network, one episode (100 steps), applies " in table  # its rules
     # the saved best scored again, in the training maze and the test maze, without learning
     scored = run_cli(
         [*REDUCED, f"runner.evaluate={out}/run0/best_params.npy", f"hydra.run.dir={tmp_path}/scored"],
@@ -453,6 +454,25 @@ def test_agreement_counts_successes_by_the_thesis_definition_and_names_the_stric
     assert "9 of our 10 runs succeeded, below the thesis' 10 of 10" in agreement(ours, reference, 10)
     text = agreement({"": {"runs_successful": 8}}, reference, 10)
     assert "8 of our 10 runs succeeded by the task's test, below the thesis' 10 of 10" in text
+
+
+def test_the_test_mazes_episode_is_measured_by_the_training_episodes_rules():
+    """Thesis 1.4.1 on the test maze: "using the same rules". A rule is a (perceptions, command) pair
+    of rules_in_use; the share counts the test episode's steps whose pair the training episode used."""
+    from plugins.runners.rules import rules_in_use, rules_markdown, shared_rules
+
+    # perception codes (0 NOWHERE, 1 FEEL, 2 VERYFAR), commands as fractions of the 500 limit
+    train = rules_in_use(np.array([[0, 0, 0]] * 3 + [[1, 0, 0]]), np.array([[1, 1]] * 3 + [[1, 0.2]]), 500)
+    test = rules_in_use(
+        np.array([[0, 0, 0]] * 5 + [[1, 0, 0]] + [[2, 0, 0]] * 4),
+        np.array([[1, 1]] * 5 + [[1, -1]] + [[0.2, 1]] * 4),  # [1, 0, 0] now with another command
+        500,
+    )
+    share, shared, distinct = shared_rules(train, test)
+    assert (shared, distinct) == (1, 3) and share == pytest.approx(0.5)
+    text = rules_markdown([], train, tested=test)
+    assert "one episode (10 steps), applies 1 of its 3 distinct rules from the training episode above, in 50 %" in text
+    assert "In the test maze" not in rules_markdown([], train)
 
 
 def test_agreement_is_judged_against_the_thesis_std_not_ours():
