@@ -58,22 +58,18 @@ def agreement(metrics_by_label: dict[str, dict[str, Any]], reference: dict[str, 
         sentences.append(text + ".")
     elif isinstance(success, (int, float)):
         m = metrics_by_label[first]
-        runs_of = f"our {runs} {first + ' ' if first else ''}runs"
-        if "runs_successful_best_fitness" in m:  # the thesis' own definition: compare under it
-            ours = m["runs_successful_best_fitness"]
-            verdict = "matching" if ours / runs >= success / 10 else "below"
-            sentences.append(
-                f"The thesis gives no fitness per run; by its definition of success {ours} of {runs_of} "
-                f"succeeded, {verdict} the thesis' {success:g} of 10 (re-evaluated on fresh noise by the "
-                f"task's stricter test: {m['runs_successful']} of {runs})."
-            )
-        else:
-            ours = m["runs_successful"]
-            verdict = "matching" if ours / runs >= success / 10 else "below"
-            sentences.append(
-                f"The thesis gives no fitness per run; {ours} of {runs_of} succeeded by the task's test, "
-                f"{verdict} the thesis' {success:g} of 10."
-            )
+        by_thesis = "runs_successful_best_fitness" in m  # the thesis' own definition: compare under it
+        ours = m["runs_successful_best_fitness" if by_thesis else "runs_successful"]
+        verdict = "matching" if ours / runs >= success / 10 else "below"
+        counted = f"{ours} of our {runs} {first + ' ' if first else ''}runs succeeded"
+        sentences.append(
+            f"The thesis gives no fitness per run; by its definition of success {counted}, {verdict} the "
+            f"thesis' {success:g} of 10 (re-evaluated on fresh noise by the task's stricter test: "
+            f"{m['runs_successful']} of {runs})."
+            if by_thesis
+            else f"The thesis gives no fitness per run; {counted} by the task's test, {verdict} the thesis' "
+            f"{success:g} of 10."
+        )
     else:
         sentences.append("The thesis gives no fitness to compare with.")
     if len(metrics_by_label) > 1:
